@@ -1,0 +1,212 @@
+"""The ``cct-drake`` command line: calibrate, solve and run experiments from YAML configs.
+
+Bad input (a config error, an unknown option value, an unreadable calibration) ends with a
+one-line message on stderr and exit code 2. Result directories carry the resolved config, the
+seed and the package version, so every run can be replayed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import sys
+import time
+from functools import wraps
+from pathlib import Path
+from typing import Annotated
+
+import typer
+import yaml
+
+import cct_drake
+from cct_drake.config import ConfigError, ExperimentConfig, load_config
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help=__doc__.splitlines()[0])
+
+ConfigArg = Annotated[Path, typer.Argument(help="YAML experiment config.")]
+WorkersOpt = Annotated[
+    int | None, typer.Option("--workers", min=1, help="Processes to use (default: all cores).")
+]
+QuietOpt = Annotated[bool, typer.Option("--quiet", help="No progress bars.")]
+
+
+class UsageError(Exception):
+    """Bad input from the command line: reported in one line, exit code 2."""
+
+
+def _fail(message: str) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(2)
+
+
+def reports_bad_input(fn):
+    """Turn config and input errors into a one-line message and exit code 2."""
+
+    @wraps(fn)
+    def wrapper(*args, **kwargs):
+        try:
+            return fn(*args, **kwargs)
+        except (ConfigError, UsageError) as err:
+            _fail(str(err))
+        except (ValueError, OSError) as err:
+            _fail(f"{type(err).__name__}: {err}")
+
+    return wrapper
+
+
+def _provenance(config: ExperimentConfig, command: str, **extra) -> dict:
+    return {
+        "command": command,
+        "cct_drake_version": cct_drake.__version__,
+        "python": platform.python_version(),
+        "seed": config.seed,
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        **extra,
+    }
+
+
+def _write_config(config: ExperimentConfig, out: Path) -> None:
+    (out / "config.yaml").write_text(yaml.safe_dump(config.model_dump(mode="json"),
+                                                    sort_keys=False))
+
+
+def _load_calibration(path: Path | None, config: ExperimentConfig, label: str, workers, quiet):
+    from cct_drake.conformal import Calibration
+    from cct_drake.workflows.calibrate import calibrate
+
+    if path is None:
+        return calibrate(config, workers, progress=not quiet)[label]
+    try:
+        cal = Calibration.load(path)
+    except OSError as err:
+        raise UsageError(f"--calibration {path}: cannot read ({err.strerror})") from None
+    except ValueError as err:
+        raise UsageError(f"--calibration {path}: {err}") from None
+    if cal.system != config.system.name:
+        raise UsageError(
+            f"--calibration {path} was made for system {cal.system!r}, "
+            f"the config is for {config.system.name!r}"
+        )
+    return cal
+
+
+@app.command()
+@reports_bad_input
+def calibrate(
+    config_path: ConfigArg,
+    out: Annotated[Path, typer.Option("--out", help="Calibration JSON to write.")],
+    workers: WorkersOpt = None,
+    quiet: QuietOpt = False,
+):
+    """Build the calibration set of CONFIG and write its scores (one file per true system).
+
+    With one true system the scores go to OUT; with several (Dubins betas), OUT is used as a
+    stem: ``calibration_beta=0.05.json`` and so on beside it.
+    """
+    from cct_drake.workflows.calibrate import calibrate as build_calibrations
+
+    config = load_config(config_path)
+    start = time.perf_counter()
+    calibrations = build_calibrations(config, workers, progress=not quiet)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    for label, cal in calibrations.items():
+        path = out if len(calibrations) == 1 else out.with_name(f"{out.stem}_{label}{out.suffix}")
+        cal.metadata["provenance"] = _provenance(config, "calibrate")
+        cal.save(path)
+        typer.echo(f"{label}: n={cal.n}, q_0.9={cal.q(0.1):.4g}, q_0.5={cal.q(0.5):.4g} -> {path}")
+    typer.echo(f"calibrated in {time.perf_counter() - start:.1f} s")
+
+
+@app.command()
+@reports_bad_input
+def solve(
+    config_path: ConfigArg,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="Index of the test problem.")],
+    alpha: Annotated[float, typer.Option("--alpha", help="Failure level in (0, 1).")],
+    planner: Annotated[
+        str | None, typer.Option("--planner", help="Planner name (default: the config's).")
+    ] = None,
+    calibration: Annotated[
+        Path | None, typer.Option("--calibration", help="Calibration JSON (default: calibrate).")
+    ] = None,
+    beta: Annotated[
+        float | None, typer.Option("--beta", help="Which true system (default: the first).")
+    ] = None,
+    json_path: Annotated[Path | None, typer.Option("--json", help="Write the report.")] = None,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write a picture.")] = None,
+    workers: WorkersOpt = None,
+    quiet: QuietOpt = False,
+):
+    """Solve test problem SEED of CONFIG at level ALPHA and report the outcome."""
+    from cct_drake.workflows import build
+    from cct_drake.workflows.solve import select_system, solve_problem
+
+    if not 0 < alpha < 1:
+        raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
+    config = load_config(config_path)
+    if planner is not None and planner != config.planner.name:
+        raise UsageError(
+            f"--planner {planner!r} is not available; known: {[config.planner.name]}"
+        )
+    system = select_system(config, beta)
+    cal = _load_calibration(calibration, config, system.label, workers, quiet)
+    report = solve_problem(config, seed, alpha, cal, system,
+                           build.make_planner(config.planner, build.nominal_model(config.system)))
+    typer.echo(report.summary())
+    if json_path is not None:
+        json_path.parent.mkdir(parents=True, exist_ok=True)
+        json_path.write_text(json.dumps(report.to_dict(), indent=1))
+    if plot is not None:
+        from cct_drake.viz import plot_solve
+
+        plot.parent.mkdir(parents=True, exist_ok=True)
+        plot_solve(report).savefig(plot, dpi=150, bbox_inches="tight")
+
+
+@app.command()
+@reports_bad_input
+def experiment(
+    config_path: ConfigArg,
+    out: Annotated[Path, typer.Option("--out", help="Result directory.")],
+    workers: WorkersOpt = None,
+    quiet: QuietOpt = False,
+):
+    """Run the paper's experiment for CONFIG: results.csv, summary.csv, figure, calibrations."""
+    from cct_drake.viz import plot_summary
+    from cct_drake.workflows.experiment import run_experiment
+
+    config = load_config(config_path)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    result = run_experiment(config, workers, progress=not quiet)
+    elapsed = time.perf_counter() - start
+    _write_config(config, out)
+    result.results.to_csv(out / "results.csv", index=False)
+    result.summary.to_csv(out / "summary.csv", index=False)
+    for label, cal in result.calibrations.items():
+        cal.save(out / f"calibration_{label}.json")
+    fig = plot_summary(result.summary)
+    fig.savefig(out / "figure.png", dpi=150)
+    fig.savefig(out / "figure.pdf")
+    run = _provenance(config, "experiment", workers=workers or os.cpu_count(),
+                      elapsed_s=round(elapsed, 2))
+    (out / "run.json").write_text(json.dumps(run, indent=1))
+    cols = ["beta", "level", "q", "coverage", "planner_success_rate", "task_completion_rate",
+            "baseline_task_completion_rate"]
+    typer.echo(result.summary[cols].round(3).to_string(index=False))
+    typer.echo(f"finished in {elapsed:.1f} s -> {out}")
+
+
+def main() -> None:
+    """Console-script entry point."""
+    try:
+        app()
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

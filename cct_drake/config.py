@@ -1,0 +1,176 @@
+"""Typed, strict experiment configs (YAML), validated with pydantic.
+
+Each section maps one-to-one onto an object of the package (see
+:mod:`cct_drake.workflows.build`). Unknown keys, wrong types and out-of-range values are errors
+that name the offending key; :func:`load_config` turns them into a one-line
+:class:`ConfigError`.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+
+class ConfigError(ValueError):
+    """A config that cannot be used; the message is one line naming the key."""
+
+
+class Section(BaseModel):
+    """Base of every config section: unknown keys are errors, values are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+Probability = Annotated[float, Field(gt=0.0, lt=1.0)]
+PositiveFloat = Annotated[float, Field(gt=0.0)]
+PositiveInt = Annotated[int, Field(ge=1)]
+
+
+class DubinsSystemConfig(Section):
+    """The Dubins car (paper Sec. V-A (i)); one true system per ``betas`` entry.
+
+    Defaults: unit speed, ``dt = 0.1`` s and ``|u| <= 1`` rad/s. A 25-unit workspace is
+    crossed in a few hundred steps, the turning radius (1 unit) is small next to the
+    obstacles (radius 1-3), and the RRT holding controls 1-20 steps solves most sampled
+    problems within the paper's 2,000 iterations.
+    """
+
+    name: Literal["dubins"]
+    dt: PositiveFloat = 0.1
+    speed: PositiveFloat = 1.0
+    max_turn_rate: PositiveFloat = 1.0
+    betas: list[Annotated[float, Field(ge=0.0, lt=1.0)]] = Field(min_length=1)
+
+
+SystemConfig = DubinsSystemConfig
+
+
+class ProblemsConfig(Section):
+    """The distribution of planning problems (paper Sec. V-A)."""
+
+    workspace: tuple[float, float, float, float] = (0.0, 0.0, 25.0, 25.0)
+    n_obstacles: Annotated[int, Field(ge=0)] = 5
+    obstacle_radius: tuple[PositiveFloat, PositiveFloat] = (1.0, 3.0)
+    goal_radius: PositiveFloat = 5.0
+    min_goal_distance: Annotated[float, Field(ge=0.0)] = 15.0
+    horizon: PositiveInt = 500
+
+    @field_validator("workspace")
+    @classmethod
+    def _ordered_box(cls, box):
+        if not (box[2] > box[0] and box[3] > box[1]):
+            raise ValueError("must be [xmin, ymin, xmax, ymax] with xmax > xmin and ymax > ymin")
+        return box
+
+    @field_validator("obstacle_radius")
+    @classmethod
+    def _ordered_radii(cls, radii):
+        if radii[0] > radii[1]:
+            raise ValueError("must be [min, max] with min <= max")
+        return radii
+
+    @model_validator(mode="after")
+    def _goal_fits(self):
+        width = self.workspace[2] - self.workspace[0]
+        height = self.workspace[3] - self.workspace[1]
+        if 2 * self.goal_radius > min(width, height):
+            raise ValueError(
+                f"goal_radius: a goal of radius {self.goal_radius} does not fit in a "
+                f"{width:g} x {height:g} workspace"
+            )
+        if self.min_goal_distance >= math.hypot(width, height):
+            raise ValueError(
+                f"min_goal_distance: {self.min_goal_distance} is not below the workspace "
+                f"diagonal {math.hypot(width, height):.4g}, so no goal can be placed"
+            )
+        return self
+
+
+class RRTConfig(Section):
+    """The kinodynamic RRT (:class:`cct_drake.planners.RRTOptions`)."""
+
+    name: Literal["rrt"] = "rrt"
+    max_iterations: PositiveInt = 2000
+    goal_bias: Annotated[float, Field(ge=0.0, le=1.0)] = 0.05
+    hold_steps: tuple[PositiveInt, PositiveInt] = (1, 20)
+
+    @field_validator("hold_steps")
+    @classmethod
+    def _ordered_hold(cls, hold):
+        if hold[0] > hold[1]:
+            raise ValueError("must be [min, max] with min <= max")
+        return hold
+
+
+PlannerConfig = RRTConfig
+
+
+class CalibrationConfig(Section):
+    """How the calibration set is built (paper Sec. V-A, CP application)."""
+
+    n_problems: PositiveInt = 100
+    plans_per_problem: PositiveInt = 10
+    max_attempts_per_problem: PositiveInt | None = None
+    """Planner calls allowed per problem to collect the plans (default: 3 x plans)."""
+    score: Literal["full-state"] = "full-state"
+
+    @property
+    def attempts(self) -> int:
+        return self.max_attempts_per_problem or 3 * self.plans_per_problem
+
+
+class EvaluationConfig(Section):
+    """The test set and the risk levels (paper Sec. V-A, evaluation metrics)."""
+
+    n_problems: PositiveInt = 100
+    alphas: list[Probability] = Field(
+        default_factory=lambda: [0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1], min_length=1
+    )
+    baseline: bool = True
+
+
+class ExperimentConfig(Section):
+    """A whole experiment: system, problems, planner, calibration, evaluation."""
+
+    seed: Annotated[int, Field(ge=0)] = 0
+    system: SystemConfig
+    problems: ProblemsConfig = ProblemsConfig()
+    planner: PlannerConfig = RRTConfig()
+    calibration: CalibrationConfig = CalibrationConfig()
+    evaluation: EvaluationConfig = EvaluationConfig()
+
+
+def _first_error(err: ValidationError) -> str:
+    first = err.errors()[0]
+    loc = ".".join(str(p) for p in first["loc"])
+    msg = first["msg"].removeprefix("Value error, ")
+    if first["type"] == "extra_forbidden":
+        msg = "unknown key"
+    return f"{loc}: {msg}" if loc else msg
+
+
+def parse_config(data: dict, source: str = "config") -> ExperimentConfig:
+    """Validate a config mapping; raise :class:`ConfigError` with a one-line message."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: expected a mapping at the top level")
+    try:
+        return ExperimentConfig.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(f"{source}: {_first_error(err)}") from None
+
+
+def load_config(path) -> ExperimentConfig:
+    """Read and validate a YAML config file."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read config ({err.strerror})") from None
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML ({str(err).splitlines()[0]})") from None
+    return parse_config(data, str(path))

@@ -1,0 +1,167 @@
+"""Conformal calibration: scores in, tube radii and certificates out.
+
+The guarantee
+-------------
+Let ``R_1, ..., R_n`` be the scores of ``n`` calibration problems drawn i.i.d. from the problem
+distribution, and ``R`` the score of a fresh test problem computed the same way (the largest
+deviation, under the chosen :class:`~cct_drake.conformal.scores.TrajectoryScore`, between the
+nominal and true trajectories of nominally feasible plans of that problem). Because the scores
+are exchangeable, ``q_α = conformal_quantile(R_1..R_n, α)`` satisfies ``P(R <= q_α) >= 1 - α``,
+the probability taken jointly over the calibration and the test problem (paper eq.
+``tube-guarantee``). For the paper's full-state score this is: with probability at least
+``1 - α`` every nominally feasible plan's true trajectory stays within ``q_α`` of its nominal
+one at every step. Hence a plan whose nominal tube of radius ``q_α`` lies in the free set and
+ends in the goal set (:func:`~cct_drake.conformal.certificate.certify`) completes the task on
+the true system with probability at least ``1 - α`` (Props. ``cp-certification`` and
+``planner-certification``). The guarantee is marginal over problems, not per problem, and it
+covers the plans that the calibration's sup approximates (Rem. ``practical-score``).
+
+Example
+-------
+>>> import numpy as np
+>>> cal = Calibration(np.arange(1.0, 20.0), system="dubins")
+>>> cal.q(0.1)  # rank ceil(20 * 0.9) = 18 of 19
+18.0
+>>> Calibration.from_json(cal.to_json()).q(0.5)
+10.0
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cct_drake.conformal.certificate import Certificate, certify
+from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
+from cct_drake.conformal.scores import FullStateScore, TrajectoryScore, score_from_dict
+from cct_drake.dynamics import Dynamics
+from cct_drake.problems import PlanningProblem
+
+FORMAT_VERSION = 1
+
+
+@dataclass(eq=False)
+class Calibration:
+    """Calibration scores with their provenance; gives ``q_α``, tubes and certificates.
+
+    Parameters
+    ----------
+    scores : array_like, shape (n,)
+        One score per calibration problem.
+    system : str
+        Name of the true system the scores were measured on.
+    score : TrajectoryScore
+        The nonconformity score used (the paper's full-state score by default).
+    metadata : dict
+        Provenance: the resolved config, seeds, the true system's parameters, plans per problem.
+    """
+
+    scores: np.ndarray
+    system: str
+    score: TrajectoryScore = field(default_factory=FullStateScore)
+    metadata: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.scores = np.asarray(self.scores, dtype=float).ravel()
+        if np.any(~np.isfinite(self.scores)) or np.any(self.scores < 0):
+            raise ValueError("calibration scores must be finite and non-negative")
+
+    @property
+    def n(self) -> int:
+        return int(self.scores.size)
+
+    def q(self, alpha: float) -> float:
+        """The conformal quantile ``q_α`` (``inf`` if ``n`` is too small for ``alpha``)."""
+        return conformal_quantile(self.scores, alpha)
+
+    def rank(self, alpha: float) -> int:
+        """Rank of ``q_α`` among the sorted scores (may exceed ``n``)."""
+        return conformal_rank(self.n, alpha)
+
+    def radii(self, alpha: float, n_states: int) -> np.ndarray:
+        """Tube radius per step, ``(n_states,)``."""
+        q = self.q(alpha)
+        if math.isinf(q):
+            return np.full(n_states, math.inf)
+        return self.score.radii(q, n_states)
+
+    def tighten(self, problem: PlanningProblem, alpha: float) -> PlanningProblem:
+        """``M_α``: the problem with its sets shrunk by the tube radii at level ``alpha``.
+
+        Raises
+        ------
+        ValueError
+            When ``q_α`` is infinite (too few calibration problems for ``alpha``).
+        """
+        q = self.q(alpha)
+        if math.isinf(q):
+            raise ValueError(
+                f"q is infinite at alpha={alpha}: {self.n} calibration scores need "
+                f"rank {self.rank(alpha)}; use more calibration problems or a larger alpha"
+            )
+        return problem.original().tightened(self.radii(alpha, problem.horizon + 1))
+
+    def certify(
+        self, controls, problem: PlanningProblem, nominal: Dynamics, alpha: float
+    ) -> Certificate:
+        """Certificate of ``controls`` at level ``alpha`` (re-rolled through ``nominal``)."""
+        return certify(controls, problem, nominal, self.radii(alpha, problem.horizon + 1))
+
+    def covered(self, nominal_states, true_states, alpha: float) -> bool:
+        """Whether a true trajectory stays inside the nominal tube at every step."""
+        dev = self.score.deviations(nominal_states, true_states)
+        return bool(np.all(dev <= self.radii(alpha, dev.shape[-1])))
+
+    # ------------------------------------------------------------------ persistence
+    def to_dict(self) -> dict:
+        return {
+            "format_version": FORMAT_VERSION,
+            "system": self.system,
+            "score": self.score.to_dict(),
+            "scores": self.scores.tolist(),
+            "metadata": self.metadata,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Calibration:
+        if data.get("format_version") != FORMAT_VERSION:
+            raise ValueError(
+                f"unsupported calibration format {data.get('format_version')!r} "
+                f"(this version reads {FORMAT_VERSION})"
+            )
+        return cls(
+            np.asarray(data["scores"], dtype=float),
+            data["system"],
+            score_from_dict(data["score"]),
+            data.get("metadata", {}),
+        )
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=1)
+
+    @classmethod
+    def from_json(cls, text: str) -> Calibration:
+        return cls.from_dict(json.loads(text))
+
+    def save(self, path) -> None:
+        Path(path).write_text(self.to_json())
+
+    @classmethod
+    def load(cls, path) -> Calibration:
+        try:
+            return cls.from_json(Path(path).read_text())
+        except (KeyError, TypeError, json.JSONDecodeError) as err:
+            raise ValueError(f"{path} is not a calibration file: {err}") from err
+
+    def __repr__(self) -> str:
+        beta = self.metadata.get("true_system", {}).get("beta")
+        beta_txt = f", beta={beta}" if beta is not None else ""
+        q90 = self.q(0.1)
+        return (
+            f"Calibration(system={self.system!r}{beta_txt}, score={self.score.name!r}, "
+            f"n={self.n}, q_0.9={q90:.4g})"
+        )

@@ -1,0 +1,138 @@
+"""Planar geometry of the workspace: signed distances, compiled once, used everywhere.
+
+Every planning set in this package is a set of *positions* in the plane (the free and goal
+sets of the state space are cylinders over them), so one clearance function decides
+membership and tightening for every consumer:
+
+* the RRT calls :func:`point_free_clearance` / :func:`point_goal_clearance` inside its
+  compiled loop;
+* the certificate and the evaluation call the batched :func:`free_clearance` /
+  :func:`goal_clearance` (thin loops over the same point functions);
+* the trajectory optimizer constrains the per-shape terms of :func:`free_clearance_terms`.
+
+Conventions
+-----------
+``box`` is ``[xmin, ymin, xmax, ymax]``; ``circles`` is a ``(k, 3)`` array of rows
+``[cx, cy, r]``; ``goal`` is ``[cx, cy, r]``. The *free clearance* of a point is its
+Euclidean distance to the complement of the free set (workspace minus obstacles) when the
+point is free, and a negative number when it is not. The closed ball of radius ``q`` around
+the point lies in the free set exactly when the clearance is ``>= q``; likewise for the goal.
+Tightening by a margin ``m`` therefore subtracts ``m`` from the clearance, which is how the
+inflated obstacles, the eroded workspace and the contracted goal of the paper are realised.
+
+Distances are written as ``sqrt(dx*dx + dy*dy)`` in every path so that the compiled and the
+batched evaluations agree bit for bit.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True, inline="always")
+def point_free_clearance(px, py, box, circles):
+    """Distance of point ``(px, py)`` to the boundary of the free set (negative if not free)."""
+    c = min(px - box[0], py - box[1], box[2] - px, box[3] - py)
+    for i in range(circles.shape[0]):
+        dx = px - circles[i, 0]
+        dy = py - circles[i, 1]
+        d = np.sqrt(dx * dx + dy * dy) - circles[i, 2]
+        if d < c:
+            c = d
+    return c
+
+
+@nb.njit(cache=True, inline="always")
+def point_goal_clearance(px, py, goal):
+    """Distance of point ``(px, py)`` to the goal disc's complement (negative if outside)."""
+    dx = px - goal[0]
+    dy = py - goal[1]
+    return goal[2] - np.sqrt(dx * dx + dy * dy)
+
+
+@nb.njit(cache=True)
+def _free_clearance_batch(points, box, circles):
+    out = np.empty(points.shape[0])
+    for i in range(points.shape[0]):
+        out[i] = point_free_clearance(points[i, 0], points[i, 1], box, circles)
+    return out
+
+
+@nb.njit(cache=True)
+def _goal_clearance_batch(points, goal):
+    out = np.empty(points.shape[0])
+    for i in range(points.shape[0]):
+        out[i] = point_goal_clearance(points[i, 0], points[i, 1], goal)
+    return out
+
+
+def _as_points(points) -> tuple[np.ndarray, tuple[int, ...]]:
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    if pts.shape[-1] != 2:
+        raise ValueError(f"points must have a last axis of size 2, got shape {pts.shape}")
+    return pts.reshape(-1, 2), pts.shape[:-1]
+
+
+def free_clearance(points, box, circles) -> np.ndarray:
+    """Free clearance of many points.
+
+    Parameters
+    ----------
+    points : array_like, shape (..., 2)
+        Positions in workspace units.
+    box : array_like, shape (4,)
+        Workspace rectangle ``[xmin, ymin, xmax, ymax]``.
+    circles : array_like, shape (k, 3)
+        Circular obstacles ``[cx, cy, r]``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (...)
+        Distance to the complement of the free set; negative for points that are not free.
+    """
+    pts, shape = _as_points(points)
+    box = np.ascontiguousarray(box, dtype=np.float64)
+    circles = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
+    return _free_clearance_batch(pts, box, circles).reshape(shape)
+
+
+def goal_clearance(points, goal) -> np.ndarray:
+    """Goal clearance ``r - ||p - c||`` of many points, shape ``(...)`` for points ``(..., 2)``."""
+    pts, shape = _as_points(points)
+    goal = np.ascontiguousarray(goal, dtype=np.float64)
+    return _goal_clearance_batch(pts, goal).reshape(shape)
+
+
+def free_clearance_terms(points, box, circles) -> tuple[np.ndarray, np.ndarray]:
+    """Per-shape signed distances and their gradients, for smooth optimisers.
+
+    The free clearance is the minimum of these terms: four wall terms (distance to each side
+    of the workspace, positive inside) followed by one term per obstacle (distance to the
+    circle, positive outside).
+
+    Returns
+    -------
+    values : numpy.ndarray, shape (N, 4 + k)
+    gradients : numpy.ndarray, shape (N, 4 + k, 2)
+        Gradient of each term with respect to the point. At a circle's centre, where the
+        distance is not differentiable, the gradient is taken as zero.
+    """
+    pts, _ = _as_points(points)
+    box = np.asarray(box, dtype=np.float64)
+    circles = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
+    n, k = pts.shape[0], circles.shape[0]
+    values = np.empty((n, 4 + k))
+    grads = np.zeros((n, 4 + k, 2))
+    values[:, 0] = pts[:, 0] - box[0]
+    values[:, 1] = pts[:, 1] - box[1]
+    values[:, 2] = box[2] - pts[:, 0]
+    values[:, 3] = box[3] - pts[:, 1]
+    grads[:, 0, 0], grads[:, 1, 1], grads[:, 2, 0], grads[:, 3, 1] = 1.0, 1.0, -1.0, -1.0
+    if k:
+        diff = pts[:, None, :] - circles[None, :, :2]
+        dist = np.sqrt(diff[..., 0] * diff[..., 0] + diff[..., 1] * diff[..., 1])
+        values[:, 4:] = dist - circles[None, :, 2]
+        safe = np.where(dist > 0.0, dist, 1.0)
+        grads[:, 4:, :] = np.where((dist > 0.0)[..., None], diff / safe[..., None], 0.0)
+    return values, grads

@@ -1,0 +1,98 @@
+"""The planner interface: a problem and a seeded generator in, a :class:`PlanResult` out.
+
+A planner solves the problem it is given *on the nominal model*: if the problem is tightened,
+the planner sees the tightened sets (through ``problem.free_clearance`` and
+``problem.goal_clearance``) and knows nothing of conformal prediction. Every planner checks its
+own output by rolling its controls out through the nominal model and testing the rollout
+against the problem it was given, so a result marked solved is a real solution of that problem.
+"""
+
+from __future__ import annotations
+
+import abc
+import enum
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cct_drake.dynamics import Dynamics
+from cct_drake.problems import PlanningProblem
+
+
+class PlanStatus(enum.StrEnum):
+    """Outcome of one planning call."""
+
+    SOLVED = "solved"
+    """A control sequence whose nominal rollout solves the given problem."""
+    NOT_FOUND = "not-found"
+    """The budget ran out without a solution."""
+    INFEASIBLE = "infeasible-after-tightening"
+    """The (tightened) problem is empty by construction: nothing to plan."""
+    FAILED = "failed"
+    """The planner or its solver failed (see ``info``)."""
+
+
+@dataclass
+class PlanResult:
+    """What a planner returns.
+
+    Attributes
+    ----------
+    status : PlanStatus
+    planner : str
+    controls : numpy.ndarray, shape (T, m), or None
+    nominal_states : numpy.ndarray, shape (T + 1, n), or None
+        The rollout of ``controls`` through the nominal model from ``x_init``.
+    planning_time_s : float
+        Wall-clock time of the call.
+    iterations : int
+        Iterations used (RRT extensions, or solver iterations).
+    info : dict
+        Planner-specific details (solver name, fallbacks, messages).
+    """
+
+    status: PlanStatus
+    planner: str
+    controls: np.ndarray | None = None
+    nominal_states: np.ndarray | None = None
+    planning_time_s: float = 0.0
+    iterations: int = 0
+    info: dict = field(default_factory=dict)
+
+    @property
+    def found(self) -> bool:
+        return self.status is PlanStatus.SOLVED
+
+    @property
+    def n_steps(self) -> int:
+        return 0 if self.controls is None else len(self.controls)
+
+    def __repr__(self) -> str:
+        extra = f", T={self.n_steps}" if self.found else ""
+        return (
+            f"PlanResult(status={self.status.value!r}, planner={self.planner!r}{extra}, "
+            f"iterations={self.iterations}, planning_time_s={self.planning_time_s:.4f})"
+        )
+
+
+class Planner(abc.ABC):
+    """Base class of planners: subclasses implement :meth:`plan`."""
+
+    name: str
+
+    def __init__(self, dynamics: Dynamics):
+        self.dynamics = dynamics
+
+    @abc.abstractmethod
+    def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
+        """Solve ``problem`` on the nominal model; never raises for a planning failure."""
+
+    def verified(self, problem: PlanningProblem, controls: np.ndarray) -> np.ndarray | None:
+        """Nominal rollout of ``controls`` if it solves ``problem`` within all bounds, else None."""
+        controls = np.asarray(controls, dtype=float)
+        if not self.dynamics.controls_within_bounds(controls):
+            return None
+        states = self.dynamics.rollout(problem.x_init, controls)
+        if not self.dynamics.states_within_bounds(states) or not problem.solved_by(states):
+            return None
+        return states

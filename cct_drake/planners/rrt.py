@@ -1,0 +1,140 @@
+"""Kinodynamic RRT on the nominal model (the planner of the paper's experiments).
+
+The search runs in a compiled kernel (:mod:`cct_drake.planners._rrt_kernel`) that calls the
+model's numba step function and the package's one clearance function with the problem's
+per-step margins. The returned plan is re-rolled through the model's numpy ``rollout`` and
+checked against the problem, so the states a caller sees are those every other component
+(certificate, evaluation) computes.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from cct_drake.dynamics import Dynamics
+from cct_drake.planners._rrt_kernel import rrt_kernel
+from cct_drake.planners.base import Planner, PlanResult, PlanStatus
+from cct_drake.problems import PlanningProblem
+
+
+@dataclass(frozen=True)
+class RRTOptions:
+    """Options of the kinodynamic RRT.
+
+    Attributes
+    ----------
+    max_iterations : int
+        Iteration budget ``N`` (the paper: 2,000 for Dubins, 75,000 for the quadrotor).
+    goal_bias : float
+        Probability of sampling the goal centre instead of a uniform workspace point.
+    hold_steps : tuple of int
+        Inclusive range of the number of ``dt`` steps a random control is held.
+    """
+
+    max_iterations: int = 2000
+    goal_bias: float = 0.05
+    hold_steps: tuple[int, int] = (1, 20)
+
+    def __post_init__(self):
+        if self.max_iterations < 1:
+            raise ValueError("max_iterations must be at least 1")
+        if not 0 <= self.goal_bias <= 1:
+            raise ValueError("goal_bias must lie in [0, 1]")
+        lo, hi = self.hold_steps
+        if not 1 <= lo <= hi:
+            raise ValueError("hold_steps must satisfy 1 <= min <= max")
+
+
+_COMPILED: set = set()
+
+
+def _compile_for(model, dynamics: Dynamics) -> None:
+    """Compile the kernel for ``model``'s step function once per process.
+
+    Compilation takes seconds; doing it here keeps it out of every reported planning time,
+    and a pool forked after a planner was built inherits the compiled code.
+    """
+    if model.step in _COMPILED:
+        return
+    n = dynamics.state_dim
+    x0 = np.zeros(n)
+    rrt_kernel(
+        model.step, model.params, x0, np.array([-1.0, -1.0, 1.0, 1.0]), np.zeros((0, 3)),
+        np.array([5.0, 5.0, 1.0]), np.zeros(2), dynamics.control_lower, dynamics.control_upper,
+        np.full(n, -np.inf), np.full(n, np.inf), model.sample_lower, model.sample_upper,
+        model.distance_weights, model.wrap_angles, 0, 1, 1, 0.0, 1, 1, 0,
+    )
+    _COMPILED.add(model.step)
+
+
+class RRTPlanner(Planner):
+    """Kinodynamic RRT: random controls held for random durations, grown toward samples.
+
+    Example
+    -------
+    >>> import numpy as np
+    >>> from cct_drake.dynamics import Dubins
+    >>> from cct_drake.problems import PlanningProblem, Workspace, Circle
+    >>> problem = PlanningProblem(Workspace(0, 0, 25, 25), (), np.array([2.0, 12.5, 0.0]),
+    ...                           Circle((20.0, 12.5), 3.0), horizon=400)
+    >>> result = RRTPlanner(Dubins()).plan(problem, np.random.default_rng(0))
+    >>> result.found, problem.solved_by(result.nominal_states)
+    (True, True)
+    """
+
+    name = "rrt"
+
+    def __init__(self, dynamics: Dynamics, options: RRTOptions | None = None):
+        super().__init__(dynamics)
+        self.options = options or RRTOptions()
+        self._model = dynamics.rrt_model()
+        _compile_for(self._model, dynamics)
+
+    def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
+        start = time.perf_counter()
+        reason = problem.infeasibility_reason()
+        if reason is not None or not self.dynamics.states_within_bounds(problem.x_init):
+            return PlanResult(
+                PlanStatus.INFEASIBLE,
+                self.name,
+                info={"reason": reason or "start violates the state bounds"},
+                planning_time_s=time.perf_counter() - start,
+            )
+        controls, iterations = self._search(problem, int(rng.integers(2**31 - 1)))
+        elapsed = time.perf_counter() - start
+        if controls is None:
+            return PlanResult(PlanStatus.NOT_FOUND, self.name, None, None, elapsed, iterations)
+        states = self.verified(problem, controls)
+        if states is None:
+            # Only reachable if the compiled and numpy rollouts disagree at a boundary.
+            return PlanResult(
+                PlanStatus.FAILED, self.name, planning_time_s=elapsed, iterations=iterations,
+                info={"reason": "plan failed verification on the numpy rollout"},
+            )
+        return PlanResult(PlanStatus.SOLVED, self.name, controls, states, elapsed, iterations)
+
+    def _search(self, problem: PlanningProblem, seed: int):
+        m, d, o = self._model, self.dynamics, self.options
+        i, j = problem.position_indices
+        solved, iterations, goal_node, parent, control, hold = rrt_kernel(
+            m.step, m.params, problem.x_init, problem.box, problem.circles, problem.goal_array,
+            np.ascontiguousarray(problem.margins), d.control_lower, d.control_upper,
+            d.state_lower, d.state_upper, m.sample_lower, m.sample_upper,
+            m.distance_weights, m.wrap_angles, i, j, o.max_iterations, o.goal_bias,
+            o.hold_steps[0], o.hold_steps[1], seed,
+        )
+        if not solved:
+            return None, int(iterations)
+        chain = []
+        node = goal_node
+        while node > 0:
+            chain.append(node)
+            node = parent[node]
+        controls = [np.repeat(control[k][None], hold[k], axis=0) for k in reversed(chain)]
+        return np.concatenate(controls), int(iterations)
+
+    def describe(self) -> dict:
+        return {"name": self.name, **asdict(self.options)}

@@ -1,0 +1,306 @@
+"""Planning problems, their tightening, and the paper's distribution of problems.
+
+A planning problem (paper Sec. II) is ``M = (X, X_free, x_init, X_goal, H)``. Here the free and
+goal sets are cylinders over planar sets of positions: a workspace rectangle minus circular
+obstacles, and a goal disc. Tightening (eq. ``tightened-sets``) keeps the geometry and attaches a
+*margin* per time step ``m_t``; a state at step ``t`` is free in the tightened problem when the
+ball of radius ``m_t`` around its position lies in the original free set, i.e. when its free
+clearance minus ``m_t`` is non-negative. With a constant margin ``q`` this is exactly the paper's
+inflated obstacles, eroded workspace and contracted goal.
+
+Example
+-------
+>>> import numpy as np
+>>> from cct_drake.problems import PlanningProblem, Workspace, Circle
+>>> p = PlanningProblem(Workspace(0, 0, 10, 10), (Circle((5.0, 5.0), 1.0),),
+...                     x_init=np.array([1.0, 1.0, 0.0]), goal=Circle((9.0, 9.0), 1.0), horizon=50)
+>>> float(p.free_clearance(np.array([[5.0, 3.0]]), steps=0)[0])
+1.0
+>>> float(p.tightened(0.5).free_clearance(np.array([[5.0, 3.0]]), steps=0)[0])
+0.5
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from cct_drake import geometry
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """Axis-aligned workspace rectangle, in workspace units."""
+
+    xmin: float
+    ymin: float
+    xmax: float
+    ymax: float
+
+    def __post_init__(self):
+        if not (self.xmax > self.xmin and self.ymax > self.ymin):
+            raise ValueError(f"workspace must have xmax > xmin and ymax > ymin, got {self}")
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.xmin, self.ymin, self.xmax, self.ymax], dtype=float)
+
+    @property
+    def width(self) -> float:
+        return self.xmax - self.xmin
+
+    @property
+    def height(self) -> float:
+        return self.ymax - self.ymin
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A closed disc: an obstacle or a goal region."""
+
+    center: tuple[float, float]
+    radius: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "center", (float(self.center[0]), float(self.center[1])))
+        object.__setattr__(self, "radius", float(self.radius))
+        if not self.radius > 0:
+            raise ValueError(f"circle radius must be positive, got {self.radius}")
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.center[0], self.center[1], self.radius], dtype=float)
+
+
+@dataclass(frozen=True, eq=False)
+class PlanningProblem:
+    """A reach-avoid planning problem, optionally tightened by per-step margins.
+
+    Parameters
+    ----------
+    workspace : Workspace
+    obstacles : tuple of Circle
+    x_init : numpy.ndarray, shape (n,)
+        Full initial state; its position is read through ``position_indices``.
+    goal : Circle
+        Goal region in the plane.
+    horizon : int
+        Largest admissible number of control steps ``H``; a plan has ``T <= H`` steps.
+    margins : numpy.ndarray, shape (H + 1,), optional
+        Tightening margin per time step (zero for the original problem). Use
+        :meth:`tightened` rather than setting it directly.
+    position_indices : tuple of int
+        Which state coordinates are the planar position.
+    """
+
+    workspace: Workspace
+    obstacles: tuple[Circle, ...]
+    x_init: np.ndarray
+    goal: Circle
+    horizon: int
+    margins: np.ndarray = field(default=None)
+    position_indices: tuple[int, int] = (0, 1)
+
+    def __post_init__(self):
+        if int(self.horizon) < 1:
+            raise ValueError(f"horizon must be at least 1, got {self.horizon}")
+        object.__setattr__(self, "horizon", int(self.horizon))
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        object.__setattr__(self, "x_init", np.asarray(self.x_init, dtype=float).copy())
+        margins = np.zeros(self.horizon + 1) if self.margins is None else self.margins
+        margins = np.broadcast_to(np.asarray(margins, dtype=float), (self.horizon + 1,)).copy()
+        if np.any(~np.isfinite(margins)) or np.any(margins < 0):
+            raise ValueError("tightening margins must be finite and non-negative")
+        margins.flags.writeable = False
+        object.__setattr__(self, "margins", margins)
+
+    # ------------------------------------------------------------------ arrays for kernels
+    @property
+    def box(self) -> np.ndarray:
+        """Workspace as ``[xmin, ymin, xmax, ymax]``."""
+        return self.workspace.as_array()
+
+    @property
+    def circles(self) -> np.ndarray:
+        """Obstacles as a ``(k, 3)`` array of ``[cx, cy, r]``."""
+        if not self.obstacles:
+            return np.zeros((0, 3))
+        return np.stack([o.as_array() for o in self.obstacles])
+
+    @property
+    def goal_array(self) -> np.ndarray:
+        return self.goal.as_array()
+
+    @property
+    def is_tightened(self) -> bool:
+        return bool(np.any(self.margins > 0))
+
+    def positions(self, states: np.ndarray) -> np.ndarray:
+        """Planar positions ``(..., 2)`` of states ``(..., n)``."""
+        return np.asarray(states)[..., list(self.position_indices)]
+
+    # ------------------------------------------------------------------ tightening
+    def tightened(self, margin) -> PlanningProblem:
+        """The problem whose sets are shrunk by ``margin`` (scalar or one value per step).
+
+        The margin adds to any margin the problem already carries.
+        """
+        margin = np.asarray(margin, dtype=float)
+        if margin.ndim == 0:
+            if not np.isfinite(margin) or margin < 0:
+                raise ValueError(f"tightening radius must be finite and >= 0, got {margin}")
+        elif margin.shape != (self.horizon + 1,):
+            raise ValueError(
+                f"per-step margins need shape ({self.horizon + 1},), got {margin.shape}"
+            )
+        return replace(self, margins=self.margins + margin)
+
+    def original(self) -> PlanningProblem:
+        """The untightened problem."""
+        return replace(self, margins=np.zeros(self.horizon + 1))
+
+    def _step_margins(self, shape: tuple[int, ...], steps) -> np.ndarray:
+        if steps is None:
+            steps = np.arange(shape[0]).reshape((-1,) + (1,) * (len(shape) - 1))
+        steps = np.broadcast_to(np.asarray(steps, dtype=int), shape)
+        if np.any(steps < 0) or np.any(steps > self.horizon):
+            raise ValueError(f"time steps must lie in [0, {self.horizon}]")
+        return self.margins[steps]
+
+    def free_clearance(self, points, steps=None) -> np.ndarray:
+        """Clearance of positions to the (tightened) free set's boundary; ``>= 0`` means free.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., 2)
+        steps : array_like of int, optional
+            Time step of each point, broadcast to ``points.shape[:-1]``; by default the points
+            are consecutive states of one trajectory starting at ``t = 0`` (first axis).
+        """
+        points = np.asarray(points, dtype=float)
+        base = geometry.free_clearance(points, self.box, self.circles)
+        return base - self._step_margins(base.shape, steps)
+
+    def goal_clearance(self, points, steps=None) -> np.ndarray:
+        """Clearance of positions to the (tightened) goal's complement; ``>= 0`` means in goal."""
+        points = np.asarray(points, dtype=float)
+        base = geometry.goal_clearance(points, self.goal_array)
+        return base - self._step_margins(base.shape, steps)
+
+    def infeasibility_reason(self) -> str | None:
+        """Why the tightened problem has no solution by construction, or ``None``.
+
+        Checks the cheap exact conditions: the start must be free at step 0 and the goal disc
+        must be non-empty at some step. Anything subtler is left to the planner.
+        """
+        start = self.positions(self.x_init)[None, :]
+        if self.free_clearance(start, steps=0)[0] < 0:
+            return "start is not free after tightening"
+        if np.all(self.goal.radius - self.margins <= 0):
+            return "goal region is empty after tightening"
+        return None
+
+    # ------------------------------------------------------------------ trajectories
+    def trajectory_is_free(self, states: np.ndarray) -> bool:
+        """Whether every state of a trajectory ``(T + 1, n)`` is free at its step."""
+        return bool(np.all(self.free_clearance(self.positions(states)) >= 0))
+
+    def trajectory_reaches_goal(self, states: np.ndarray) -> bool:
+        """Whether the last state of a trajectory ``(T + 1, n)`` is in the goal at step ``T``."""
+        end = len(states) - 1
+        return bool(self.goal_clearance(self.positions(states[-1:]), steps=end)[0] >= 0)
+
+    def solved_by(self, states: np.ndarray) -> bool:
+        """Whether a trajectory solves the problem: free throughout, in the goal at the end."""
+        if len(states) - 1 > self.horizon:
+            return False
+        return self.trajectory_is_free(states) and self.trajectory_reaches_goal(states)
+
+    # ------------------------------------------------------------------ serialisation
+    def to_dict(self) -> dict:
+        """The JSON form used by ``cct-drake solve``."""
+        ws = self.workspace
+        return {
+            "workspace": [ws.xmin, ws.ymin, ws.xmax, ws.ymax],
+            "obstacles": [[*o.center, o.radius] for o in self.obstacles],
+            "x_init": self.x_init.tolist(),
+            "goal": {"center": list(self.goal.center), "radius": self.goal.radius},
+            "horizon": self.horizon,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict, position_indices: tuple[int, int] = (0, 1)) -> PlanningProblem:
+        return cls(
+            workspace=Workspace(*data["workspace"]),
+            obstacles=tuple(Circle((o[0], o[1]), o[2]) for o in data["obstacles"]),
+            x_init=np.asarray(data["x_init"], dtype=float),
+            goal=Circle(tuple(data["goal"]["center"]), data["goal"]["radius"]),
+            horizon=int(data["horizon"]),
+            position_indices=position_indices,
+        )
+
+    def __repr__(self) -> str:
+        tight = f", margin={self.margins.max():.3g}" if self.is_tightened else ""
+        return (
+            f"PlanningProblem(workspace={self.box.tolist()}, {len(self.obstacles)} obstacles, "
+            f"x_init={np.round(self.x_init, 3).tolist()}, goal=({self.goal.center[0]:.3g}, "
+            f"{self.goal.center[1]:.3g}, r={self.goal.radius:.3g}), H={self.horizon}{tight})"
+        )
+
+
+@dataclass(frozen=True)
+class ProblemDistribution:
+    """The paper's distribution of planning problems (Sec. V-A), every number configurable.
+
+    Obstacle centres are uniform in the workspace with radii uniform in ``obstacle_radius``;
+    the initial position is uniform in the free space; the goal centre is uniform in the free
+    space at least ``min_goal_distance`` from the initial position. The rest of the initial
+    state comes from ``initial_state(position, rng)`` (the robot decides, e.g. a random
+    heading for the Dubins car).
+    """
+
+    workspace: Workspace
+    n_obstacles: int
+    obstacle_radius: tuple[float, float]
+    goal_radius: float
+    min_goal_distance: float
+    horizon: int
+    max_rejections: int = 10_000
+
+    def sample(self, rng: np.random.Generator, initial_state, position_indices=(0, 1)):
+        """Draw one problem.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+        initial_state : callable ``(position (2,), rng) -> x_init (n,)``
+        """
+        ws = self.workspace
+        lo, hi = np.array([ws.xmin, ws.ymin]), np.array([ws.xmax, ws.ymax])
+        centers = rng.uniform(lo, hi, size=(self.n_obstacles, 2))
+        radii = rng.uniform(*self.obstacle_radius, size=self.n_obstacles)
+        obstacles = tuple(Circle(tuple(c), r) for c, r in zip(centers, radii, strict=True))
+        box = ws.as_array()
+        circles = np.column_stack([centers, radii]) if self.n_obstacles else np.zeros((0, 3))
+
+        def free_point(condition=None):
+            for _ in range(self.max_rejections):
+                p = rng.uniform(lo, hi)
+                if geometry.free_clearance(p[None], box, circles)[0] > 0 and (
+                    condition is None or condition(p)
+                ):
+                    return p
+            raise RuntimeError(
+                "could not sample a free point satisfying the distribution's constraints "
+                f"in {self.max_rejections} tries; check the problem distribution"
+            )
+
+        start = free_point()
+        goal = free_point(lambda p: np.linalg.norm(p - start) >= self.min_goal_distance)
+        return PlanningProblem(
+            workspace=ws,
+            obstacles=obstacles,
+            x_init=initial_state(start, rng),
+            goal=Circle(tuple(goal), self.goal_radius),
+            horizon=self.horizon,
+            position_indices=position_indices,
+        )

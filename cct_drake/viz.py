@@ -1,0 +1,146 @@
+"""Pictures of problems, tubes, certificates and experiment summaries (matplotlib).
+
+Every function draws on a given axes (or makes a figure) and returns the figure; nothing is
+shown or saved here, so the CLI, notebooks and tests decide what to do with it.
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Circle as CirclePatch
+from matplotlib.patches import Rectangle
+
+from cct_drake.problems import PlanningProblem
+
+TIGHT_STYLE = {"fill": False, "linestyle": "--", "linewidth": 1.0}
+
+
+def _axes(ax):
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(5.5, 5.5))
+        return fig, ax
+    return ax.figure, ax
+
+
+def plot_problem(problem: PlanningProblem, ax=None, margin: float | None = None):
+    """Workspace, obstacles, start and goal; with ``margin``, the tightened sets over them.
+
+    ``margin`` defaults to the problem's largest margin (none for an original problem).
+    """
+    fig, ax = _axes(ax)
+    ws = problem.workspace
+    margin = float(problem.margins.max()) if margin is None else margin
+    ax.add_patch(Rectangle((ws.xmin, ws.ymin), ws.width, ws.height, fill=False, color="k"))
+    for obs in problem.obstacles:
+        ax.add_patch(CirclePatch(obs.center, obs.radius, color="0.35", zorder=2))
+    goal = problem.goal
+    ax.add_patch(CirclePatch(goal.center, goal.radius, color="tab:green", alpha=0.25))
+    if margin > 0:
+        if ws.width > 2 * margin and ws.height > 2 * margin:
+            ax.add_patch(Rectangle((ws.xmin + margin, ws.ymin + margin), ws.width - 2 * margin,
+                                   ws.height - 2 * margin, color="tab:red", **TIGHT_STYLE))
+        for obs in problem.obstacles:
+            ax.add_patch(CirclePatch(obs.center, obs.radius + margin, color="tab:red",
+                                     **TIGHT_STYLE))
+        if goal.radius > margin:
+            ax.add_patch(CirclePatch(goal.center, goal.radius - margin, color="tab:green",
+                                     **TIGHT_STYLE))
+    start = problem.positions(problem.x_init)
+    ax.plot(*start, marker="o", color="tab:blue", zorder=5, label="start")
+    pad = 0.05 * max(ws.width, ws.height)
+    ax.set_xlim(ws.xmin - pad, ws.xmax + pad)
+    ax.set_ylim(ws.ymin - pad, ws.ymax + pad)
+    ax.set_aspect("equal")
+    return fig
+
+
+def plot_tube(problem: PlanningProblem, nominal_states, radii, ax=None, every: int = 5,
+              true_states=None):
+    """A nominal trajectory with its balls (every ``every``-th step) and true executions."""
+    fig, ax = _axes(ax)
+    pos = problem.positions(np.asarray(nominal_states))
+    radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(pos),))
+    for t in [*list(range(0, len(pos), every)), len(pos) - 1]:
+        if np.isfinite(radii[t]) and radii[t] > 0:
+            ax.add_patch(CirclePatch(pos[t], radii[t], color="tab:blue", alpha=0.08, lw=0))
+    ax.plot(pos[:, 0], pos[:, 1], color="tab:blue", lw=1.5, label="nominal")
+    if true_states is not None:
+        runs = np.asarray(true_states)
+        runs = runs[None] if runs.ndim == 2 else runs
+        for i, run in enumerate(runs):
+            p = problem.positions(run)
+            ax.plot(p[:, 0], p[:, 1], color="tab:orange", lw=1.0, alpha=0.8,
+                    label="true" if i == 0 else None)
+    return fig
+
+
+def plot_solve(report, ax=None):
+    """The picture of one ``cct-drake solve`` run: problem, tightening, tube and verdict."""
+    fig, ax = _axes(ax)
+    q = report.q if np.isfinite(report.q) else 0.0
+    plot_problem(report.problem, ax, margin=q)
+    ev = report.evaluation
+    if ev is not None:
+        cert = ev.certificate
+        plot_tube(report.problem, cert.nominal_states, cert.radii, ax, true_states=ev.true_states)
+        if not cert.certified and cert.failed_step is not None:
+            p = report.problem.positions(cert.nominal_states[cert.failed_step])
+            ax.plot(*p, marker="x", color="red", ms=10, mew=2, label="certificate fails")
+        verdict = "certified" if cert.certified else f"NOT certified: {cert.reason}"
+        outcome = "task completed" if ev.task_completed else "task failed"
+        title = f"{verdict}; {outcome}"
+    else:
+        title = f"no plan ({report.plan.status.value})"
+    ax.set_title(f"{report.plan.planner}, 1-α={1 - report.alpha:.2g}, q={q:.3g}\n{title}",
+                 fontsize=9)
+    ax.legend(loc="upper right", fontsize=7)
+    return fig
+
+
+METRICS = [
+    ("coverage", "empirical coverage"),
+    ("planner_success_rate", "planner success rate"),
+    ("task_completion_rate", "task-completion rate"),
+]
+
+
+def plot_summary_column(summary, axes, title: str | None = None):
+    """The paper's figure column for one system: coverage, success and task completion.
+
+    One colour per true system (beta); the ``1 - α`` diagonal in grey; the nominal baseline's
+    task completion dashed in the same colour.
+    """
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    groups = list(summary.groupby("beta", dropna=False, sort=True))
+    for i, (beta, group) in enumerate(groups):
+        g = group.sort_values("level")
+        colour = colours[i % len(colours)]
+        label = "" if beta is None or np.isnan(beta) else f"β={beta:g}"
+        for ax, (col, _) in zip(axes, METRICS, strict=True):
+            ax.plot(g.level, g[col], marker="o", ms=3, color=colour, label=label or None)
+        axes[2].plot(g.level, g.baseline_task_completion_rate, ls="--", color=colour, lw=1)
+    for ax, (_, name) in zip(axes, METRICS, strict=True):
+        lo, hi = summary.level.min(), summary.level.max()
+        if name != "planner success rate":
+            ax.plot([lo, hi], [lo, hi], color="0.6", ls="--", lw=1)
+        ax.set_ylabel(name)
+        ax.set_ylim(-0.03, 1.03)
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("1 - α")
+    if title:
+        axes[0].set_title(title)
+    if any(label.get_label() and not label.get_label().startswith("_")
+           for label in axes[0].get_lines()):
+        axes[0].legend(fontsize=7)
+
+
+def plot_summary(summary, systems: list[str] | None = None):
+    """One column per system (the paper's Figure), from a ``summary.csv`` table."""
+    systems = systems or list(dict.fromkeys(summary.system))
+    fig, axes = plt.subplots(3, len(systems), figsize=(4.2 * len(systems), 8.5), squeeze=False,
+                             sharex=True)
+    for c, system in enumerate(systems):
+        plot_summary_column(summary[summary.system == system], axes[:, c], title=system)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,1 @@
+"""Workflows that run things: calibration sets, experiments, single solves."""

@@ -1,0 +1,146 @@
+"""The paper's experiment: calibrate, then plan on tightened test problems and evaluate.
+
+For every test problem, true system and risk level ``alpha`` the planner solves the tightened
+problem ``M_α`` on the nominal model; a returned plan is certified (re-rolled), executed on the
+true system and judged (paper Sec. V metrics). The nominal baseline plans once per test problem
+on the original problem with the same planner and budget, and is judged at every ``alpha`` on
+the problems where the tightened planner returned a plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+
+import numpy as np
+import pandas as pd
+
+from cct_drake.config import ExperimentConfig
+from cct_drake.conformal import Calibration
+from cct_drake.planners import PlanResult, PlanStatus
+from cct_drake.workflows import build
+from cct_drake.workflows.calibrate import calibrate
+from cct_drake.workflows.evaluate import evaluate_plan
+from cct_drake.workflows.pool import run_tasks
+from cct_drake.workflows.seeds import task_rng
+
+BASELINE = "nominal-rrt"
+
+RESULT_COLUMNS = [
+    "system", "beta", "alpha", "level", "problem_id", "planner", "status", "found",
+    "certified", "covered", "task_completed", "q", "planning_time_s", "iterations", "n_steps",
+]
+SUMMARY_COLUMNS = [
+    "system", "beta", "alpha", "level", "n_problems", "q", "coverage", "planner_success_rate",
+    "task_completion_rate", "baseline_task_completion_rate", "n_found", "n_baseline",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class ExperimentResult:
+    """Per-plan rows, the per-level summary, and the calibrations used."""
+
+    results: pd.DataFrame
+    summary: pd.DataFrame
+    calibrations: dict[str, Calibration]
+
+
+def _row(system, beta, alpha, index, planner, plan: PlanResult, q, evaluation=None) -> dict:
+    return {
+        "system": system, "beta": beta, "alpha": alpha, "level": round(1 - alpha, 10),
+        "problem_id": index, "planner": planner, "status": plan.status.value,
+        "found": plan.found,
+        "certified": bool(evaluation and evaluation.certificate.certified),
+        "covered": bool(evaluation and evaluation.covered),
+        "task_completed": bool(evaluation and evaluation.task_completed),
+        "q": q, "planning_time_s": plan.planning_time_s, "iterations": plan.iterations,
+        "n_steps": plan.n_steps,
+    }
+
+
+def run_test_problem(
+    config: ExperimentConfig, calibrations: dict[str, Calibration], index: int
+) -> list[dict]:
+    """All rows of test problem ``index``: every true system, every alpha, and the baseline."""
+    nominal = build.nominal_model(config.system)
+    planner = build.make_planner(config.planner, nominal)
+    problem = build.sample_problem(config, "test", index)
+    seed = config.seed
+    baseline = None
+    if config.evaluation.baseline:
+        baseline = planner.plan(problem, task_rng(seed, "test", index, "baseline"))
+    rows = []
+    for s, system in enumerate(build.true_systems(config.system)):
+        cal = calibrations[system.label]
+        for a, alpha in enumerate(config.evaluation.alphas):
+            q = cal.q(alpha)
+            if np.isinf(q):
+                plan = PlanResult(PlanStatus.INFEASIBLE, planner.name,
+                                  info={"reason": "q is infinite"})
+            else:
+                plan = planner.plan(cal.tighten(problem, alpha),
+                                    task_rng(seed, "test", index, "plan", s, a))
+            evaluation = None
+            if plan.found:
+                evaluation = evaluate_plan(plan, problem, nominal, system.dynamics, cal, alpha,
+                                           task_rng(seed, "test", index, "execute", s, a))
+            rows.append(_row(nominal.name, system.beta, alpha, index, planner.name, plan, q,
+                             evaluation))
+            if baseline is not None:
+                base_eval = None
+                if baseline.found:
+                    base_eval = evaluate_plan(
+                        baseline, problem, nominal, system.dynamics, cal, alpha,
+                        task_rng(seed, "test", index, "execute-baseline", s),
+                    )
+                rows.append(_row(nominal.name, system.beta, alpha, index, BASELINE, baseline,
+                                 q, base_eval))
+    return rows
+
+
+def summarise(results: pd.DataFrame) -> pd.DataFrame:
+    """One row per system, beta and alpha with the paper's three metrics and the baseline.
+
+    ``coverage`` and ``task_completion_rate`` are fractions of the returned plans;
+    ``planner_success_rate`` is a fraction of all test problems; the baseline's task completion
+    is over the problems where the tightened planner returned a plan (and the baseline did).
+    """
+    rows = []
+    keys = ["system", "beta", "alpha"]
+    method = results[results.planner != BASELINE]
+    base = results[results.planner == BASELINE]
+    for key, group in method.groupby(keys, dropna=False, sort=False):
+        found = group[group.found]
+        solved_ids = set(found.problem_id)
+        if len(base):
+            match = np.ones(len(base), dtype=bool)
+            for k, v in zip(keys, key, strict=True):
+                match &= base[k].isna().to_numpy() if pd.isna(v) else (base[k] == v).to_numpy()
+            b = base[match]
+            b = b[b.problem_id.isin(solved_ids) & b.found]
+        else:
+            b = base
+        rows.append({
+            "system": key[0], "beta": key[1], "alpha": key[2],
+            "level": round(1 - key[2], 10), "n_problems": len(group),
+            "q": float(group.q.iloc[0]),
+            "coverage": found.covered.mean() if len(found) else np.nan,
+            "planner_success_rate": group.found.mean(),
+            "task_completion_rate": found.task_completed.mean() if len(found) else np.nan,
+            "baseline_task_completion_rate": b.task_completed.mean() if len(b) else np.nan,
+            "n_found": len(found), "n_baseline": len(b),
+        })
+    return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
+
+
+def run_experiment(
+    config: ExperimentConfig, workers: int | None = None, progress: bool = True
+) -> ExperimentResult:
+    """Calibrate every true system, run every test problem, and summarise."""
+    calibrations = calibrate(config, workers, progress)
+    per_problem = run_tasks(
+        partial(run_test_problem, config, calibrations), range(config.evaluation.n_problems),
+        workers, desc="test problems", progress=progress,
+    )
+    results = pd.DataFrame([r for rows in per_problem for r in rows], columns=RESULT_COLUMNS)
+    return ExperimentResult(results, summarise(results), calibrations)

@@ -1,0 +1,37 @@
+# A small version of dubins.yaml for the README quick start and CI (same distribution,
+# 50 calibration and 50 test problems; still 10 RRT plans per calibration problem, since fewer
+# plans under-estimate the sup of eq. ideal-score and coverage then falls below 1 - alpha).
+#
+# Dynamics: unit speed, dt = 0.1 s, |u| <= 1 rad/s (turning radius 1). The 25 x 25 workspace is
+# crossed in a few hundred steps, so the horizon H = 500 steps (50 s) never binds on a
+# reasonable path, and holding random controls 1-20 steps (0.1-2 s) lets the RRT make both
+# tight turns and long straight runs: it solves ~93% of sampled problems within the paper's
+# 2,000 iterations (the rest mostly start close to an obstacle facing it, and no unit-speed car
+# can avoid that).
+seed: 0
+system:
+  name: dubins
+  dt: 0.1
+  speed: 1.0
+  max_turn_rate: 1.0
+  betas: [0.05, 0.10, 0.15, 0.20]
+problems:
+  workspace: [0.0, 0.0, 25.0, 25.0]
+  n_obstacles: 5
+  obstacle_radius: [1.0, 3.0]
+  goal_radius: 5.0
+  min_goal_distance: 15.0
+  horizon: 500
+planner:
+  name: rrt
+  max_iterations: 2000
+  goal_bias: 0.05
+  hold_steps: [1, 20]
+calibration:
+  n_problems: 50
+  plans_per_problem: 10
+  score: full-state
+evaluation:
+  n_problems: 50
+  alphas: [0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1]
+  baseline: true
