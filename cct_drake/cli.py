@@ -199,6 +199,28 @@ def experiment(
     typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 
+@app.command("train-nominal")
+@reports_bad_input
+def train_nominal(
+    config_path: Annotated[Path, typer.Argument(help="YAML training config.")],
+    out: Annotated[Path, typer.Option("--out", help="Checkpoint to write (.pt).")],
+    quiet: QuietOpt = False,
+):
+    """Train the quadrotor's learned nominal model from CONFIG and write it to OUT."""
+    from cct_drake.config import TrainConfig
+    from cct_drake.workflows.train_nominal import train_nominal as train
+
+    config = load_config(config_path, TrainConfig)
+    network = train(config, progress=not quiet)
+    network.metadata["provenance"] = _provenance(config, "train-nominal")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    network.save(out)
+    val = network.metadata["validation"]
+    typer.echo(f"validation on {val['n_transitions']} held-out transitions: relative RMSE "
+               + ", ".join(f"{e:.2e}" for e in val["relative_rmse"]))
+    typer.echo(f"trained in {network.metadata['training_time_s']:.1f} s -> {out}")
+
+
 def main() -> None:
     """Console-script entry point."""
     try:

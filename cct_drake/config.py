@@ -47,7 +47,45 @@ class DubinsSystemConfig(Section):
     betas: list[Annotated[float, Field(ge=0.0, lt=1.0)]] = Field(min_length=1)
 
 
-SystemConfig = DubinsSystemConfig
+class QuadrotorDynamicsConfig(Section):
+    """Parameters of the planar quadrotor (:class:`cct_drake.dynamics.QuadrotorParams`).
+
+    Defaults are the paper's ``m``, ``g``, ``I`` and disturbance, and the bounds chosen in
+    :mod:`cct_drake.dynamics.quadrotor` (``dt = 0.05`` s, ``|δT| <= 5``, ``|τ| <= 2``,
+    ``|v| <= 5``, ``|ω| <= 5``, ``|θ| <= π/2``).
+    """
+
+    dt: PositiveFloat = 0.05
+    mass: PositiveFloat = 1.0
+    gravity: PositiveFloat = 9.8
+    inertia: PositiveFloat = 0.25
+    max_thrust_delta: PositiveFloat = 5.0
+    max_torque: PositiveFloat = 2.0
+    max_speed: PositiveFloat = 5.0
+    max_angular_rate: PositiveFloat = 5.0
+    max_tilt: Annotated[float, Field(gt=0.0, le=math.pi / 2)] = math.pi / 2
+    noise_std: Annotated[float, Field(ge=0.0)] = 1.0
+    noise_clip: Annotated[float, Field(ge=0.0)] = 3.0
+
+
+class QuadrotorSystemConfig(QuadrotorDynamicsConfig):
+    """The planar quadrotor case study (paper Sec. V-A (ii)): one stochastic true system.
+
+    ``nominal_model`` is the planners' model: a checkpoint path written by
+    ``cct-drake train-nominal`` (relative paths are taken from the working directory), the
+    checkpoint shipped in ``cct_drake/data`` when omitted, or ``analytic`` for the noiseless
+    equations themselves. Each calibration plan is executed ``noise_draws_per_plan`` times on
+    the true system (Rem. stochastic-dynamics).
+    """
+
+    name: Literal["quadrotor"]
+    nominal_model: str | None = None
+    noise_draws_per_plan: PositiveInt = 1
+
+
+SystemConfig = Annotated[
+    DubinsSystemConfig | QuadrotorSystemConfig, Field(discriminator="name")
+]
 
 
 class ProblemsConfig(Section):
@@ -145,6 +183,50 @@ class ExperimentConfig(Section):
     evaluation: EvaluationConfig = EvaluationConfig()
 
 
+class TrainDataConfig(Section):
+    """Training data: trajectories of the noiseless dynamics under random held controls."""
+
+    n_trajectories: PositiveInt = 20000
+    steps_per_trajectory: PositiveInt = 40
+    hold_steps: tuple[PositiveInt, PositiveInt] = (1, 20)
+    validation_fraction: Probability = 0.2
+
+    @field_validator("hold_steps")
+    @classmethod
+    def _ordered_hold(cls, hold):
+        if hold[0] > hold[1]:
+            raise ValueError("must be [min, max] with min <= max")
+        return hold
+
+
+class TrainNetworkConfig(Section):
+    """The MLP ``h_φ``: hidden widths (tanh) and the state coordinates it sees."""
+
+    hidden: list[PositiveInt] = Field(default_factory=lambda: [32, 32], min_length=1)
+    state_inputs: list[Annotated[int, Field(ge=0)]] = Field(
+        default_factory=lambda: [2, 3, 4, 5], min_length=1
+    )
+
+
+class TrainOptimizerConfig(Section):
+    """Adam on the mean squared error of the standardised increments."""
+
+    epochs: PositiveInt = 60
+    batch_size: PositiveInt = 1024
+    learning_rate: PositiveFloat = 3e-3
+    final_learning_rate: PositiveFloat = 3e-5
+
+
+class TrainConfig(Section):
+    """``cct-drake train-nominal``: learn the quadrotor's nominal model from data."""
+
+    seed: Annotated[int, Field(ge=0)] = 0
+    system: QuadrotorDynamicsConfig = QuadrotorDynamicsConfig()
+    data: TrainDataConfig = TrainDataConfig()
+    network: TrainNetworkConfig = TrainNetworkConfig()
+    training: TrainOptimizerConfig = TrainOptimizerConfig()
+
+
 def _first_error(err: ValidationError) -> str:
     first = err.errors()[0]
     loc = ".".join(str(p) for p in first["loc"])
@@ -154,18 +236,18 @@ def _first_error(err: ValidationError) -> str:
     return f"{loc}: {msg}" if loc else msg
 
 
-def parse_config(data: dict, source: str = "config") -> ExperimentConfig:
-    """Validate a config mapping; raise :class:`ConfigError` with a one-line message."""
+def parse_config(data: dict, source: str = "config", model=ExperimentConfig):
+    """Validate a config mapping as ``model``; raise :class:`ConfigError` in one line."""
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: expected a mapping at the top level")
     try:
-        return ExperimentConfig.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as err:
         raise ConfigError(f"{source}: {_first_error(err)}") from None
 
 
-def load_config(path) -> ExperimentConfig:
-    """Read and validate a YAML config file."""
+def load_config(path, model=ExperimentConfig):
+    """Read and validate a YAML config file (an :class:`ExperimentConfig` by default)."""
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text())
@@ -173,4 +255,4 @@ def load_config(path) -> ExperimentConfig:
         raise ConfigError(f"{path}: cannot read config ({err.strerror})") from None
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: not valid YAML ({str(err).splitlines()[0]})") from None
-    return parse_config(data, str(path))
+    return parse_config(data, str(path), model)

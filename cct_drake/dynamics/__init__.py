@@ -2,5 +2,16 @@
 
 from cct_drake.dynamics.base import Dynamics, RRTModel
 from cct_drake.dynamics.dubins import Dubins, DubinsParams
+from cct_drake.dynamics.learned import LearnedModel, MLPNetwork
+from cct_drake.dynamics.quadrotor import PlanarQuadrotor, QuadrotorParams
 
-__all__ = ["Dubins", "DubinsParams", "Dynamics", "RRTModel"]
+__all__ = [
+    "Dubins",
+    "DubinsParams",
+    "Dynamics",
+    "LearnedModel",
+    "MLPNetwork",
+    "PlanarQuadrotor",
+    "QuadrotorParams",
+    "RRTModel",
+]

@@ -3,17 +3,30 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
 
 from cct_drake.config import (
     DubinsSystemConfig,
     ExperimentConfig,
     PlannerConfig,
     ProblemsConfig,
+    QuadrotorDynamicsConfig,
+    QuadrotorSystemConfig,
     RRTConfig,
     SystemConfig,
 )
 from cct_drake.conformal import FullStateScore, TrajectoryScore
-from cct_drake.dynamics import Dubins, DubinsParams, Dynamics
+from cct_drake.dynamics import (
+    Dubins,
+    DubinsParams,
+    Dynamics,
+    LearnedModel,
+    MLPNetwork,
+    PlanarQuadrotor,
+    QuadrotorParams,
+)
 from cct_drake.planners import Planner, RRTOptions, RRTPlanner
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
 from cct_drake.workflows.seeds import task_rng
@@ -21,18 +34,59 @@ from cct_drake.workflows.seeds import task_rng
 
 @dataclass(frozen=True, eq=False)
 class TrueSystem:
-    """One true system of a case study, with the label its results carry."""
+    """One true system of a case study, with the label its results carry.
+
+    ``draws`` is how many times calibration executes each plan on it (more than one only for
+    stochastic systems).
+    """
 
     label: str
     beta: float | None
     dynamics: Dynamics
+    draws: int = 1
 
 
 def nominal_model(system: SystemConfig) -> Dynamics:
     """The nominal model ``f̂`` the planners use."""
     if isinstance(system, DubinsSystemConfig):
         return Dubins(DubinsParams(system.dt, system.speed, system.max_turn_rate, beta=0.0))
+    if isinstance(system, QuadrotorSystemConfig):
+        analytic = PlanarQuadrotor(quadrotor_params(system, stochastic=False))
+        if system.nominal_model == "analytic":
+            return analytic
+        network = load_network(system.nominal_model or str(SHIPPED_QUADROTOR_MODEL))
+        _check_trained_for(network, system)
+        return LearnedModel(network, analytic)
     raise TypeError(f"unsupported system config {type(system).__name__}")
+
+
+SHIPPED_QUADROTOR_MODEL = Path(str(resources.files("cct_drake") / "data" / "quadrotor_mlp.pt"))
+"""The learned quadrotor model trained by ``experiments/configs/train_quadrotor_nominal.yaml``."""
+
+
+def quadrotor_params(system: QuadrotorDynamicsConfig, stochastic: bool) -> QuadrotorParams:
+    """The dynamics parameters of a quadrotor config section."""
+    fields = system.model_dump(include=set(QuadrotorDynamicsConfig.model_fields))
+    return QuadrotorParams(**fields, stochastic=stochastic)
+
+
+@lru_cache(maxsize=8)
+def load_network(path: str) -> MLPNetwork:
+    """The network of a checkpoint, read once per process (every task builds the model)."""
+    return MLPNetwork.load(path)
+
+
+def _check_trained_for(network: MLPNetwork, system: QuadrotorSystemConfig) -> None:
+    # The noise does not enter the noiseless training data; everything else shapes it.
+    trained = network.metadata.get("system", {})
+    for key in QuadrotorDynamicsConfig.model_fields:
+        if key in ("noise_std", "noise_clip") or key not in trained:
+            continue
+        if abs(trained[key] - getattr(system, key)) > 1e-12:
+            raise ValueError(
+                f"system.{key}: the nominal model was trained with {trained[key]:g}, "
+                f"the config has {getattr(system, key):g}; retrain with cct-drake train-nominal"
+            )
 
 
 def true_systems(system: SystemConfig) -> list[TrueSystem]:
@@ -46,6 +100,9 @@ def true_systems(system: SystemConfig) -> list[TrueSystem]:
             )
             for beta in system.betas
         ]
+    if isinstance(system, QuadrotorSystemConfig):
+        true = PlanarQuadrotor(quadrotor_params(system, stochastic=True))
+        return [TrueSystem("quadrotor", None, true, system.noise_draws_per_plan)]
     raise TypeError(f"unsupported system config {type(system).__name__}")
 
 

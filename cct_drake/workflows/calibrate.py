@@ -4,7 +4,9 @@ For each of ``n_problems`` calibration problems, drawn independently of the test
 the planner is run on the *original* problem until it has returned ``plans_per_problem``
 nominally feasible plans (or ``max_attempts_per_problem`` calls were made). Each plan is
 executed on every true system and the problem's score is the largest deviation over its plans
-and time steps (paper eq. ``ideal-score`` approximated as in Rem. ``practical-score``). A problem
+and time steps (paper eq. ``ideal-score`` approximated as in Rem. ``practical-score``). A
+stochastic true system executes each plan ``draws`` times, each with its own noise stream, and
+the maximum runs over the draws too (Rem. ``stochastic-dynamics``). A problem
 on which no plan was found scores 0, the supremum over the (apparently) empty set of feasible
 plans being no constraint; how many such problems there were is recorded in the metadata.
 
@@ -66,10 +68,11 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
     for s, system in enumerate(build.true_systems(config.system)):
         worst = 0.0
         for p, controls in enumerate(plans):
-            rng = task_rng(config.seed, "calibration", index, "execute", s, p)
             nominal_states = nominal.rollout(problem.x_init, controls)
-            true_states = system.dynamics.rollout(problem.x_init, controls, rng)
-            worst = max(worst, score.score(nominal_states, true_states))
+            for d in range(system.draws):
+                rng = task_rng(config.seed, "calibration", index, "execute", s, p, d)
+                true_states = system.dynamics.rollout(problem.x_init, controls, rng)
+                worst = max(worst, score.score(nominal_states, true_states))
         scores[system.label] = worst
     return ProblemScores(index, len(plans), scores)
 

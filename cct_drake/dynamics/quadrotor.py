@@ -1,0 +1,193 @@
+"""The planar quadrotor of the paper's second case study (Sec. V-A (ii), eq. ``quadrotor-dyn``).
+
+State ``(x, y, θ, v_x, v_y, ω)``, control ``(δT, τ)``: thrust deviation from hover and body
+torque. With ``F = g + δT / m``,
+
+    x⁺ = x + Δt v_x,   y⁺ = y + Δt v_y,   θ⁺ = θ + Δt ω,
+    v_x⁺ = v_x + Δt (-F sin θ + w_x),   v_y⁺ = v_y + Δt (F cos θ - g + w_y),
+    ω⁺ = ω + Δt (τ / I + w_ω),
+
+where the disturbance components ``w`` are drawn independently from ``N(0, noise_std²)`` and
+clipped to ``[-noise_clip, noise_clip]`` (the paper: ``N(0, 1)`` clipped to ``[-3, 3]``). The
+true system (``stochastic=True``) draws ``w`` from the generator passed to ``step``/``rollout``;
+the noiseless model (``stochastic=False``, ``w = 0``) generates the learned model's training
+data and serves as an analytic nominal model for comparisons.
+
+Choice of the unspecified numbers (the paper gives none). ``Δt = 0.05`` s, ``|δT| <= 5``,
+``|τ| <= 2``, ``|v_x|, |v_y| <= 5``, ``|ω| <= 5`` and ``|θ| <= π/2`` (the thrust never points
+down): at up to 5 units/s the 25 x 25 workspace is crossed in a few seconds, i.e. some tens
+to a hundred steps, and with controls held 1-20 steps (0.05-1 s) the kinodynamic RRT solves
+nearly every sampled problem well within the paper's 75,000 iterations (measured with
+``experiments/bench_quadrotor.py``). The disturbance is an acceleration, so its effect grows
+with the duration of a plan; the experiment configs bound the horizon accordingly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numba as nb
+import numpy as np
+
+from cct_drake.dynamics.base import Dynamics, RRTModel
+
+
+@dataclass(frozen=True)
+class QuadrotorParams:
+    """Parameters of the planar quadrotor.
+
+    Attributes
+    ----------
+    dt : float
+        Discretisation period Δt in seconds.
+    mass, gravity, inertia : float
+        ``m`` (kg), ``g`` (m/s²) and ``I`` (kg m²); the paper's values 1, 9.8 and 0.25.
+    max_thrust_delta, max_torque : float
+        Control bounds ``|δT| <= max_thrust_delta`` (N), ``|τ| <= max_torque`` (N m).
+    max_speed, max_angular_rate, max_tilt : float
+        State bounds ``|v_x|, |v_y| <= max_speed``, ``|ω| <= max_angular_rate``,
+        ``|θ| <= max_tilt`` (rad).
+    noise_std, noise_clip : float
+        Standard deviation of each disturbance component and the bound it is clipped to.
+    stochastic : bool
+        Whether :meth:`PlanarQuadrotor.step` adds the disturbance (the true system) or not
+        (the noiseless dynamics).
+    """
+
+    dt: float = 0.05
+    mass: float = 1.0
+    gravity: float = 9.8
+    inertia: float = 0.25
+    max_thrust_delta: float = 5.0
+    max_torque: float = 2.0
+    max_speed: float = 5.0
+    max_angular_rate: float = 5.0
+    max_tilt: float = np.pi / 2
+    noise_std: float = 1.0
+    noise_clip: float = 3.0
+    stochastic: bool = True
+
+    def __post_init__(self):
+        positive = ("dt", "mass", "gravity", "inertia", "max_thrust_delta", "max_torque",
+                    "max_speed", "max_angular_rate", "max_tilt")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.noise_std < 0 or self.noise_clip < 0:
+            raise ValueError("noise_std and noise_clip must be non-negative")
+
+
+@nb.njit(cache=True)
+def _quadrotor_step(x, u, params, out):
+    # params = [dt, g, 1/m, 1/I]; same operation order as PlanarQuadrotor._drift.
+    dt, g, inv_m, inv_i = params[0], params[1], params[2], params[3]
+    force = g + u[0] * inv_m
+    out[0] = x[0] + dt * x[3]
+    out[1] = x[1] + dt * x[4]
+    out[2] = x[2] + dt * x[5]
+    out[3] = x[3] + dt * (-force * np.sin(x[2]))
+    out[4] = x[4] + dt * (force * np.cos(x[2]) - g)
+    out[5] = x[5] + dt * (u[1] * inv_i)
+
+
+class PlanarQuadrotor(Dynamics):
+    """The planar quadrotor, true (stochastic) or noiseless; see the module docstring.
+
+    Example
+    -------
+    >>> import numpy as np
+    >>> quad = PlanarQuadrotor(QuadrotorParams(stochastic=False))
+    >>> quad.rollout(np.zeros(6), np.zeros((10, 2)))[-1].tolist()  # hover stays put
+    [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    """
+
+    name = "quadrotor"
+    state_dim = 6
+    control_dim = 2
+    position_indices = (0, 1)
+
+    def __init__(self, params: QuadrotorParams | None = None):
+        self.params = params or QuadrotorParams()
+        p = self.params
+        self.dt = p.dt
+        self.stochastic = p.stochastic
+        self.control_lower = np.array([-p.max_thrust_delta, -p.max_torque])
+        self.control_upper = -self.control_lower
+        self.state_upper = np.array(
+            [np.inf, np.inf, p.max_tilt, p.max_speed, p.max_speed, p.max_angular_rate]
+        )
+        self.state_lower = -self.state_upper
+        self._params = np.array([p.dt, p.gravity, 1.0 / p.mass, 1.0 / p.inertia])
+
+    def _drift(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        dt, g, inv_m, inv_i = self._params
+        force = g + u[:, 0] * inv_m
+        out = np.empty_like(x)
+        out[:, 0] = x[:, 0] + dt * x[:, 3]
+        out[:, 1] = x[:, 1] + dt * x[:, 4]
+        out[:, 2] = x[:, 2] + dt * x[:, 5]
+        out[:, 3] = x[:, 3] + dt * (-force * np.sin(x[:, 2]))
+        out[:, 4] = x[:, 4] + dt * (force * np.cos(x[:, 2]) - g)
+        out[:, 5] = x[:, 5] + dt * (u[:, 1] * inv_i)
+        return out
+
+    def disturbance(self, batch: int, rng: np.random.Generator) -> np.ndarray:
+        """Clipped disturbance ``(batch, 3)``: ``[w_x, w_y, w_ω]`` per row."""
+        p = self.params
+        w = p.noise_std * rng.standard_normal((batch, 3))
+        return np.clip(w, -p.noise_clip, p.noise_clip)
+
+    def step(self, states, controls, rng=None):
+        x = np.asarray(states, dtype=float)
+        u = np.asarray(controls, dtype=float)
+        out = self._drift(x, u)
+        if self.stochastic:
+            if rng is None:
+                raise ValueError("the stochastic quadrotor needs an rng to step")
+            out[:, 3:] += self.dt * self.disturbance(x.shape[0], rng)
+        return out
+
+    def step_with_jacobians(self, states, controls):
+        """Noiseless next states and their Jacobians (the disturbance has mean zero)."""
+        x = np.asarray(states, dtype=float)
+        u = np.asarray(controls, dtype=float)
+        dt, g, inv_m, inv_i = self._params
+        nxt = self._drift(x, u)
+        force = g + u[:, 0] * inv_m
+        s, c = np.sin(x[:, 2]), np.cos(x[:, 2])
+        b = x.shape[0]
+        dx = np.broadcast_to(np.eye(6), (b, 6, 6)).copy()
+        dx[:, 0, 3] = dx[:, 1, 4] = dx[:, 2, 5] = dt
+        dx[:, 3, 2] = -dt * force * c
+        dx[:, 4, 2] = -dt * force * s
+        du = np.zeros((b, 6, 2))
+        du[:, 3, 0] = -dt * inv_m * s
+        du[:, 4, 0] = dt * inv_m * c
+        du[:, 5, 1] = dt * inv_i
+        return nxt, dx, du
+
+    def rrt_model(self) -> RRTModel:
+        if self.stochastic:
+            raise ValueError("the RRT plans on a deterministic model; use stochastic=False")
+        return quadrotor_rrt_model(_quadrotor_step, self._params, self.params)
+
+    def describe(self) -> dict:
+        return {"name": self.name, **asdict(self.params)}
+
+
+def quadrotor_rrt_model(step, params: np.ndarray, p: QuadrotorParams) -> RRTModel:
+    """The RRT description shared by the analytic and the learned quadrotor models.
+
+    Sampled velocities and tilt cover the state bounds; the metric weighs them less than the
+    position (a unit of speed is worth 0.1 unit of distance, a radian 0.3) so the tree spreads
+    through the workspace while still preferring nodes that move the right way.
+    """
+    upper = np.array([0.0, 0.0, p.max_tilt, p.max_speed, p.max_speed, p.max_angular_rate])
+    return RRTModel(
+        step=step,
+        params=params,
+        sample_lower=-upper,
+        sample_upper=upper,
+        distance_weights=np.array([1.0, 1.0, 0.09, 0.01, 0.01, 0.01]),
+        wrap_angles=np.zeros(6, dtype=bool),
+    )

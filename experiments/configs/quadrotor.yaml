@@ -1,0 +1,48 @@
+# The paper's planar-quadrotor setting (Sec. V-A (ii)): one stochastic true system, a learned
+# nominal model, 100 calibration problems x 10 RRT plans each, 100 test problems,
+# 1 - alpha in {0.3..0.9}, RRT with N = 75,000 iterations.
+#
+# Dynamics (the paper gives m, g, I and the disturbance; the rest is chosen here, see
+# cct_drake/dynamics/quadrotor.py): dt = 0.05 s, |dT| <= 5, |tau| <= 2, |v_x|, |v_y| <= 5,
+# |omega| <= 5, |theta| <= pi/2. Disturbance N(0, 1) per component, clipped to [-3, 3].
+# The nominal model is the checkpoint shipped in cct_drake/data (nominal_model omitted),
+# trained by experiments/configs/train_quadrotor_nominal.yaml on these dynamics.
+#
+# Horizon: the disturbance is an acceleration, so open-loop deviations grow roughly like
+# t^2.5; H = 100 steps (5 s) keeps plans short (the workspace is crossed in 3-4 s at top speed)
+# while the RRT, holding random controls 1-20 steps (0.05-1 s), still solves most problems.
+seed: 0
+system:
+  name: quadrotor
+  dt: 0.05
+  mass: 1.0
+  gravity: 9.8
+  inertia: 0.25
+  max_thrust_delta: 5.0
+  max_torque: 2.0
+  max_speed: 5.0
+  max_angular_rate: 5.0
+  max_tilt: 1.5707963267948966
+  noise_std: 1.0
+  noise_clip: 3.0
+  noise_draws_per_plan: 1
+problems:
+  workspace: [0.0, 0.0, 25.0, 25.0]
+  n_obstacles: 5
+  obstacle_radius: [1.0, 3.0]
+  goal_radius: 5.0
+  min_goal_distance: 15.0
+  horizon: 100
+planner:
+  name: rrt
+  max_iterations: 75000
+  goal_bias: 0.05
+  hold_steps: [1, 20]
+calibration:
+  n_problems: 100
+  plans_per_problem: 10
+  score: full-state
+evaluation:
+  n_problems: 100
+  alphas: [0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1]
+  baseline: true

@@ -1,0 +1,37 @@
+# Training of the quadrotor's learned nominal model h_phi (paper Sec. V-A (ii)); this config
+# produced the checkpoint shipped as cct_drake/data/quadrotor_mlp.pt:
+#   cct-drake train-nominal experiments/configs/train_quadrotor_nominal.yaml \
+#       --out cct_drake/data/quadrotor_mlp.pt
+# (about a minute on one core; seeded, single-threaded, so a rerun reproduces it closely).
+#
+# Data: 20,000 trajectories of the noiseless dynamics, 40 steps each, from states uniform in
+# the state bounds under random controls held 1-20 steps (as the RRT does); a trajectory ends
+# where it leaves the bounds (the planners never step from there), which leaves ~190k
+# transitions, 20% of the trajectories held out for validation.
+# Network: 2 hidden tanh layers of 32 on (theta, v_x, v_y, omega, dT, tau): the dynamics do not
+# depend on the position, and 32 units keep one compiled RRT step around a microsecond.
+seed: 0
+system:
+  # Must match the experiment configs' system section (checked when the model is loaded).
+  dt: 0.05
+  mass: 1.0
+  gravity: 9.8
+  inertia: 0.25
+  max_thrust_delta: 5.0
+  max_torque: 2.0
+  max_speed: 5.0
+  max_angular_rate: 5.0
+  max_tilt: 1.5707963267948966
+data:
+  n_trajectories: 20000
+  steps_per_trajectory: 40
+  hold_steps: [1, 20]
+  validation_fraction: 0.2
+network:
+  hidden: [32, 32]
+  state_inputs: [2, 3, 4, 5]
+training:
+  epochs: 60
+  batch_size: 1024
+  learning_rate: 0.003
+  final_learning_rate: 3.0e-5
