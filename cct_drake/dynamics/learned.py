@@ -21,6 +21,7 @@ never unpickles arbitrary objects.
 
 from __future__ import annotations
 
+import itertools
 import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -70,7 +71,7 @@ class MLPNetwork:
         for name in ("in_mean", "in_std", "out_mean", "out_std"):
             object.__setattr__(self, name, f64(getattr(self, name)))
         sizes = self.sizes
-        for w, b, (n_in, n_out) in zip(self.weights, self.biases, zip(sizes, sizes[1:]),
+        for w, b, (n_in, n_out) in zip(self.weights, self.biases, itertools.pairwise(sizes),
                                        strict=True):
             if w.shape != (n_out, n_in) or b.shape != (n_out,):
                 raise ValueError(f"layer shapes {w.shape}, {b.shape} do not chain as {sizes}")
@@ -223,7 +224,7 @@ def build_torch_mlp(sizes):
     import torch
 
     layers = []
-    for i, (n_in, n_out) in enumerate(zip(sizes, sizes[1:])):
+    for i, (n_in, n_out) in enumerate(itertools.pairwise(sizes)):
         if i > 0:
             layers.append(torch.nn.Tanh())
         layers.append(torch.nn.Linear(n_in, n_out, dtype=torch.float64))
