@@ -198,6 +198,8 @@ def test_quadrotor_config_is_strict_and_checked_against_the_checkpoint():
         parse_config(quick_config(noise_stdd=1.0))
     with pytest.raises(ValueError, match=r"system\.dt"):
         build.nominal_model(parse_config(quick_config(dt=0.02)).system)
+    with pytest.raises(ValueError, match=r"system\.nominal_model: cannot read"):
+        build.nominal_model(parse_config(quick_config(nominal_model="missing.pt")).system)
     config = parse_config(quick_config())
     (true,) = build.true_systems(config.system)
     assert true.label == "quadrotor" and true.beta is None and true.dynamics.stochastic

@@ -287,9 +287,11 @@ class LearnedModel(Dynamics):
     base : Dynamics
         A deterministic model of the same robot; it supplies the name, dimensions, ``dt``,
         bounds and the RRT's sampling and metric (its step function is not used).
+    source : str, optional
+        Where the network was loaded from, for result metadata.
     """
 
-    def __init__(self, network: MLPNetwork, base: Dynamics):
+    def __init__(self, network: MLPNetwork, base: Dynamics, source: str | None = None):
         if network.sizes[-1] != base.state_dim or network.control_dim != base.control_dim:
             raise ValueError(
                 f"network maps {network.sizes[0]} inputs to {network.sizes[-1]} outputs, "
@@ -299,6 +301,7 @@ class LearnedModel(Dynamics):
             raise ValueError(f"network state_inputs {network.state_inputs} out of range")
         self.network = network
         self.base = base
+        self.source = source
         self.name = base.name
         self.state_dim, self.control_dim = base.state_dim, base.control_dim
         self.dt = base.dt
@@ -327,6 +330,5 @@ class LearnedModel(Dynamics):
         return replace(self.base.rrt_model(), step=mlp_step, params=self._packed)
 
     def describe(self) -> dict:
-        meta = self.network.metadata
         return {"name": self.name, "dt": self.dt, "model": "mlp", "sizes": self.network.sizes,
-                "checkpoint": meta.get("checkpoint"), "validation": meta.get("validation")}
+                "checkpoint": self.source, "validation": self.network.metadata.get("validation")}

@@ -54,9 +54,13 @@ def nominal_model(system: SystemConfig) -> Dynamics:
         analytic = PlanarQuadrotor(quadrotor_params(system, stochastic=False))
         if system.nominal_model == "analytic":
             return analytic
-        network = load_network(system.nominal_model or str(SHIPPED_QUADROTOR_MODEL))
+        path = system.nominal_model or str(SHIPPED_QUADROTOR_MODEL)
+        try:
+            network = load_network(path)
+        except OSError as err:
+            raise ValueError(f"system.nominal_model: cannot read {path} ({err.strerror})") from None
         _check_trained_for(network, system)
-        return LearnedModel(network, analytic)
+        return LearnedModel(network, analytic, source=path)
     raise TypeError(f"unsupported system config {type(system).__name__}")
 
 

@@ -8,9 +8,15 @@
 # The nominal model is the checkpoint shipped in cct_drake/data (nominal_model omitted),
 # trained by experiments/configs/train_quadrotor_nominal.yaml on these dynamics.
 #
-# Horizon: the disturbance is an acceleration, so open-loop deviations grow roughly like
-# t^2.5; H = 100 steps (5 s) keeps plans short (the workspace is crossed in 3-4 s at top speed)
-# while the RRT, holding random controls 1-20 steps (0.05-1 s), still solves most problems.
+# Horizon: H = 200 steps (10 s). The workspace is crossed in 3-4 s at top speed, but the RRT's
+# random held controls (1-20 steps, 0.05-1 s) give slower paths: with N = 75,000 it solves
+# ~29/30 sampled problems at H = 200 and only ~12/30 at H = 100 (experiments/bench_quadrotor.py).
+#
+# Caveat, measured: the disturbance is an acceleration, so open-loop deviations grow roughly
+# like t^2.5 (t^1.5 in the tilt, which the thrust turns into lateral acceleration). At
+# noise_std = 1 a plan of a few seconds already deviates by several units (p90 ~4.6 of the
+# full-state score at 2 s, ~15 at 3 s, from hover), so the calibrated q exceeds the goal
+# radius and the tightened problems are empty; see the helper report for smaller noise_std.
 seed: 0
 system:
   name: quadrotor
@@ -32,7 +38,7 @@ problems:
   obstacle_radius: [1.0, 3.0]
   goal_radius: 5.0
   min_goal_distance: 15.0
-  horizon: 100
+  horizon: 200
 planner:
   name: rrt
   max_iterations: 75000

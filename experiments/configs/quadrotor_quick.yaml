@@ -1,5 +1,5 @@
 # A small version of quadrotor.yaml for the README quick start and CI (~1-2 min on 2 cores):
-# 20 calibration problems x 5 plans, 20 test problems, four levels, N = 20,000 iterations.
+# 20 calibration problems x 5 plans, 20 test problems, four levels, N = 30,000 iterations.
 # Same dynamics, learned nominal model, problem distribution and horizon as quadrotor.yaml
 # (see the comments there).
 seed: 0
@@ -14,10 +14,10 @@ system:
   noise_clip: 3.0
   noise_draws_per_plan: 1
 problems:
-  horizon: 100
+  horizon: 200
 planner:
   name: rrt
-  max_iterations: 20000
+  max_iterations: 30000
   goal_bias: 0.05
   hold_steps: [1, 20]
 calibration:
