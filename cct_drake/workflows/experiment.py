@@ -31,8 +31,8 @@ RESULT_COLUMNS = [
     "certified", "covered", "task_completed", "q", "planning_time_s", "iterations", "n_steps",
 ]
 SUMMARY_COLUMNS = [
-    "system", "beta", "alpha", "level", "n_problems", "q", "coverage", "planner_success_rate",
-    "task_completion_rate", "baseline_task_completion_rate", "n_found", "n_baseline",
+    "system", "beta", "alpha", "n_problems", "q", "coverage", "planner_success_rate",
+    "task_completion_rate", "baseline_task_completion_rate", "level", "n_found", "n_baseline",
 ]
 
 

@@ -1,0 +1,122 @@
+"""End-to-end runs of the command line on small configs."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from cct_drake.cli import app
+
+CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
+SOLVE_KEYS = {
+    "problem", "system", "dt", "beta", "alpha", "q", "planner", "found", "certified",
+    "controls", "nominal_states", "true_states", "covered", "task_completed",
+    "planning_time_s",
+}
+RESULT_COLUMNS = {"system", "beta", "alpha", "problem_id", "planner", "found", "certified",
+                  "covered", "task_completed", "q", "planning_time_s", "iterations"}
+SUMMARY_COLUMNS = ["system", "beta", "alpha", "n_problems", "q", "coverage",
+                   "planner_success_rate", "task_completion_rate",
+                   "baseline_task_completion_rate"]
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("quick")
+    result = CliRunner().invoke(app, ["experiment", str(CONFIGS / "dubins_quick.yaml"),
+                                      "--out", str(out), "--quiet"])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+@pytest.mark.slow
+def test_quick_experiment_writes_every_output(quick_run):
+    for name in ["results.csv", "summary.csv", "config.yaml", "run.json", "figure.png",
+                 "figure.pdf", "calibration_beta=0.05.json"]:
+        assert (quick_run / name).is_file(), name
+    results = pd.read_csv(quick_run / "results.csv")
+    summary = pd.read_csv(quick_run / "summary.csv")
+    assert RESULT_COLUMNS <= set(results.columns)
+    assert list(summary.columns[: len(SUMMARY_COLUMNS)]) == SUMMARY_COLUMNS
+    config = yaml.safe_load((quick_run / "config.yaml").read_text())
+    n_test, alphas = config["evaluation"]["n_problems"], config["evaluation"]["alphas"]
+    betas = config["system"]["betas"]
+    assert len(summary) == len(betas) * len(alphas)
+    # One row per system x beta x alpha x problem x planner (the method and the baseline).
+    assert len(results) == 2 * len(betas) * len(alphas) * n_test
+    assert set(results.planner) == {"rrt", "nominal-rrt"}
+    # A plan is counted certified only if it was found; every tightened plan is certified.
+    method = results[results.planner == "rrt"]
+    assert (method.certified == method.found).all()
+
+
+@pytest.mark.slow
+def test_quick_experiment_keeps_the_guarantee(quick_run):
+    """Task completion >= 1 - α within sampling error, and above the baseline at high 1 - α.
+
+    The slack is 3 binomial standard deviations of a rate measured on ``n_found`` plans; rows
+    with fewer than 10 plans are too small to judge.
+    """
+    summary = pd.read_csv(quick_run / "summary.csv")
+    judged = summary[summary.n_found >= 10]
+    assert len(judged) >= 10
+    level = 1 - judged.alpha
+    slack = 3 * np.sqrt(level * judged.alpha / judged.n_found)
+    assert (judged.task_completion_rate >= level - slack).all()
+    assert (judged.coverage >= level - slack).all()
+    high = judged[judged.alpha <= 0.2]
+    assert (high.task_completion_rate > high.baseline_task_completion_rate).all()
+
+
+@pytest.mark.slow
+def test_solve_reports_json_and_plot(quick_run, tmp_path):
+    cal = quick_run / "calibration_beta=0.1.json"
+    out_json, out_png = tmp_path / "solve.json", tmp_path / "solve.png"
+    result = CliRunner().invoke(app, [
+        "solve", str(CONFIGS / "dubins_quick.yaml"), "--seed", "2", "--alpha", "0.2",
+        "--beta", "0.1", "--calibration", str(cal), "--json", str(out_json),
+        "--plot", str(out_png),
+    ])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(out_json.read_text())
+    assert SOLVE_KEYS <= set(doc)
+    assert doc["beta"] == 0.1 and doc["alpha"] == 0.2 and doc["system"] == "dubins"
+    assert set(doc["problem"]) == {"workspace", "obstacles", "x_init", "goal", "horizon"}
+    if doc["found"]:
+        n = len(doc["controls"])
+        assert np.shape(doc["nominal_states"]) == (n + 1, 3)
+        assert np.shape(doc["true_states"]) == (n + 1, 3)
+    assert out_png.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--alpha", "1.2"], "--alpha must lie in (0, 1)"),
+    (["--alpha", "0.1", "--beta", "0.33"], "--beta 0.33 is not one of"),
+    (["--alpha", "0.1", "--planner", "teleport"], "--planner 'teleport'"),
+    (["--alpha", "0.1", "--calibration", "missing.json"], "--calibration missing.json"),
+])
+def test_solve_bad_input_is_one_line_exit_2(args, message):
+    result = CliRunner().invoke(app, ["solve", str(CONFIGS / "dubins_quick.yaml"),
+                                      "--seed", "0", *args])
+    assert result.exit_code == 2
+    assert message in result.output and len(result.output.strip().splitlines()) == 1
+
+
+def test_calibrate_writes_one_file_per_true_system(tmp_path):
+    cfg = yaml.safe_load((CONFIGS / "dubins_quick.yaml").read_text())
+    cfg["calibration"].update(n_problems=12, plans_per_problem=2)
+    cfg["system"]["betas"] = [0.05, 0.2]
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    result = CliRunner().invoke(app, ["calibrate", str(path), "--out",
+                                      str(tmp_path / "cal.json"), "--quiet", "--workers", "1"])
+    assert result.exit_code == 0, result.output
+    a = json.loads((tmp_path / "cal_beta=0.05.json").read_text())
+    b = json.loads((tmp_path / "cal_beta=0.2.json").read_text())
+    assert len(a["scores"]) == 12 and a["metadata"]["true_system"]["beta"] == 0.05
+    # Same plans executed on a 4x slower car: every score is 4x larger (deviation = β·distance).
+    np.testing.assert_allclose(np.array(b["scores"]), 4 * np.array(a["scores"]), rtol=1e-9)
