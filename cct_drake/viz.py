@@ -144,3 +144,35 @@ def plot_summary(summary, systems: list[str] | None = None):
         plot_summary_column(summary[summary.system == system], axes[:, c], title=system)
     fig.tight_layout()
     return fig
+
+
+def animate_execution(problem: PlanningProblem, nominal_states, radii, true_states,
+                      interval_ms: int = 40, every: int = 2):
+    """An animation of a true execution moving against the nominal tube.
+
+    Returns a ``matplotlib.animation.FuncAnimation``; save it with
+    ``anim.save("run.gif", writer="pillow")`` (or an MP4 writer where ffmpeg exists).
+    ``every`` keeps one frame per that many time steps.
+    """
+    from matplotlib.animation import FuncAnimation
+
+    fig, ax = plt.subplots(figsize=(5, 5))
+    plot_problem(problem, ax, margin=float(np.max(radii)) if np.size(radii) else 0.0)
+    nominal = problem.positions(np.asarray(nominal_states))
+    true = problem.positions(np.asarray(true_states))
+    radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(nominal),))
+    ax.plot(nominal[:, 0], nominal[:, 1], color="tab:blue", lw=1, alpha=0.6)
+    ball = CirclePatch(nominal[0], radii[0], color="tab:blue", alpha=0.2)
+    ax.add_patch(ball)
+    (trail,) = ax.plot([], [], color="tab:orange", lw=1.5)
+    (robot,) = ax.plot([], [], marker="o", color="tab:orange")
+    frames = [*range(0, len(nominal), every), len(nominal) - 1]
+
+    def draw(t):
+        ball.center, ball.radius = nominal[t], radii[t]
+        trail.set_data(true[: t + 1, 0], true[: t + 1, 1])
+        robot.set_data([true[t, 0]], [true[t, 1]])
+        ax.set_title(f"t = {t}", fontsize=9)
+        return ball, trail, robot
+
+    return FuncAnimation(fig, draw, frames=frames, interval=interval_ms, blit=False)

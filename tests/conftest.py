@@ -1,10 +1,13 @@
 """Shared fixtures: small hand-made problems and the paper's Dubins distribution."""
 
+import matplotlib
 import numpy as np
 import pytest
 
 from cct_drake.dynamics import Dubins
 from cct_drake.problems import Circle, PlanningProblem, ProblemDistribution, Workspace
+
+matplotlib.use("Agg")  # tests draw off-screen
 
 
 @pytest.fixture
