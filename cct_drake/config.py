@@ -144,6 +144,27 @@ class ExperimentConfig(Section):
     calibration: CalibrationConfig = CalibrationConfig()
     evaluation: EvaluationConfig = EvaluationConfig()
 
+    def updated(self, changes: dict) -> ExperimentConfig:
+        """A copy with ``changes`` merged in section by section, validated like a file.
+
+        Example
+        -------
+        >>> cfg = parse_config({"system": {"name": "dubins", "betas": [0.1]}})
+        >>> cfg.updated({"calibration": {"n_problems": 20}}).calibration.n_problems
+        20
+        """
+        return parse_config(_deep_merge(self.model_dump(mode="json"), changes), "updated config")
+
+
+def _deep_merge(base: dict, changes: dict) -> dict:
+    out = dict(base)
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
 
 def _first_error(err: ValidationError) -> str:
     first = err.errors()[0]
