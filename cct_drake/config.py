@@ -13,7 +13,15 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 
 class ConfigError(ValueError):
@@ -110,14 +118,88 @@ class RRTConfig(Section):
 PlannerConfig = RRTConfig
 
 
+class ScoreConfig(Section):
+    """One nonconformity score (:mod:`cct_drake.conformal.scores`).
+
+    ``full-state`` is the paper's; ``position`` takes the norm over the position only;
+    ``time-normalized`` divides the deviation (``norm``) by a profile ``σ_t``: ``power``
+    (``σ_t = max((t·Δt)^power, floor)``) or ``fitted`` on the first ``fit_fraction`` of the
+    calibration problems, whose scores then do not enter the quantile.
+    """
+
+    name: Literal["full-state", "position", "time-normalized"]
+    norm: Literal["full-state", "position"] = "full-state"
+    profile: Literal["power", "fitted"] = "fitted"
+    power: PositiveFloat = 1.0
+    fit_fraction: Probability = 0.3
+    floor: PositiveFloat = 1e-3
+
+    def _options(self) -> set[str]:
+        if self.name != "time-normalized":
+            return set()
+        return {"norm", "profile", "floor", "power" if self.profile == "power" else "fit_fraction"}
+
+    @model_validator(mode="after")
+    def _options_belong(self):
+        foreign = self.model_fields_set - {"name"} - self._options()
+        if foreign:
+            key = sorted(foreign)[0]
+            owner = "a time-normalized score" if self.name != "time-normalized" else (
+                f"the {'fitted' if key == 'fit_fraction' else 'power'} profile")
+            raise ValueError(f"{key}: only {owner} takes this option")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _dump_own_options(self, handler):
+        # Dump only the options this score takes, so that a dumped config validates again.
+        data = handler(self)
+        return {k: v for k, v in data.items() if k == "name" or k in self._options()}
+
+    @property
+    def fitted(self) -> bool:
+        """Whether the score has a profile fitted on calibration problems."""
+        return self.name == "time-normalized" and self.profile == "fitted"
+
+    def n_fit(self, n_problems: int) -> int:
+        """How many of ``n_problems`` calibration problems fit the profile (0 if none)."""
+        return round(self.fit_fraction * n_problems) if self.fitted else 0
+
+
 class CalibrationConfig(Section):
-    """How the calibration set is built (paper Sec. V-A, CP application)."""
+    """How the calibration set is built (paper Sec. V-A, CP application).
+
+    ``score`` is one score (a name, or a mapping for a time-normalized one's options) or a list
+    of them; every score is measured on the same calibration plans and executions.
+    """
 
     n_problems: PositiveInt = 100
     plans_per_problem: PositiveInt = 10
     max_attempts_per_problem: PositiveInt | None = None
     """Planner calls allowed per problem to collect the plans (default: 3 x plans)."""
-    score: Literal["full-state"] = "full-state"
+    score: list[ScoreConfig] = Field(
+        default_factory=lambda: [ScoreConfig(name="full-state")], min_length=1
+    )
+
+    @field_validator("score", mode="before")
+    @classmethod
+    def _one_or_many(cls, value):
+        items = value if isinstance(value, list) else [value]
+        return [{"name": v} if isinstance(v, str) else v for v in items]
+
+    @model_validator(mode="after")
+    def _scores_usable(self):
+        names = [s.name for s in self.score]
+        if len(set(names)) != len(names):
+            raise ValueError(f"score: each score may appear once, got {names}")
+        for spec in self.score:
+            n_fit = spec.n_fit(self.n_problems)
+            if spec.fitted and not 1 <= n_fit < self.n_problems:
+                raise ValueError(
+                    f"score: fit_fraction {spec.fit_fraction} of {self.n_problems} problems "
+                    f"leaves {n_fit} to fit the profile and {self.n_problems - n_fit} for the "
+                    "quantile; both need at least one"
+                )
+        return self
 
     @property
     def attempts(self) -> int:

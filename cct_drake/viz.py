@@ -136,11 +136,21 @@ def plot_summary_column(summary, axes, title: str | None = None):
 
 
 def plot_summary(summary, systems: list[str] | None = None):
-    """One column per system (the paper's Figure), from a ``summary.csv`` table."""
+    """One column per system (the paper's Figure), from a ``summary.csv`` table.
+
+    A summary with several scores gets one column per system and score, side by side, with
+    shared axes so that the scores compare at a glance.
+    """
     systems = systems or list(dict.fromkeys(summary.system))
-    fig, axes = plt.subplots(3, len(systems), figsize=(4.2 * len(systems), 8.5), squeeze=False,
-                             sharex=True)
-    for c, system in enumerate(systems):
-        plot_summary_column(summary[summary.system == system], axes[:, c], title=system)
+    scores = list(dict.fromkeys(summary.score)) if "score" in summary else [None]
+    columns = [(system, score) for system in systems for score in scores]
+    fig, axes = plt.subplots(3, len(columns), figsize=(4.2 * len(columns), 8.5), squeeze=False,
+                             sharex=True, sharey="row")
+    for c, (system, score) in enumerate(columns):
+        rows = summary.system == system
+        if score is not None:
+            rows &= summary.score == score
+        title = system if len(scores) == 1 else f"{system}, {score} score"
+        plot_summary_column(summary[rows], axes[:, c], title=title)
     fig.tight_layout()
     return fig

@@ -5,16 +5,33 @@ See :mod:`cct_drake.conformal.calibration` for the guarantee.
 
 from cct_drake.conformal.calibration import Calibration
 from cct_drake.conformal.certificate import Certificate, certify
+from cct_drake.conformal.diagnostics import CalibrationDiagnostics, diagnose, max_certified_level
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank, min_calibration_size
-from cct_drake.conformal.scores import FullStateScore, TrajectoryScore
+from cct_drake.conformal.scores import (
+    FittedProfile,
+    FullStateScore,
+    PositionScore,
+    PowerProfile,
+    TimeNormalizedScore,
+    TrajectoryScore,
+    fit_profile,
+)
 
 __all__ = [
     "Calibration",
+    "CalibrationDiagnostics",
     "Certificate",
+    "FittedProfile",
     "FullStateScore",
+    "PositionScore",
+    "PowerProfile",
+    "TimeNormalizedScore",
     "TrajectoryScore",
     "certify",
     "conformal_quantile",
     "conformal_rank",
+    "diagnose",
+    "fit_profile",
+    "max_certified_level",
     "min_calibration_size",
 ]

@@ -16,6 +16,12 @@ the true system with probability at least ``1 - α`` (Props. ``cp-certification`
 ``planner-certification``). The guarantee is marginal over problems, not per problem, and it
 covers the plans that the calibration's sup approximates (Rem. ``practical-score``).
 
+For a score with a per-step profile (:class:`~cct_drake.conformal.scores.TimeNormalizedScore`)
+the tube is ``r_t = q_α·σ_t`` and the same holds with ``q_α`` replaced by ``r_t`` at step
+``t``, provided ``σ`` was fixed independently of the ``n`` problems above (see
+:mod:`cct_drake.conformal.scores`); a calibration therefore records which calibration problems
+its scores come from (``problem_indices``) and refuses a score fitted on any of them.
+
 Example
 -------
 >>> import numpy as np
@@ -58,17 +64,42 @@ class Calibration:
         The nonconformity score used (the paper's full-state score by default).
     metadata : dict
         Provenance: the resolved config, seeds, the true system's parameters, plans per problem.
+    problem_indices : array_like of int, shape (n,), optional
+        Which calibration problems the scores come from (default ``0 .. n - 1``). They must
+        not include any problem the score's profile was fitted on (``score.fit_indices``).
+
+    Raises
+    ------
+    ValueError
+        When the score's profile was fitted on a problem whose score gives the quantile.
     """
 
     scores: np.ndarray
     system: str
     score: TrajectoryScore = field(default_factory=FullStateScore)
     metadata: dict = field(default_factory=dict)
+    problem_indices: np.ndarray | None = None
 
     def __post_init__(self):
         self.scores = np.asarray(self.scores, dtype=float).ravel()
         if np.any(~np.isfinite(self.scores)) or np.any(self.scores < 0):
             raise ValueError("calibration scores must be finite and non-negative")
+        if self.problem_indices is None:
+            self.problem_indices = np.arange(self.n)
+        self.problem_indices = np.asarray(self.problem_indices, dtype=int).ravel()
+        if self.problem_indices.shape != self.scores.shape:
+            raise ValueError(
+                f"{self.problem_indices.size} problem indices for {self.n} calibration scores"
+            )
+        if np.unique(self.problem_indices).size != self.n:
+            raise ValueError("calibration problem indices must be distinct")
+        shared = np.intersect1d(self.problem_indices, self.score.fit_indices)
+        if shared.size:
+            raise ValueError(
+                f"the {self.score.name} score's profile was fitted on calibration problems "
+                f"{shared[:5].tolist()}{'...' if shared.size > 5 else ''} whose scores would "
+                "also give the quantile; fit it on a separate split of the problems"
+            )
 
     @property
     def n(self) -> int:
@@ -123,6 +154,7 @@ class Calibration:
             "system": self.system,
             "score": self.score.to_dict(),
             "scores": self.scores.tolist(),
+            "problem_indices": self.problem_indices.tolist(),
             "metadata": self.metadata,
         }
 
@@ -138,6 +170,7 @@ class Calibration:
             data["system"],
             score_from_dict(data["score"]),
             data.get("metadata", {}),
+            data.get("problem_indices"),
         )
 
     def to_json(self) -> str:

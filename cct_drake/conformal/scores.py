@@ -1,20 +1,66 @@
 """Nonconformity scores: how far a true trajectory strays from its nominal one.
 
-A score turns a pair of trajectories into per-step deviations ``d_t`` and fixes the tube that
-the conformal quantile ``q`` buys: the true state at step ``t`` is within ``radius_t(q)`` of the
-nominal state. The calibration score of a problem is the largest ``d_t`` over its calibration
-plans (and noise draws) and over ``t`` (paper eq. ``ideal-score``, Rem. ``practical-score``).
+A score turns a pair of trajectories into per-step deviations ``d_t`` and fixes the *shape* of
+the tube that the conformal quantile ``q`` buys: a unit profile ``s_t > 0`` with tube radius
+``r_t = q·s_t``. The score of one trajectory pair is ``R = max_t d_t / s_t``, so that
+
+    R <= q   exactly when   d_t <= q·s_t  for every step t.
+
+The calibration score of a problem is the largest ``R`` over its calibration plans (and noise
+draws) (paper eq. ``ideal-score``, Rem. ``practical-score``). Since ``s_t`` is shared by the
+plans, that is ``max_t e_t / s_t`` with ``e_t`` the largest deviation at step ``t`` over the
+plans (their *envelope*), which :meth:`TrajectoryScore.from_deviations` takes.
+
+The scores
+----------
+``full-state`` (:class:`FullStateScore`, the paper's)
+    ``d_t = ||x_t - x̂_t||_2`` over the whole state and ``s_t = 1``: one radius ``q`` at every
+    step.
+``position`` (:class:`PositionScore`)
+    ``d_t`` is the norm over the position coordinates only, ``s_t = 1``. The free and goal
+    sets are cylinders ``{x : p(x) ∈ F}`` over planar sets ``F``, so ``p(x_t) ∈ F`` follows
+    from ``||p(x_t) - p(x̂_t)|| <= q`` and the disc ``B(p(x̂_t), q) ⊆ F`` -- which is what the
+    certificate checks -- whatever the other coordinates do. The guarantee is unchanged and
+    ``d_t`` is never larger than the full-state one, so ``q`` is never larger either.
+``time-normalized`` (:class:`TimeNormalizedScore`)
+    ``d_t`` of a base score (full-state or position) divided by a profile ``σ_t > 0``:
+    ``R = max_t d_t / σ_t`` and ``r_t = q·σ_t``. The tube is thin where the deviation is
+    small (near the start) and wide where it has had time to grow.
+
+Why the time-normalized score keeps the guarantee
+--------------------------------------------------
+Let ``I_q`` be the calibration problems whose scores give the quantile and ``σ`` a profile
+that is a function only of things independent of them: the config (:class:`PowerProfile`,
+``σ_t = max((t·Δt)^p, floor)``), or other calibration problems ``I_f`` with ``I_f ∩ I_q = ∅``
+(:func:`fit_profile`). The problems are drawn i.i.d., so conditionally on ``σ`` the scores
+``R_i, i ∈ I_q``, and the score ``R`` of a fresh test problem are still i.i.d., hence
+exchangeable, and the split-conformal argument gives ``P(R <= q_α | σ) >= 1 - α``;
+averaging over ``σ``,
+
+    P(||x_t - x̂_t|| <= q_α·σ_t  for all t) >= 1 - α,
+
+jointly over the fit split, the quantile split and the test problem. Had ``σ`` been fitted on
+``I_q`` itself, the calibration scores would be computed with a profile adapted to them (the
+envelope profile makes every ``R_i <= 1``) while the test score is not, exchangeability fails
+and coverage drops below ``1 - α``; :class:`~cct_drake.conformal.calibration.Calibration`
+therefore refuses a score whose profile was fitted on any of its own problems.
+
+At ``t = 0`` both trajectories start at ``x_init``, so ``d_0 = 0`` and any ``σ_0 > 0``
+satisfies the guarantee at that step; the profiles use their floor there, which keeps
+``d_0 / σ_0 = 0`` defined and makes the start's radius ``q·floor`` negligible instead of
+eroding the free space around the start.
 """
 
 from __future__ import annotations
 
 import abc
+from dataclasses import dataclass
 
 import numpy as np
 
 
 class TrajectoryScore(abc.ABC):
-    """A nonconformity score over trajectories."""
+    """A nonconformity score over trajectories: deviations and a unit tube profile."""
 
     name: str
 
@@ -23,15 +69,33 @@ class TrajectoryScore(abc.ABC):
         """Per-step deviations ``(..., T + 1)`` of trajectories ``(..., T + 1, n)``."""
 
     @abc.abstractmethod
+    def unit_radii(self, n_states: int) -> np.ndarray:
+        """The tube profile ``s_t > 0`` of ``n_states`` steps, ``(n_states,)`` (radii at q=1)."""
+
+    @property
+    def fit_indices(self) -> tuple[int, ...]:
+        """Calibration problems the score was fitted on (none unless it has a fitted profile)."""
+        return ()
+
     def radii(self, q: float, n_states: int) -> np.ndarray:
-        """Tube radius of each of ``n_states`` steps, ``(n_states,)``, for quantile ``q``."""
+        """Tube radius ``q·s_t`` of each of ``n_states`` steps, ``(n_states,)``."""
+        return float(q) * self.unit_radii(n_states)
+
+    def from_deviations(self, deviations) -> float:
+        """``max_t d_t / s_t`` over deviations ``(..., T + 1)`` (e.g. a plans' envelope)."""
+        dev = np.asarray(deviations, dtype=float)
+        return float(np.max(dev / self.unit_radii(dev.shape[-1])))
 
     def score(self, nominal_states, true_states) -> float:
-        """Largest deviation over every step of every given trajectory pair."""
-        return float(np.max(self.deviations(nominal_states, true_states)))
+        """The score ``R`` of one or more trajectory pairs ``(..., T + 1, n)``."""
+        return self.from_deviations(self.deviations(nominal_states, true_states))
 
     def to_dict(self) -> dict:
         return {"name": self.name}
+
+
+def _norm(diff: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.sum(diff * diff, axis=-1))
 
 
 class FullStateScore(TrajectoryScore):
@@ -47,16 +111,228 @@ class FullStateScore(TrajectoryScore):
     name = "full-state"
 
     def deviations(self, nominal_states, true_states):
-        diff = np.asarray(true_states, dtype=float) - np.asarray(nominal_states, dtype=float)
-        return np.sqrt(np.sum(diff * diff, axis=-1))
+        return _norm(np.asarray(true_states, dtype=float) - np.asarray(nominal_states, dtype=float))
 
-    def radii(self, q, n_states):
-        return np.full(n_states, float(q))
+    def unit_radii(self, n_states):
+        return np.ones(n_states)
+
+
+class PositionScore(TrajectoryScore):
+    """``||p(x_t) - p(x̂_t)||_2`` over the position coordinates only, one radius for every step.
+
+    Parameters
+    ----------
+    position_indices : tuple of int
+        The state coordinates the free and goal sets depend on (``Dynamics.position_indices``).
+
+    Example
+    -------
+    >>> import numpy as np
+    >>> PositionScore((0, 1)).score(np.zeros((2, 3)), np.array([[0, 0, 0], [3, 4, 9]]))
+    5.0
+    """
+
+    name = "position"
+
+    def __init__(self, position_indices=(0, 1)):
+        self.position_indices = tuple(int(i) for i in position_indices)
+        if not self.position_indices or len(set(self.position_indices)) != len(
+            self.position_indices
+        ):
+            raise ValueError(f"position_indices must be distinct, got {position_indices}")
+
+    def deviations(self, nominal_states, true_states):
+        idx = list(self.position_indices)
+        diff = np.asarray(true_states, dtype=float)[..., idx] - np.asarray(
+            nominal_states, dtype=float
+        )[..., idx]
+        return _norm(diff)
+
+    def unit_radii(self, n_states):
+        return np.ones(n_states)
+
+    def to_dict(self):
+        return {"name": self.name, "position_indices": list(self.position_indices)}
+
+    def __repr__(self):
+        return f"PositionScore({self.position_indices})"
+
+
+# ---------------------------------------------------------------------- profiles σ_t
+
+
+class Profile(abc.ABC):
+    """A fixed tube profile ``σ_t > 0`` for :class:`TimeNormalizedScore`."""
+
+    kind: str
+    fit_indices: tuple[int, ...] = ()
+    """Calibration problems the profile was fitted on (none for a config-fixed one)."""
+
+    @abc.abstractmethod
+    def values(self, n_states: int) -> np.ndarray:
+        """``σ_0 .. σ_{n_states - 1}``, all positive."""
+
+    @abc.abstractmethod
+    def to_dict(self) -> dict:
+        """The profile's parameters, enough to rebuild it (:func:`profile_from_dict`)."""
+
+
+@dataclass(frozen=True)
+class PowerProfile(Profile):
+    """``σ_t = max((t·Δt)^p, floor)``, a family fixed by the config.
+
+    Attributes
+    ----------
+    dt : float
+        Time step in seconds.
+    power : float
+        Exponent ``p > 0``; ``p = 1`` suits a deviation growing linearly in time (the Dubins
+        slowdown), ``p = 1/2`` a random walk.
+    floor : float
+        Lower bound of ``σ_t`` (in s^p), which sets ``σ_0``.
+    """
+
+    dt: float
+    power: float = 1.0
+    floor: float = 1e-3
+    kind = "power"
+
+    def __post_init__(self):
+        if not (self.dt > 0 and self.power > 0 and self.floor > 0):
+            raise ValueError("dt, power and floor of a power profile must be positive")
+
+    def values(self, n_states):
+        return np.maximum((np.arange(n_states) * self.dt) ** self.power, self.floor)
+
+    def to_dict(self):
+        return {"kind": self.kind, "dt": self.dt, "power": self.power, "floor": self.floor}
+
+
+@dataclass(frozen=True, eq=False)
+class FittedProfile(Profile):
+    """A profile fitted on a split of the calibration problems (:func:`fit_profile`).
+
+    Attributes
+    ----------
+    sigma : numpy.ndarray, shape (L,)
+        ``σ_0 .. σ_{L-1}``; later steps reuse ``σ_{L-1}`` (the profile is non-decreasing,
+        so that is its largest value).
+    fit_indices : tuple of int
+        The calibration problems it was fitted on; they must not give the quantile.
+    """
+
+    sigma: np.ndarray
+    fit_indices: tuple[int, ...]
+    kind = "fitted"
+
+    def __post_init__(self):
+        sigma = np.asarray(self.sigma, dtype=float).ravel()
+        if sigma.size == 0 or np.any(~np.isfinite(sigma)) or np.any(sigma <= 0):
+            raise ValueError("a fitted profile needs finite, positive values")
+        object.__setattr__(self, "sigma", sigma)
+        object.__setattr__(self, "fit_indices", tuple(int(i) for i in self.fit_indices))
+        if not self.fit_indices:
+            raise ValueError("a fitted profile must name the problems it was fitted on")
+
+    def values(self, n_states):
+        return self.sigma[np.minimum(np.arange(n_states), self.sigma.size - 1)]
+
+    def to_dict(self):
+        return {"kind": self.kind, "sigma": self.sigma.tolist(),
+                "fit_indices": list(self.fit_indices)}
+
+
+def fit_profile(fit_deviations, fit_indices, floor: float = 1e-3) -> FittedProfile:
+    """The envelope profile of the fit split: ``σ_t = max(max_{s<=t} max_i e_{i,s}, floor)``.
+
+    The running maximum makes ``σ`` non-decreasing, which smooths the few last steps that only
+    the longest plans reach and gives a sensible value past them.
+
+    Parameters
+    ----------
+    fit_deviations : array_like, shape (k, H + 1)
+        Per-step deviation envelope of each fit-split problem (max over its plans and noise
+        draws; zero after its plans end).
+    fit_indices : sequence of int, length k
+        Indices of those calibration problems (recorded, so that a calibration can refuse
+        to take its quantile on them).
+    floor : float
+        Lower bound of ``σ_t`` (deviation units); it sets ``σ_0`` since ``e_0 = 0``.
+    """
+    dev = np.atleast_2d(np.asarray(fit_deviations, dtype=float))
+    if len(fit_indices) != dev.shape[0]:
+        raise ValueError(f"{len(fit_indices)} fit indices for {dev.shape[0]} deviation rows")
+    if not floor > 0:
+        raise ValueError(f"the profile floor must be positive, got {floor}")
+    return FittedProfile(np.maximum(np.maximum.accumulate(dev.max(axis=0)), floor),
+                         tuple(fit_indices))
+
+
+def profile_from_dict(data: dict) -> Profile:
+    """Rebuild a profile saved with :meth:`Profile.to_dict`."""
+    kind = data.get("kind")
+    if kind == PowerProfile.kind:
+        return PowerProfile(float(data["dt"]), float(data["power"]), float(data["floor"]))
+    if kind == FittedProfile.kind:
+        return FittedProfile(np.asarray(data["sigma"], dtype=float), tuple(data["fit_indices"]))
+    raise ValueError(f"unknown profile kind {kind!r}; known: ['fitted', 'power']")
+
+
+class TimeNormalizedScore(TrajectoryScore):
+    """``R = max_t d_t / σ_t`` for a base deviation ``d_t`` and a fixed profile ``σ_t``.
+
+    Parameters
+    ----------
+    profile : Profile
+        ``σ_t``, fixed independently of the problems whose scores give the quantile.
+    base : TrajectoryScore
+        The deviation measured (full-state or position); its own profile is ignored.
+
+    Example
+    -------
+    >>> import numpy as np
+    >>> score = TimeNormalizedScore(PowerProfile(dt=0.5, power=1.0))
+    >>> true = np.array([[0.0, 0.0], [0.1, 0.0], [0.3, 0.0]])
+    >>> round(score.score(np.zeros((3, 2)), true), 6)  # max(0.1 / 0.5, 0.3 / 1.0)
+    0.3
+    >>> score.radii(0.3, 3).round(6).tolist()
+    [0.0003, 0.15, 0.3]
+    """
+
+    name = "time-normalized"
+
+    def __init__(self, profile: Profile, base: TrajectoryScore | None = None):
+        self.profile = profile
+        self.base = base if base is not None else FullStateScore()
+        if isinstance(self.base, TimeNormalizedScore):
+            raise ValueError("the base of a time-normalized score must be a plain score")
+
+    @property
+    def fit_indices(self):
+        return self.profile.fit_indices
+
+    def deviations(self, nominal_states, true_states):
+        return self.base.deviations(nominal_states, true_states)
+
+    def unit_radii(self, n_states):
+        return self.profile.values(n_states)
+
+    def to_dict(self):
+        return {"name": self.name, "base": self.base.to_dict(), "profile": self.profile.to_dict()}
+
+    def __repr__(self):
+        return f"TimeNormalizedScore({self.profile.kind}, base={self.base.name!r})"
 
 
 def score_from_dict(data: dict) -> TrajectoryScore:
     """Rebuild a score saved with :meth:`TrajectoryScore.to_dict`."""
-    scores = {FullStateScore.name: FullStateScore}
-    if data.get("name") not in scores:
-        raise ValueError(f"unknown score {data.get('name')!r}; known: {sorted(scores)}")
-    return scores[data["name"]]()
+    name = data.get("name")
+    if name == FullStateScore.name:
+        return FullStateScore()
+    if name == PositionScore.name:
+        return PositionScore(tuple(data["position_indices"]))
+    if name == TimeNormalizedScore.name:
+        return TimeNormalizedScore(profile_from_dict(data["profile"]),
+                                   score_from_dict(data["base"]))
+    known = [FullStateScore.name, PositionScore.name, TimeNormalizedScore.name]
+    raise ValueError(f"unknown score {name!r}; known: {sorted(known)}")

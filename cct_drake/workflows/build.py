@@ -10,9 +10,17 @@ from cct_drake.config import (
     PlannerConfig,
     ProblemsConfig,
     RRTConfig,
+    ScoreConfig,
     SystemConfig,
 )
-from cct_drake.conformal import FullStateScore, TrajectoryScore
+from cct_drake.conformal import (
+    FullStateScore,
+    PositionScore,
+    PowerProfile,
+    TimeNormalizedScore,
+    TrajectoryScore,
+    fit_profile,
+)
 from cct_drake.dynamics import Dubins, DubinsParams, Dynamics
 from cct_drake.planners import Planner, RRTOptions, RRTPlanner
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
@@ -68,10 +76,39 @@ def make_planner(planner: PlannerConfig, dynamics: Dynamics) -> Planner:
     raise TypeError(f"unsupported planner config {type(planner).__name__}")
 
 
-def make_score(name: str) -> TrajectoryScore:
-    if name == FullStateScore.name:
-        return FullStateScore()
-    raise ValueError(f"unknown score {name!r}")
+def deviation_score(spec: ScoreConfig, dynamics: Dynamics) -> TrajectoryScore:
+    """The plain score whose per-step deviations ``spec`` measures (its norm)."""
+    norm = spec.norm if spec.name == TimeNormalizedScore.name else spec.name
+    if norm == PositionScore.name:
+        return PositionScore(dynamics.position_indices)
+    return FullStateScore()
+
+
+def make_score(
+    spec: ScoreConfig, dynamics: Dynamics, fit_deviations=None, fit_indices=()
+) -> TrajectoryScore:
+    """The score of ``spec``; a fitted profile is fitted on the given fit split.
+
+    Parameters
+    ----------
+    spec : ScoreConfig
+    dynamics : Dynamics
+        The nominal model (its position coordinates and time step).
+    fit_deviations : array_like, shape (k, H + 1), optional
+        Per-step deviation envelopes (under :func:`deviation_score`) of the fit-split problems;
+        required by a fitted profile and only by it.
+    fit_indices : sequence of int, length k
+        The calibration problems of ``fit_deviations``.
+    """
+    base = deviation_score(spec, dynamics)
+    if spec.fitted != (fit_deviations is not None):
+        raise ValueError(f"calibration.score {spec.name!r}: fit deviations are needed by a "
+                         "fitted profile and only by it")
+    if spec.name != TimeNormalizedScore.name:
+        return base
+    if spec.fitted:
+        return TimeNormalizedScore(fit_profile(fit_deviations, fit_indices, spec.floor), base)
+    return TimeNormalizedScore(PowerProfile(dynamics.dt, spec.power, spec.floor), base)
 
 
 def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningProblem:

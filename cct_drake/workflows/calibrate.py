@@ -9,7 +9,8 @@ on which no plan was found scores 0, the supremum over the (apparently) empty se
 plans being no constraint; how many such problems there were is recorded in the metadata.
 
 The plans of a problem do not depend on the true system, so they are computed once and
-executed on all of them.
+executed on all of them; likewise every score of the config is computed from the same plans
+and executions.
 """
 
 from __future__ import annotations
@@ -46,60 +47,88 @@ def collect_plans(
 
 @dataclass(frozen=True)
 class ProblemScores:
-    """Scores of one calibration problem on each true system."""
+    """Per-step deviations of one calibration problem on each true system, for each score.
+
+    ``envelopes[label][score]`` is an array ``(H + 1,)``: the largest deviation at each step
+    over the problem's plans (zero after they end), under the score's norm. A score of the
+    problem is a function of it (:meth:`TrajectoryScore.from_deviations`), so every score is
+    computed from the same plans and executions.
+    """
 
     index: int
     n_plans: int
-    scores: dict[str, float]
+    envelopes: dict[str, dict[str, np.ndarray]]
 
 
 def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
-    """Plan on calibration problem ``index`` and score it on every true system."""
+    """Plan on calibration problem ``index`` and measure its deviations on every true system."""
     nominal = build.nominal_model(config.system)
     planner = build.make_planner(config.planner, nominal)
-    score = build.make_score(config.calibration.score)
+    measures = {spec.name: build.deviation_score(spec, nominal)
+                for spec in config.calibration.score}
     problem = build.sample_problem(config, "calibration", index)
     cal = config.calibration
     plans = collect_plans(planner, problem, config.seed, index, cal.plans_per_problem,
                           cal.attempts)
-    scores = {}
+    envelopes = {}
     for s, system in enumerate(build.true_systems(config.system)):
-        worst = 0.0
+        env = {name: np.zeros(problem.horizon + 1) for name in measures}
         for p, controls in enumerate(plans):
             rng = task_rng(config.seed, "calibration", index, "execute", s, p)
             nominal_states = nominal.rollout(problem.x_init, controls)
             true_states = system.dynamics.rollout(problem.x_init, controls, rng)
-            worst = max(worst, score.score(nominal_states, true_states))
-        scores[system.label] = worst
-    return ProblemScores(index, len(plans), scores)
+            for name, measure in measures.items():
+                dev = measure.deviations(nominal_states, true_states)
+                np.maximum(env[name][: dev.size], dev, out=env[name][: dev.size])
+        envelopes[system.label] = env
+    return ProblemScores(index, len(plans), envelopes)
+
+
+def calibrate_scores(
+    config: ExperimentConfig, workers: int | None = None, progress: bool = True
+) -> dict[tuple[str, str], Calibration]:
+    """One :class:`Calibration` per true system and score, keyed by ``(label, score name)``.
+
+    A score with a fitted profile is fitted on the first ``n_fit`` calibration problems and
+    takes its quantile on the others; the other scores use every problem.
+    """
+    nominal = build.nominal_model(config.system)
+    build.make_planner(config.planner, nominal)  # compile before the pool forks
+    n = config.calibration.n_problems
+    results = run_tasks(
+        partial(score_problem, config), range(n), workers, desc="calibration", progress=progress,
+    )
+    n_plans = [r.n_plans for r in results]
+    calibrations = {}
+    for system in build.true_systems(config.system):
+        for spec in config.calibration.score:
+            envelopes = np.stack([r.envelopes[system.label][spec.name] for r in results])
+            n_fit = spec.n_fit(n)
+            fit, quantile = np.arange(n_fit), np.arange(n_fit, n)
+            score = build.make_score(spec, nominal, envelopes[fit] if spec.fitted else None, fit)
+            calibrations[system.label, spec.name] = Calibration(
+                np.array([score.from_deviations(envelopes[i]) for i in quantile]),
+                system=nominal.name,
+                score=score,
+                problem_indices=quantile,
+                metadata={
+                    "version": cct_drake.__version__,
+                    "label": system.label,
+                    "true_system": system.dynamics.describe(),
+                    "nominal_model": nominal.describe(),
+                    "seed": config.seed,
+                    "plans_per_problem": n_plans,
+                    "problems_without_plans": int(sum(k == 0 for k in n_plans)),
+                    "config": config.model_dump(mode="json"),
+                },
+            )
+    return calibrations
 
 
 def calibrate(
     config: ExperimentConfig, workers: int | None = None, progress: bool = True
 ) -> dict[str, Calibration]:
-    """One :class:`Calibration` per true system of ``config``, keyed by the system's label."""
-    nominal = build.nominal_model(config.system)
-    build.make_planner(config.planner, nominal)  # compile before the pool forks
-    results = run_tasks(
-        partial(score_problem, config), range(config.calibration.n_problems), workers,
-        desc="calibration", progress=progress,
-    )
-    n_plans = [r.n_plans for r in results]
-    calibrations = {}
-    for system in build.true_systems(config.system):
-        calibrations[system.label] = Calibration(
-            np.array([r.scores[system.label] for r in results]),
-            system=nominal.name,
-            score=build.make_score(config.calibration.score),
-            metadata={
-                "version": cct_drake.__version__,
-                "label": system.label,
-                "true_system": system.dynamics.describe(),
-                "nominal_model": nominal.describe(),
-                "seed": config.seed,
-                "plans_per_problem": n_plans,
-                "problems_without_plans": int(sum(n == 0 for n in n_plans)),
-                "config": config.model_dump(mode="json"),
-            },
-        )
-    return calibrations
+    """The calibrations of the config's first score, keyed by the true system's label."""
+    first = config.calibration.score[0].name
+    return {label: cal for (label, score), cal in
+            calibrate_scores(config, workers, progress).items() if score == first}

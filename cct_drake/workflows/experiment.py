@@ -4,11 +4,14 @@ For every test problem, true system and risk level ``alpha`` the planner solves 
 problem ``M_α`` on the nominal model; a returned plan is certified (re-rolled), executed on the
 true system and judged (paper Sec. V metrics). The nominal baseline plans once per test problem
 on the original problem with the same planner and budget, and is judged at every ``alpha`` on
-the problems where the tightened planner returned a plan.
+the problems where the tightened planner returned a plan. With several calibration scores,
+every score is run on the same test problems with the same planner seeds (a paired
+comparison), and every row carries its ``score``.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from functools import partial
 
@@ -19,7 +22,7 @@ from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration
 from cct_drake.planners import PlanResult, PlanStatus
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibrate
+from cct_drake.workflows.calibrate import calibrate_scores
 from cct_drake.workflows.evaluate import evaluate_plan
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
@@ -27,27 +30,33 @@ from cct_drake.workflows.seeds import task_rng
 BASELINE = "nominal-rrt"
 
 RESULT_COLUMNS = [
-    "system", "beta", "alpha", "level", "problem_id", "planner", "status", "found",
+    "system", "beta", "score", "alpha", "level", "problem_id", "planner", "status", "found",
     "certified", "covered", "task_completed", "q", "planning_time_s", "iterations", "n_steps",
 ]
 SUMMARY_COLUMNS = [
-    "system", "beta", "alpha", "level", "n_problems", "q", "coverage", "planner_success_rate",
-    "task_completion_rate", "baseline_task_completion_rate", "n_found", "n_baseline",
+    "system", "beta", "score", "alpha", "level", "n_problems", "q", "coverage",
+    "planner_success_rate", "task_completion_rate", "baseline_task_completion_rate", "n_found",
+    "n_baseline",
 ]
 
 
 @dataclass(frozen=True, eq=False)
 class ExperimentResult:
-    """Per-plan rows, the per-level summary, and the calibrations used."""
+    """Per-plan rows, the per-level summary, and the calibrations used.
+
+    ``calibrations`` is keyed ``f"{label}_{score}"`` (e.g. ``beta=0.05_full-state``).
+    """
 
     results: pd.DataFrame
     summary: pd.DataFrame
     calibrations: dict[str, Calibration]
 
 
-def _row(system, beta, alpha, index, planner, plan: PlanResult, q, evaluation=None) -> dict:
+def _row(system, beta, score, alpha, index, planner, plan: PlanResult, q,
+         evaluation=None) -> dict:
     return {
-        "system": system, "beta": beta, "alpha": alpha, "level": round(1 - alpha, 10),
+        "system": system, "beta": beta, "score": score, "alpha": alpha,
+        "level": round(1 - alpha, 10),
         "problem_id": index, "planner": planner, "status": plan.status.value,
         "found": plan.found,
         "certified": bool(evaluation and evaluation.certificate.certified),
@@ -59,9 +68,12 @@ def _row(system, beta, alpha, index, planner, plan: PlanResult, q, evaluation=No
 
 
 def run_test_problem(
-    config: ExperimentConfig, calibrations: dict[str, Calibration], index: int
+    config: ExperimentConfig, calibrations: dict[tuple[str, str], Calibration], index: int
 ) -> list[dict]:
-    """All rows of test problem ``index``: every true system, every alpha, and the baseline."""
+    """All rows of test problem ``index``: every true system, score and alpha, and the baseline.
+
+    ``calibrations`` is keyed by ``(true system label, score name)``.
+    """
     nominal = build.nominal_model(config.system)
     planner = build.make_planner(config.planner, nominal)
     problem = build.sample_problem(config, "test", index)
@@ -70,8 +82,10 @@ def run_test_problem(
     if config.evaluation.baseline:
         baseline = planner.plan(problem, task_rng(seed, "test", index, "baseline"))
     rows = []
-    for s, system in enumerate(build.true_systems(config.system)):
-        cal = calibrations[system.label]
+    for (s, system), spec in itertools.product(
+        enumerate(build.true_systems(config.system)), config.calibration.score
+    ):
+        cal = calibrations[system.label, spec.name]
         for a, alpha in enumerate(config.evaluation.alphas):
             q = cal.q(alpha)
             if np.isinf(q):
@@ -84,8 +98,8 @@ def run_test_problem(
             if plan.found:
                 evaluation = evaluate_plan(plan, problem, nominal, system.dynamics, cal, alpha,
                                            task_rng(seed, "test", index, "execute", s, a))
-            rows.append(_row(nominal.name, system.beta, alpha, index, planner.name, plan, q,
-                             evaluation))
+            rows.append(_row(nominal.name, system.beta, spec.name, alpha, index, planner.name,
+                             plan, q, evaluation))
             if baseline is not None:
                 base_eval = None
                 if baseline.found:
@@ -93,20 +107,20 @@ def run_test_problem(
                         baseline, problem, nominal, system.dynamics, cal, alpha,
                         task_rng(seed, "test", index, "execute-baseline", s),
                     )
-                rows.append(_row(nominal.name, system.beta, alpha, index, BASELINE, baseline,
-                                 q, base_eval))
+                rows.append(_row(nominal.name, system.beta, spec.name, alpha, index, BASELINE,
+                                 baseline, q, base_eval))
     return rows
 
 
 def summarise(results: pd.DataFrame) -> pd.DataFrame:
-    """One row per system, beta and alpha with the paper's three metrics and the baseline.
+    """One row per system, beta, score and alpha with the paper's three metrics and the baseline.
 
     ``coverage`` and ``task_completion_rate`` are fractions of the returned plans;
     ``planner_success_rate`` is a fraction of all test problems; the baseline's task completion
     is over the problems where the tightened planner returned a plan (and the baseline did).
     """
     rows = []
-    keys = ["system", "beta", "alpha"]
+    keys = ["system", "beta", "score", "alpha"]
     method = results[results.planner != BASELINE]
     base = results[results.planner == BASELINE]
     for key, group in method.groupby(keys, dropna=False, sort=False):
@@ -121,8 +135,8 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
         else:
             b = base
         rows.append({
-            "system": key[0], "beta": key[1], "alpha": key[2],
-            "level": round(1 - key[2], 10), "n_problems": len(group),
+            "system": key[0], "beta": key[1], "score": key[2], "alpha": key[3],
+            "level": round(1 - key[3], 10), "n_problems": len(group),
             "q": float(group.q.iloc[0]),
             "coverage": found.covered.mean() if len(found) else np.nan,
             "planner_success_rate": group.found.mean(),
@@ -137,10 +151,11 @@ def run_experiment(
     config: ExperimentConfig, workers: int | None = None, progress: bool = True
 ) -> ExperimentResult:
     """Calibrate every true system, run every test problem, and summarise."""
-    calibrations = calibrate(config, workers, progress)
+    calibrations = calibrate_scores(config, workers, progress)
     per_problem = run_tasks(
         partial(run_test_problem, config, calibrations), range(config.evaluation.n_problems),
         workers, desc="test problems", progress=progress,
     )
     results = pd.DataFrame([r for rows in per_problem for r in rows], columns=RESULT_COLUMNS)
-    return ExperimentResult(results, summarise(results), calibrations)
+    named = {f"{label}_{score}": cal for (label, score), cal in calibrations.items()}
+    return ExperimentResult(results, summarise(results), named)

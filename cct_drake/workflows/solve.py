@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cct_drake.config import ExperimentConfig
-from cct_drake.conformal import Calibration
+from cct_drake.conformal import Calibration, CalibrationDiagnostics, diagnose, max_certified_level
 from cct_drake.planners import PlanResult, PlanStatus
 from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
@@ -28,6 +28,9 @@ class SolveReport:
     q: float
     plan: PlanResult
     evaluation: PlanEvaluation | None
+    max_certified_level: float | None = None
+    """Highest ``1 - α`` at which the plan is certified (None: at none, or no plan)."""
+    diagnostics: CalibrationDiagnostics | None = None
 
     def to_dict(self) -> dict:
         """The JSON document of ``cct-drake solve --json``."""
@@ -45,6 +48,7 @@ class SolveReport:
             "found": self.plan.found,
             "certified": bool(cert and cert.certified),
             "certificate_reason": cert.reason if cert else None,
+            "max_certified_level": self.max_certified_level,
             "controls": None if self.plan.controls is None else self.plan.controls.tolist(),
             "nominal_states": None if cert is None else cert.nominal_states.tolist(),
             "true_states": None if ev is None else ev.true_states.tolist(),
@@ -59,6 +63,7 @@ class SolveReport:
         """A short human-readable report."""
         lines = [
             f"problem {self.problem!r}",
+            *([f"calibration: {self.diagnostics}"] if self.diagnostics else []),
             f"system {self.nominal_name} ({self.system.label}), alpha={self.alpha:g}, "
             f"q={self.q:.4g}, planner {self.plan.planner}",
             f"plan: {self.plan.status.value} in {self.plan.planning_time_s * 1e3:.1f} ms, "
@@ -67,6 +72,9 @@ class SolveReport:
         if self.evaluation is not None:
             ev = self.evaluation
             lines.append(f"certificate: {ev.certificate!r}")
+            level = self.max_certified_level
+            lines.append("highest certified level 1-alpha: "
+                         + ("none" if level is None else f"{level:.3g}"))
             lines.append(f"true system: covered={ev.covered}, task_completed={ev.task_completed}")
         elif self.plan.info.get("reason"):
             lines.append(f"reason: {self.plan.info['reason']}")
@@ -108,8 +116,10 @@ def solve_problem(
     else:
         plan = planner.plan(calibration.tighten(problem, alpha),
                             task_rng(config.seed, "test", index, "plan"))
-    evaluation = None
+    evaluation, level = None, None
     if plan.found:
         evaluation = evaluate_plan(plan, problem, nominal, system.dynamics, calibration, alpha,
                                    task_rng(config.seed, "test", index, "execute"))
-    return SolveReport(problem, system, nominal.name, nominal.dt, alpha, q, plan, evaluation)
+        level = max_certified_level(calibration, plan.controls, problem, nominal)
+    return SolveReport(problem, system, nominal.name, nominal.dt, alpha, q, plan, evaluation,
+                       level, diagnose(calibration, alpha))

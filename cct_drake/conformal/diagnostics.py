@@ -1,0 +1,160 @@
+"""Honest diagnostics of a calibration and of a plan's certificate.
+
+Training-conditional coverage
+-----------------------------
+The guarantee ``P(R <= q_α) >= 1 - α`` is an average over calibration sets. For the one
+calibration set at hand, the coverage ``C = P(R <= q_α | R_1..R_n)`` is itself random: with
+``k = ceil((n + 1)(1 - α))`` and continuous scores, ``C`` is the ``k``-th order statistic of
+``n`` uniforms, ``C ~ Beta(k, n + 1 - k)``, with mean ``k / (n + 1) >= 1 - α``. So with few
+calibration problems a given calibration may well cover less than ``1 - α``;
+:func:`diagnose` reports ``P(C >= 1 - α - ε)``. Ties among the scores (e.g. the zero score of
+problems on which no plan was found) only make ``C`` stochastically larger, so the reported
+probability is then a lower bound.
+
+For integer parameters the Beta CDF is a binomial tail,
+``P(Beta(k, n + 1 - k) <= c) = P(Binomial(n, c) >= k)``, computed here exactly (no scipy).
+
+Example
+-------
+>>> round(beta_cdf(0.5, 2, 3), 6)  # P(Binomial(4, 1/2) >= 2) = 11/16
+0.6875
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from cct_drake.conformal.calibration import Calibration
+from cct_drake.conformal.certificate import certify
+from cct_drake.conformal.quantile import min_calibration_size
+from cct_drake.dynamics import Dynamics
+from cct_drake.problems import PlanningProblem
+
+
+def binomial_cdf(k: int, n: int, p: float) -> float:
+    """``P(Binomial(n, p) <= k)``, an exact sum of the terms (in logs, so large ``n`` is fine)."""
+    if not 0 <= p <= 1:
+        raise ValueError(f"p must lie in [0, 1], got {p}")
+    if k < 0:
+        return 0.0
+    if k >= n:
+        return 1.0
+    if p in (0.0, 1.0):
+        return 1.0 if p == 0.0 else 0.0
+    log_p, log_q = math.log(p), math.log1p(-p)
+    log_n = math.lgamma(n + 1)
+    terms = [
+        math.exp(log_n - math.lgamma(j + 1) - math.lgamma(n - j + 1) + j * log_p
+                 + (n - j) * log_q)
+        for j in range(k + 1)
+    ]
+    return min(1.0, math.fsum(terms))
+
+
+def beta_cdf(x: float, a: int, b: int) -> float:
+    """``P(Beta(a, b) <= x)`` for integer ``a, b >= 1`` (the regularised incomplete beta)."""
+    if a < 1 or b < 1 or int(a) != a or int(b) != b:
+        raise ValueError(f"need integer a, b >= 1, got a={a}, b={b}")
+    x = min(max(float(x), 0.0), 1.0)
+    # The a-th smallest of a + b - 1 uniforms is below x iff at least a of them are.
+    return 1.0 - binomial_cdf(int(a) - 1, int(a + b - 1), x)
+
+
+@dataclass(frozen=True)
+class CalibrationDiagnostics:
+    """What a calibration does and does not buy at one level ``alpha``.
+
+    Attributes
+    ----------
+    n : int
+        Calibration scores (the quantile split's, for a fitted profile).
+    alpha : float
+    rank : int
+        ``k = ceil((n + 1)(1 - α))``; ``q_α`` is the ``k``-th smallest score.
+    q : float
+        ``q_α`` (``inf`` when ``k > n``).
+    min_n : int
+        Smallest ``n`` for which ``alpha`` gives a finite ``q_α``.
+    coverage_beta : tuple of int or None
+        ``(k, n + 1 - k)``: the Beta law of the coverage given the calibration set (None when
+        ``q_α`` is infinite, the coverage then being 1).
+    mean_coverage : float
+        ``k / (n + 1)``.
+    epsilon : float
+    p_coverage_at_least : float
+        ``P(C >= 1 - α - ε)`` over calibration sets of size ``n`` (a lower bound with ties).
+    message : str
+        One line for humans; says what to do when ``q_α`` is infinite.
+    """
+
+    n: int
+    alpha: float
+    rank: int
+    q: float
+    min_n: int
+    coverage_beta: tuple[int, int] | None
+    mean_coverage: float
+    epsilon: float
+    p_coverage_at_least: float
+    message: str
+
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data["q"] = None if math.isinf(self.q) else self.q
+        return data
+
+    def __str__(self) -> str:
+        return self.message
+
+
+def diagnose(
+    calibration: Calibration, alpha: float, epsilon: float = 0.05
+) -> CalibrationDiagnostics:
+    """Diagnostics of ``calibration`` at level ``alpha`` (see the module docstring)."""
+    if not 0 <= epsilon < 1:
+        raise ValueError(f"epsilon must lie in [0, 1), got {epsilon}")
+    n, k, q = calibration.n, calibration.rank(alpha), calibration.q(alpha)
+    min_n = min_calibration_size(alpha)
+    level = 1 - alpha
+    if k > n:
+        return CalibrationDiagnostics(
+            n, alpha, k, q, min_n, None, 1.0, epsilon, 1.0,
+            f"q is infinite at alpha={alpha:g}: {n} calibration scores, but 1-alpha={level:g} "
+            f"needs rank {k}; use at least {min_n} calibration problems or a larger alpha",
+        )
+    p_at_least = 1.0 - beta_cdf(level - epsilon, k, n + 1 - k)
+    return CalibrationDiagnostics(
+        n, alpha, k, q, min_n, (k, n + 1 - k), k / (n + 1), epsilon, p_at_least,
+        f"n={n}, rank {k}, q={q:.4g}: coverage ~ Beta({k}, {n + 1 - k}), mean {k / (n + 1):.3f}; "
+        f"P(coverage >= {level - epsilon:.3g}) = {p_at_least:.3f}",
+    )
+
+
+def max_certified_level(
+    calibration: Calibration, controls, problem: PlanningProblem, nominal: Dynamics
+) -> float | None:
+    """The highest level ``1 - α`` at which ``controls`` are certified, or None if at none.
+
+    ``q_α`` is the ``k``-th smallest score with ``k = ceil((n + 1)(1 - α))``, so the levels
+    at which the tube is the one of the ``k``-th score are those up to ``k / (n + 1)``. The
+    tube grows with ``k``, hence certification is monotone in ``k`` and a bisection over the
+    sorted scores finds the largest certified ``k`` with :func:`certify` itself.
+    """
+    ordered = np.sort(calibration.scores)
+    n_states = problem.horizon + 1
+
+    def certified(k: int) -> bool:
+        radii = calibration.score.radii(ordered[k - 1], n_states)
+        return certify(controls, problem, nominal, radii).certified
+
+    lo, hi = 0, calibration.n  # invariant: rank lo is certified (0: none), ranks > hi are not
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if certified(mid):
+            lo = mid
+        else:
+            hi = mid - 1
+    return None if lo == 0 else lo / (calibration.n + 1)

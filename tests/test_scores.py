@@ -1,0 +1,241 @@
+"""Scores beyond the paper's: position-only and time-normalized, and per-step margins."""
+
+import math
+
+import numpy as np
+import pytest
+
+from cct_drake.config import ConfigError, parse_config
+from cct_drake.conformal import (
+    Calibration,
+    FullStateScore,
+    PositionScore,
+    PowerProfile,
+    TimeNormalizedScore,
+    certify,
+    fit_profile,
+)
+from cct_drake.conformal.scores import score_from_dict
+from cct_drake.dynamics import Dubins
+from cct_drake.planners import PlanStatus, RRTOptions, RRTPlanner
+from cct_drake.problems import Circle, PlanningProblem, Workspace
+from cct_drake.workflows import build
+from cct_drake.workflows.calibrate import calibrate_scores
+
+DT = 0.1
+
+
+# ---------------------------------------------------------------- synthetic trajectories
+def draw(rng, n, n_plans=3, t_max=40):
+    """Nominal and true trajectories ``(n, plans, t_max + 1, 4)`` of ``n`` synthetic problems.
+
+    State ``(x, y, vx, vy)``. Each problem has its own drift rate, so position deviations grow
+    linearly in time at a problem-dependent speed, plus a random walk; velocities deviate a
+    lot (which the position score ignores). Plans end at random steps; after its end a plan's
+    true state equals its nominal one (zero deviation, like the padding of envelopes).
+    """
+    shape = (n, n_plans)
+    rate = rng.gamma(4.0, 0.05, size=(n, 1, 1, 1))
+    nominal = rng.normal(size=(*shape, t_max + 1, 4)).cumsum(axis=2)
+    dev = np.zeros_like(nominal)
+    t = np.arange(1, t_max + 1)[:, None] * DT
+    direction = rng.normal(size=(*shape, 1, 2))
+    direction /= np.linalg.norm(direction, axis=-1, keepdims=True)
+    walk = rng.normal(scale=0.02, size=(*shape, t_max, 2)).cumsum(axis=2)
+    dev[..., 1:, :2] = rate * t * direction + walk
+    dev[..., 1:, 2:] = rng.normal(scale=1.0, size=(*shape, t_max, 2))
+    ends = rng.integers(10, t_max + 1, size=(*shape, 1))
+    dev[np.arange(t_max + 1) > ends] = 0.0
+    return list(zip(nominal, nominal + dev, strict=True))
+
+
+def calibration_for(kind, problems):
+    """A calibration of ``kind`` on synthetic problems (a fitted profile uses the first 10)."""
+    position = PositionScore((0, 1))
+    if kind == "position":
+        score, used = position, range(len(problems))
+    elif kind == "time-normalized-power":
+        score, used = TimeNormalizedScore(PowerProfile(DT, 1.0, 1e-3), position), range(
+            len(problems))
+    else:
+        fit = range(10)
+        envelopes = [position.deviations(*problems[i]).max(axis=0) for i in fit]
+        score = TimeNormalizedScore(fit_profile(envelopes, list(fit)), position)
+        used = range(10, len(problems))
+    scores = [score.score(*problems[i]) for i in used]
+    return Calibration(scores, "synthetic", score, problem_indices=list(used))
+
+
+@pytest.mark.parametrize("kind", ["position", "time-normalized-power", "time-normalized-fitted"])
+def test_coverage_holds_over_fresh_calibration_draws(kind):
+    # Marginal coverage over M independent calibration/test draws must lie within
+    # [1 - α, k/(n + 1)] up to 4 standard deviations of the mean (normal approximation):
+    # each side fails by chance with probability ~3e-5, so this test with ~6e-5.
+    rng = np.random.default_rng(7)
+    alpha, n_cal, n_test, reps = 0.2, 40, 40, 150
+    covered = []
+    for _ in range(reps):
+        cal = calibration_for(kind, draw(rng, n_cal))
+        covered.append(np.mean([cal.covered(nom, true, alpha) for nom, true in draw(rng, n_test)]))
+    n, k = cal.n, cal.rank(alpha)
+    var_c = k * (n + 1 - k) / ((n + 1) ** 2 * (n + 2))  # Var of Beta(k, n + 1 - k)
+    mean_c = k / (n + 1)
+    sd = math.sqrt((var_c + mean_c * (1 - mean_c) / n_test) / reps)
+    assert np.mean(covered) >= 1 - alpha - 4 * sd
+    assert np.mean(covered) <= mean_c + 4 * sd
+
+
+def test_a_profile_fitted_on_the_quantile_problems_is_refused():
+    position = PositionScore((0, 1))
+    problems = draw(np.random.default_rng(0), 12)
+    envelopes = [position.deviations(*p).max(axis=0) for p in problems[:4]]
+    score = TimeNormalizedScore(fit_profile(envelopes, [0, 1, 2, 3]), position)
+    scores = [score.score(*p) for p in problems]
+    with pytest.raises(ValueError, match=r"fitted on calibration problems \[0, 1, 2, 3\]"):
+        Calibration(scores, "synthetic", score)  # default indices 0..11 include the fit split
+    with pytest.raises(ValueError, match="fitted on calibration problems"):
+        Calibration(scores[3:], "synthetic", score, problem_indices=range(3, 12))
+    cal = Calibration(scores[4:], "synthetic", score, problem_indices=range(4, 12))
+    # Reloading re-runs the check, and a file edited to overlap is refused too.
+    assert Calibration.from_json(cal.to_json()).problem_indices.tolist() == list(range(4, 12))
+    data = cal.to_dict()
+    data["problem_indices"] = list(range(8))
+    with pytest.raises(ValueError, match="fitted on calibration problems"):
+        Calibration.from_dict(data)
+
+
+def test_every_score_round_trips_through_json():
+    fitted = fit_profile(np.array([[0, 0.1, 0.3, 0.2], [0, 0.2, 0.1, 0.0]]), [5, 6], floor=0.01)
+    scores = [
+        FullStateScore(),
+        PositionScore((0, 2)),
+        TimeNormalizedScore(PowerProfile(0.1, 0.5, 1e-3)),
+        TimeNormalizedScore(fitted, PositionScore((1, 2))),
+    ]
+    np.testing.assert_allclose(fitted.values(6), [0.01, 0.2, 0.3, 0.3, 0.3, 0.3])
+    for score in scores:
+        assert score_from_dict(score.to_dict()).to_dict() == score.to_dict()
+        cal = Calibration([0.5, 1.5, 1.0], "dubins", score, problem_indices=[0, 1, 2])
+        back = Calibration.from_json(cal.to_json())
+        assert type(back.score) is type(score)
+        assert back.score.to_dict() == score.to_dict()
+        np.testing.assert_array_equal(back.radii(0.5, 7), cal.radii(0.5, 7))
+
+
+def test_position_score_ignores_other_coordinates_and_profiles_scale_radii():
+    nominal = np.zeros((3, 3))
+    true = np.array([[0, 0, 0], [0.3, 0.4, 5.0], [0.6, 0.8, -2.0]])
+    assert PositionScore((0, 1)).score(nominal, true) == pytest.approx(1.0)
+    assert FullStateScore().score(nominal, true) > 5
+    power = TimeNormalizedScore(PowerProfile(0.5, 1.0, 1e-3), PositionScore((0, 1)))
+    assert power.score(nominal, true) == pytest.approx(1.0)  # 0.5 / 0.5 and 1.0 / 1.0
+    np.testing.assert_allclose(power.radii(2.0, 3), [2e-3, 1.0, 2.0])
+    with pytest.raises(ValueError, match="positive"):
+        PowerProfile(0.1, 1.0, 0.0)
+
+
+# ---------------------------------------------------------------- per-step margins
+@pytest.fixture
+def straight_problem():
+    """A straight run from (3, 12.5) heading +x passes 1.5 under an obstacle at x = 12."""
+    return PlanningProblem(Workspace(0, 0, 25, 25), (Circle((12.0, 15.5), 1.5),),
+                           np.array([3.0, 12.5, 0.0]), Circle((20.0, 12.5), 3.0), horizon=200)
+
+
+def test_rrt_validity_view_and_certificate_agree_on_per_step_margins(straight_problem):
+    car = Dubins()
+    controls = np.zeros((150, 1))  # ends at x = 18: goal clearance 1
+    states = car.rollout(straight_problem.x_init, controls)
+    score = TimeNormalizedScore(PowerProfile(car.dt, 1.0, 1e-3))
+    # q = 1/15 makes the terminal ball touch the goal's boundary (radius 15 q at t = 150).
+    verdicts = set()
+    for q in np.linspace(0.0, 0.2, 81):
+        radii = score.radii(q, straight_problem.horizon + 1)
+        tight = straight_problem.tightened(radii)
+        cert = certify(controls, straight_problem, car, radii)
+        assert cert.certified == tight.solved_by(states), q
+        np.testing.assert_allclose(cert.radii, tight.margins[:151])
+        free = tight.free_clearance(tight.positions(states))
+        assert cert.free_margin == pytest.approx(free.min())
+        if cert.failed_step is not None and cert.failed_step < 150:
+            assert cert.failed_step == int(np.argmax(free < 0))
+        verdicts.add(cert.certified)
+        assert cert.certified == (q <= 1 / 15 + 1e-12)
+    assert verdicts == {True, False}
+
+
+def test_rrt_plans_under_per_step_margins_are_certified():
+    # The start is 0.4 from an obstacle: a constant radius 1 makes the tightened problem
+    # infeasible, a tube r_t = 0.1 t Δt (radius ~0 at the start) does not, and whatever the
+    # RRT returns under those margins passes the certificate with the same radii.
+    car = Dubins()
+    problem = PlanningProblem(Workspace(0, 0, 25, 25), (Circle((3.0, 10.9), 1.5),),
+                              np.array([3.0, 12.8, 0.0]), Circle((19.0, 12.5), 5.0), horizon=400)
+    planner = RRTPlanner(car, RRTOptions(max_iterations=2000))
+    constant = planner.plan(problem.tightened(1.0), np.random.default_rng(0))
+    assert constant.status is PlanStatus.INFEASIBLE
+    radii = TimeNormalizedScore(PowerProfile(car.dt, 1.0, 1e-3)).radii(0.1, problem.horizon + 1)
+    found = 0
+    for seed in range(5):
+        plan = planner.plan(problem.tightened(radii), np.random.default_rng(seed))
+        if plan.found:
+            found += 1
+            assert certify(plan.controls, problem, car, radii).certified
+    assert found >= 1
+
+
+# ---------------------------------------------------------------- config and workflow
+BASE = {"system": {"name": "dubins", "betas": [0.1]}}
+
+
+def test_config_scores_are_strict():
+    cfg = parse_config({**BASE, "calibration": {"score": "position"}})
+    assert [s.name for s in cfg.calibration.score] == ["position"]
+    many = parse_config({**BASE, "calibration": {"score": [
+        "full-state", "position", {"name": "time-normalized", "profile": "power", "power": 0.5}]}})
+    assert [s.name for s in many.calibration.score] == ["full-state", "position",
+                                                        "time-normalized"]
+    assert parse_config(many.model_dump(mode="json")) == many  # the dumped config reloads
+    bad = [
+        ({"score": "bogus"}, "calibration.score.0.name"),
+        ({"score": ["position", "position"]}, "each score may appear once"),
+        ({"score": {"name": "position", "power": 2}}, "power: only a time-normalized score"),
+        ({"score": {"name": "time-normalized", "profile": "power", "fit_fraction": 0.2}},
+         "fit_fraction: only the fitted profile"),
+        ({"score": {"name": "time-normalized", "fit_fraction": 0.001}}, "leaves 0 to fit"),
+        ({"score": {"name": "time-normalized", "flor": 1}}, "flor: unknown key"),
+    ]
+    for section, message in bad:
+        with pytest.raises(ConfigError, match=message):
+            parse_config({**BASE, "calibration": section})
+
+
+def test_make_score_builds_each_score():
+    car = Dubins()
+    cfg = parse_config({**BASE, "calibration": {"score": [
+        "full-state", "position", {"name": "time-normalized", "profile": "power"}]}})
+    full, pos, power = (build.make_score(s, car) for s in cfg.calibration.score)
+    assert isinstance(full, FullStateScore) and isinstance(pos, PositionScore)
+    assert pos.position_indices == car.position_indices
+    np.testing.assert_allclose(power.unit_radii(3), [1e-3, 0.1, 0.2])
+    fitted = parse_config({**BASE, "calibration": {"score": "time-normalized"}})
+    fitted = fitted.calibration.score[0]
+    with pytest.raises(ValueError, match="fit deviations are needed"):
+        build.make_score(fitted, car)
+
+
+def test_calibrate_scores_shares_plans_and_splits_the_fitted_profile():
+    cfg = parse_config({
+        **BASE, "planner": {"max_iterations": 500},
+        "problems": {"horizon": 300},
+        "calibration": {"n_problems": 5, "plans_per_problem": 2, "score": [
+            "full-state", "position", {"name": "time-normalized", "fit_fraction": 0.4}]},
+    })
+    cals = calibrate_scores(cfg, workers=1, progress=False)
+    assert set(cals) == {("beta=0.1", s) for s in ["full-state", "position", "time-normalized"]}
+    full, pos, tn = (cals["beta=0.1", s] for s in ["full-state", "position", "time-normalized"])
+    assert full.problem_indices.tolist() == pos.problem_indices.tolist() == [0, 1, 2, 3, 4]
+    assert tn.problem_indices.tolist() == [2, 3, 4] and tn.score.fit_indices == (0, 1)
+    # Same plans: the slowdown leaves the heading alone, so position and full state agree.
+    np.testing.assert_allclose(pos.scores, full.scores)
+    assert tn.score.unit_radii(301)[0] == pytest.approx(1e-3)
