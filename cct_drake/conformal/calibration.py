@@ -48,6 +48,7 @@ from cct_drake.dynamics import Dynamics
 from cct_drake.problems import PlanningProblem
 
 FORMAT_VERSION = 1
+_TIE_RTOL = 1e-9
 
 
 @dataclass(eq=False)
@@ -145,7 +146,10 @@ class Calibration:
     def covered(self, nominal_states, true_states, alpha: float) -> bool:
         """Whether a true trajectory stays inside the nominal tube at every step."""
         dev = self.score.deviations(nominal_states, true_states)
-        return bool(np.all(dev <= self.radii(alpha, dev.shape[-1])))
+        # Deviations equal in exact arithmetic can differ in the last bits (every Dubins plan's
+        # first step deviates by exactly beta * v * dt, whatever its heading); such a tie with
+        # the quantile is covered, as it would be without rounding.
+        return bool(np.all(dev <= self.radii(alpha, dev.shape[-1]) * (1 + _TIE_RTOL)))
 
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:

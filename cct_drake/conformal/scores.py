@@ -139,7 +139,8 @@ class PositionScore(TrajectoryScore):
         if not self.position_indices or len(set(self.position_indices)) != len(
             self.position_indices
         ):
-            raise ValueError(f"position_indices must be distinct, got {position_indices}")
+            raise ValueError(f"position_indices must be non-empty and distinct, got "
+                             f"{position_indices}")
 
     def deviations(self, nominal_states, true_states):
         idx = list(self.position_indices)

@@ -44,7 +44,8 @@ SUMMARY_COLUMNS = [
 class ExperimentResult:
     """Per-plan rows, the per-level summary, and the calibrations used.
 
-    ``calibrations`` is keyed ``f"{label}_{score}"`` (e.g. ``beta=0.05_full-state``).
+    ``calibrations`` is keyed by the true system's label (``beta=0.05``) when the config has
+    one score, by ``f"{label}_{score}"`` (``beta=0.05_time-normalized``) when it has several.
     """
 
     results: pd.DataFrame
@@ -118,6 +119,8 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
     ``coverage`` and ``task_completion_rate`` are fractions of the returned plans;
     ``planner_success_rate`` is a fraction of all test problems; the baseline's task completion
     is over the problems where the tightened planner returned a plan (and the baseline did).
+    ``q`` is the conformal quantile: the tube radius for the constant scores, the factor of
+    the profile ``σ_t`` for the time-normalized one.
     """
     rows = []
     keys = ["system", "beta", "score", "alpha"]
@@ -157,5 +160,7 @@ def run_experiment(
         workers, desc="test problems", progress=progress,
     )
     results = pd.DataFrame([r for rows in per_problem for r in rows], columns=RESULT_COLUMNS)
-    named = {f"{label}_{score}": cal for (label, score), cal in calibrations.items()}
+    several = len(config.calibration.score) > 1
+    named = {f"{label}_{score}" if several else label: cal
+             for (label, score), cal in calibrations.items()}
     return ExperimentResult(results, summarise(results), named)
