@@ -30,6 +30,17 @@ WorkersOpt = Annotated[
     int | None, typer.Option("--workers", min=1, help="Processes to use (default: all cores).")
 ]
 QuietOpt = Annotated[bool, typer.Option("--quiet", help="No progress bars.")]
+ExecutorOpt = Annotated[
+    str, typer.Option("--executor", help="Where tasks run: 'local' (process pool) or 'dask'.")
+]
+AddressOpt = Annotated[
+    str | None,
+    typer.Option("--address", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786."),
+]
+ResumeOpt = Annotated[
+    bool, typer.Option("--resume", help="Continue the run stored in --out (same config).")
+]
+STORE_NAME = "store.sqlite"
 
 
 class UsageError(Exception):
@@ -72,6 +83,41 @@ def _write_config(config: ExperimentConfig, out: Path) -> None:
                                                     sort_keys=False))
 
 
+def _executor(name: str, workers: int | None, address: str | None):
+    from cct_drake.workflows.executors import make_executor
+
+    try:
+        return make_executor(name, workers, address)
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    except OSError as err:  # no scheduler at --address
+        raise UsageError(f"--address {address}: cannot connect ({err})") from None
+
+
+def _open_run_store(out: Path, config: ExperimentConfig, resume: bool):
+    """The result store of the run in ``out``, bound to ``config``."""
+    from cct_drake.workflows.store import ResultStore, StoreMismatch
+
+    path = out / STORE_NAME
+    if path.exists() and not resume:
+        raise UsageError(
+            f"--out {out} already holds a run ({STORE_NAME}); pass --resume to continue it "
+            "or choose another --out"
+        )
+    store = ResultStore(path)
+    try:
+        resumed = store.bind_run(config)
+    except StoreMismatch as err:
+        store.close()
+        raise UsageError(f"--resume: {err}") from None
+    if resume:
+        counts = store.counts()
+        typer.echo(f"resuming {out}: {counts.get('calibration', 0)} calibration and "
+                   f"{counts.get('test', 0)} test problems already finished"
+                   if resumed else f"nothing to resume in {out}; starting", err=True)
+    return store
+
+
 def _load_calibration(path: Path | None, config: ExperimentConfig, label: str, workers, quiet):
     from cct_drake.conformal import Calibration
     from cct_drake.workflows.calibrate import calibrate
@@ -99,17 +145,32 @@ def calibrate(
     out: Annotated[Path, typer.Option("--out", help="Calibration JSON to write.")],
     workers: WorkersOpt = None,
     quiet: QuietOpt = False,
+    executor: ExecutorOpt = "local",
+    address: AddressOpt = None,
+    store_path: Annotated[
+        Path | None,
+        typer.Option("--store", help="SQLite result store: resumes and reuses calibrations."),
+    ] = None,
 ):
     """Build the calibration set of CONFIG and write its scores (one file per true system).
 
     With one true system the scores go to OUT; with several (Dubins betas), OUT is used as a
-    stem: ``calibration_beta=0.05.json`` and so on beside it.
+    stem: ``calibration_beta=0.05.json`` and so on beside it. With ``--store`` every finished
+    problem is kept there, so a killed calibration resumes and a finished one is reused.
     """
     from cct_drake.workflows.calibrate import calibrate as build_calibrations
+    from cct_drake.workflows.store import ResultStore
 
     config = load_config(config_path)
     start = time.perf_counter()
-    calibrations = build_calibrations(config, workers, progress=not quiet)
+    store = None if store_path is None else ResultStore(store_path)
+    try:
+        with _executor(executor, workers, address) as ex:
+            calibrations = build_calibrations(config, workers, progress=not quiet, store=store,
+                                              executor=ex)
+    finally:
+        if store is not None:
+            store.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     for label, cal in calibrations.items():
         path = out if len(calibrations) == 1 else out.with_name(f"{out.stem}_{label}{out.suffix}")
@@ -172,15 +233,38 @@ def experiment(
     out: Annotated[Path, typer.Option("--out", help="Result directory.")],
     workers: WorkersOpt = None,
     quiet: QuietOpt = False,
+    executor: ExecutorOpt = "local",
+    address: AddressOpt = None,
+    resume: ResumeOpt = False,
 ):
-    """Run the paper's experiment for CONFIG: results.csv, summary.csv, figure, calibrations."""
+    """Run the paper's experiment for CONFIG: results.csv, summary.csv, figure, calibrations.
+
+    Every finished calibration and test problem is kept in OUT/store.sqlite as it finishes;
+    after an interruption (even kill -9), ``--resume`` runs only the missing problems and
+    writes the same tables as an uninterrupted run.
+    """
+    config = load_config(config_path)
+    result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume)
+    cols = ["beta", "level", "q", "coverage", "planner_success_rate", "task_completion_rate",
+            "baseline_task_completion_rate"]
+    typer.echo(result.summary[cols].round(3).to_string(index=False))
+    typer.echo(f"finished in {elapsed:.1f} s -> {out}")
+
+
+def _run_experiment_to(config, out: Path, workers, quiet, executor, address, resume):
+    """Run (or resume) the experiment of ``config`` and write its result directory."""
     from cct_drake.viz import plot_summary
     from cct_drake.workflows.experiment import run_experiment
 
-    config = load_config(config_path)
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    result = run_experiment(config, workers, progress=not quiet)
+    store = _open_run_store(out, config, resume)
+    try:
+        with _executor(executor, workers, address) as ex:
+            result = run_experiment(config, workers, progress=not quiet, store=store,
+                                    executor=ex)
+    finally:
+        store.close()
     elapsed = time.perf_counter() - start
     _write_config(config, out)
     result.results.to_csv(out / "results.csv", index=False)
@@ -190,13 +274,11 @@ def experiment(
     fig = plot_summary(result.summary)
     fig.savefig(out / "figure.png", dpi=150)
     fig.savefig(out / "figure.pdf")
-    run = _provenance(config, "experiment", workers=workers or os.cpu_count(),
+    run = _provenance(config, "experiment", executor=executor, address=address,
+                      workers=workers or os.cpu_count(), resumed=resume,
                       elapsed_s=round(elapsed, 2))
     (out / "run.json").write_text(json.dumps(run, indent=1))
-    cols = ["beta", "level", "q", "coverage", "planner_success_rate", "task_completion_rate",
-            "baseline_task_completion_rate"]
-    typer.echo(result.summary[cols].round(3).to_string(index=False))
-    typer.echo(f"finished in {elapsed:.1f} s -> {out}")
+    return result, elapsed
 
 
 def main() -> None:

@@ -10,11 +10,15 @@ plans being no constraint; how many such problems there were is recorded in the 
 
 The plans of a problem do not depend on the true system, so they are computed once and
 executed on all of them.
+
+With a result store, each problem's scores are stored as they finish under the hash of the
+config sections the calibration depends on, so an interrupted calibration resumes and a
+finished one is reused (not recomputed) by any later run with the same sections.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from functools import partial
 
 import numpy as np
@@ -25,8 +29,10 @@ from cct_drake.conformal import Calibration
 from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
+from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.store import ResultStore, calibration_key
 
 
 def collect_plans(
@@ -75,14 +81,24 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
 
 
 def calibrate(
-    config: ExperimentConfig, workers: int | None = None, progress: bool = True
+    config: ExperimentConfig, workers: int | None = None, progress: bool = True,
+    store: ResultStore | None = None, executor: Executor | None = None,
 ) -> dict[str, Calibration]:
-    """One :class:`Calibration` per true system of ``config``, keyed by the system's label."""
+    """One :class:`Calibration` per true system of ``config``, keyed by the system's label.
+
+    ``store`` keeps every calibration problem's scores as it finishes (and supplies those
+    finished earlier); ``executor`` says where problems run (default: a local pool of
+    ``workers`` processes).
+    """
     nominal = build.nominal_model(config.system)
     build.make_planner(config.planner, nominal)  # compile before the pool forks
+    record = None
+    if store is not None:
+        record = store.phase("calibration", calibration_key(config), asdict,
+                             lambda d: ProblemScores(**d))
     results = run_tasks(
         partial(score_problem, config), range(config.calibration.n_problems), workers,
-        desc="calibration", progress=progress,
+        desc="calibration", progress=progress, executor=executor, record=record,
     )
     n_plans = [r.n_plans for r in results]
     calibrations = {}

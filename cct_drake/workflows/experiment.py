@@ -5,6 +5,9 @@ problem ``M_α`` on the nominal model; a returned plan is certified (re-rolled),
 true system and judged (paper Sec. V metrics). The nominal baseline plans once per test problem
 on the original problem with the same planner and budget, and is judged at every ``alpha`` on
 the problems where the tightened planner returned a plan.
+
+With a result store, each test problem's rows are stored as the problem finishes, under the
+hash of the whole config; a resumed run reads them back and runs only the missing problems.
 """
 
 from __future__ import annotations
@@ -21,8 +24,10 @@ from cct_drake.planners import PlanResult, PlanStatus
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate
 from cct_drake.workflows.evaluate import evaluate_plan
+from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.store import ResultStore, config_hash
 
 BASELINE = "nominal-rrt"
 
@@ -134,13 +139,20 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
 
 
 def run_experiment(
-    config: ExperimentConfig, workers: int | None = None, progress: bool = True
+    config: ExperimentConfig, workers: int | None = None, progress: bool = True,
+    store: ResultStore | None = None, executor: Executor | None = None,
 ) -> ExperimentResult:
-    """Calibrate every true system, run every test problem, and summarise."""
-    calibrations = calibrate(config, workers, progress)
+    """Calibrate every true system, run every test problem, and summarise.
+
+    ``store`` keeps every finished calibration and test problem (and supplies those finished
+    earlier, see :mod:`cct_drake.workflows.store`); ``executor`` says where problems run
+    (default: a local pool of ``workers`` processes).
+    """
+    calibrations = calibrate(config, workers, progress, store=store, executor=executor)
+    record = None if store is None else store.phase("test", config_hash(config))
     per_problem = run_tasks(
         partial(run_test_problem, config, calibrations), range(config.evaluation.n_problems),
-        workers, desc="test problems", progress=progress,
+        workers, desc="test problems", progress=progress, executor=executor, record=record,
     )
     results = pd.DataFrame([r for rows in per_problem for r in rows], columns=RESULT_COLUMNS)
     return ExperimentResult(results, summarise(results), calibrations)

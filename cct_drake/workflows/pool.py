@@ -1,46 +1,67 @@
-"""Running independent tasks on a local process pool, with a progress bar."""
+"""Running a batch of independent tasks: executor, progress, and a record of finished ones.
+
+Results come back in the order of ``items`` whatever the executor, the number of workers or
+the order in which tasks finish, so a batch's output depends only on its inputs (each task
+draws its randomness from :func:`~cct_drake.workflows.seeds.task_rng`).
+"""
 
 from __future__ import annotations
 
-import multiprocessing as mp
-import os
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor
+from typing import Protocol
 
-from tqdm.auto import tqdm
+from cct_drake.workflows.executors import Executor, LocalExecutor, default_workers
+from cct_drake.workflows.progress import Progress
+
+__all__ = ["TaskRecord", "default_workers", "run_tasks"]
 
 
-def default_workers() -> int:
-    """All cores of this machine."""
-    return os.cpu_count() or 1
+class TaskRecord(Protocol):
+    """Where a batch keeps its finished tasks (see :class:`cct_drake.workflows.store.Phase`)."""
+
+    def done(self) -> dict:
+        """``{item: result}`` of the tasks finished earlier."""
+
+    def put(self, item, result) -> None:
+        """Record one finished task durably."""
 
 
 def run_tasks(
     fn: Callable, items: Iterable, workers: int | None = None, desc: str = "tasks",
-    progress: bool = True,
+    progress: bool = True, *, executor: Executor | None = None,
+    record: TaskRecord | None = None,
 ) -> list:
-    """``[fn(item) for item in items]``, spread over ``workers`` processes, in order.
+    """``[fn(item) for item in items]`` on ``executor``, in order.
 
-    Workers are forked, so code compiled in the parent before the call (the RRT kernel) is
-    inherited rather than compiled again in every worker.
+    Parameters
+    ----------
+    fn : callable
+        A picklable function of one item.
+    items : iterable
+        Task items (hashable: they key the ``record``).
+    workers : int, optional
+        Processes of the default local executor (default: all cores); ignored when
+        ``executor`` is given.
+    desc, progress
+        Label of the progress display, and whether to show it.
+    executor : Executor, optional
+        Where to run (default: :class:`LocalExecutor` with ``workers``).
+    record : TaskRecord, optional
+        Finished tasks found there are not run again; every task finished now is put there
+        as soon as it finishes, before the next one is awaited.
     """
     items = list(items)
-    workers = default_workers() if workers is None else workers
-    bar = tqdm(total=len(items), desc=desc, disable=not progress, leave=False)
-    try:
-        if workers <= 1 or len(items) <= 1:
-            out = []
-            for item in items:
-                out.append(fn(item))
-                bar.update()
-            return out
-        context = mp.get_context("fork")
-        chunk = max(1, len(items) // (8 * workers))
-        with ProcessPoolExecutor(workers, mp_context=context) as pool:
-            out = []
-            for result in pool.map(fn, items, chunksize=chunk):
-                out.append(result)
-                bar.update()
-            return out
-    finally:
-        bar.close()
+    done = dict(record.done()) if record is not None else {}
+    unknown = set(done) - set(items)
+    if unknown:
+        raise ValueError(f"{desc}: the record holds tasks {sorted(unknown)[:5]} not in this batch")
+    todo = [item for item in items if item not in done]
+    executor = executor or LocalExecutor(workers)
+    with Progress(len(items), desc, enabled=progress, initial=len(done)) as bar:
+        for position, result in executor.map_unordered(fn, todo):
+            item = todo[position]
+            if record is not None:
+                record.put(item, result)
+            done[item] = result
+            bar.update()
+    return [done[item] for item in items]

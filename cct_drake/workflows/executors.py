@@ -1,0 +1,160 @@
+"""Where independent tasks run: a local process pool, or a Dask cluster.
+
+An :class:`Executor` maps a function over task items and yields each result *as it finishes*,
+tagged with the item's position, so the caller can store it at once and put the results back
+in order. Tasks only receive picklable values (the config, calibration scores, an index) and
+build their own planners and models inside the worker, since Drake programs and compiled
+kernels cannot be pickled.
+
+Why Dask for the distributed engine (rather than Ray): it is pure pip (``distributed`` has
+no compiled core and pulls in a handful of small packages), it takes the same plain functions
+and ``concurrent.futures``-style futures as the local pool, and ``LocalCluster`` starts a real
+multi-process cluster on the loopback interface inside a test. Ray brings a large binary
+wheel, its own object store and a dashboard/raylet daemon, none of which these short CPU
+tasks need. Install it with ``pip install cct_drake[distributed]``.
+"""
+
+from __future__ import annotations
+
+import abc
+import multiprocessing as mp
+import os
+import threading
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+EXECUTORS = ("local", "dask")
+
+
+def default_workers() -> int:
+    """All cores of this machine."""
+    return os.cpu_count() or 1
+
+
+class Executor(abc.ABC):
+    """Runs ``fn(item)`` for many items; subclasses choose where."""
+
+    name: str
+
+    @abc.abstractmethod
+    def map_unordered(self, fn: Callable, items: Sequence) -> Iterator[tuple[int, object]]:
+        """Yield ``(position, fn(items[position]))`` for every item, in completion order.
+
+        An exception raised by a task is re-raised here; results already yielded stay valid.
+        """
+
+    def close(self) -> None:  # noqa: B027 - most executors hold nothing between calls
+        """Release what the executor holds (processes, connections)."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _exit_with_parent(parent: int, poll_s: float = 1.0) -> None:
+    """Pool initializer: end this worker once its parent is gone.
+
+    A parent killed with SIGKILL cannot stop its pool, and forked workers keep the pool's
+    queues open themselves, so without this they would wait for work forever.
+    """
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="exit-with-parent").start()
+
+
+class LocalExecutor(Executor):
+    """A pool of ``workers`` forked processes on this machine (in-process when 1).
+
+    Workers are forked, so code compiled in the parent before the call (the RRT kernel) is
+    inherited rather than compiled again in every worker. A fresh pool is made per call so it
+    inherits whatever the caller compiled just before.
+    """
+
+    name = "local"
+
+    def __init__(self, workers: int | None = None):
+        self.workers = default_workers() if workers is None else int(workers)
+        if self.workers < 1:
+            raise ValueError(f"workers must be at least 1, got {workers}")
+
+    def map_unordered(self, fn, items):
+        if self.workers == 1 or len(items) <= 1:
+            for i, item in enumerate(items):
+                yield i, fn(item)
+            return
+        pool = ProcessPoolExecutor(min(self.workers, len(items)),
+                                   mp_context=mp.get_context("fork"),
+                                   initializer=_exit_with_parent, initargs=(os.getpid(),))
+        try:
+            pending = {pool.submit(fn, item): i for i, item in enumerate(items)}
+            while pending:
+                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    yield pending.pop(future), future.result()
+        finally:
+            # Also reached on an exception or when the caller stops early (kill, Ctrl-C):
+            # queued tasks are dropped rather than run for nobody.
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskExecutor(Executor):
+    """Tasks on a Dask cluster, reached at ``address`` or through an existing ``client``.
+
+    Parameters
+    ----------
+    address : str, optional
+        Scheduler address, e.g. ``tcp://127.0.0.1:8786``.
+    client : distributed.Client, optional
+        An open client (tests pass one of a ``LocalCluster``); it is not closed here.
+    """
+
+    name = "dask"
+
+    def __init__(self, address: str | None = None, client=None):
+        if (address is None) == (client is None):
+            raise ValueError("the dask executor needs exactly one of --address or a client")
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ValueError(
+                "--executor dask needs the optional extra: pip install 'cct_drake[distributed]'"
+            ) from None
+        self._own = client is None
+        self.client = Client(address, timeout="10s") if client is None else client
+
+    def map_unordered(self, fn, items):
+        from distributed import as_completed
+
+        # pure=False: equal arguments are still separate tasks (each must run and be stored).
+        futures = self.client.map(fn, list(items), pure=False)
+        position = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for future, result in as_completed(futures, with_results=True):
+                yield position[future.key], result
+        finally:
+            self.client.cancel(futures)
+
+    def close(self) -> None:
+        if self._own:
+            self.client.close()
+
+
+def make_executor(name: str = "local", workers: int | None = None,
+                  address: str | None = None) -> Executor:
+    """The executor named on the command line (``--executor``, ``--workers``, ``--address``)."""
+    if name == "local":
+        if address is not None:
+            raise ValueError("--address is only used with --executor dask")
+        return LocalExecutor(workers)
+    if name == "dask":
+        if address is None:
+            raise ValueError("--executor dask needs --address tcp://HOST:PORT")
+        return DaskExecutor(address)
+    raise ValueError(f"--executor must be one of {list(EXECUTORS)}, got {name!r}")
