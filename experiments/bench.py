@@ -1,0 +1,319 @@
+"""Benchmarks: RRT speed per system, OMPL's control RRT on the same problems, throughput.
+
+Run from the repository root::
+
+    python experiments/bench.py --out bench.json            # all systems whose config exists
+    python experiments/bench.py --systems dubins --rrt-problems 50 --no-ompl
+
+What it measures, per system (``SYSTEMS``; a config missing on this checkout is skipped):
+
+- ``rrt``: our kinodynamic RRT on the first ``--rrt-problems`` test problems of the config,
+  untightened, one call each: solves/s (planner calls per second of planning), iterations/s,
+  success rate and mean time-to-solution over the solved calls.
+- ``ompl`` (when the optional ``ompl`` package is installed, ``pip install ompl``): OMPL's
+  ``oc.RRT`` on the same problems with the same budget (a counting termination condition
+  stops it after ``max_iterations`` iterations), the same goal bias and control durations,
+  the model's own ``step`` as the Python propagator (called once per Δt step), the state
+  bounds and the package's clearance in the validity checker (OMPL does not enforce bounds).
+  A returned path counts as solved only if its controls, re-rolled through the nominal model,
+  solve the problem within the horizon (the same check as ours). Printed as ratios: OMPL's
+  time-to-solution over ours (speed-up) and our success rate over theirs.
+- ``throughput``: end-to-end test problems/s (tighten, plan at every alpha and true system,
+  certify, execute, judge; plus the baseline) with 1 and with ``--workers`` processes, and
+  the speed-up (target >= 1.8x with 2 workers).
+
+Timings on a machine shared with other jobs are noisy; rerun on a quiet machine for figures
+to publish. Other benchmarks (trajopt solve times) live in their own scripts; a new system
+joins this one by adding its config to ``SYSTEMS``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import sys
+import time
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+import cct_drake
+from cct_drake.config import load_config
+from cct_drake.workflows import build
+from cct_drake.workflows.calibrate import calibrate
+from cct_drake.workflows.experiment import run_test_problem
+from cct_drake.workflows.pool import run_tasks
+from cct_drake.workflows.seeds import task_rng
+
+ROOT = Path(__file__).resolve().parent
+SYSTEMS = {
+    "dubins": ROOT / "configs" / "dubins.yaml",
+    "quadrotor": ROOT / "configs" / "quadrotor.yaml",
+}
+
+
+def _summary(times, iterations, found) -> dict:
+    times, iterations, found = np.asarray(times), np.asarray(iterations), np.asarray(found)
+    total = float(times.sum())
+    return {
+        "n_calls": int(times.size),
+        "success_rate": float(found.mean()),
+        "solves_per_s": times.size / total,
+        "iterations_per_s": float(iterations.sum()) / total,
+        "mean_time_to_solution_s": float(times[found].mean()) if found.any() else math.nan,
+        "median_time_to_solution_s": float(np.median(times[found])) if found.any() else math.nan,
+        "total_planning_time_s": total,
+    }
+
+
+def _warm_planner(config):
+    """A planner of ``config`` that has solved one real problem in this process.
+
+    Building the planner compiles its kernel, but the first real call can still compile a
+    variant (for read-only margin arrays), taking seconds; that belongs to neither the timing
+    nor the forked workers' work.
+    """
+    nominal = build.nominal_model(config.system)
+    planner = build.make_planner(config.planner, nominal)
+    planner.plan(build.sample_problem(config, "calibration", 0), np.random.default_rng(0))
+    return planner
+
+
+def bench_rrt(config, n_problems: int) -> tuple[dict, list]:
+    """Our RRT on the first ``n_problems`` test problems of ``config``."""
+    planner = _warm_planner(config)
+    problems = [build.sample_problem(config, "test", i) for i in range(n_problems)]
+    times, iterations, found = [], [], []
+    for i, problem in enumerate(problems):
+        result = planner.plan(problem, task_rng(config.seed, "test", i, "baseline"))
+        times.append(result.planning_time_s)
+        iterations.append(result.iterations)
+        found.append(result.found)
+    return _summary(times, iterations, found), problems
+
+
+def ompl_plan(problem, nominal, options, verifier):
+    """OMPL's ``oc.RRT`` on ``problem``: ``(elapsed_s, iterations, solved)``.
+
+    The state space is ``R^n`` with the workspace as position bounds and the RRT's sampling
+    bounds elsewhere; angles are wrapped into ``[-π, π)`` after each step, which changes no
+    clearance and lets OMPL's metric see headings as ours does.
+    """
+    import ompl.base as ob
+    import ompl.control as oc
+
+    model = nominal.rrt_model()
+    n, m = nominal.state_dim, nominal.control_dim
+    i, j = problem.position_indices
+    lo, hi = model.sample_lower.copy(), model.sample_upper.copy()
+    lo[[i, j]] = problem.box[:2]
+    hi[[i, j]] = problem.box[2:]
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for d in range(n):
+        bounds.setLow(d, float(lo[d]))
+        bounds.setHigh(d, float(hi[d]))
+    space.setBounds(bounds)
+    cspace = oc.RealVectorControlSpace(space, m)
+    cbounds = ob.RealVectorBounds(m)
+    for d in range(m):
+        cbounds.setLow(d, float(nominal.control_lower[d]))
+        cbounds.setHigh(d, float(nominal.control_upper[d]))
+    cspace.setBounds(cbounds)
+    setup = oc.SimpleSetup(cspace)
+    wrap = np.flatnonzero(model.wrap_angles)
+    x_lo, x_hi = nominal.state_lower, nominal.state_upper
+
+    def valid(state):
+        x = np.array([state[d] for d in range(n)])
+        if np.any(x < x_lo) or np.any(x > x_hi):  # OMPL does not enforce state bounds
+            return False
+        return bool(problem.free_clearance(x[None, [i, j]])[0] >= 0)
+
+    def propagate(start, control, duration, result):
+        # OMPL calls this once per propagation step (duration = dt).
+        x = np.array([[start[d] for d in range(n)]])
+        u = np.array([[control[d] for d in range(m)]])
+        nxt = nominal.step(x, u)[0]
+        nxt[wrap] = np.remainder(nxt[wrap] + np.pi, 2 * np.pi) - np.pi
+        for d in range(n):
+            result[d] = float(nxt[d])
+
+    class GoalDisc(ob.GoalRegion):
+        def __init__(self, si):
+            super().__init__(si)
+            # OMPL tests distance < threshold (strict), and inside the disc the distance is 0.
+            self.setThreshold(1e-12)
+
+        def distanceGoal(self, state):  # OMPL virtual method, hence the camelCase
+            pos = np.array([[state[i], state[j]]])
+            return max(0.0, -float(problem.goal_clearance(pos)[0]))
+
+    setup.setStateValidityChecker(valid)
+    setup.setStatePropagator(propagate)
+    si = setup.getSpaceInformation()
+    si.setPropagationStepSize(nominal.dt)
+    si.setMinMaxControlDuration(*options.hold_steps)
+    start = space.allocState()
+    for d in range(n):
+        start[d] = float(problem.x_init[d])
+    setup.setStartState(start)
+    setup.setGoal(GoalDisc(si))
+    planner = oc.RRT(si)
+    planner.setGoalBias(options.goal_bias)
+    setup.setPlanner(planner)
+    count = [0]
+
+    def budget_spent():
+        count[0] += 1
+        return count[0] > options.max_iterations
+
+    t0 = time.perf_counter()
+    status = setup.solve(ob.PlannerTerminationCondition(budget_spent))
+    elapsed = time.perf_counter() - t0
+    solved = False
+    if str(status) == "Exact solution":
+        path = setup.getSolutionPath()
+        steps = [round(dur / nominal.dt) for dur in path.getControlDurations()]
+        controls = [np.repeat([[c[d] for d in range(m)]], k, axis=0)
+                    for c, k in zip(path.getControls(), steps, strict=True)]
+        solved = bool(controls) and verifier(problem, np.concatenate(controls)) is not None
+    return elapsed, min(count[0], options.max_iterations), solved
+
+
+def bench_ompl(config, problems) -> dict:
+    import ompl.util as ou
+
+    ou.setLogLevel(ou.LogLevel.LOG_WARN)
+    nominal = build.nominal_model(config.system)
+    planner = build.make_planner(config.planner, nominal)
+    times, iterations, found = [], [], []
+    for problem in problems:
+        t, it, ok = ompl_plan(problem, nominal, planner.options, planner.verified)
+        times.append(t)
+        iterations.append(it)
+        found.append(ok)
+    return _summary(times, iterations, found)
+
+
+def bench_throughput(config, n_problems: int, n_calibration: int, workers: int) -> dict:
+    """Test problems/s of the experiment's test phase with 1 and ``workers`` processes."""
+    config = config.model_copy(update={
+        "calibration": config.calibration.model_copy(update={"n_problems": n_calibration}),
+        "evaluation": config.evaluation.model_copy(update={"n_problems": n_problems}),
+    })
+    _warm_planner(config)  # before the pools fork
+    t0 = time.perf_counter()
+    calibrations = calibrate(config, workers, progress=False)
+    calibration_s = time.perf_counter() - t0
+    task = partial(run_test_problem, config, calibrations)
+    out = {"n_test_problems": n_problems, "n_calibration_problems": n_calibration,
+           "calibration_problems_per_s": n_calibration / calibration_s, "workers": {}}
+    rows = {}
+    for w in sorted({1, workers}):
+        t0 = time.perf_counter()
+        per_problem = run_tasks(task, range(n_problems), w, progress=False)
+        rows[w] = [r for problem_rows in per_problem for r in problem_rows]
+        elapsed = time.perf_counter() - t0
+        out["workers"][str(w)] = {"elapsed_s": elapsed, "test_problems_per_s": n_problems / elapsed}
+    drop = "planning_time_s"
+    same = [[{k: v for k, v in r.items() if k != drop} for r in rs] for rs in rows.values()]
+    out["identical_results"] = all(s == same[0] for s in same)
+    t1, tw = out["workers"]["1"]["elapsed_s"], out["workers"][str(workers)]["elapsed_s"]
+    out[f"speedup_{workers}_vs_1"] = t1 / tw
+    return out
+
+
+def _table(report: dict) -> str:
+    lines = [f"{'system':10} {'measure':34} {'value':>12}"]
+    for name, r in report["systems"].items():
+        rrt = r["rrt"]
+        lines += [
+            f"{name:10} {'RRT solves/s':34} {rrt['solves_per_s']:12.1f}",
+            f"{name:10} {'RRT iterations/s':34} {rrt['iterations_per_s']:12.0f}",
+            f"{name:10} {'RRT success rate':34} {rrt['success_rate']:12.2f}",
+            f"{name:10} {'RRT mean time-to-solution (ms)':34} "
+            f"{1e3 * rrt['mean_time_to_solution_s']:12.2f}",
+        ]
+        ompl = r.get("ompl")
+        if ompl and "skipped" not in ompl:
+            lines += [
+                f"{name:10} {'OMPL RRT success rate':34} {ompl['success_rate']:12.2f}",
+                f"{name:10} {'OMPL mean time-to-solution (ms)':34} "
+                f"{1e3 * ompl['mean_time_to_solution_s']:12.2f}",
+                f"{name:10} {'speed-up vs OMPL (time-to-sol.)':34} "
+                f"{ompl['speedup_time_to_solution']:12.1f}",
+                f"{name:10} {'success rate ours / OMPL':34} {ompl['success_ratio']:12.2f}",
+            ]
+        elif ompl:
+            lines.append(f"{name:10} {'OMPL':34} {'skipped':>12}  ({ompl['skipped']})")
+        tp = r.get("throughput")
+        if tp:
+            for w, v in tp["workers"].items():
+                lines.append(f"{name:10} {f'test problems/s, {w} worker(s)':34} "
+                             f"{v['test_problems_per_s']:12.2f}")
+            key = next(k for k in tp if k.startswith("speedup_"))
+            lines.append(f"{name:10} {key.replace('_', ' '):34} {tp[key]:12.2f}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--systems", nargs="+", default=list(SYSTEMS), choices=list(SYSTEMS))
+    parser.add_argument("--rrt-problems", type=int, default=50)
+    parser.add_argument("--no-ompl", action="store_true", help="skip the OMPL comparison")
+    parser.add_argument("--throughput-problems", type=int, default=16)
+    parser.add_argument("--calibration-problems", type=int, default=20)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--no-throughput", action="store_true")
+    parser.add_argument("--out", type=Path, help="write the report as JSON")
+    args = parser.parse_args(argv)
+
+    report = {
+        "cct_drake_version": cct_drake.__version__,
+        "python": platform.python_version(),
+        "cpu_count": os.cpu_count(),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "note": "timings are noisy on a shared machine",
+        "systems": {},
+    }
+    for name in args.systems:
+        path = SYSTEMS[name]
+        if not path.exists():
+            print(f"{name}: {path} not found, skipped", file=sys.stderr)
+            continue
+        config = load_config(path)
+        entry = {"config": str(path.relative_to(ROOT.parent)),
+                 "max_iterations": config.planner.max_iterations}
+        entry["rrt"], problems = bench_rrt(config, args.rrt_problems)
+        if not args.no_ompl:
+            try:
+                import ompl  # noqa: F401
+            except ImportError:
+                entry["ompl"] = {"skipped": "ompl is not installed (pip install ompl)"}
+            else:
+                ompl_r = bench_ompl(config, problems)
+                ompl_r["speedup_time_to_solution"] = (
+                    ompl_r["mean_time_to_solution_s"] / entry["rrt"]["mean_time_to_solution_s"]
+                )
+                ompl_r["success_ratio"] = (
+                    entry["rrt"]["success_rate"] / ompl_r["success_rate"]
+                    if ompl_r["success_rate"] > 0 else math.inf
+                )
+                entry["ompl"] = ompl_r
+        if not args.no_throughput:
+            entry["throughput"] = bench_throughput(config, args.throughput_problems,
+                                                   args.calibration_problems, args.workers)
+        report["systems"][name] = entry
+    print(_table(report))
+    if args.out is not None:
+        args.out.write_text(json.dumps(report, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
