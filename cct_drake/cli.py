@@ -281,6 +281,58 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     return result, elapsed
 
 
+DEFAULT_CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
+
+
+@app.command()
+@reports_bad_input
+def reproduce(
+    out: Annotated[Path, typer.Option("--out", help="Result directory.")],
+    configs: Annotated[
+        Path, typer.Option("--configs", help="Folder holding dubins.yaml and quadrotor.yaml.")
+    ] = DEFAULT_CONFIGS,
+    workers: WorkersOpt = None,
+    quiet: QuietOpt = False,
+    executor: ExecutorOpt = "local",
+    address: AddressOpt = None,
+    resume: ResumeOpt = False,
+):
+    """Run the paper's case studies and write its Figure, summary.csv and report.md.
+
+    Each case study whose config exists in CONFIGS runs into OUT/<name>/ (resumable like
+    ``experiment``); a missing one is skipped with a message and marked in the outputs.
+    """
+    import pandas as pd
+
+    from cct_drake.workflows.reproduce import (
+        find_case_studies,
+        report_markdown,
+        reproduction_figure,
+    )
+
+    found, missing = find_case_studies(configs)
+    if not found:
+        raise UsageError(f"--configs {configs}: none of the case-study configs exists")
+    for name, path in missing:
+        typer.echo(f"{name}: {path} not found, skipped", err=True)
+    configs_loaded = [(name, path, load_config(path)) for name, path in found]
+    out.mkdir(parents=True, exist_ok=True)
+    summaries, runs = {}, {}
+    for name, path, config in configs_loaded:
+        typer.echo(f"{name}: running {path}", err=True)
+        result, elapsed = _run_experiment_to(config, out / name, workers, quiet, executor,
+                                             address, resume)
+        summaries[name] = result.summary
+        runs[name] = {"config": str(path), "elapsed_s": elapsed, "resumed": resume}
+    pd.concat(summaries.values(), ignore_index=True).to_csv(out / "summary.csv", index=False)
+    fig = reproduction_figure(summaries)
+    fig.savefig(out / "figure.png", dpi=150)
+    fig.savefig(out / "figure.pdf")
+    (out / "report.md").write_text(report_markdown(summaries, missing, runs))
+    total = sum(r["elapsed_s"] for r in runs.values())
+    typer.echo(f"reproduced {', '.join(summaries)} in {total:.0f} s -> {out}/report.md")
+
+
 def main() -> None:
     """Console-script entry point."""
     try:

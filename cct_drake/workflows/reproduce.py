@@ -1,0 +1,228 @@
+"""The paper's results side by side with ours: case studies, claims, figure and report.
+
+``cct-drake reproduce`` runs each case study of :data:`CASE_STUDIES` whose config exists (the
+paper's Sec. V-A setting), then this module turns the summaries into the paper's Figure (3 rows:
+coverage, planner success, task completion; Dubins left, quadrotor right) and a report that puts
+every claim of Sec. V-B beside the measured numbers, with a verdict computed from them.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+CASE_STUDIES = (("dubins", "dubins.yaml"), ("quadrotor", "quadrotor.yaml"))
+"""(name, config file) of the paper's case studies, in the Figure's column order."""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One statement of the paper's Sec. V-B and what our run measured for it."""
+
+    case: str
+    paper: str
+    measured: str
+    holds: bool | None
+    """``None`` when the run has too little data to judge (e.g. no plan returned)."""
+
+
+def find_case_studies(configs: Path) -> tuple[list[tuple[str, Path]], list[tuple[str, Path]]]:
+    """``(found, missing)`` case studies: ``(name, config path)`` under ``configs``."""
+    found, missing = [], []
+    for name, filename in CASE_STUDIES:
+        path = Path(configs) / filename
+        (found if path.exists() else missing).append((name, path))
+    return found, missing
+
+
+def _fmt(x: float) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.2f}"
+
+
+def _by_beta(summary: pd.DataFrame, fn: Callable[[pd.DataFrame], float]) -> dict:
+    return {beta: fn(g.sort_values("level")) for beta, g in summary.groupby("beta", sort=True)}
+
+
+def _ends(group: pd.DataFrame, column: str) -> tuple[float, float]:
+    """Value of ``column`` at the lowest and the highest level ``1 - α``."""
+    g = group.sort_values("level")
+    return float(g[column].iloc[0]), float(g[column].iloc[-1])
+
+
+def _all_at_least(values: pd.Series, bounds: pd.Series) -> tuple[bool | None, float]:
+    ok = values.notna() & bounds.notna()
+    if not ok.any():
+        return None, math.nan
+    gap = (values[ok] - bounds[ok]).min()
+    return bool(gap >= 0), float(gap)
+
+
+def _non_decreasing(xs: list[float]) -> bool | None:
+    xs = [x for x in xs if not math.isnan(x)]
+    if len(xs) < 2:
+        return None
+    return all(b >= a for a, b in itertools.pairwise(xs))
+
+
+def dubins_claims(summary: pd.DataFrame) -> list[Claim]:
+    """The Dubins claims of Sec. V-B on a ``summary.csv`` table (one row per β and α)."""
+    s = summary
+    holds, gap = _all_at_least(s.coverage, s.level)
+    claims = [Claim("dubins", "Empirical coverage exceeds 1-α in all cases.",
+                    f"min(coverage - (1-α)) = {_fmt(gap)} over {s.coverage.notna().sum()} "
+                    "(β, α) cells with plans", holds)]
+    excess = _by_beta(s, lambda g: float((g.coverage - g.level).mean()))
+    claims.append(Claim(
+        "dubins", "The gap between empirical and prescribed coverage grows with β_v.",
+        "mean(coverage - (1-α)) by β: "
+        + ", ".join(f"{b:g}: {_fmt(v)}" for b, v in excess.items()),
+        _non_decreasing(list(excess.values())),
+    ))
+    ends = _by_beta(s, lambda g: _ends(g, "planner_success_rate"))
+    mean_success = _by_beta(s, lambda g: float(g.planner_success_rate.mean()))
+    claims.append(Claim(
+        "dubins", "Planner success decreases as 1-α or β_v grows; the degradation is moderate.",
+        "success at lowest -> highest 1-α by β: "
+        + ", ".join(f"{b:g}: {_fmt(lo)} -> {_fmt(hi)}" for b, (lo, hi) in ends.items())
+        + "; mean by β: " + ", ".join(f"{_fmt(v)}" for v in mean_success.values()),
+        all(hi <= lo for lo, hi in ends.values())
+        and _non_decreasing([-v for v in mean_success.values()]) is not False,
+    ))
+    holds, gap = _all_at_least(s.task_completion_rate, s.level)
+    claims.append(Claim("dubins", "Task completion consistently exceeds 1-α.",
+                        f"min(task completion - (1-α)) = {_fmt(gap)}", holds))
+    claims.append(_beats_baseline("dubins", s, "The method outperforms the nominal baseline, "
+                                  "the gap growing with β_v and 1-α.", by_beta=True))
+    return claims
+
+
+def _beats_baseline(case: str, s: pd.DataFrame, text: str, by_beta: bool) -> Claim:
+    holds, worst = _all_at_least(s.task_completion_rate, s.baseline_task_completion_rate)
+    diff = s.task_completion_rate - s.baseline_task_completion_rate
+    measured = f"min(ours - baseline) = {_fmt(worst)}"
+    if by_beta and holds is not None:
+        gaps = _by_beta(s.assign(gap=diff), lambda g: float(g["gap"].mean()))
+        lo_hi = s.assign(gap=diff).groupby("level")["gap"].mean().dropna()
+        measured += ("; mean gap by β: " + ", ".join(f"{b:g}: {_fmt(v)}" for b, v in gaps.items())
+                     + f"; at lowest/highest 1-α: {_fmt(lo_hi.iloc[0])}/{_fmt(lo_hi.iloc[-1])}")
+        grows = (_non_decreasing(list(gaps.values())) is not False
+                 and lo_hi.iloc[-1] >= lo_hi.iloc[0])
+        holds = bool(holds and grows)
+    return Claim(case, text, measured, holds)
+
+
+def quadrotor_claims(summary: pd.DataFrame) -> list[Claim]:
+    """The planar-quadrotor claims of Sec. V-B on its ``summary.csv`` table."""
+    s = summary.sort_values("level")
+    holds, gap = _all_at_least(s.coverage, s.level)
+    claims = [Claim("quadrotor", "Empirical coverage consistently exceeds 1-α.",
+                    f"min(coverage - (1-α)) = {_fmt(gap)}", holds)]
+    lo, hi = _ends(s, "planner_success_rate")
+    claims.append(Claim(
+        "quadrotor", "Planner success decreases with 1-α but remains high.",
+        f"success {_fmt(lo)} -> {_fmt(hi)} from lowest to highest 1-α; "
+        f"min {_fmt(float(s.planner_success_rate.min()))}",
+        hi <= lo,
+    ))
+    lo, hi = _ends(s, "task_completion_rate")
+    claims.append(Claim(
+        "quadrotor", "Task completion increases with 1-α.",
+        f"task completion {_fmt(lo)} -> {_fmt(hi)} from lowest to highest 1-α",
+        None if math.isnan(lo) or math.isnan(hi) else hi >= lo,
+    ))
+    claims.append(_beats_baseline("quadrotor", s, "It consistently outperforms the nominal "
+                                  "baseline.", by_beta=False))
+    at = dict(zip(s.level.round(2), s.task_completion_rate, strict=True))
+    base = float(s.baseline_task_completion_rate.mean())
+    numbers = (at.get(0.3, math.nan), at.get(0.9, math.nan), base)
+    close = None if any(math.isnan(x) for x in numbers) else bool(
+        np.all(np.abs(np.array(numbers) - np.array([0.8, 1.0, 0.55])) <= 0.1))
+    claims.append(Claim(
+        "quadrotor", "Task completion rises from about 80% at 1-α=0.3 to 100% at 0.9; the "
+        "baseline achieves about 55%.",
+        f"{_fmt(numbers[0])} at 0.3, {_fmt(numbers[1])} at 0.9; baseline mean "
+        f"{_fmt(numbers[2])} (verdict: within 0.10 of each)", close,
+    ))
+    return claims
+
+
+CLAIMS = {"dubins": dubins_claims, "quadrotor": quadrotor_claims}
+
+
+def markdown_table(frame: pd.DataFrame) -> str:
+    """A GitHub-flavoured markdown table of ``frame`` (floats to 3 decimals)."""
+    def cell(v):
+        if isinstance(v, float):
+            return "" if math.isnan(v) else f"{v:.3f}"
+        return str(v)
+
+    head = "| " + " | ".join(map(str, frame.columns)) + " |"
+    rule = "|" + "|".join("---" for _ in frame.columns) + "|"
+    body = ["| " + " | ".join(cell(v) for v in row) + " |" for row in frame.itertuples(False)]
+    return "\n".join([head, rule, *body])
+
+
+def report_markdown(summaries: dict[str, pd.DataFrame], missing: list[tuple[str, Path]],
+                    runs: dict[str, dict]) -> str:
+    """``report.md``: the paper's Sec. V-B claims beside the measured numbers.
+
+    Parameters
+    ----------
+    summaries : dict
+        Case study name -> its ``summary.csv`` table.
+    missing : list
+        Case studies that were not run, with the config path that was looked for.
+    runs : dict
+        Case study name -> facts about the run (config, elapsed seconds, resumed).
+    """
+    lines = ["# Reproduction of the paper's experiments (Sec. V)", ""]
+    for name, info in runs.items():
+        lines.append(f"- **{name}**: `{info['config']}`, {info['elapsed_s']:.0f} s"
+                     + (" (resumed)" if info.get("resumed") else ""))
+    for name, path in missing:
+        lines.append(f"- **{name}**: not run, `{path}` does not exist")
+    lines += ["", "![Figure](figure.png)", "", "## The paper's claims (Sec. V-B) and ours", "",
+              "| case | paper | measured | holds |", "|---|---|---|---|"]
+    verdict = {True: "yes", False: "**no**", None: "n/a"}
+    for name, summary in summaries.items():
+        for claim in CLAIMS[name](summary):
+            lines.append(f"| {claim.case} | {claim.paper} | {claim.measured} | "
+                         f"{verdict[claim.holds]} |")
+    cols = ["system", "beta", "level", "q", "coverage", "planner_success_rate",
+            "task_completion_rate", "baseline_task_completion_rate", "n_found"]
+    for name, summary in summaries.items():
+        lines += ["", f"## {name}: summary", "",
+                  markdown_table(summary[[c for c in cols if c in summary]])]
+    return "\n".join(lines) + "\n"
+
+
+def reproduction_figure(summaries: dict[str, pd.DataFrame]):
+    """The paper's Figure: one column per case study of :data:`CASE_STUDIES`, 3 rows.
+
+    A case study that was not run keeps its column, marked as such, so the layout is the
+    paper's whatever ran.
+    """
+    import matplotlib.pyplot as plt
+
+    from cct_drake.viz import plot_summary_column
+
+    names = [name for name, _ in CASE_STUDIES]
+    fig, axes = plt.subplots(3, len(names), figsize=(4.2 * len(names), 8.5), squeeze=False,
+                             sharex="col")
+    for c, name in enumerate(names):
+        if name in summaries:
+            plot_summary_column(summaries[name], axes[:, c], title=name)
+        else:
+            axes[0, c].set_title(f"{name} (not run)")
+            for ax in axes[:, c]:
+                ax.set_axis_off()
+                ax.text(0.5, 0.5, "not run", ha="center", va="center", transform=ax.transAxes,
+                        color="0.5")
+    fig.tight_layout()
+    return fig

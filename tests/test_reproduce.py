@@ -1,0 +1,87 @@
+"""``cct-drake reproduce``: claims judged from known summaries, and an end-to-end run."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from cct_drake.cli import app
+from cct_drake.workflows.reproduce import dubins_claims, quadrotor_claims
+
+LEVELS = [0.3, 0.6, 0.9]
+
+
+def _summary(betas, coverage, success, completion, baseline):
+    rows = []
+    for b, beta in enumerate(betas):
+        for k, level in enumerate(LEVELS):
+            rows.append({"system": "x", "beta": beta, "alpha": round(1 - level, 10),
+                         "level": level, "coverage": coverage[b][k],
+                         "planner_success_rate": success[b][k],
+                         "task_completion_rate": completion[b][k],
+                         "baseline_task_completion_rate": baseline[b][k]})
+    return pd.DataFrame(rows)
+
+
+def test_dubins_claims_hold_on_a_summary_that_shows_them():
+    s = _summary([0.05, 0.2], coverage=[[0.5, 0.7, 0.95], [0.8, 0.9, 1.0]],
+                 success=[[0.9, 0.85, 0.8], [0.8, 0.7, 0.6]],
+                 completion=[[0.5, 0.7, 0.95], [0.8, 0.9, 1.0]],
+                 baseline=[[0.4, 0.4, 0.4], [0.2, 0.2, 0.2]])
+    assert [c.holds for c in dubins_claims(s)] == [True, True, True, True, True]
+
+
+def test_dubins_claims_fail_where_the_numbers_contradict_them():
+    s = _summary([0.05, 0.2], coverage=[[0.2, 0.7, 0.95], [0.3, 0.6, 0.9]],
+                 success=[[0.5, 0.85, 0.8], [0.8, 0.7, 0.6]],
+                 completion=[[0.5, 0.7, 0.85], [0.8, 0.9, 1.0]],
+                 baseline=[[0.6, 0.4, 0.4], [0.2, 0.2, 0.2]])
+    claims = dubins_claims(s)
+    # coverage 0.2 < 0.3; gap shrinks with beta; success rises for beta 0.05;
+    # completion 0.85 < 0.9; baseline 0.6 beats 0.5.
+    assert [c.holds for c in claims] == [False, False, False, False, False]
+    assert "min(coverage - (1-α)) = -0.10" in claims[0].measured
+
+
+def test_quadrotor_claims_and_the_papers_numbers():
+    s = _summary([float("nan")], coverage=[[0.6, 0.8, 0.95]], success=[[0.9, 0.85, 0.8]],
+                 completion=[[0.8, 0.9, 1.0]], baseline=[[0.55, 0.55, 0.55]])
+    claims = quadrotor_claims(s)
+    assert [c.holds for c in claims] == [True, True, True, True, True]
+    assert claims[-1].measured.startswith("0.80 at 0.3, 1.00 at 0.9; baseline mean 0.55")
+    far = s.assign(baseline_task_completion_rate=0.3)
+    assert quadrotor_claims(far)[-1].holds is False
+
+
+@pytest.mark.slow
+def test_reproduce_runs_the_configs_present_and_skips_the_rest(tmp_path):
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    (configs / "dubins.yaml").write_text(yaml.safe_dump({
+        "seed": 1,
+        "system": {"name": "dubins", "betas": [0.1, 0.2]},
+        "problems": {"horizon": 400},
+        "calibration": {"n_problems": 4, "plans_per_problem": 1},
+        "evaluation": {"n_problems": 3, "alphas": [0.7, 0.5]},
+    }))
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--configs", str(configs),
+                                      "--quiet", "--workers", "1"])
+    assert result.exit_code == 0, result.output
+    assert "quadrotor" in result.output and "skipped" in result.output
+    for name in ("summary.csv", "figure.png", "figure.pdf", "report.md",
+                 "dubins/results.csv", "dubins/store.sqlite"):
+        assert (out / name).exists(), name
+    summary = pd.read_csv(out / "summary.csv")
+    pd.testing.assert_frame_equal(summary, pd.read_csv(out / "dubins" / "summary.csv"))
+    report = (out / "report.md").read_text()
+    assert "quadrotor**: not run" in report
+    claims_section = report.split("## dubins: summary")[0]
+    assert claims_section.count("| dubins |") == len(dubins_claims(summary))
+
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    refused = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--configs", str(empty)])
+    assert refused.exit_code == 2
