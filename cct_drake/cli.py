@@ -256,15 +256,16 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     from cct_drake.viz import plot_summary
     from cct_drake.workflows.experiment import run_experiment
 
-    out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    store = _open_run_store(out, config, resume)
-    try:
-        with _executor(executor, workers, address) as ex:
+    # The executor first: a bad --executor/--address must not leave a bound store behind.
+    with _executor(executor, workers, address) as ex:
+        out.mkdir(parents=True, exist_ok=True)
+        store = _open_run_store(out, config, resume)
+        try:
             result = run_experiment(config, workers, progress=not quiet, store=store,
                                     executor=ex)
-    finally:
-        store.close()
+        finally:
+            store.close()
     elapsed = time.perf_counter() - start
     _write_config(config, out)
     result.results.to_csv(out / "results.csv", index=False)

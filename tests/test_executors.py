@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import json
+
 import pandas as pd
 import pytest
+import yaml
+from typer.testing import CliRunner
 
+from cct_drake.cli import app
 from cct_drake.config import parse_config
 from cct_drake.workflows.executors import DaskExecutor, LocalExecutor, make_executor
 from cct_drake.workflows.experiment import run_experiment
@@ -67,12 +72,32 @@ def test_two_workers_give_the_one_worker_tables(one_worker):
 
 
 @pytest.mark.slow
-def test_dask_cluster_gives_the_local_tables(one_worker):
+def test_dask_cluster_gives_the_local_tables(one_worker, tmp_path):
     import distributed  # the optional extra [distributed]; CI installs it
 
+    config_path = tmp_path / "config.yaml"
+    config_path.write_text(yaml.safe_dump(CONFIG.model_dump(mode="json")))
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address=None) as cluster, \
-            distributed.Client(cluster) as client, DaskExecutor(client=client) as ex:
+            distributed.Client(cluster) as client:
         client.wait_for_workers(2, timeout=60)
-        result = run_experiment(CONFIG, progress=False, executor=ex)
+        with DaskExecutor(client=client) as ex:
+            result = run_experiment(CONFIG, progress=False, executor=ex)
+        # The same cluster reached from the command line by its address.
+        cli = CliRunner().invoke(app, [
+            "experiment", str(config_path), "--out", str(tmp_path / "run"), "--quiet",
+            "--executor", "dask", "--address", cluster.scheduler_address,
+        ])
     _assert_same(result, one_worker)
+    assert cli.exit_code == 0, cli.output
+    run = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert run["executor"] == "dask"
+    pd.testing.assert_frame_equal(
+        pd.read_csv(tmp_path / "run" / "results.csv").drop(columns=TIMING),
+        _via_csv(one_worker.results, tmp_path / "reference.csv").drop(columns=TIMING),
+    )
+
+
+def _via_csv(frame, path):
+    frame.to_csv(path, index=False)
+    return pd.read_csv(path)
