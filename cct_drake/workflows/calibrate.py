@@ -11,6 +11,10 @@ plans being no constraint; how many such problems there were is recorded in the 
 The plans of a problem do not depend on the true system, so they are computed once and
 executed on all of them; likewise every score of the config is computed from the same plans
 and executions.
+
+With a result store, each problem's scores are stored as they finish under the hash of the
+config sections the calibration depends on, so an interrupted calibration resumes and a
+finished one is reused (not recomputed) by any later run with the same sections.
 """
 
 from __future__ import annotations
@@ -26,8 +30,10 @@ from cct_drake.conformal import Calibration
 from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
+from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.store import ResultStore, calibration_key
 
 
 def collect_plans(
@@ -59,6 +65,18 @@ class ProblemScores:
     n_plans: int
     envelopes: dict[str, dict[str, np.ndarray]]
 
+    def to_json(self) -> dict:
+        """JSON-ready form for the result store (floats round-trip exactly)."""
+        envelopes = {label: {name: env.tolist() for name, env in scores.items()}
+                     for label, scores in self.envelopes.items()}
+        return {"index": self.index, "n_plans": self.n_plans, "envelopes": envelopes}
+
+    @classmethod
+    def from_json(cls, data: dict) -> ProblemScores:
+        envelopes = {label: {name: np.asarray(env, dtype=float) for name, env in scores.items()}
+                     for label, scores in data["envelopes"].items()}
+        return cls(data["index"], data["n_plans"], envelopes)
+
 
 def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
     """Plan on calibration problem ``index`` and measure its deviations on every true system."""
@@ -85,18 +103,26 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
 
 
 def calibrate_scores(
-    config: ExperimentConfig, workers: int | None = None, progress: bool = True
+    config: ExperimentConfig, workers: int | None = None, progress: bool = True,
+    store: ResultStore | None = None, executor: Executor | None = None,
 ) -> dict[tuple[str, str], Calibration]:
     """One :class:`Calibration` per true system and score, keyed by ``(label, score name)``.
 
     A score with a fitted profile is fitted on the first ``n_fit`` calibration problems and
-    takes its quantile on the others; the other scores use every problem.
+    takes its quantile on the others; the other scores use every problem. ``store`` keeps
+    every calibration problem's deviations as it finishes (and supplies those finished
+    earlier); ``executor`` says where problems run (default: a local pool of ``workers``).
     """
     nominal = build.nominal_model(config.system)
     build.make_planner(config.planner, nominal)  # compile before the pool forks
     n = config.calibration.n_problems
+    record = None
+    if store is not None:
+        record = store.phase("calibration", calibration_key(config), ProblemScores.to_json,
+                             ProblemScores.from_json)
     results = run_tasks(
         partial(score_problem, config), range(n), workers, desc="calibration", progress=progress,
+        executor=executor, record=record,
     )
     n_plans = [r.n_plans for r in results]
     calibrations = {}
@@ -126,9 +152,10 @@ def calibrate_scores(
 
 
 def calibrate(
-    config: ExperimentConfig, workers: int | None = None, progress: bool = True
+    config: ExperimentConfig, workers: int | None = None, progress: bool = True,
+    store: ResultStore | None = None, executor: Executor | None = None,
 ) -> dict[str, Calibration]:
     """The calibrations of the config's first score, keyed by the true system's label."""
     first = config.calibration.score[0].name
-    return {label: cal for (label, score), cal in
-            calibrate_scores(config, workers, progress).items() if score == first}
+    calibrations = calibrate_scores(config, workers, progress, store, executor)
+    return {label: cal for (label, score), cal in calibrations.items() if score == first}
