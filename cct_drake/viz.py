@@ -136,11 +136,53 @@ def plot_summary_column(summary, axes, title: str | None = None):
 
 
 def plot_summary(summary, systems: list[str] | None = None):
-    """One column per system (the paper's Figure), from a ``summary.csv`` table."""
+    """One column per system (the paper's Figure), from a ``summary.csv`` table.
+
+    A summary with several scores gets one column per system and score, side by side, with
+    shared axes so that the scores compare at a glance.
+    """
     systems = systems or list(dict.fromkeys(summary.system))
-    fig, axes = plt.subplots(3, len(systems), figsize=(4.2 * len(systems), 8.5), squeeze=False,
-                             sharex=True)
-    for c, system in enumerate(systems):
-        plot_summary_column(summary[summary.system == system], axes[:, c], title=system)
+    scores = list(dict.fromkeys(summary.score)) if "score" in summary else [None]
+    columns = [(system, score) for system in systems for score in scores]
+    fig, axes = plt.subplots(3, len(columns), figsize=(4.2 * len(columns), 8.5), squeeze=False,
+                             sharex=True, sharey="row")
+    for c, (system, score) in enumerate(columns):
+        rows = summary.system == system
+        if score is not None:
+            rows &= summary.score == score
+        title = system if len(scores) == 1 else f"{system}, {score} score"
+        plot_summary_column(summary[rows], axes[:, c], title=title)
     fig.tight_layout()
     return fig
+
+
+def animate_execution(problem: PlanningProblem, nominal_states, radii, true_states,
+                      interval_ms: int = 40, every: int = 2):
+    """An animation of a true execution moving against the nominal tube.
+
+    Returns a ``matplotlib.animation.FuncAnimation``; save it with
+    ``anim.save("run.gif", writer="pillow")`` (or an MP4 writer where ffmpeg exists).
+    ``every`` keeps one frame per that many time steps.
+    """
+    from matplotlib.animation import FuncAnimation
+
+    fig, ax = plt.subplots(figsize=(5, 5))
+    plot_problem(problem, ax, margin=float(np.max(radii)) if np.size(radii) else 0.0)
+    nominal = problem.positions(np.asarray(nominal_states))
+    true = problem.positions(np.asarray(true_states))
+    radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(nominal),))
+    ax.plot(nominal[:, 0], nominal[:, 1], color="tab:blue", lw=1, alpha=0.6)
+    ball = CirclePatch(nominal[0], radii[0], color="tab:blue", alpha=0.2)
+    ax.add_patch(ball)
+    (trail,) = ax.plot([], [], color="tab:orange", lw=1.5)
+    (robot,) = ax.plot([], [], marker="o", color="tab:orange")
+    frames = [*range(0, len(nominal), every), len(nominal) - 1]
+
+    def draw(t):
+        ball.center, ball.radius = nominal[t], radii[t]
+        trail.set_data(true[: t + 1, 0], true[: t + 1, 1])
+        robot.set_data([true[t, 0]], [true[t, 1]])
+        ax.set_title(f"t = {t}", fontsize=9)
+        return ball, trail, robot
+
+    return FuncAnimation(fig, draw, frames=frames, interval=interval_ms, blit=False)

@@ -212,9 +212,13 @@ def test_stochastic_calibration_score_is_the_maximum_over_plans_and_draws():
     config = parse_config(quick_config(noise_draws_per_plan=3))
     nominal = build.nominal_model(config.system)
     (true,) = build.true_systems(config.system)
-    score = build.make_score(config.calibration.score)
+    score = build.deviation_score(config.calibration.score[0], nominal)
     index = next(i for i in range(10)
                  if score_problem(config, i).n_plans == config.calibration.plans_per_problem)
+
+    def calibration_score(cfg):
+        return score_problem(cfg, index).envelopes["quadrotor"]["full-state"].max()
+
     problem = build.sample_problem(config, "calibration", index)
     planner = build.make_planner(config.planner, nominal)
     plans = collect_plans(planner, problem, config.seed, index, 2, config.calibration.attempts)
@@ -227,10 +231,9 @@ def test_stochastic_calibration_score_is_the_maximum_over_plans_and_draws():
         for p, c in enumerate(plans)
     ])
     assert len(np.unique(per_draw.round(9))) == per_draw.size  # the draws differ
-    assert score_problem(config, index).scores["quadrotor"] == pytest.approx(per_draw.max())
+    assert calibration_score(config) == pytest.approx(per_draw.max())
     single = parse_config(quick_config(noise_draws_per_plan=1))
-    assert score_problem(single, index).scores["quadrotor"] == pytest.approx(
-        per_draw[:, 0].max())
+    assert calibration_score(single) == pytest.approx(per_draw[:, 0].max())
 
 
 # ------------------------------------------------------------------ end to end
