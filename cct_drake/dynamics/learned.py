@@ -34,6 +34,10 @@ from cct_drake.dynamics.base import Dynamics, RRTModel
 FORMAT = "cct_drake.increment-mlp/1"
 
 
+def _float64(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
 @dataclass(frozen=True, eq=False)
 class MLPNetwork:
     """A tanh MLP with input/output standardisation.
@@ -64,7 +68,7 @@ class MLPNetwork:
     metadata: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
+        f64 = _float64
         object.__setattr__(self, "state_inputs", tuple(int(i) for i in self.state_inputs))
         object.__setattr__(self, "weights", tuple(f64(w) for w in self.weights))
         object.__setattr__(self, "biases", tuple(f64(b) for b in self.biases))

@@ -15,11 +15,14 @@ data and serves as an analytic nominal model for comparisons.
 
 Choice of the unspecified numbers (the paper gives none). ``Δt = 0.05`` s, ``|δT| <= 5``,
 ``|τ| <= 2``, ``|v_x|, |v_y| <= 5``, ``|ω| <= 5`` and ``|θ| <= π/2`` (the thrust never points
-down): at up to 5 units/s the 25 x 25 workspace is crossed in a few seconds, i.e. some tens
-to a hundred steps, and with controls held 1-20 steps (0.05-1 s) the kinodynamic RRT solves
-nearly every sampled problem well within the paper's 75,000 iterations (measured with
-``experiments/bench_quadrotor.py``). The disturbance is an acceleration, so its effect grows
-with the duration of a plan; the experiment configs bound the horizon accordingly.
+down): at up to 5 units/s the 25 x 25 workspace is crossed in 3-4 s, and with controls held
+1-20 steps (0.05-1 s) the kinodynamic RRT solves ~29 of 30 sampled problems within the
+paper's 75,000 iterations at a horizon of 200 steps (``experiments/bench_quadrotor.py``).
+
+The disturbance is an acceleration: per second of open-loop execution its effect grows like
+``sqrt(Δt)`` and, through the tilt that the thrust turns into lateral acceleration, the
+position and velocity deviations grow roughly like ``t^2.5``. From hover at ``Δt = 0.05`` the
+full-state deviation after 2 s has median ~1.9 and 90th percentile ~4.6; after 3 s ~6 and ~15.
 """
 
 from __future__ import annotations

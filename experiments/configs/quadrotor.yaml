@@ -12,11 +12,12 @@
 # random held controls (1-20 steps, 0.05-1 s) give slower paths: with N = 75,000 it solves
 # ~29/30 sampled problems at H = 200 and only ~12/30 at H = 100 (experiments/bench_quadrotor.py).
 #
-# Caveat, measured: the disturbance is an acceleration, so open-loop deviations grow roughly
-# like t^2.5 (t^1.5 in the tilt, which the thrust turns into lateral acceleration). At
-# noise_std = 1 a plan of a few seconds already deviates by several units (p90 ~4.6 of the
-# full-state score at 2 s, ~15 at 3 s, from hover), so the calibrated q exceeds the goal
-# radius and the tightened problems are empty; see the helper report for smaller noise_std.
+# Caveat, measured: open-loop deviations of multi-second plans are large here. The disturbance
+# is an acceleration (deviations grow roughly like t^2.5, see cct_drake/dynamics/quadrotor.py),
+# and the learned model's small one-step error (relative RMSE ~0.5-1%) compounds too: on RRT
+# plans of 110-190 steps its rollout differs from the analytic one by 0.2-17 in the full-state
+# norm. With noise_std = 1, quadrotor_quick.yaml calibrates q ~ 120 at 1 - alpha = 0.3, far
+# above the goal radius, so every tightened problem is empty (planner success 0).
 seed: 0
 system:
   name: quadrotor
