@@ -15,6 +15,7 @@ from cct_drake.cli import app
 from cct_drake.config import ConfigError, TrainConfig, parse_config
 from cct_drake.dynamics import LearnedModel, MLPNetwork, PlanarQuadrotor, QuadrotorParams
 from cct_drake.dynamics.learned import mlp_step
+from cct_drake.planners import _rrt_kernel
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import collect_plans, score_problem
 from cct_drake.workflows.seeds import task_rng
@@ -275,3 +276,31 @@ def test_train_nominal_cli_writes_a_loadable_checkpoint(tmp_path):
     config.write_text(yaml.safe_dump({"training": {"epochz": 1}}))
     result = CliRunner().invoke(app, ["train-nominal", str(config), "--out", str(out)])
     assert result.exit_code == 2 and "training.epochz: unknown key" in result.output
+
+
+# ------------------------------------------------------------------ RRT nearest neighbour
+def test_grid_nearest_neighbour_equals_the_linear_scan():
+    # Random trees in a workspace with a wrapped angle and duplicated nodes (exact ties): the
+    # grid search must return the brute-force argmin with the lowest index among ties.
+    rng = np.random.default_rng(12)
+    box = np.array([0.0, 0.0, 25.0, 12.0])
+    weights = np.array([1.0, 1.0, 0.5, 0.01])
+    wrap = np.array([False, False, True, False])
+    for n_nodes in (1, 5, 3000):
+        states = np.column_stack([rng.uniform(0, 25, n_nodes), rng.uniform(0, 12, n_nodes),
+                                  rng.uniform(-4, 4, n_nodes), rng.uniform(-5, 5, n_nodes)])
+        states[n_nodes // 2:] = states[: n_nodes - n_nodes // 2]  # ties
+        head = np.full(_rrt_kernel.GRID**2, -1)
+        next_in_cell = np.full(n_nodes, -1)
+        for k in range(n_nodes):
+            cell = _rrt_kernel._cell(states[k, 0], states[k, 1], box)
+            next_in_cell[k], head[cell] = head[cell], k
+        for _ in range(200):
+            sample = np.array([rng.uniform(0, 25), rng.uniform(0, 12), rng.uniform(-4, 4),
+                               rng.uniform(-5, 5)])
+            diff = np.abs(states - sample)
+            diff[:, 2] = np.minimum(diff[:, 2] % (2 * np.pi), 2 * np.pi - diff[:, 2] % (2 * np.pi))
+            expected = int(np.argmin(diff**2 @ weights))
+            got = _rrt_kernel._nearest_grid(states, sample, weights, wrap, 0, 1, box, head,
+                                            next_in_cell)
+            assert got == expected

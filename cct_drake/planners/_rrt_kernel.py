@@ -15,6 +15,78 @@ import numpy as np
 from cct_drake.geometry import point_free_clearance, point_goal_clearance
 
 TWO_PI = 2.0 * np.pi
+GRID = 32
+LINEAR_SCAN_NODES = 1024
+
+
+@nb.njit(cache=False)
+def _cell_coords(px, py, box):
+    ci = int((px - box[0]) / (box[2] - box[0]) * GRID)
+    cj = int((py - box[1]) / (box[3] - box[1]) * GRID)
+    return min(max(ci, 0), GRID - 1), min(max(cj, 0), GRID - 1)
+
+
+@nb.njit(cache=False)
+def _cell(px, py, box):
+    ci, cj = _cell_coords(px, py, box)
+    return ci * GRID + cj
+
+
+@nb.njit(cache=False)
+def _nearest_grid(states, sample, weights, wrap, pos_i, pos_j, box, head, next_in_cell):
+    """The node the linear scan returns (the lowest index among the nearest), from the grid.
+
+    Every node lies in the workspace (it passed the free-set check), so the weighted squared
+    distance from the sample's position to a cell's rectangle bounds the distance of the cell's
+    nodes from below: cells whose bound exceeds the best distance so far are skipped, and the
+    search stops at the first ring of cells that lies wholly beyond it. The distance loop is
+    written out here and in the kernel because a numba helper taking the arrays costs a
+    reference-count update per call, which made the scans several times slower.
+    """
+    n = sample.shape[0]
+    px, py = sample[pos_i], sample[pos_j]
+    ci, cj = _cell_coords(px, py, box)
+    cx = (box[2] - box[0]) / GRID
+    cy = (box[3] - box[1]) / GRID
+    wx, wy = weights[pos_i], weights[pos_j]
+    best = -1
+    best_d = np.inf
+    for r in range(GRID):
+        # A cell r rings out is at least (r - 1) cell widths away along x or along y.
+        gap = r - 1.0 if r > 0 else 0.0
+        if min(wx * cx * cx, wy * cy * cy) * gap * gap > best_d:
+            break
+        for i in range(max(ci - r, 0), min(ci + r, GRID - 1) + 1):
+            edge_row = i == ci - r or i == ci + r
+            dx = max(box[0] + i * cx - px, 0.0, px - (box[0] + (i + 1) * cx))
+            j = cj - r
+            while j <= cj + r:
+                if 0 <= j < GRID:
+                    k = head[i * GRID + j]
+                    if k >= 0:
+                        dy = max(box[1] + j * cy - py, 0.0, py - (box[1] + (j + 1) * cy))
+                        if wx * dx * dx + wy * dy * dy <= best_d:
+                            while k >= 0:
+                                dist = 0.0
+                                for d in range(n):
+                                    diff = abs(states[k, d] - sample[d])
+                                    if wrap[d]:
+                                        diff = diff % TWO_PI
+                                        if diff > np.pi:
+                                            diff = TWO_PI - diff
+                                    dist += weights[d] * diff * diff
+                                    if dist > best_d:
+                                        break
+                                if dist < best_d or (dist == best_d and k < best):
+                                    best_d = dist
+                                    best = k
+                                k = next_in_cell[k]
+                # Rows strictly inside the ring contribute only their two end cells.
+                if edge_row or j == cj + r:
+                    j += 1
+                else:
+                    j = cj + r
+    return best
 
 
 @nb.njit(cache=False)
@@ -60,6 +132,10 @@ def rrt_kernel(
     hold = np.zeros(cap, np.int64)
     states[0] = x_init
     n_nodes = 1
+    # Nodes bucketed by position on a GRID x GRID grid over the workspace (linked lists).
+    head = np.full(GRID * GRID, -1, np.int64)
+    next_in_cell = np.full(cap, -1, np.int64)
+    head[_cell(x_init[pos_i], x_init[pos_j], box)] = 0
 
     sample = np.empty(n)
     u = np.empty(m)
@@ -77,23 +153,29 @@ def rrt_kernel(
             sample[pos_i] = box[0] + (box[2] - box[0]) * np.random.random()
             sample[pos_j] = box[1] + (box[3] - box[1]) * np.random.random()
 
-        # Nearest node under the weighted metric (angles compared modulo 2π).
-        best = 0
-        best_d = np.inf
-        for k in range(n_nodes):
-            dist = 0.0
-            for d in range(n):
-                diff = abs(states[k, d] - sample[d])
-                if wrap[d]:
-                    diff = diff % TWO_PI
-                    if diff > np.pi:
-                        diff = TWO_PI - diff
-                dist += weights[d] * diff * diff
-                if dist >= best_d:
-                    break
-            if dist < best_d:
-                best_d = dist
-                best = k
+        # Nearest node under the weighted metric (angles compared modulo 2π). Both searches
+        # return the same node; the grid is faster once the tree is large (a linear scan
+        # made the 75,000-iteration quadrotor searches quadratic).
+        if n_nodes <= LINEAR_SCAN_NODES:
+            best = 0
+            best_d = np.inf
+            for k in range(n_nodes):
+                dist = 0.0
+                for d in range(n):
+                    diff = abs(states[k, d] - sample[d])
+                    if wrap[d]:
+                        diff = diff % TWO_PI
+                        if diff > np.pi:
+                            diff = TWO_PI - diff
+                    dist += weights[d] * diff * diff
+                    if dist >= best_d:
+                        break
+                if dist < best_d:
+                    best_d = dist
+                    best = k
+        else:
+            best = _nearest_grid(states, sample, weights, wrap, pos_i, pos_j, box, head,
+                                 next_in_cell)
 
         # Random control held for a random number of steps, within the horizon.
         for d in range(m):
@@ -130,6 +212,9 @@ def rrt_kernel(
             continue
         k = n_nodes
         states[k] = x
+        cell = _cell(x[pos_i], x[pos_j], box)
+        next_in_cell[k] = head[cell]
+        head[cell] = k
         depth[k] = t0 + valid
         parent[k] = best
         control[k] = u
