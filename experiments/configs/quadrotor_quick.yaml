@@ -1,5 +1,5 @@
-# A small version of quadrotor.yaml for the README quick start and CI (~1-2 min on 2 cores):
-# 20 calibration problems x 5 plans, 20 test problems, four levels, N = 30,000 iterations.
+# A small version of quadrotor.yaml for the README quick start and CI (~30 s on 2 cores):
+# 20 calibration problems x 10 plans, 20 test problems, four levels; the paper's N = 75,000.
 # Same dynamics, learned nominal model, problem distribution and horizon as quadrotor.yaml
 # (see the comments there).
 seed: 0
@@ -17,12 +17,12 @@ problems:
   horizon: 200
 planner:
   name: rrt
-  max_iterations: 30000
+  max_iterations: 75000
   goal_bias: 0.05
   hold_steps: [1, 20]
 calibration:
   n_problems: 20
-  plans_per_problem: 5
+  plans_per_problem: 10
   score: full-state
 evaluation:
   n_problems: 20
