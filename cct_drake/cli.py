@@ -154,11 +154,12 @@ def calibrate(
 ):
     """Build the calibration set of CONFIG and write its scores (one file per true system).
 
-    With one true system the scores go to OUT; with several (Dubins betas), OUT is used as a
-    stem: ``calibration_beta=0.05.json`` and so on beside it. With ``--store`` every finished
-    problem is kept there, so a killed calibration resumes and a finished one is reused.
+    With one true system and one score the scores go to OUT; otherwise OUT is used as a stem:
+    ``cal_beta=0.05.json`` (several betas), ``cal_beta=0.05_position.json`` (several scores),
+    and so on beside it. With ``--store`` every finished problem is kept there, so a killed
+    calibration resumes and a finished one is reused.
     """
-    from cct_drake.workflows.calibrate import calibrate as build_calibrations
+    from cct_drake.workflows.calibrate import calibrate_scores
     from cct_drake.workflows.store import ResultStore
 
     config = load_config(config_path)
@@ -166,17 +167,19 @@ def calibrate(
     store = None if store_path is None else ResultStore(store_path)
     try:
         with _executor(executor, workers, address) as ex:
-            calibrations = build_calibrations(config, workers, progress=not quiet, store=store,
-                                              executor=ex)
+            calibrations = calibrate_scores(config, workers, progress=not quiet, store=store,
+                                            executor=ex)
     finally:
         if store is not None:
             store.close()
     out.parent.mkdir(parents=True, exist_ok=True)
-    for label, cal in calibrations.items():
-        path = out if len(calibrations) == 1 else out.with_name(f"{out.stem}_{label}{out.suffix}")
+    several_scores = len(config.calibration.score) > 1
+    for (label, score), cal in calibrations.items():
+        name = f"{label}_{score}" if several_scores else label
+        path = out if len(calibrations) == 1 else out.with_name(f"{out.stem}_{name}{out.suffix}")
         cal.metadata["provenance"] = _provenance(config, "calibrate")
         cal.save(path)
-        typer.echo(f"{label}: n={cal.n}, q_0.9={cal.q(0.1):.4g}, q_0.5={cal.q(0.5):.4g} -> {path}")
+        typer.echo(f"{name}: n={cal.n}, q_0.9={cal.q(0.1):.4g}, q_0.5={cal.q(0.5):.4g} -> {path}")
     typer.echo(f"calibrated in {time.perf_counter() - start:.1f} s")
 
 
@@ -247,6 +250,8 @@ def experiment(
     result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume)
     cols = ["beta", "level", "q", "coverage", "planner_success_rate", "task_completion_rate",
             "baseline_task_completion_rate"]
+    if result.summary.score.nunique() > 1:
+        cols.insert(1, "score")
     typer.echo(result.summary[cols].round(3).to_string(index=False))
     typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 

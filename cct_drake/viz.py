@@ -76,11 +76,17 @@ def plot_tube(problem: PlanningProblem, nominal_states, radii, ax=None, every: i
 
 
 def plot_solve(report, ax=None):
-    """The picture of one ``cct-drake solve`` run: problem, tightening, tube and verdict."""
+    """The picture of one ``cct-drake solve`` run: problem, tightening, tube and verdict.
+
+    The tightened sets are drawn when the tube has one radius for every step (the paper's
+    scores); a per-step tube is shown by its balls only.
+    """
     fig, ax = _axes(ax)
     q = report.q if np.isfinite(report.q) else 0.0
-    plot_problem(report.problem, ax, margin=q)
     ev = report.evaluation
+    constant = ev is None or np.ptp(ev.certificate.radii) == 0
+    margin = (float(ev.certificate.radii[0]) if ev is not None else q) if constant else 0.0
+    plot_problem(report.problem, ax, margin=margin)
     if ev is not None:
         cert = ev.certificate
         plot_tube(report.problem, cert.nominal_states, cert.radii, ax, true_states=ev.true_states)
