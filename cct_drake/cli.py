@@ -126,7 +126,9 @@ def solve(
     seed: Annotated[int, typer.Option("--seed", min=0, help="Index of the test problem.")],
     alpha: Annotated[float, typer.Option("--alpha", help="Failure level in (0, 1).")],
     planner: Annotated[
-        str | None, typer.Option("--planner", help="Planner name (default: the config's).")
+        str | None,
+        typer.Option("--planner", help="rrt, trajopt or rrt+trajopt: options from the config's "
+                     "planners list or planner section, else defaults (default: the config's)."),
     ] = None,
     calibration: Annotated[
         Path | None, typer.Option("--calibration", help="Calibration JSON (default: calibrate).")
@@ -146,14 +148,14 @@ def solve(
     if not 0 < alpha < 1:
         raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
     config = load_config(config_path)
-    if planner is not None and planner != config.planner.name:
-        raise UsageError(
-            f"--planner {planner!r} is not available; known: {[config.planner.name]}"
-        )
+    try:
+        planner_config = config.planner if planner is None else config.planner_named(planner)
+    except ConfigError as err:
+        raise UsageError(f"--planner: {err}") from None
     system = select_system(config, beta)
     cal = _load_calibration(calibration, config, system.label, workers, quiet)
     report = solve_problem(config, seed, alpha, cal, system,
-                           build.make_planner(config.planner, build.nominal_model(config.system)))
+                           build.make_planner(planner_config, build.nominal_model(config.system)))
     typer.echo(report.summary())
     if json_path is not None:
         json_path.parent.mkdir(parents=True, exist_ok=True)

@@ -13,7 +13,16 @@ from pathlib import Path
 from typing import Annotated, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Tag,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 
 class ConfigError(ValueError):
@@ -107,7 +116,52 @@ class RRTConfig(Section):
         return hold
 
 
-PlannerConfig = RRTConfig
+class TrajoptOptionsConfig(Section):
+    """Options of the trajectory optimizer (:class:`cct_drake.planners.TrajoptOptions`)."""
+
+    solver: Literal["snopt", "ipopt"] = "snopt"
+    hold_steps: PositiveInt = 10
+    segments_per_constraint: PositiveInt = 4
+    cost: Literal["control-effort", "path-length"] = "control-effort"
+    eps: Annotated[float, Field(ge=0.0)] = 1e-3
+    feasibility_tolerance: PositiveFloat = 1e-6
+    optimality_tolerance: PositiveFloat = 1e-4
+    max_iterations: PositiveInt = 30
+    time_limit_s: PositiveFloat | None = None
+    line_speed: PositiveFloat = 1.0
+    active_distance: PositiveFloat = 3.0
+    max_rounds: PositiveInt = 3
+
+
+class TrajoptConfig(TrajoptOptionsConfig):
+    """Trajectory optimization from a straight-line seed, or from an RRT plan (``seed: rrt``,
+    which is ``rrt+trajopt`` with the default RRT)."""
+
+    name: Literal["trajopt"] = "trajopt"
+    seed: Literal["straight-line", "rrt"] = "straight-line"
+
+
+class RRTTrajoptConfig(Section):
+    """The RRT's plan on the (tightened) problem, optimised by trajopt; RRT plan on failure."""
+
+    name: Literal["rrt+trajopt"] = "rrt+trajopt"
+    rrt: RRTConfig = RRTConfig()
+    trajopt: TrajoptOptionsConfig = TrajoptOptionsConfig()
+
+
+def _planner_name(value):
+    # Configs written before there were several planners omit the name: they mean the RRT.
+    if isinstance(value, dict):
+        return value.get("name", "rrt")
+    return getattr(value, "name", None)
+
+
+PlannerConfig = Annotated[
+    Annotated[RRTConfig, Tag("rrt")]
+    | Annotated[TrajoptConfig, Tag("trajopt")]
+    | Annotated[RRTTrajoptConfig, Tag("rrt+trajopt")],
+    Discriminator(_planner_name),
+]
 
 
 class CalibrationConfig(Section):
@@ -134,6 +188,17 @@ class EvaluationConfig(Section):
     baseline: bool = True
 
 
+class ComparisonConfig(Section):
+    """How ``cct-drake compare`` calibrates (paper Rem. ``practical-score``).
+
+    ``calibration_planners`` names the planners whose plans form the calibration set (the
+    paper approximates the sup over feasible plans with RRT plans); with several names each
+    planning attempt draws one of them uniformly (a mixed calibration set).
+    """
+
+    calibration_planners: list[str] = Field(default_factory=lambda: ["rrt"], min_length=1)
+
+
 class ExperimentConfig(Section):
     """A whole experiment: system, problems, planner, calibration, evaluation."""
 
@@ -143,6 +208,32 @@ class ExperimentConfig(Section):
     planner: PlannerConfig = RRTConfig()
     calibration: CalibrationConfig = CalibrationConfig()
     evaluation: EvaluationConfig = EvaluationConfig()
+    planners: list[PlannerConfig] = Field(default_factory=list)
+    """Planners compared by ``cct-drake compare`` and selectable by ``solve --planner``."""
+    comparison: ComparisonConfig = ComparisonConfig()
+
+    @model_validator(mode="after")
+    def _unique_planners(self):
+        names = [p.name for p in self.planners]
+        if len(set(names)) != len(names):
+            raise ValueError(f"planners: names must be unique, got {names}")
+        known = {self.planner.name, *names}
+        for name in self.comparison.calibration_planners:
+            if name not in known:
+                raise ValueError(
+                    f"comparison.calibration_planners: {name!r} is not one of {sorted(known)}"
+                )
+        return self
+
+    def planner_named(self, name: str):
+        """The config of planner ``name``: from ``planners``, ``planner``, or the defaults."""
+        for p in (*self.planners, self.planner):
+            if p.name == name:
+                return p
+        defaults = {"rrt": RRTConfig, "trajopt": TrajoptConfig, "rrt+trajopt": RRTTrajoptConfig}
+        if name not in defaults:
+            raise ConfigError(f"planner {name!r} is unknown; known: {sorted(defaults)}")
+        return defaults[name]()
 
 
 def _first_error(err: ValidationError) -> str:

@@ -10,11 +10,21 @@ from cct_drake.config import (
     PlannerConfig,
     ProblemsConfig,
     RRTConfig,
+    RRTTrajoptConfig,
     SystemConfig,
+    TrajoptConfig,
+    TrajoptOptionsConfig,
 )
 from cct_drake.conformal import FullStateScore, TrajectoryScore
 from cct_drake.dynamics import Dubins, DubinsParams, Dynamics
-from cct_drake.planners import Planner, RRTOptions, RRTPlanner
+from cct_drake.planners import (
+    Planner,
+    RRTOptions,
+    RRTPlanner,
+    SeededPlanner,
+    TrajoptOptions,
+    TrajoptPlanner,
+)
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
 from cct_drake.workflows.seeds import task_rng
 
@@ -65,7 +75,21 @@ def make_planner(planner: PlannerConfig, dynamics: Dynamics) -> Planner:
     if isinstance(planner, RRTConfig):
         options = RRTOptions(planner.max_iterations, planner.goal_bias, tuple(planner.hold_steps))
         return RRTPlanner(dynamics, options)
+    if isinstance(planner, TrajoptConfig):
+        trajopt = TrajoptPlanner(dynamics, trajopt_options(planner))
+        if planner.seed == "rrt":
+            return SeededPlanner(make_planner(RRTConfig(), dynamics), trajopt)
+        return trajopt
+    if isinstance(planner, RRTTrajoptConfig):
+        return SeededPlanner(make_planner(planner.rrt, dynamics),
+                             TrajoptPlanner(dynamics, trajopt_options(planner.trajopt)))
     raise TypeError(f"unsupported planner config {type(planner).__name__}")
+
+
+def trajopt_options(options: TrajoptOptionsConfig) -> TrajoptOptions:
+    """:class:`TrajoptOptions` from the trajopt section (the keys are the same)."""
+    keys = TrajoptOptionsConfig.model_fields
+    return TrajoptOptions(**{k: getattr(options, k) for k in keys})
 
 
 def make_score(name: str) -> TrajectoryScore:

@@ -1,0 +1,400 @@
+"""Trajectory optimization on the nominal model with Drake's ``MathematicalProgram``.
+
+Direct multiple shooting at the model's ``dt`` with each control held for ``hold_steps`` steps
+(see :mod:`cct_drake.planners._transcription`): the decision variables are the knot states
+``x_0, x_h, ..., x_T`` and the controls ``u_0 .. u_{K-1}`` (``T = K h``), and the constraints
+are
+
+* ``x_0 = x_init``, control bounds and finite state bounds;
+* shooting defects ``x_{(k+1)h} = F_h(x_{kh}, u_k)`` (``h`` nominal steps);
+* for every ``dt`` state ``t`` and every shape, the signed distance ``>= m_t + eps``: each
+  obstacle ``||p_t - c_i|| - r_i >= m_t + eps`` and each eroded wall, with the problem's
+  per-step margins ``m_t``. Only shapes within ``active_distance`` of the initial guess (per
+  group of segments) are constrained; if the re-rolled solution violates a left-out shape,
+  the program is rebuilt with the shapes near the solution and solved again from it (at most
+  ``max_rounds`` programs);
+* terminal ``||p_T - g||^2 <= (r_g - m_T - eps)^2``.
+
+``eps`` (default 1e-3 workspace units) is a small extra margin over the problem's own: solvers
+return points that violate constraints by up to their feasibility tolerance (SNOPT ~1e-5), and
+the plan's controls, re-rolled through the model, must satisfy the problem exactly.
+
+The optimizer's states are never trusted: after solving, the controls are re-rolled through
+the nominal model and checked with :meth:`Planner.verified`; a plan that fails is reported as
+``FAILED`` with ``info["verification_failed"] = True``.
+
+:meth:`TrajoptPlanner.build` makes the program (exposed as :attr:`TrajoptProgram.prog`, with
+the knot variables, so that costs and constraints can be added) and :meth:`TrajoptPlanner.solve`
+solves it; :meth:`TrajoptPlanner.plan` does both from a straight-line initial guess and
+:meth:`TrajoptPlanner.plan_from` from any guess (see :mod:`cct_drake.planners.seeded`).
+
+Example
+-------
+>>> import numpy as np
+>>> from cct_drake.dynamics import Dubins
+>>> from cct_drake.problems import PlanningProblem, Workspace, Circle
+>>> problem = PlanningProblem(Workspace(0, 0, 25, 25), (), np.array([2.0, 12.5, 0.0]),
+...                           Circle((20.0, 12.5), 3.0), horizon=400)
+>>> result = TrajoptPlanner(Dubins()).plan(problem, np.random.default_rng(0))
+>>> result.found, problem.solved_by(result.nominal_states)
+(True, True)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
+
+from cct_drake.dynamics import Dynamics
+from cct_drake.planners._transcription import SegmentGroupConstraint, near_shapes
+from cct_drake.planners.base import Planner, PlanResult, PlanStatus
+from cct_drake.problems import PlanningProblem
+
+SOLVERS = ("snopt", "ipopt")
+# Budget-limited stops: the point is kept if its re-rolled controls pass verification.
+_ANYTIME = ("kIterationLimit",)
+COSTS = ("control-effort", "path-length")
+
+
+@dataclass(frozen=True)
+class TrajoptOptions:
+    """Options of the trajectory optimizer.
+
+    Attributes
+    ----------
+    solver : {"snopt", "ipopt"}
+    hold_steps : int
+        Steps of ``dt`` each control is held (knot spacing); every ``dt`` state is constrained.
+    segments_per_constraint : int
+        Segments grouped into one Python constraint (one vectorised model call per step).
+        Measured on Dubins with ``hold_steps=10``: 4-8 is fastest; 2 pays Python overhead, a
+        single constraint pays for its dense Jacobian (about 8x slower).
+    cost : {"control-effort", "path-length"}
+        ``sum_t dt |u_t|^2``, or the length of the polyline through the knot positions.
+    eps : float
+        Extra clearance margin in workspace units (see the module docstring).
+    feasibility_tolerance, optimality_tolerance : float
+        Solver tolerances (SNOPT major feasibility/optimality; IPOPT constr_viol_tol/tol).
+    max_iterations : int
+        SNOPT major iterations limit, or IPOPT max_iter. The solver is used as an anytime
+        method: a point returned at the limit is kept when its re-rolled controls pass
+        verification (``info["converged"]`` is then False). The default 30 (with an RRT seed
+        SNOPT is feasible within a few iterations, and later iterations mostly smooth the
+        path, moving it far from the seed) was chosen by ``experiments/bench_trajopt.py``.
+    time_limit_s : float or None
+        Solver time limit (SNOPT "Time limit" with "Timing level" 3, IPOPT max_cpu_time).
+    line_speed : float
+        Speed (workspace units per second) used to choose ``T`` for the straight-line seed.
+    active_distance : float
+        Shapes farther than this (workspace units, beyond the margin) from every state of a
+        group are not constrained in that group; ``inf`` constrains all.
+    max_rounds : int
+        Programs solved per call when left-out shapes turn out violated.
+    """
+
+    solver: str = "snopt"
+    hold_steps: int = 10
+    segments_per_constraint: int = 4
+    cost: str = "control-effort"
+    eps: float = 1e-3
+    feasibility_tolerance: float = 1e-6
+    optimality_tolerance: float = 1e-4
+    max_iterations: int = 30
+    time_limit_s: float | None = None
+    line_speed: float = 1.0
+    active_distance: float = 3.0
+    max_rounds: int = 3
+
+    def __post_init__(self):
+        if self.solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {self.solver!r}")
+        if self.cost not in COSTS:
+            raise ValueError(f"cost must be one of {COSTS}, got {self.cost!r}")
+        counts = (self.hold_steps, self.segments_per_constraint, self.max_iterations,
+                  self.max_rounds)
+        if min(counts) < 1:
+            raise ValueError(
+                "hold_steps, segments_per_constraint, max_iterations, max_rounds must be >= 1")
+        if not self.active_distance > 0:
+            raise ValueError("active_distance must be positive")
+        if self.eps < 0:
+            raise ValueError("eps must be non-negative")
+        if self.time_limit_s is not None and self.time_limit_s <= 0:
+            raise ValueError("time_limit_s must be positive")
+
+
+@dataclass(frozen=True)
+class InitialGuess:
+    """A trajectory to start the optimizer from (need not be feasible).
+
+    Attributes
+    ----------
+    states : numpy.ndarray, shape (T + 1, n)
+    controls : numpy.ndarray, shape (T, m)
+    """
+
+    states: np.ndarray
+    controls: np.ndarray
+
+
+@dataclass(eq=False)
+class TrajoptProgram:
+    """A built program and its placeholders.
+
+    Attributes
+    ----------
+    prog : pydrake.solvers.MathematicalProgram
+        Add costs or constraints here before :meth:`TrajoptPlanner.solve`.
+    knot_states : numpy.ndarray of Variable, shape (K + 1, n)
+        ``x_{k h}`` for ``k = 0 .. K``.
+    knot_controls : numpy.ndarray of Variable, shape (K, m)
+        Control held over steps ``k h .. (k + 1) h - 1``.
+    hold_steps : int
+    problem : PlanningProblem
+    constraints : list of SegmentGroupConstraint
+    active : numpy.ndarray of bool, shape (n_groups, 4 + k)
+        Constrained shapes per group (see :func:`near_shapes`).
+    build_time_s : float
+    rollout : numpy.ndarray, shape (T + 1, n), or None
+        Nominal re-rollout of the last solution's controls (set by ``solve``).
+    """
+
+    prog: MathematicalProgram
+    knot_states: np.ndarray
+    knot_controls: np.ndarray
+    hold_steps: int
+    problem: PlanningProblem
+    constraints: list = field(default_factory=list)
+    active: np.ndarray | None = None
+    build_time_s: float = 0.0
+    rollout: np.ndarray | None = None
+    rollout_controls: np.ndarray | None = None
+
+    @property
+    def n_steps(self) -> int:
+        """Number ``T`` of ``dt`` steps of the plan."""
+        return len(self.knot_controls) * self.hold_steps
+
+
+def straight_line_guess(problem: PlanningProblem, dynamics: Dynamics, speed: float
+                        ) -> InitialGuess:
+    """Positions on the segment from the start to the goal centre, at ``speed``.
+
+    ``T`` is the travel time at ``speed`` (at least one step, at most the horizon). The other
+    state coordinates keep their initial values, except that a model with a heading (the
+    Dubins car, whose third coordinate is its heading) faces along the segment; controls are
+    the middle of their bounds.
+    """
+    start = problem.positions(problem.x_init)
+    goal = np.asarray(problem.goal.center)
+    distance = float(np.linalg.norm(goal - start))
+    n_steps = int(np.clip(math.ceil(distance / (speed * dynamics.dt)), 1, problem.horizon))
+    s = np.linspace(0.0, 1.0, n_steps + 1)[:, None]
+    states = np.repeat(problem.x_init[None], n_steps + 1, axis=0)
+    states[:, list(problem.position_indices)] = start + s * (goal - start)
+    if dynamics.name == "dubins" and distance > 0:
+        heading = math.atan2(*(goal - start)[::-1])
+        # the representative of the line's direction nearest the initial heading
+        theta0 = problem.x_init[2]
+        states[1:, 2] = theta0 + (heading - theta0 + math.pi) % (2 * math.pi) - math.pi
+    mid = 0.5 * (dynamics.control_lower + dynamics.control_upper)
+    return InitialGuess(states, np.repeat(mid[None], n_steps, axis=0))
+
+
+class TrajoptPlanner(Planner):
+    """Direct multiple shooting with held controls, solved by SNOPT or IPOPT."""
+
+    name = "trajopt"
+
+    def __init__(self, dynamics: Dynamics, options: TrajoptOptions | None = None):
+        super().__init__(dynamics)
+        self.options = options or TrajoptOptions()
+
+    # ------------------------------------------------------------------ building
+    def build(self, problem: PlanningProblem, initial_guess: InitialGuess,
+              active: np.ndarray | None = None) -> TrajoptProgram:
+        """The program for ``problem`` with ``T`` from the guess's length (rounded up to ``h``).
+
+        ``active`` (bool, ``(n_groups, 4 + k)``) chooses the constrained shapes per group;
+        by default those within ``active_distance`` of the guess.
+
+        Raises
+        ------
+        ValueError
+            If the guess has the wrong shape, or the goal is empty at the chosen ``T``.
+        """
+        start = time.perf_counter()
+        d, o = self.dynamics, self.options
+        n, m, h = d.state_dim, d.control_dim, o.hold_steps
+        guess_x = np.asarray(initial_guess.states, dtype=float)
+        guess_u = np.asarray(initial_guess.controls, dtype=float)
+        if guess_x.ndim != 2 or guess_x.shape[1] != n or guess_u.shape != (len(guess_x) - 1, m):
+            raise ValueError(f"initial guess needs states (T+1, {n}) and controls (T, {m})")
+        n_knots = min(math.ceil(len(guess_u) / h), problem.horizon // h)
+        if n_knots < 1:
+            raise ValueError(f"horizon {problem.horizon} is shorter than hold_steps {h}")
+        n_steps = n_knots * h
+        goal_radius = problem.goal.radius - problem.margins[n_steps] - o.eps
+        if goal_radius <= 0:
+            raise ValueError(f"the tightened goal is empty at T = {n_steps}")
+
+        prog = MathematicalProgram()
+        x = prog.NewContinuousVariables(n_knots + 1, n, "x")
+        u = prog.NewContinuousVariables(n_knots, m, "u")
+        prog.AddBoundingBoxConstraint(problem.x_init, problem.x_init, x[0])
+        prog.AddBoundingBoxConstraint(np.tile(d.control_lower, n_knots),
+                                      np.tile(d.control_upper, n_knots), u.ravel())
+        lo, hi = d.state_lower + o.eps, d.state_upper - o.eps
+        if np.any(np.isfinite(lo) | np.isfinite(hi)):
+            prog.AddBoundingBoxConstraint(np.tile(lo, n_knots), np.tile(hi, n_knots),
+                                          x[1:].ravel())
+        group = o.segments_per_constraint
+        if active is None:
+            active = near_shapes(problem, guess_x, n_knots, h, group, o.active_distance)
+        constraints = []
+        for k0 in range(0, n_knots, group):
+            k1 = min(k0 + group, n_knots)
+            shapes = np.flatnonzero(active[k0 // group])
+            con = SegmentGroupConstraint(d, problem, k0, k1, h, o.eps, shapes)
+            lower, upper = con.bounds(problem.margins)
+            variables = np.concatenate([np.hstack([x[k0:k1], u[k0:k1]]).ravel(), x[k1]])
+            prog.AddConstraint(con, lower, upper, variables,
+                               description=f"segments {k0}-{k1 - 1}")
+            constraints.append(con)
+        # ||p_T - g||^2 <= r^2, as 0.5 p' (2I) p - 2 g'p <= r^2 - g'g
+        g = np.asarray(problem.goal.center)
+        p_end = x[n_knots, list(problem.position_indices)]
+        prog.AddQuadraticConstraint(2 * np.eye(2), -2 * g, -np.inf,
+                                    goal_radius**2 - g @ g, p_end)
+        if o.cost == "control-effort":
+            prog.AddQuadraticCost(2 * h * d.dt * np.eye(n_knots * m), np.zeros(n_knots * m),
+                                  u.ravel(), is_convex=True)
+        else:
+            positions = x[:, list(problem.position_indices)]
+            prog.AddCost(_polyline_length, positions.ravel())
+
+        # The guess: knot states read off the guess, controls averaged over each segment.
+        idx = np.minimum(np.arange(n_knots + 1) * h, len(guess_u))
+        pad = n_steps - len(guess_u)
+        held = np.concatenate([guess_u, np.repeat(guess_u[-1:], max(pad, 0), axis=0)])[:n_steps]
+        u0 = np.clip(held.reshape(n_knots, h, m).mean(axis=1), d.control_lower, d.control_upper)
+        prog.SetInitialGuess(x, guess_x[idx])
+        prog.SetInitialGuess(u, u0)
+        return TrajoptProgram(prog, x, u, h, problem, constraints, active,
+                              time.perf_counter() - start)
+
+    # ------------------------------------------------------------------ solving
+    def _solver(self):
+        o = self.options
+        solver = SnoptSolver() if o.solver == "snopt" else IpoptSolver()
+        options = SolverOptions()
+        sid = solver.solver_id()
+        if o.solver == "snopt":
+            options.SetOption(sid, "Major feasibility tolerance", o.feasibility_tolerance)
+            options.SetOption(sid, "Major optimality tolerance", o.optimality_tolerance)
+            options.SetOption(sid, "Major iterations limit", o.max_iterations)
+            if o.time_limit_s is not None:
+                # SNOPT ignores "Time limit" unless timing is switched on.
+                options.SetOption(sid, "Timing level", 3)
+                options.SetOption(sid, "Time limit", o.time_limit_s)
+        else:
+            options.SetOption(sid, "tol", o.optimality_tolerance)
+            options.SetOption(sid, "constr_viol_tol", o.feasibility_tolerance)
+            options.SetOption(sid, "max_iter", o.max_iterations)
+            options.SetOption(sid, "print_level", 0)
+            if o.time_limit_s is not None:
+                options.SetOption(sid, "max_cpu_time", o.time_limit_s)
+        return solver, options
+
+    def solve(self, program: TrajoptProgram) -> PlanResult:
+        """Solve a built program; re-roll and verify its controls. Never raises."""
+        start = time.perf_counter()
+        solver, options = self._solver()
+        info = {"solver": self.options.solver, "hold_steps": program.hold_steps,
+                "n_knots": len(program.knot_controls), "verification_failed": False}
+        try:
+            result = solver.Solve(program.prog, None, options)
+        except RuntimeError as err:  # a solver error is a reported status
+            info["reason"] = f"solver raised: {err}"
+            return self._result(PlanStatus.FAILED, program, start, info)
+        info["solution_result"] = result.get_solution_result().name
+        info["converged"] = result.is_success()
+        if not result.is_success() and info["solution_result"] not in _ANYTIME:
+            info["reason"] = f"solver failed ({info['solution_result']})"
+            return self._result(PlanStatus.FAILED, program, start, info)
+        knots = np.atleast_2d(result.GetSolution(program.knot_controls))
+        knots = np.clip(knots.reshape(len(program.knot_controls), -1),
+                        self.dynamics.control_lower, self.dynamics.control_upper)
+        controls = np.repeat(knots, program.hold_steps, axis=0)
+        program.rollout_controls = controls
+        program.rollout = self.dynamics.rollout(program.problem.x_init, controls)
+        states = self.verified(program.problem, controls)
+        if states is None and not info["converged"]:
+            info["reason"] = f"solver stopped ({info['solution_result']}) at an infeasible point"
+            return self._result(PlanStatus.FAILED, program, start, info)
+        if states is None:
+            info["verification_failed"] = True
+            info["reason"] = "re-rolled controls violate the problem (solver tolerance)"
+            return self._result(PlanStatus.FAILED, program, start, info)
+        return self._result(PlanStatus.SOLVED, program, start, info, controls, states)
+
+    def _result(self, status, program, start, info, controls=None, states=None) -> PlanResult:
+        # every group is evaluated once per solver evaluation
+        evaluations = max((c.evaluations for c in program.constraints), default=0)
+        info["evaluations"] = evaluations
+        elapsed = program.build_time_s + time.perf_counter() - start
+        return PlanResult(status, self.name, controls, states, elapsed, evaluations, info)
+
+    # ------------------------------------------------------------------ planning
+    def plan_from(self, problem: PlanningProblem, initial_guess: InitialGuess) -> PlanResult:
+        """Build and solve from ``initial_guess``; never raises for a planning failure."""
+        start = time.perf_counter()
+        reason = problem.infeasibility_reason()
+        if reason is not None or not self.dynamics.states_within_bounds(problem.x_init):
+            return PlanResult(PlanStatus.INFEASIBLE, self.name,
+                              info={"reason": reason or "start violates the state bounds"},
+                              planning_time_s=time.perf_counter() - start)
+        try:
+            program = self.build(problem, initial_guess)
+        except ValueError as err:
+            return PlanResult(PlanStatus.FAILED, self.name, info={"reason": str(err)},
+                              planning_time_s=time.perf_counter() - start)
+        o = self.options
+        for rounds in range(1, o.max_rounds + 1):
+            result = self.solve(program)
+            if not result.info["verification_failed"] or rounds == o.max_rounds:
+                break
+            n_knots = len(program.knot_controls)
+            more = program.active | near_shapes(problem, program.rollout, n_knots,
+                                                program.hold_steps, o.segments_per_constraint,
+                                                o.active_distance)
+            if not np.any(more & ~program.active):
+                break  # nothing left out: a genuine tolerance failure
+            program = self.build(problem, InitialGuess(program.rollout,
+                                                       program.rollout_controls), more)
+        result.info["rounds"] = rounds
+        result.planning_time_s = time.perf_counter() - start
+        return result
+
+    def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
+        """Optimise from :func:`straight_line_guess` (``rng`` is unused: deterministic)."""
+        guess = straight_line_guess(problem, self.dynamics, self.options.line_speed)
+        return self.plan_from(problem, guess)
+
+    def describe(self) -> dict:
+        return {"name": self.name, **asdict(self.options)}
+
+
+def _polyline_length(z):
+    """Length of the polyline through knot positions ``z = [p_0, p_1, ...]`` (flattened).
+
+    Works on floats and AutoDiffXd alike; a tiny floor inside the square root keeps it smooth
+    where two knots coincide.
+    """
+    p = z.reshape(-1, 2)
+    diff = p[1:] - p[:-1]
+    return np.sum([(a * a + b * b + 1e-9) ** 0.5 for a, b in diff])

@@ -1,0 +1,77 @@
+"""Benchmark: rrt+trajopt planning time on sampled Dubins problems tightened by q.
+
+Samples test problems of a config (default: ``experiments/configs/dubins.yaml``), tightens
+each by ``q``, and runs ``rrt``, ``rrt+trajopt`` and ``trajopt`` (straight-line seed) on them,
+printing success counts and median / p90 planning times. The target of issue 3 is a median
+``rrt+trajopt`` time <= 0.25 s (RRT included). Timings depend on machine load.
+
+Usage::
+
+    python experiments/bench_trajopt.py --problems 30 --q 0.5 [--hold-steps 10]
+        [--group 4] [--solver snopt] [--max-iterations 30] [--active-distance 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from cct_drake.config import load_config
+from cct_drake.planners import (
+    RRTOptions,
+    RRTPlanner,
+    SeededPlanner,
+    TrajoptOptions,
+    TrajoptPlanner,
+)
+from cct_drake.workflows import build
+from cct_drake.workflows.seeds import task_rng
+
+DEFAULT_CONFIG = Path(__file__).parent / "configs" / "dubins.yaml"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG)
+    parser.add_argument("--problems", type=int, default=30)
+    parser.add_argument("--q", type=float, default=0.5)
+    parser.add_argument("--hold-steps", type=int, default=TrajoptOptions.hold_steps)
+    parser.add_argument("--group", type=int, default=TrajoptOptions.segments_per_constraint)
+    parser.add_argument("--solver", default=TrajoptOptions.solver)
+    parser.add_argument("--max-iterations", type=int, default=TrajoptOptions.max_iterations)
+    parser.add_argument("--active-distance", type=float,
+                        default=TrajoptOptions.active_distance)
+    parser.add_argument("--no-line", action="store_true", help="Skip the straight-line seed.")
+    args = parser.parse_args()
+
+    config = load_config(args.config)
+    nominal = build.nominal_model(config.system)
+    options = TrajoptOptions(solver=args.solver, hold_steps=args.hold_steps,
+                             segments_per_constraint=args.group,
+                             max_iterations=args.max_iterations,
+                             active_distance=args.active_distance)
+    rrt = RRTPlanner(nominal, RRTOptions(config.planner.max_iterations))
+    trajopt = TrajoptPlanner(nominal, options)
+    planners = {"rrt": rrt, "rrt+trajopt": SeededPlanner(rrt, trajopt)}
+    if not args.no_line:
+        planners["trajopt"] = trajopt
+    problems = [build.sample_problem(config, "test", i).tightened(args.q)
+                for i in range(args.problems)]
+    print(f"{args.problems} problems, q={args.q}, {options}")
+    print(f"{'planner':<12} {'solved':>7} {'fallback':>8} {'median_s':>9} {'p90_s':>7}")
+    for name, planner in planners.items():
+        times, solved, fallback = [], 0, 0
+        for i, problem in enumerate(problems):
+            result = planner.plan(problem, task_rng(config.seed, "test", i, "plan"))
+            times.append(result.planning_time_s)
+            solved += result.found
+            fallback += bool(result.info.get("fell_back"))
+        t = np.array(times)
+        print(f"{name:<12} {solved:>4}/{len(t):<2} {fallback:>8} {np.median(t):>9.3f} "
+              f"{np.quantile(t, 0.9):>7.3f}")
+
+
+if __name__ == "__main__":
+    main()
