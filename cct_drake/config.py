@@ -149,6 +149,9 @@ class RRTTrajoptConfig(Section):
     trajopt: TrajoptOptionsConfig = TrajoptOptionsConfig()
 
 
+PlannerName = Literal["rrt", "trajopt", "rrt+trajopt"]
+
+
 def _planner_name(value):
     # Configs written before there were several planners omit the name: they mean the RRT.
     if isinstance(value, dict):
@@ -193,10 +196,12 @@ class ComparisonConfig(Section):
 
     ``calibration_planners`` names the planners whose plans form the calibration set (the
     paper approximates the sup over feasible plans with RRT plans); with several names each
-    planning attempt draws one of them uniformly (a mixed calibration set).
+    planning attempt draws one of them uniformly (a mixed calibration set). Each name takes
+    its options as :meth:`ExperimentConfig.planner_named` finds them.
     """
 
-    calibration_planners: list[str] = Field(default_factory=lambda: ["rrt"], min_length=1)
+    calibration_planners: list[PlannerName] = Field(default_factory=lambda: ["rrt"],
+                                                    min_length=1)
 
 
 class ExperimentConfig(Section):
@@ -217,12 +222,6 @@ class ExperimentConfig(Section):
         names = [p.name for p in self.planners]
         if len(set(names)) != len(names):
             raise ValueError(f"planners: names must be unique, got {names}")
-        known = {self.planner.name, *names}
-        for name in self.comparison.calibration_planners:
-            if name not in known:
-                raise ValueError(
-                    f"comparison.calibration_planners: {name!r} is not one of {sorted(known)}"
-                )
         return self
 
     def planner_named(self, name: str):

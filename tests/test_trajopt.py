@@ -1,0 +1,165 @@
+"""Trajectory optimization: known answers, the rrt+trajopt composition, soundness, the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from cct_drake.cli import app
+from cct_drake.config import ConfigError, parse_config
+from cct_drake.conformal import certify
+from cct_drake.dynamics import Dubins
+from cct_drake.planners import (
+    PlanResult,
+    PlanStatus,
+    RRTPlanner,
+    SeededPlanner,
+    TrajoptOptions,
+    TrajoptPlanner,
+)
+from cct_drake.planners._transcription import SegmentGroupConstraint
+from cct_drake.planners.trajopt import straight_line_guess
+from cct_drake.problems import Circle, PlanningProblem, Workspace
+from cct_drake.workflows import build
+
+START = np.array([2.0, 12.5, 0.0])
+GOAL = Circle((21.0, 12.5), 3.0)
+
+
+def open_problem(horizon=400):
+    return PlanningProblem(Workspace(0, 0, 25, 25), (), START, GOAL, horizon)
+
+
+def blocked_problem():
+    """An obstacle on the straight line from the start to the goal."""
+    return PlanningProblem(Workspace(0, 0, 25, 25), (Circle((11.5, 12.5), 2.5),), START, GOAL,
+                           horizon=500)
+
+
+def rng():
+    return np.random.default_rng(7)
+
+
+def test_trajopt_reaches_goal_without_obstacles():
+    problem = open_problem()
+    result = TrajoptPlanner(Dubins()).plan(problem, rng())
+    assert result.status is PlanStatus.SOLVED
+    assert problem.solved_by(result.nominal_states)
+    np.testing.assert_allclose(result.nominal_states, Dubins().rollout(START, result.controls))
+    # facing the goal already, the optimal plan barely turns
+    assert np.abs(result.controls).max() < 0.05
+
+
+def test_program_is_reachable_for_user_constraints():
+    """A constraint added to ``prog`` before solving shapes the plan."""
+    planner = TrajoptPlanner(Dubins())
+    problem = open_problem()
+    program = planner.build(problem, straight_line_guess(problem, planner.dynamics, 1.0))
+    program.prog.AddBoundingBoxConstraint(0.0, 0.0, program.knot_controls.ravel())
+    result = planner.solve(program)
+    assert result.found
+    np.testing.assert_array_equal(result.controls, 0.0)
+    assert result.n_steps == program.n_steps
+
+
+def test_rrt_trajopt_goes_around_obstacle_and_is_certified():
+    problem = blocked_problem()
+    q = 0.5
+    nominal = Dubins()
+    planner = SeededPlanner(RRTPlanner(nominal), TrajoptPlanner(nominal))
+    assert planner.name == "rrt+trajopt"
+    result = planner.plan(problem.tightened(q), rng())
+    assert result.found and result.info["fell_back"] is False
+    assert certify(result.controls, problem, nominal, q).certified
+    obstacle = problem.obstacles[0]
+    positions = problem.positions(result.nominal_states)
+    off_line = np.abs(positions[:, 1] - START[1])
+    assert off_line.max() > obstacle.radius + q  # it passed beside the obstacle
+
+
+def test_rerolled_controls_satisfy_per_step_margins():
+    problem = blocked_problem()
+    margins = np.linspace(0.2, 1.2, problem.horizon + 1)  # growing, as a per-step tube
+    tight = problem.tightened(margins)
+    nominal = Dubins()
+    result = SeededPlanner(RRTPlanner(nominal), TrajoptPlanner(nominal)).plan(tight, rng())
+    assert result.found and result.info["fell_back"] is False
+    states = nominal.rollout(START, result.controls)
+    np.testing.assert_allclose(states, result.nominal_states)
+    assert np.all(tight.free_clearance(tight.positions(states)) >= 0)
+    assert tight.goal_clearance(tight.positions(states[-1:]), steps=len(states) - 1)[0] >= 0
+
+
+@pytest.mark.parametrize("solver", ["snopt", "ipopt"])
+def test_iteration_limit_is_a_reported_failure(solver):
+    planner = TrajoptPlanner(Dubins(), TrajoptOptions(solver=solver, max_iterations=1))
+    result = planner.plan(blocked_problem(), rng())
+    assert result.status is PlanStatus.FAILED
+    assert result.controls is None and result.info["reason"]
+
+
+class FailingOptimizer:
+    name = "broken"
+
+    def plan_from(self, problem, initial_guess):
+        return PlanResult(PlanStatus.FAILED, self.name, info={"reason": "always fails",
+                                                               "verification_failed": True})
+
+
+def test_seeded_planner_falls_back_to_the_seed_plan():
+    nominal = Dubins()
+    problem = blocked_problem().tightened(0.5)
+    rrt = RRTPlanner(nominal)
+    result = SeededPlanner(rrt, FailingOptimizer()).plan(problem, rng())
+    assert result.found and result.info["fell_back"] is True
+    assert result.info["verification_failed"] is True
+    np.testing.assert_array_equal(result.controls, rrt.plan(problem, rng()).controls)
+    assert problem.solved_by(result.nominal_states)
+
+
+def test_segment_constraint_jacobian_matches_finite_differences():
+    problem = blocked_problem()
+    con = SegmentGroupConstraint(Dubins(), problem, 2, 5, 10, 1e-3, np.arange(5))
+    z = np.random.default_rng(0).uniform(2.0, 20.0, con.n_vars)
+    values, jac = con.evaluate(z)
+    step = 1e-6
+    numeric = np.stack([(con.evaluate(z + step * e)[0] - values) / step
+                        for e in np.eye(con.n_vars)], axis=1)
+    np.testing.assert_allclose(jac, numeric, atol=1e-4)
+
+
+def test_trajopt_config_section_is_strict():
+    base = {"system": {"name": "dubins", "betas": [0.1]}}
+    with pytest.raises(ConfigError, match=r"planner\.trajopt\.hold_step: unknown key"):
+        parse_config({**base, "planner": {"name": "trajopt", "hold_step": 5}})
+    config = parse_config({**base, "planner": {"name": "rrt+trajopt",
+                                               "trajopt": {"solver": "ipopt"}}})
+    planner = build.make_planner(config.planner, build.nominal_model(config.system))
+    assert planner.name == "rrt+trajopt" and planner.optimizer.options.solver == "ipopt"
+
+
+def test_cli_solve_with_rrt_trajopt_writes_the_rrt_json_keys(tmp_path):
+    config = tmp_path / "tiny.yaml"
+    config.write_text(
+        "seed: 0\nsystem: {name: dubins, betas: [0.1]}\nplanner: {name: rrt}\n"
+        "calibration: {n_problems: 12, plans_per_problem: 2}\n"
+        "evaluation: {n_problems: 2, alphas: [0.5]}\n"
+    )
+    runner = CliRunner()
+    out = {}
+    for name in ("rrt", "rrt+trajopt"):
+        path = tmp_path / f"{name}.json"
+        res = runner.invoke(app, ["solve", str(config), "--seed", "0", "--alpha", "0.5",
+                                  "--planner", name, "--json", str(path), "--quiet",
+                                  "--workers", "1"])
+        assert res.exit_code == 0, res.output
+        out[name] = json.loads(path.read_text())
+    assert out["rrt+trajopt"].keys() == out["rrt"].keys()
+    assert out["rrt+trajopt"]["planner"] == "rrt+trajopt"
+    assert "fell_back" in out["rrt+trajopt"]["planner_info"]
+    bad = runner.invoke(app, ["solve", str(config), "--seed", "1", "--alpha", "0.5",
+                              "--planner", "nope", "--quiet"])
+    assert bad.exit_code == 2
