@@ -1,4 +1,4 @@
-"""The ``cct-drake`` command line: calibrate, solve and run experiments from YAML configs.
+"""The ``cct-drake`` command line: calibrate, solve, run experiments, compare planners.
 
 Bad input (a config error, an unknown option value, an unreadable calibration) ends with a
 one-line message on stderr and exit code 2. Result directories carry the resolved config, the
@@ -198,6 +198,42 @@ def experiment(
     cols = ["beta", "level", "q", "coverage", "planner_success_rate", "task_completion_rate",
             "baseline_task_completion_rate"]
     typer.echo(result.summary[cols].round(3).to_string(index=False))
+    typer.echo(f"finished in {elapsed:.1f} s -> {out}")
+
+
+@app.command()
+@reports_bad_input
+def compare(
+    config_path: ConfigArg,
+    out: Annotated[Path, typer.Option("--out", help="Result directory.")],
+    workers: WorkersOpt = None,
+    quiet: QuietOpt = False,
+):
+    """Compare the config's planners on the same problems: compare.csv, compare.png."""
+    from cct_drake.workflows.compare import plot_comparison, run_comparison
+
+    config = load_config(config_path)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    result = run_comparison(config, workers, progress=not quiet)
+    elapsed = time.perf_counter() - start
+    _write_config(config, out)
+    result.results.to_csv(out / "results.csv", index=False)
+    result.summary.to_csv(out / "compare.csv", index=False)
+    result.coverage.to_csv(out / "coverage_check.csv", index=False)
+    for label, cal in result.calibrations.items():
+        cal.save(out / f"calibration_{label}.json")
+    plot_comparison(result.summary).savefig(out / "compare.png", dpi=150)
+    run = _provenance(config, "compare", workers=workers or os.cpu_count(),
+                      elapsed_s=round(elapsed, 2))
+    (out / "run.json").write_text(json.dumps(run, indent=1))
+    cols = ["planner", "beta", "alpha", "planner_success_rate", "task_completion_rate",
+            "coverage", "median_planning_time_s", "mean_control_effort", "fallback_count"]
+    typer.echo(result.summary[cols].round(3).to_string(index=False))
+    sources = "+".join(config.comparison.calibration_planners)
+    for planner, group in result.coverage.groupby("planner", sort=False):
+        typer.echo(f"coverage >= 1 - alpha for {planner} plans (calibrated on {sources} plans): "
+                   f"{int(group.holds.sum())}/{len(group)} (beta, alpha) cells")
     typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 

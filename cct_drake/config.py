@@ -126,7 +126,7 @@ class TrajoptOptionsConfig(Section):
     eps: Annotated[float, Field(ge=0.0)] = 1e-3
     feasibility_tolerance: PositiveFloat = 1e-6
     optimality_tolerance: PositiveFloat = 1e-4
-    max_iterations: PositiveInt = 30
+    max_iterations: PositiveInt = 15
     time_limit_s: PositiveFloat | None = None
     line_speed: PositiveFloat = 1.0
     active_distance: PositiveFloat = 3.0

@@ -55,7 +55,8 @@ class SeededPlanner(Planner):
             "verification_failed": bool(optimized.info.get("verification_failed", False)),
             "fell_back": not optimized.found,
         })
-        for key in ("solver", "solution_result", "hold_steps", "n_knots"):
+        for key in ("solver", "solution_result", "phase", "rejected_solutions", "rounds",
+                    "hold_steps", "n_knots"):
             if key in optimized.info:
                 info[key] = optimized.info[key]
         if not optimized.found:

@@ -21,7 +21,8 @@ the plan's controls, re-rolled through the model, must satisfy the problem exact
 
 The optimizer's states are never trusted: after solving, the controls are re-rolled through
 the nominal model and checked with :meth:`Planner.verified`; a plan that fails is reported as
-``FAILED`` with ``info["verification_failed"] = True``.
+``FAILED`` with ``info["verification_failed"] = True``, and ``info["rejected_solutions"]``
+counts the solver solutions rejected this way (including those a fallback hid).
 
 :meth:`TrajoptPlanner.build` makes the program (exposed as :attr:`TrajoptProgram.prog`, with
 the knot variables, so that costs and constraints can be added) and :meth:`TrajoptPlanner.solve`
@@ -52,7 +53,7 @@ from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, Solve
 from cct_drake.dynamics import Dynamics
 from cct_drake.planners._transcription import SegmentGroupConstraint, near_shapes
 from cct_drake.planners.base import Planner, PlanResult, PlanStatus
-from cct_drake.problems import PlanningProblem
+from cct_drake.problems import Circle, PlanningProblem, Workspace
 
 SOLVERS = ("snopt", "ipopt")
 # Budget-limited stops: the point is kept if its re-rolled controls pass verification.
@@ -82,9 +83,10 @@ class TrajoptOptions:
     max_iterations : int
         SNOPT major iterations limit, or IPOPT max_iter. The solver is used as an anytime
         method: a point returned at the limit is kept when its re-rolled controls pass
-        verification (``info["converged"]`` is then False). The default 30 (with an RRT seed
-        SNOPT is feasible within a few iterations, and later iterations mostly smooth the
-        path, moving it far from the seed) was chosen by ``experiments/bench_trajopt.py``.
+        verification (``info["converged"]`` is then False). The default 15 was chosen by
+        measurement on Dubins from RRT seeds: the feasibility phase needs ~5 iterations, and
+        a longer optimality phase more often ends away from the feasible set (then the
+        feasible plan is returned) while costing time.
     time_limit_s : float or None
         Solver time limit (SNOPT "Time limit" with "Timing level" 3, IPOPT max_cpu_time).
     line_speed : float
@@ -94,6 +96,10 @@ class TrajoptOptions:
         group are not constrained in that group; ``inf`` constrains all.
     max_rounds : int
         Programs solved per call when left-out shapes turn out violated.
+    feasibility_first : bool
+        Find a feasible point without the cost first, then optimise from it (see
+        :meth:`TrajoptPlanner.solve`): on tight problems the cost otherwise keeps SNOPT from
+        reaching feasibility within ``max_iterations``.
     """
 
     solver: str = "snopt"
@@ -103,11 +109,12 @@ class TrajoptOptions:
     eps: float = 1e-3
     feasibility_tolerance: float = 1e-6
     optimality_tolerance: float = 1e-4
-    max_iterations: int = 30
+    max_iterations: int = 15
     time_limit_s: float | None = None
     line_speed: float = 1.0
     active_distance: float = 3.0
     max_rounds: int = 3
+    feasibility_first: bool = True
 
     def __post_init__(self):
         if self.solver not in SOLVERS:
@@ -213,6 +220,7 @@ class TrajoptPlanner(Planner):
     def __init__(self, dynamics: Dynamics, options: TrajoptOptions | None = None):
         super().__init__(dynamics)
         self.options = options or TrajoptOptions()
+        _warm_up(self)
 
     # ------------------------------------------------------------------ building
     def build(self, problem: PlanningProblem, initial_guess: InitialGuess,
@@ -311,21 +319,54 @@ class TrajoptPlanner(Planner):
         return solver, options
 
     def solve(self, program: TrajoptProgram) -> PlanResult:
-        """Solve a built program; re-roll and verify its controls. Never raises."""
+        """Solve a built program; re-roll and verify its controls. Never raises.
+
+        With ``feasibility_first``, a copy of the program without its costs is solved first;
+        the program itself is then solved from that feasible point, and if that second solve
+        does not give verified controls the feasible plan is returned
+        (``info["phase"]`` says which).
+        """
         start = time.perf_counter()
-        solver, options = self._solver()
         info = {"solver": self.options.solver, "hold_steps": program.hold_steps,
                 "n_knots": len(program.knot_controls), "verification_failed": False}
+        guess = None
+        best = None
+        if self.options.feasibility_first:
+            feasibility = program.prog.Clone()
+            for cost in feasibility.GetAllCosts():
+                feasibility.RemoveCost(cost)
+            best = self._attempt(feasibility, program, None, info)
+            if best is None:
+                return self._result(PlanStatus.FAILED, program, start, info)
+            info["phase"] = "feasibility"
+            guess = best[2]
+        attempt = self._attempt(program.prog, program, guess, info)
+        if attempt is not None:
+            best = attempt
+            info["phase"] = "optimality"
+        if best is None:
+            return self._result(PlanStatus.FAILED, program, start, info)
+        info.pop("reason", None)
+        info["verification_failed"] = False
+        return self._result(PlanStatus.SOLVED, program, start, info, best[0], best[1])
+
+    def _attempt(self, prog, program: TrajoptProgram, guess, info: dict):
+        """One solve of ``prog``: (controls, verified states, solution vector) or None.
+
+        On failure ``info`` gets the reason (and ``verification_failed``); the re-rollout
+        of the solution is kept on ``program`` for :meth:`plan_from`'s next round.
+        """
+        solver, options = self._solver()
         try:
-            result = solver.Solve(program.prog, None, options)
+            result = solver.Solve(prog, guess, options)
         except RuntimeError as err:  # a solver error is a reported status
             info["reason"] = f"solver raised: {err}"
-            return self._result(PlanStatus.FAILED, program, start, info)
+            return None
         info["solution_result"] = result.get_solution_result().name
         info["converged"] = result.is_success()
         if not result.is_success() and info["solution_result"] not in _ANYTIME:
             info["reason"] = f"solver failed ({info['solution_result']})"
-            return self._result(PlanStatus.FAILED, program, start, info)
+            return None
         knots = np.atleast_2d(result.GetSolution(program.knot_controls))
         knots = np.clip(knots.reshape(len(program.knot_controls), -1),
                         self.dynamics.control_lower, self.dynamics.control_upper)
@@ -335,12 +376,13 @@ class TrajoptPlanner(Planner):
         states = self.verified(program.problem, controls)
         if states is None and not info["converged"]:
             info["reason"] = f"solver stopped ({info['solution_result']}) at an infeasible point"
-            return self._result(PlanStatus.FAILED, program, start, info)
+            return None
         if states is None:
             info["verification_failed"] = True
+            info["rejected_solutions"] = info.get("rejected_solutions", 0) + 1
             info["reason"] = "re-rolled controls violate the problem (solver tolerance)"
-            return self._result(PlanStatus.FAILED, program, start, info)
-        return self._result(PlanStatus.SOLVED, program, start, info, controls, states)
+            return None
+        return controls, states, result.get_x_val()
 
     def _result(self, status, program, start, info, controls=None, states=None) -> PlanResult:
         # every group is evaluated once per solver evaluation
@@ -364,8 +406,10 @@ class TrajoptPlanner(Planner):
             return PlanResult(PlanStatus.FAILED, self.name, info={"reason": str(err)},
                               planning_time_s=time.perf_counter() - start)
         o = self.options
+        rejected = 0
         for rounds in range(1, o.max_rounds + 1):
             result = self.solve(program)
+            rejected += result.info.get("rejected_solutions", 0)
             if not result.info["verification_failed"] or rounds == o.max_rounds:
                 break
             n_knots = len(program.knot_controls)
@@ -377,6 +421,8 @@ class TrajoptPlanner(Planner):
             program = self.build(problem, InitialGuess(program.rollout,
                                                        program.rollout_controls), more)
         result.info["rounds"] = rounds
+        # solver solutions whose re-rolled controls failed verification, over all rounds
+        result.info["rejected_solutions"] = rejected
         result.planning_time_s = time.perf_counter() - start
         return result
 
@@ -398,3 +444,30 @@ def _polyline_length(z):
     p = z.reshape(-1, 2)
     diff = p[1:] - p[:-1]
     return np.sum([(a * a + b * b + 1e-9) ** 0.5 for a, b in diff])
+
+
+_WARM: set = set()
+
+
+def _warm_up(planner: TrajoptPlanner) -> None:
+    """Solve a tiny program once per process and solver.
+
+    The first solve pays for loading the solver and compiled helpers (~1 s); doing it here
+    keeps that out of every reported planning time, and forked workers inherit it.
+    """
+    key = (type(planner.dynamics), planner.options.solver)
+    if key in _WARM:
+        return
+    _WARM.add(key)
+    d = planner.dynamics
+    x_init = np.zeros(d.state_dim)
+    finite = np.isfinite(d.state_lower) & np.isfinite(d.state_upper)
+    x_init[finite] = 0.5 * (d.state_lower[finite] + d.state_upper[finite])
+    x_init[list(d.position_indices)] = 1.0
+    horizon = planner.options.hold_steps
+    problem = PlanningProblem(Workspace(-50, -50, 50, 50), (Circle((40.0, 40.0), 1.0),),
+                              x_init, Circle((1.0, 1.0), 10.0), horizon)
+    guess = InitialGuess(np.repeat(x_init[None], horizon + 1, axis=0),
+                         np.repeat(0.5 * (d.control_lower + d.control_upper)[None], horizon,
+                                   axis=0))
+    planner.plan_from(problem, guess)

@@ -1,0 +1,231 @@
+"""Planner comparison: several planners on the same problems, calibration and α grid.
+
+Every planner of the config's ``planners`` list solves the same tightened test problems (same
+calibration, same ``q_α``, same per-task seeds), and each returned plan is certified, executed
+and judged exactly as in :mod:`cct_drake.workflows.experiment`. The summary has one row per
+planner, true system and ``alpha`` with the columns of :data:`COMPARE_COLUMNS`.
+
+Calibration plan source (``comparison.calibration_planners``): the paper's score is a sup
+over nominally feasible plans, approximated with RRT plans; plans of another planner may
+deviate differently. With one name, that planner produces the calibration plans. With several,
+the calibration set is mixed: each problem's score is the largest over the plans of every
+listed planner (each collecting ``plans_per_problem`` plans), i.e. the sup over the union of
+their plans. :func:`coverage_check` reports, per planner and level, whether the empirical
+coverage of its plans reached ``1 - α``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+
+import numpy as np
+import pandas as pd
+
+from cct_drake.config import ExperimentConfig
+from cct_drake.conformal import Calibration
+from cct_drake.planners import PlanResult, PlanStatus
+from cct_drake.workflows import build
+from cct_drake.workflows.calibrate import calibrate
+from cct_drake.workflows.evaluate import evaluate_plan
+from cct_drake.workflows.pool import run_tasks
+from cct_drake.workflows.seeds import task_rng
+
+COMPARE_COLUMNS = [
+    "planner", "system", "beta", "alpha", "n_problems", "planner_success_rate",
+    "task_completion_rate", "coverage", "median_planning_time_s", "p90_planning_time_s",
+    "mean_control_effort", "mean_path_length", "mean_min_clearance", "fallback_count",
+]
+ROW_COLUMNS = [
+    "planner", "system", "beta", "alpha", "problem_id", "status", "found", "certified",
+    "covered", "task_completed", "q", "planning_time_s", "control_effort", "path_length",
+    "min_clearance", "fell_back", "verification_failed",
+]
+
+
+@dataclass(frozen=True, eq=False)
+class ComparisonResult:
+    """Per-plan rows, the :data:`COMPARE_COLUMNS` summary, the coverage check, calibrations."""
+
+    results: pd.DataFrame
+    summary: pd.DataFrame
+    coverage: pd.DataFrame
+    calibrations: dict[str, Calibration]
+
+
+def compared_planners(config: ExperimentConfig) -> list:
+    """The planner configs to compare (the ``planners`` list); error if there is none."""
+    if not config.planners:
+        raise ValueError("planners: the config lists no planners to compare")
+    return list(config.planners)
+
+
+def comparison_calibrations(
+    config: ExperimentConfig, workers: int | None = None, progress: bool = True
+) -> dict[str, Calibration]:
+    """One calibration per true system from ``comparison.calibration_planners``' plans."""
+    names = config.comparison.calibration_planners
+    per_planner = [
+        calibrate(config.model_copy(update={"planner": config.planner_named(name)}), workers,
+                  progress)
+        for name in names
+    ]
+    calibrations = {}
+    for label, first in per_planner[0].items():
+        scores = np.max([c[label].scores for c in per_planner], axis=0)
+        calibrations[label] = Calibration(
+            scores, first.system, first.score,
+            {**first.metadata, "calibration_planners": list(names),
+             "plans_per_problem": [c[label].metadata["plans_per_problem"] for c in per_planner]},
+        )
+    return calibrations
+
+
+def _plan_row(planner_name, system, alpha, index, plan: PlanResult, q, problem, nominal,
+              evaluation) -> dict:
+    row = {
+        "planner": planner_name, "system": nominal.name, "beta": system.beta, "alpha": alpha,
+        "problem_id": index, "status": plan.status.value, "found": plan.found,
+        "certified": bool(evaluation and evaluation.certificate.certified),
+        "covered": bool(evaluation and evaluation.covered),
+        "task_completed": bool(evaluation and evaluation.task_completed), "q": q,
+        "planning_time_s": plan.planning_time_s, "control_effort": np.nan,
+        "path_length": np.nan, "min_clearance": np.nan,
+        "fell_back": bool(plan.info.get("fell_back", False)),
+        "verification_failed": bool(plan.info.get("verification_failed", False)),
+    }
+    if plan.found:
+        original = problem.original()
+        positions = original.positions(plan.nominal_states)
+        row["control_effort"] = float(nominal.dt * np.sum(plan.controls**2))
+        row["path_length"] = float(np.sum(np.linalg.norm(np.diff(positions, axis=0), axis=1)))
+        # clearance of the nominal plan to the original obstacles and walls
+        row["min_clearance"] = float(original.free_clearance(positions).min())
+    return row
+
+
+def compare_test_problem(
+    config: ExperimentConfig, calibrations: dict[str, Calibration], index: int
+) -> list[dict]:
+    """Rows of test problem ``index`` for every compared planner, true system and alpha."""
+    nominal = build.nominal_model(config.system)
+    problem = build.sample_problem(config, "test", index)
+    rows = []
+    for planner_config in compared_planners(config):
+        planner = build.make_planner(planner_config, nominal)
+        for s, system in enumerate(build.true_systems(config.system)):
+            cal = calibrations[system.label]
+            for a, alpha in enumerate(config.evaluation.alphas):
+                q = cal.q(alpha)
+                if np.isinf(q):
+                    plan = PlanResult(PlanStatus.INFEASIBLE, planner.name,
+                                      info={"reason": "q is infinite"})
+                else:
+                    plan = planner.plan(cal.tighten(problem, alpha),
+                                        task_rng(config.seed, "test", index, "plan", s, a))
+                evaluation = None
+                if plan.found:
+                    evaluation = evaluate_plan(
+                        plan, problem, nominal, system.dynamics, cal, alpha,
+                        task_rng(config.seed, "test", index, "execute", s, a))
+                rows.append(_plan_row(planner_config.name, system, alpha, index, plan, q,
+                                      problem, nominal, evaluation))
+    return rows
+
+
+def summarise_comparison(results: pd.DataFrame) -> pd.DataFrame:
+    """One row per planner, system, beta and alpha (columns :data:`COMPARE_COLUMNS`).
+
+    Success and planning times are over all test problems; coverage, task completion,
+    effort, length and clearance over the returned plans.
+    """
+    rows = []
+    keys = ["planner", "system", "beta", "alpha"]
+    for key, group in results.groupby(keys, dropna=False, sort=False):
+        found = group[group.found]
+        times = group.planning_time_s.to_numpy()
+        rows.append({
+            **dict(zip(keys, key, strict=True)),
+            "n_problems": len(group),
+            "planner_success_rate": group.found.mean(),
+            "task_completion_rate": found.task_completed.mean() if len(found) else np.nan,
+            "coverage": found.covered.mean() if len(found) else np.nan,
+            "median_planning_time_s": float(np.median(times)),
+            "p90_planning_time_s": float(np.quantile(times, 0.9)),
+            "mean_control_effort": found.control_effort.mean(),
+            "mean_path_length": found.path_length.mean(),
+            "mean_min_clearance": found.min_clearance.mean(),
+            "fallback_count": int(group.fell_back.sum()),
+        })
+    return pd.DataFrame(rows, columns=COMPARE_COLUMNS)
+
+
+def coverage_check(summary: pd.DataFrame, calibration_planners: list[str]) -> pd.DataFrame:
+    """Whether each planner's empirical coverage reached ``1 - α`` at each level.
+
+    The empirical coverage of a finite test set fluctuates around its expectation, so a
+    shortfall of a few problems at one level is not by itself a violation.
+    """
+    check = summary[["planner", "system", "beta", "alpha", "coverage"]].copy()
+    check["level"] = (1 - check.alpha).round(10)
+    check["holds"] = check.coverage >= check.level
+    check["calibration_planners"] = "+".join(calibration_planners)
+    return check
+
+
+def run_comparison(
+    config: ExperimentConfig, workers: int | None = None, progress: bool = True
+) -> ComparisonResult:
+    """Calibrate once, run every compared planner on every test problem, summarise."""
+    nominal = build.nominal_model(config.system)
+    for planner_config in compared_planners(config):
+        build.make_planner(planner_config, nominal)  # compile before the pool forks
+    calibrations = comparison_calibrations(config, workers, progress)
+    per_problem = run_tasks(
+        partial(compare_test_problem, config, calibrations), range(config.evaluation.n_problems),
+        workers, desc="compare", progress=progress,
+    )
+    results = pd.DataFrame([r for rows in per_problem for r in rows], columns=ROW_COLUMNS)
+    summary = summarise_comparison(results)
+    return ComparisonResult(results, summary,
+                            coverage_check(summary, config.comparison.calibration_planners),
+                            calibrations)
+
+
+def plot_comparison(summary: pd.DataFrame):
+    """Coverage, success, task completion and median planning time against ``1 - α``.
+
+    One colour per planner, one line style per true system (beta).
+    """
+    import matplotlib.pyplot as plt
+
+    panels = [("coverage", "empirical coverage"), ("planner_success_rate", "planner success"),
+              ("task_completion_rate", "task completion"),
+              ("median_planning_time_s", "median planning time [s]")]
+    fig, axes = plt.subplots(1, 4, figsize=(16, 3.8))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    styles = ["-", "--", ":", "-."]
+    betas = sorted(summary.beta.dropna().unique())
+    for p, (planner, by_planner) in enumerate(summary.groupby("planner", sort=False)):
+        for beta, group in by_planner.groupby("beta", dropna=False):
+            g = group.sort_values("alpha", ascending=False)
+            style = styles[betas.index(beta) % len(styles)] if beta in betas else "-"
+            label = planner if beta == betas[0] or beta not in betas else None
+            for ax, (col, _) in zip(axes, panels, strict=True):
+                ax.plot(1 - g.alpha, g[col], style, marker="o", ms=3, color=colours[p],
+                        label=label)
+    for ax, (col, name) in zip(axes, panels, strict=True):
+        ax.set_xlabel("1 - α")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+        if col == "median_planning_time_s":
+            ax.set_yscale("log")
+        else:
+            ax.set_ylim(-0.03, 1.03)
+    lo, hi = 1 - summary.alpha.max(), 1 - summary.alpha.min()
+    axes[0].plot([lo, hi], [lo, hi], color="0.6", ls="--", lw=1)
+    axes[0].legend(fontsize=7)
+    if len(betas) > 1:
+        axes[0].set_title("line style: β = " + ", ".join(f"{b:g}" for b in betas), fontsize=8)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,50 @@
+# Planner comparison (issue 3): rrt, trajopt from a straight-line seed, and rrt+trajopt on
+# the same tightened test problems with the same calibration and alpha grid. Small enough to
+# run in a minute or two:  cct-drake compare experiments/configs/compare_planners.yaml --out DIR
+#
+# The distribution and dynamics are those of dubins.yaml. Calibration uses RRT plans only
+# (the paper's approximation of the sup over feasible plans); set calibration_planners to
+# [rrt+trajopt] or [rrt, rrt+trajopt] (mixed) to calibrate on optimised plans as well.
+# 40 calibration problems allow alpha down to 1/41; 5 RRT plans per problem keep it quick
+# (fewer plans than the paper's 10 under-estimate the sup, see dubins_quick.yaml).
+seed: 0
+system:
+  name: dubins
+  dt: 0.1
+  speed: 1.0
+  max_turn_rate: 1.0
+  betas: [0.1, 0.2]
+problems:
+  workspace: [0.0, 0.0, 25.0, 25.0]
+  n_obstacles: 5
+  obstacle_radius: [1.0, 3.0]
+  goal_radius: 5.0
+  min_goal_distance: 15.0
+  horizon: 500
+planner:
+  name: rrt
+  max_iterations: 2000
+calibration:
+  n_problems: 40
+  plans_per_problem: 5
+  score: full-state
+evaluation:
+  n_problems: 20
+  alphas: [0.5, 0.3, 0.1]
+  baseline: false
+planners:
+  - name: rrt
+    max_iterations: 2000
+    goal_bias: 0.05
+    hold_steps: [1, 20]
+  - name: trajopt
+    seed: straight-line
+    solver: snopt
+    hold_steps: 10
+    max_iterations: 30
+  - name: rrt+trajopt
+    rrt: {max_iterations: 2000}
+    trajopt: {solver: snopt, hold_steps: 10, segments_per_constraint: 4, max_iterations: 30,
+              eps: 0.001, cost: control-effort}
+comparison:
+  calibration_planners: [rrt]
