@@ -5,15 +5,16 @@
 # The distribution and dynamics are those of dubins.yaml. Calibration uses RRT plans only
 # (the paper's approximation of the sup over feasible plans); set calibration_planners to
 # [rrt+trajopt] or [rrt, rrt+trajopt] (mixed) to calibrate on optimised plans as well.
-# 40 calibration problems allow alpha down to 1/41; 5 RRT plans per problem keep it quick
-# (fewer plans than the paper's 10 under-estimate the sup, see dubins_quick.yaml).
+# RRT calibration plans cost about a millisecond each, so the calibration keeps the paper's 10
+# plans per problem (fewer under-estimate the sup, see dubins_quick.yaml); the test set is
+# what costs time (three planners x two betas x three alphas per problem).
 seed: 0
 system:
   name: dubins
   dt: 0.1
   speed: 1.0
   max_turn_rate: 1.0
-  betas: [0.1, 0.2]
+  betas: [0.05, 0.1]
 problems:
   workspace: [0.0, 0.0, 25.0, 25.0]
   n_obstacles: 5
@@ -25,8 +26,8 @@ planner:
   name: rrt
   max_iterations: 2000
 calibration:
-  n_problems: 40
-  plans_per_problem: 5
+  n_problems: 50
+  plans_per_problem: 10
   score: full-state
 evaluation:
   n_problems: 20

@@ -1,0 +1,55 @@
+"""The planner comparison, end to end on a tiny config."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import yaml
+from typer.testing import CliRunner
+
+from cct_drake.cli import app
+from cct_drake.config import parse_config
+from cct_drake.workflows.compare import COMPARE_COLUMNS, comparison_calibrations
+
+TINY = {
+    "seed": 3,
+    "system": {"name": "dubins", "betas": [0.1]},
+    "calibration": {"n_problems": 6, "plans_per_problem": 2},
+    "evaluation": {"n_problems": 3, "alphas": [0.5], "baseline": False},
+    "planners": [{"name": "rrt"}, {"name": "trajopt"}, {"name": "rrt+trajopt"}],
+}
+
+
+def test_mixed_calibration_takes_the_sup_over_both_planners():
+    def scores(names):
+        config = parse_config({**TINY, "comparison": {"calibration_planners": names}})
+        return comparison_calibrations(config, workers=1, progress=False)["beta=0.1"].scores
+
+    rrt, opt, mixed = scores(["rrt"]), scores(["rrt+trajopt"]), scores(["rrt", "rrt+trajopt"])
+    np.testing.assert_array_equal(mixed, np.maximum(rrt, opt))
+
+
+def test_compare_command_end_to_end(tmp_path):
+    config = tmp_path / "tiny.yaml"
+    config.write_text(yaml.safe_dump(TINY))
+    out = tmp_path / "out"
+    res = CliRunner().invoke(app, ["compare", str(config), "--out", str(out), "--quiet",
+                                   "--workers", "1"])
+    assert res.exit_code == 0, res.output
+    table = pd.read_csv(out / "compare.csv")
+    assert list(table.columns) == COMPARE_COLUMNS
+    assert sorted(table.planner) == ["rrt", "rrt+trajopt", "trajopt"]
+    assert (table.n_problems == 3).all()
+    assert table.planner_success_rate.between(0, 1).all()
+    assert (out / "compare.png").stat().st_size > 0
+    check = pd.read_csv(out / "coverage_check.csv")
+    assert set(check.calibration_planners) == {"rrt"}
+    assert "calibrated on rrt plans" in res.output
+
+
+def test_compare_without_planners_is_a_usage_error(tmp_path):
+    config = tmp_path / "none.yaml"
+    config.write_text(yaml.safe_dump({k: v for k, v in TINY.items() if k != "planners"}))
+    res = CliRunner().invoke(app, ["compare", str(config), "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2
+    assert "planners" in res.output
