@@ -98,7 +98,8 @@ def test_iteration_limit_is_a_reported_failure(solver):
     planner = TrajoptPlanner(Dubins(), TrajoptOptions(solver=solver, max_iterations=1))
     result = planner.plan(blocked_problem(), rng())
     assert result.status is PlanStatus.FAILED
-    assert result.controls is None and result.info["reason"]
+    assert result.info["solution_result"] == "kIterationLimit"
+    assert result.controls is None and "infeasible point" in result.info["reason"]
 
 
 class FailingOptimizer:
@@ -163,3 +164,20 @@ def test_cli_solve_with_rrt_trajopt_writes_the_rrt_json_keys(tmp_path):
     bad = runner.invoke(app, ["solve", str(config), "--seed", "1", "--alpha", "0.5",
                               "--planner", "nope", "--quiet"])
     assert bad.exit_code == 2
+
+
+def test_dubins_jacobians_agree_with_drake_autodiff():
+    """The model's analytic Jacobians are what Drake's AutoDiffXd arithmetic gives."""
+    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+    from pydrake.math import cos, sin
+
+    car = Dubins()
+    rng_ = np.random.default_rng(1)
+    states, controls = rng_.normal(size=(5, 3)), rng_.uniform(-1, 1, size=(5, 1))
+    nxt, dx, du = car.step_with_jacobians(states, controls)
+    v, dt = car.params.speed, car.dt
+    for b in range(5):
+        z = InitializeAutoDiff(np.concatenate([states[b], controls[b]]))[:, 0]
+        out = np.array([z[0] + dt * v * cos(z[2]), z[1] + dt * v * sin(z[2]), z[2] + dt * z[3]])
+        np.testing.assert_allclose(ExtractValue(out).ravel(), nxt[b], atol=1e-12)
+        np.testing.assert_allclose(ExtractGradient(out), np.hstack([dx[b], du[b]]), atol=1e-12)

@@ -56,8 +56,6 @@ from cct_drake.planners.base import Planner, PlanResult, PlanStatus
 from cct_drake.problems import Circle, PlanningProblem, Workspace
 
 SOLVERS = ("snopt", "ipopt")
-# Budget-limited stops: the point is kept if its re-rolled controls pass verification.
-_ANYTIME = ("kIterationLimit",)
 COSTS = ("control-effort", "path-length")
 
 
@@ -82,11 +80,11 @@ class TrajoptOptions:
         Solver tolerances (SNOPT major feasibility/optimality; IPOPT constr_viol_tol/tol).
     max_iterations : int
         SNOPT major iterations limit, or IPOPT max_iter. The solver is used as an anytime
-        method: a point returned at the limit is kept when its re-rolled controls pass
-        verification (``info["converged"]`` is then False). The default 15 was chosen by
-        measurement on Dubins from RRT seeds: the feasibility phase needs ~5 iterations, and
-        a longer optimality phase more often ends away from the feasible set (then the
-        feasible plan is returned) while costing time.
+        method: a point returned at the limit (or the time limit, or any other stop) is kept
+        when its re-rolled controls pass verification (``info["converged"]`` is then
+        False). The default 15 was chosen by measurement on Dubins from RRT seeds: the
+        feasibility phase needs ~5 iterations, and a longer optimality phase more often ends
+        away from the feasible set (then the feasible plan is returned) while costing time.
     time_limit_s : float or None
         Solver time limit (SNOPT "Time limit" with "Timing level" 3, IPOPT max_cpu_time).
     line_speed : float
@@ -364,9 +362,6 @@ class TrajoptPlanner(Planner):
             return None
         info["solution_result"] = result.get_solution_result().name
         info["converged"] = result.is_success()
-        if not result.is_success() and info["solution_result"] not in _ANYTIME:
-            info["reason"] = f"solver failed ({info['solution_result']})"
-            return None
         knots = np.atleast_2d(result.GetSolution(program.knot_controls))
         knots = np.clip(knots.reshape(len(program.knot_controls), -1),
                         self.dynamics.control_lower, self.dynamics.control_upper)

@@ -136,22 +136,24 @@ def compare_test_problem(
 def summarise_comparison(results: pd.DataFrame) -> pd.DataFrame:
     """One row per planner, system, beta and alpha (columns :data:`COMPARE_COLUMNS`).
 
-    Success and planning times are over all test problems; coverage, task completion,
-    effort, length and clearance over the returned plans.
+    Success is over all test problems; planning times over the calls that ran (not those
+    whose tightened problem was empty by construction, which return at once); coverage, task
+    completion, effort, length and clearance over the returned plans.
     """
     rows = []
     keys = ["planner", "system", "beta", "alpha"]
     for key, group in results.groupby(keys, dropna=False, sort=False):
         found = group[group.found]
-        times = group.planning_time_s.to_numpy()
+        ran = group[group.status != PlanStatus.INFEASIBLE.value]
+        times = ran.planning_time_s.to_numpy()
         rows.append({
             **dict(zip(keys, key, strict=True)),
             "n_problems": len(group),
             "planner_success_rate": group.found.mean(),
             "task_completion_rate": found.task_completed.mean() if len(found) else np.nan,
             "coverage": found.covered.mean() if len(found) else np.nan,
-            "median_planning_time_s": float(np.median(times)),
-            "p90_planning_time_s": float(np.quantile(times, 0.9)),
+            "median_planning_time_s": float(np.median(times)) if len(times) else np.nan,
+            "p90_planning_time_s": float(np.quantile(times, 0.9)) if len(times) else np.nan,
             "mean_control_effort": found.control_effort.mean(),
             "mean_path_length": found.path_length.mean(),
             "mean_min_clearance": found.min_clearance.mean(),
