@@ -230,7 +230,7 @@ def compare(
     cols = ["planner", "beta", "alpha", "planner_success_rate", "task_completion_rate",
             "coverage", "median_planning_time_s", "mean_control_effort", "fallback_count"]
     typer.echo(result.summary[cols].round(3).to_string(index=False))
-    sources = "+".join(config.comparison.calibration_planners)
+    sources = " and ".join(config.comparison.calibration_planners)
     for planner, group in result.coverage.groupby("planner", sort=False):
         typer.echo(f"coverage >= 1 - alpha for {planner} plans (calibrated on {sources} plans): "
                    f"{int(group.holds.sum())}/{len(group)} (beta, alpha) cells")

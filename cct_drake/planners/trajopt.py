@@ -303,6 +303,9 @@ class TrajoptPlanner(Planner):
             options.SetOption(sid, "Major feasibility tolerance", o.feasibility_tolerance)
             options.SetOption(sid, "Major optimality tolerance", o.optimality_tolerance)
             options.SetOption(sid, "Major iterations limit", o.max_iterations)
+            # The analytic Jacobians are tested against finite differences in the test suite;
+            # SNOPT's own check at every solve costs evaluations.
+            options.SetOption(sid, "Verify level", -1)
             if o.time_limit_s is not None:
                 # SNOPT ignores "Time limit" unless timing is switched on.
                 options.SetOption(sid, "Timing level", 3)

@@ -171,7 +171,7 @@ def coverage_check(summary: pd.DataFrame, calibration_planners: list[str]) -> pd
     check = summary[["planner", "system", "beta", "alpha", "coverage"]].copy()
     check["level"] = (1 - check.alpha).round(10)
     check["holds"] = check.coverage >= check.level
-    check["calibration_planners"] = "+".join(calibration_planners)
+    check["calibration_planners"] = " and ".join(calibration_planners)
     return check
 
 
