@@ -2,8 +2,10 @@
 
 Samples test problems of a config (default: ``experiments/configs/dubins.yaml``), tightens
 each by ``q``, and runs ``rrt``, ``rrt+trajopt`` and ``trajopt`` (straight-line seed) on them,
-printing success counts and median / p90 planning times. The target of issue 3 is a median
-``rrt+trajopt`` time <= 0.25 s (RRT included). Timings depend on machine load.
+printing success counts, fallbacks, solver solutions rejected by the rollout check, median /
+p90 planning times over all problems, and the mean control effort ``sum dt u^2`` of the
+plans. The target of issue 3 is a median ``rrt+trajopt`` time <= 0.25 s (RRT included).
+Timings depend on machine load.
 
 Usage::
 
@@ -60,17 +62,21 @@ def main() -> None:
     problems = [build.sample_problem(config, "test", i).tightened(args.q)
                 for i in range(args.problems)]
     print(f"{args.problems} problems, q={args.q}, {options}")
-    print(f"{'planner':<12} {'solved':>7} {'fallback':>8} {'median_s':>9} {'p90_s':>7}")
+    print(f"{'planner':<12} {'solved':>7} {'fallback':>8} {'rejected':>8} {'median_s':>9} "
+          f"{'p90_s':>7} {'effort':>7}")
     for name, planner in planners.items():
-        times, solved, fallback = [], 0, 0
+        times, efforts, solved, fallback, rejected = [], [], 0, 0, 0
         for i, problem in enumerate(problems):
             result = planner.plan(problem, task_rng(config.seed, "test", i, "plan"))
             times.append(result.planning_time_s)
             solved += result.found
             fallback += bool(result.info.get("fell_back"))
+            rejected += result.info.get("rejected_solutions", 0)
+            if result.found:
+                efforts.append(nominal.dt * np.sum(result.controls**2))
         t = np.array(times)
-        print(f"{name:<12} {solved:>4}/{len(t):<2} {fallback:>8} {np.median(t):>9.3f} "
-              f"{np.quantile(t, 0.9):>7.3f}")
+        print(f"{name:<12} {solved:>4}/{len(t):<2} {fallback:>8} {rejected:>8} "
+              f"{np.median(t):>9.3f} {np.quantile(t, 0.9):>7.3f} {np.mean(efforts):>7.3f}")
 
 
 if __name__ == "__main__":

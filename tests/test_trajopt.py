@@ -43,9 +43,10 @@ def rng():
     return np.random.default_rng(7)
 
 
-def test_trajopt_reaches_goal_without_obstacles():
+@pytest.mark.parametrize("cost", ["control-effort", "path-length"])
+def test_trajopt_reaches_goal_without_obstacles(cost):
     problem = open_problem()
-    result = TrajoptPlanner(Dubins()).plan(problem, rng())
+    result = TrajoptPlanner(Dubins(), TrajoptOptions(cost=cost)).plan(problem, rng())
     assert result.status is PlanStatus.SOLVED
     assert problem.solved_by(result.nominal_states)
     np.testing.assert_allclose(result.nominal_states, Dubins().rollout(START, result.controls))
@@ -104,6 +105,9 @@ def test_iteration_limit_is_a_reported_failure(solver):
 
 class FailingOptimizer:
     name = "broken"
+
+    def describe(self):
+        return {"name": self.name}
 
     def plan_from(self, problem, initial_guess):
         return PlanResult(PlanStatus.FAILED, self.name, info={"reason": "always fails",

@@ -26,6 +26,9 @@ class Optimizer(Protocol):
     def plan_from(self, problem: PlanningProblem, initial_guess: InitialGuess) -> PlanResult:
         ...
 
+    def describe(self) -> dict:
+        ...
+
 
 class SeededPlanner(Planner):
     """Run ``seed_planner``, then ``optimizer`` from its plan; fall back to the seed plan.

@@ -22,7 +22,9 @@ the plan's controls, re-rolled through the model, must satisfy the problem exact
 The optimizer's states are never trusted: after solving, the controls are re-rolled through
 the nominal model and checked with :meth:`Planner.verified`; a plan that fails is reported as
 ``FAILED`` with ``info["verification_failed"] = True``, and ``info["rejected_solutions"]``
-counts the solver solutions rejected this way (including those a fallback hid).
+counts the solver solutions rejected this way (including those a fallback hid). A result's
+``iterations`` are the solver's function evaluations (pydrake does not report SNOPT's
+iteration count).
 
 :meth:`TrajoptPlanner.build` makes the program (exposed as :attr:`TrajoptProgram.prog`, with
 the knot variables, so that costs and constraints can be added) and :meth:`TrajoptPlanner.solve`
