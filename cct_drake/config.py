@@ -117,7 +117,8 @@ class RRTConfig(Section):
 
 
 class TrajoptOptionsConfig(Section):
-    """Options of the trajectory optimizer (:class:`cct_drake.planners.TrajoptOptions`)."""
+    """Options of the trajectory optimizer, key for key those of
+    :class:`cct_drake.planners.TrajoptOptions` (see there for their meaning)."""
 
     solver: Literal["snopt", "ipopt"] = "snopt"
     hold_steps: PositiveInt = 10
@@ -131,6 +132,7 @@ class TrajoptOptionsConfig(Section):
     line_speed: PositiveFloat = 1.0
     active_distance: PositiveFloat = 3.0
     max_rounds: PositiveInt = 3
+    feasibility_first: bool = True
 
 
 class TrajoptConfig(TrajoptOptionsConfig):
