@@ -3,7 +3,8 @@
 Samples test problems of a config (default: ``experiments/configs/dubins.yaml``), tightens
 each by ``q``, and runs ``rrt``, ``rrt+trajopt`` and ``trajopt`` (straight-line seed) on them,
 printing success counts, fallbacks, solver solutions rejected by the rollout check, median /
-p90 planning times over all problems, and the mean control effort ``sum dt u^2`` of the
+p90 planning times over all problems (failures included, as the issue's figures) and the
+median over the solved ones, and the mean control effort ``sum dt u^2`` of the
 plans. The target of issue 3 is a median ``rrt+trajopt`` time <= 0.25 s (RRT included).
 Timings depend on machine load.
 
@@ -63,20 +64,21 @@ def main() -> None:
                 for i in range(args.problems)]
     print(f"{args.problems} problems, q={args.q}, {options}")
     print(f"{'planner':<12} {'solved':>7} {'fallback':>8} {'rejected':>8} {'median_s':>9} "
-          f"{'p90_s':>7} {'effort':>7}")
+          f"{'p90_s':>7} {'median_solved_s':>15} {'effort':>7}")
     for name, planner in planners.items():
-        times, efforts, solved, fallback, rejected = [], [], 0, 0, 0
+        times, solved_times, efforts, fallback, rejected = [], [], [], 0, 0
         for i, problem in enumerate(problems):
             result = planner.plan(problem, task_rng(config.seed, "test", i, "plan"))
             times.append(result.planning_time_s)
-            solved += result.found
             fallback += bool(result.info.get("fell_back"))
             rejected += result.info.get("rejected_solutions", 0)
             if result.found:
+                solved_times.append(result.planning_time_s)
                 efforts.append(nominal.dt * np.sum(result.controls**2))
         t = np.array(times)
-        print(f"{name:<12} {solved:>4}/{len(t):<2} {fallback:>8} {rejected:>8} "
-              f"{np.median(t):>9.3f} {np.quantile(t, 0.9):>7.3f} {np.mean(efforts):>7.3f}")
+        print(f"{name:<12} {len(solved_times):>4}/{len(t):<2} {fallback:>8} {rejected:>8} "
+              f"{np.median(t):>9.3f} {np.quantile(t, 0.9):>7.3f} "
+              f"{np.median(solved_times):>15.3f} {np.mean(efforts):>7.3f}")
 
 
 if __name__ == "__main__":

@@ -70,6 +70,8 @@ class TrajoptOptions:
     solver : {"snopt", "ipopt"}
     hold_steps : int
         Steps of ``dt`` each control is held (knot spacing); every ``dt`` state is constrained.
+        On Dubins from RRT seeds 10 (1 s) was fastest; 5 and 20 were ~1.3x slower, and 20
+        fell back to the RRT plan more often.
     segments_per_constraint : int
         Segments grouped into one Python constraint (one vectorised model call per step).
         Measured on Dubins with ``hold_steps=10``: 4-8 is fastest; 2 pays Python overhead, a
