@@ -244,7 +244,7 @@ class TrajoptPlanner(Planner):
         guess_u = np.asarray(initial_guess.controls, dtype=float)
         if guess_x.ndim != 2 or guess_x.shape[1] != n or guess_u.shape != (len(guess_x) - 1, m):
             raise ValueError(f"initial guess needs states (T+1, {n}) and controls (T, {m})")
-        n_knots = min(math.ceil(len(guess_u) / h), problem.horizon // h)
+        n_knots = min(max(1, math.ceil(len(guess_u) / h)), problem.horizon // h)
         if n_knots < 1:
             raise ValueError(f"horizon {problem.horizon} is shorter than hold_steps {h}")
         n_steps = n_knots * h
@@ -290,7 +290,8 @@ class TrajoptPlanner(Planner):
         # The guess: knot states read off the guess, controls averaged over each segment.
         idx = np.minimum(np.arange(n_knots + 1) * h, len(guess_u))
         pad = n_steps - len(guess_u)
-        held = np.concatenate([guess_u, np.repeat(guess_u[-1:], max(pad, 0), axis=0)])[:n_steps]
+        filler = guess_u[-1:] if len(guess_u) else 0.5 * (d.control_lower + d.control_upper)[None]
+        held = np.concatenate([guess_u, np.repeat(filler, max(pad, 0), axis=0)])[:n_steps]
         u0 = np.clip(held.reshape(n_knots, h, m).mean(axis=1), d.control_lower, d.control_upper)
         prog.SetInitialGuess(x, guess_x[idx])
         prog.SetInitialGuess(u, u0)
