@@ -90,7 +90,8 @@ class TrajoptOptions:
         feasibility phase needs ~5 iterations, and a longer optimality phase more often ends
         away from the feasible set (then the feasible plan is returned) while costing time.
     time_limit_s : float or None
-        Solver time limit (SNOPT "Time limit" with "Timing level" 3, IPOPT max_cpu_time).
+        Time limit per solver call (SNOPT "Time limit" with "Timing level" 3, IPOPT
+        max_cpu_time); a point returned at the limit is kept if it verifies.
     line_speed : float
         Speed (workspace units per second) used to choose ``T`` for the straight-line seed.
     active_distance : float
