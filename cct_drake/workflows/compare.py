@@ -211,8 +211,9 @@ def plot_comparison(summary: pd.DataFrame):
     for p, (planner, by_planner) in enumerate(summary.groupby("planner", sort=False)):
         for beta, group in by_planner.groupby("beta", dropna=False):
             g = group.sort_values("alpha", ascending=False)
-            style = styles[betas.index(beta) % len(styles)] if beta in betas else "-"
-            label = planner if beta == betas[0] or beta not in betas else None
+            known = beta in betas  # systems without a beta get the solid line
+            style = styles[betas.index(beta) % len(styles)] if known else "-"
+            label = planner if not known or beta == betas[0] else None
             for ax, (col, _) in zip(axes, panels, strict=True):
                 ax.plot(1 - g.alpha, g[col], style, marker="o", ms=3, color=colours[p],
                         label=label)
