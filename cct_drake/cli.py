@@ -1,4 +1,4 @@
-"""The ``cct-drake`` command line: calibrate, solve and run experiments from YAML configs.
+"""The ``cct-drake`` command line: calibrate, solve, run experiments, compare planners.
 
 Bad input (a config error, an unknown option value, an unreadable calibration) ends with a
 one-line message on stderr and exit code 2. Result directories carry the resolved config, the
@@ -190,7 +190,9 @@ def solve(
     seed: Annotated[int, typer.Option("--seed", min=0, help="Index of the test problem.")],
     alpha: Annotated[float, typer.Option("--alpha", help="Failure level in (0, 1).")],
     planner: Annotated[
-        str | None, typer.Option("--planner", help="Planner name (default: the config's).")
+        str | None,
+        typer.Option("--planner", help="rrt, trajopt or rrt+trajopt: options from the config's "
+                     "planners list or planner section, else defaults (default: the config's)."),
     ] = None,
     calibration: Annotated[
         Path | None, typer.Option("--calibration", help="Calibration JSON (default: calibrate).")
@@ -210,14 +212,14 @@ def solve(
     if not 0 < alpha < 1:
         raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
     config = load_config(config_path)
-    if planner is not None and planner != config.planner.name:
-        raise UsageError(
-            f"--planner {planner!r} is not available; known: {[config.planner.name]}"
-        )
+    try:
+        planner_config = config.planner if planner is None else config.planner_named(planner)
+    except ConfigError as err:
+        raise UsageError(f"--planner: {err}") from None
     system = select_system(config, beta)
     cal = _load_calibration(calibration, config, system.label, workers, quiet)
     report = solve_problem(config, seed, alpha, cal, system,
-                           build.make_planner(config.planner, build.nominal_model(config.system)))
+                           build.make_planner(planner_config, build.nominal_model(config.system)))
     typer.echo(report.summary())
     if json_path is not None:
         json_path.parent.mkdir(parents=True, exist_ok=True)
@@ -337,6 +339,42 @@ def reproduce(
     (out / "report.md").write_text(report_markdown(summaries, missing, runs))
     total = sum(r["elapsed_s"] for r in runs.values())
     typer.echo(f"reproduced {', '.join(summaries)} in {total:.0f} s -> {out}/report.md")
+
+
+@app.command()
+@reports_bad_input
+def compare(
+    config_path: ConfigArg,
+    out: Annotated[Path, typer.Option("--out", help="Result directory.")],
+    workers: WorkersOpt = None,
+    quiet: QuietOpt = False,
+):
+    """Compare the config's planners on the same problems: compare.csv, compare.png."""
+    from cct_drake.workflows.compare import plot_comparison, run_comparison
+
+    config = load_config(config_path)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    result = run_comparison(config, workers, progress=not quiet)
+    elapsed = time.perf_counter() - start
+    _write_config(config, out)
+    result.results.to_csv(out / "results.csv", index=False)
+    result.summary.to_csv(out / "compare.csv", index=False)
+    result.coverage.to_csv(out / "coverage_check.csv", index=False)
+    for label, cal in result.calibrations.items():
+        cal.save(out / f"calibration_{label}.json")
+    plot_comparison(result.summary).savefig(out / "compare.png", dpi=150)
+    run = _provenance(config, "compare", workers=workers or os.cpu_count(),
+                      elapsed_s=round(elapsed, 2))
+    (out / "run.json").write_text(json.dumps(run, indent=1))
+    cols = ["planner", "beta", "alpha", "planner_success_rate", "task_completion_rate",
+            "coverage", "median_planning_time_s", "mean_control_effort", "fallback_count"]
+    typer.echo(result.summary[cols].round(3).to_string(index=False))
+    sources = " and ".join(config.comparison.calibration_planners)
+    for planner, group in result.coverage.groupby("planner", sort=False):
+        typer.echo(f"coverage >= 1 - alpha for {planner} plans (calibrated on {sources} plans): "
+                   f"{int(group.holds.sum())}/{len(group)} (beta, alpha) cells")
+    typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 
 def main() -> None:
