@@ -333,9 +333,29 @@ def _deep_merge(base: dict, changes: dict) -> dict:
     return out
 
 
-def _first_error(err: ValidationError) -> str:
+def _key_path(loc: tuple, data) -> str:
+    """The config keys of an error location, without the tags pydantic adds for unions.
+
+    A tagged union (planners, systems) inserts the member's tag (``rrt``) into the location;
+    it is dropped when the input at that point has no such key.
+    """
+    keys, node = [], data
+    for part in loc:
+        if isinstance(node, dict) and part not in node and isinstance(part, str) and keys:
+            continue  # a union tag, not a key of the user's config
+        keys.append(str(part))
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+            node = node[part]
+        else:
+            node = None
+    return ".".join(keys)
+
+
+def _first_error(err: ValidationError, data) -> str:
     first = err.errors()[0]
-    loc = ".".join(str(p) for p in first["loc"])
+    loc = _key_path(first["loc"], data)
     msg = first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
         msg = "unknown key"
@@ -349,7 +369,7 @@ def parse_config(data: dict, source: str = "config") -> ExperimentConfig:
     try:
         return ExperimentConfig.model_validate(data)
     except ValidationError as err:
-        raise ConfigError(f"{source}: {_first_error(err)}") from None
+        raise ConfigError(f"{source}: {_first_error(err, data)}") from None
 
 
 def load_config(path) -> ExperimentConfig:

@@ -96,7 +96,7 @@ def test_solve_reports_json_and_plot(quick_run, tmp_path):
 @pytest.mark.parametrize("args, message", [
     (["--alpha", "1.2"], "--alpha must lie in (0, 1)"),
     (["--alpha", "0.1", "--beta", "0.33"], "--beta 0.33 is not one of"),
-    (["--alpha", "0.1", "--planner", "teleport"], "--planner 'teleport'"),
+    (["--alpha", "0.1", "--planner", "teleport"], "planner 'teleport' is unknown"),
     (["--alpha", "0.1", "--calibration", "missing.json"], "--calibration missing.json"),
 ])
 def test_solve_bad_input_is_one_line_exit_2(args, message):

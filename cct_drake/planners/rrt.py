@@ -55,7 +55,9 @@ def _compile_for(model, dynamics: Dynamics) -> None:
     """Compile the kernel for ``model``'s step function once per process.
 
     Compilation takes seconds; doing it here keeps it out of every reported planning time,
-    and a pool forked after a planner was built inherits the compiled code.
+    and a pool forked after a planner was built inherits the compiled code. The warm-up call
+    passes arrays of the same types (all writable) as :meth:`RRTPlanner._search`, so no
+    second specialisation is compiled later.
     """
     if model.step in _COMPILED:
         return
@@ -121,7 +123,7 @@ class RRTPlanner(Planner):
         i, j = problem.position_indices
         solved, iterations, goal_node, parent, control, hold = rrt_kernel(
             m.step, m.params, problem.x_init, problem.box, problem.circles, problem.goal_array,
-            np.ascontiguousarray(problem.margins), d.control_lower, d.control_upper,
+            problem.margins.copy(), d.control_lower, d.control_upper,
             d.state_lower, d.state_upper, m.sample_lower, m.sample_upper,
             m.distance_weights, m.wrap_angles, i, j, o.max_iterations, o.goal_bias,
             o.hold_steps[0], o.hold_steps[1], seed,
