@@ -16,8 +16,10 @@ What it measures, per system (``SYSTEMS``; a config missing on this checkout is 
   the model's own ``step`` as the Python propagator (called once per Δt step), the state
   bounds and the package's clearance in the validity checker (OMPL does not enforce bounds).
   A returned path counts as solved only if its controls, re-rolled through the nominal model,
-  solve the problem within the horizon (the same check as ours). Printed as ratios: OMPL's
-  time-to-solution over ours (speed-up) and our success rate over theirs.
+  solve the problem within the horizon (the same check as ours). Only the first
+  ``--ompl-problems`` problems (OMPL calls Python for every step); printed as ratios against
+  ours on those same problems: OMPL's mean time-to-solution over ours on the problems both
+  solved (speed-up), and our success rate over theirs.
 - ``throughput``: end-to-end test problems/s (tighten, plan at every alpha and true system,
   certify, execute, judge; plus the baseline) with 1 and with ``--workers`` processes, and
   the speed-up (target >= 1.8x with 2 workers).
@@ -50,10 +52,8 @@ from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
 
 ROOT = Path(__file__).resolve().parent
-SYSTEMS = {
-    "dubins": ROOT / "configs" / "dubins.yaml",
-    "quadrotor": ROOT / "configs" / "quadrotor.yaml",
-}
+SYSTEMS = {"dubins": "dubins.yaml", "quadrotor": "quadrotor.yaml"}
+"""System name -> its config file under ``--configs``; a new system joins the benchmark here."""
 
 
 def _summary(times, iterations, found) -> dict:
@@ -83,17 +83,18 @@ def _warm_planner(config):
     return planner
 
 
-def bench_rrt(config, n_problems: int) -> tuple[dict, list]:
-    """Our RRT on the first ``n_problems`` test problems of ``config``."""
+def bench_rrt(config, n_problems: int) -> tuple[dict, list, list]:
+    """Our RRT on the first ``n_problems`` test problems of ``config``.
+
+    Returns the summary, the problems, and ``(time_s, iterations, found)`` per problem.
+    """
     planner = _warm_planner(config)
     problems = [build.sample_problem(config, "test", i) for i in range(n_problems)]
-    times, iterations, found = [], [], []
+    results = []
     for i, problem in enumerate(problems):
-        result = planner.plan(problem, task_rng(config.seed, "test", i, "baseline"))
-        times.append(result.planning_time_s)
-        iterations.append(result.iterations)
-        found.append(result.found)
-    return _summary(times, iterations, found), problems
+        r = planner.plan(problem, task_rng(config.seed, "test", i, "baseline"))
+        results.append((r.planning_time_s, r.iterations, r.found))
+    return _summary(*zip(*results, strict=True)), problems, results
 
 
 def ompl_plan(problem, nominal, options, verifier):
@@ -185,19 +186,31 @@ def ompl_plan(problem, nominal, options, verifier):
     return elapsed, min(count[0], options.max_iterations), solved
 
 
-def bench_ompl(config, problems) -> dict:
+def bench_ompl(config, problems) -> tuple[dict, list]:
+    """OMPL's control RRT on ``problems``: summary and ``(time_s, iterations, found)`` each."""
     import ompl.util as ou
 
     ou.setLogLevel(ou.LogLevel.LOG_WARN)
     nominal = build.nominal_model(config.system)
     planner = build.make_planner(config.planner, nominal)
-    times, iterations, found = [], [], []
-    for problem in problems:
-        t, it, ok = ompl_plan(problem, nominal, planner.options, planner.verified)
-        times.append(t)
-        iterations.append(it)
-        found.append(ok)
-    return _summary(times, iterations, found)
+    results = [ompl_plan(p, nominal, planner.options, planner.verified) for p in problems]
+    return _summary(*zip(*results, strict=True)), results
+
+
+def compare_with_ompl(ours: list, theirs: list) -> dict:
+    """Ratios on the same problems: time-to-solution where both solved, and success rates."""
+    t_ours, _, ok_ours = (np.asarray(x) for x in zip(*ours, strict=True))
+    t_theirs, _, ok_theirs = (np.asarray(x) for x in zip(*theirs, strict=True))
+    both = ok_ours & ok_theirs
+    return {
+        "n_problems": int(both.size),
+        "n_solved_by_both": int(both.sum()),
+        "speedup_time_to_solution": (
+            float(t_theirs[both].mean() / t_ours[both].mean()) if both.any() else math.nan
+        ),
+        "success_ratio": float(ok_ours.mean() / ok_theirs.mean()) if ok_theirs.any()
+        else math.inf,
+    }
 
 
 def bench_throughput(config, n_problems: int, n_calibration: int, workers: int) -> dict:
@@ -242,11 +255,13 @@ def _table(report: dict) -> str:
         ompl = r.get("ompl")
         if ompl and "skipped" not in ompl:
             lines += [
-                f"{name:10} {'OMPL RRT success rate':34} {ompl['success_rate']:12.2f}",
+                f"{name:10} {'OMPL RRT success rate':34} {ompl['success_rate']:12.2f}  "
+                f"(ours {ompl['ours_on_the_same_problems']['success_rate']:.2f} on the same)",
                 f"{name:10} {'OMPL mean time-to-solution (ms)':34} "
                 f"{1e3 * ompl['mean_time_to_solution_s']:12.2f}",
                 f"{name:10} {'speed-up vs OMPL (time-to-sol.)':34} "
-                f"{ompl['speedup_time_to_solution']:12.1f}",
+                f"{ompl['speedup_time_to_solution']:12.1f}  "
+                f"(on {ompl['n_solved_by_both']}/{ompl['n_problems']} solved by both)",
                 f"{name:10} {'success rate ours / OMPL':34} {ompl['success_ratio']:12.2f}",
             ]
         elif ompl:
@@ -265,7 +280,11 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--systems", nargs="+", default=list(SYSTEMS), choices=list(SYSTEMS))
     parser.add_argument("--rrt-problems", type=int, default=50)
+    parser.add_argument("--configs", type=Path, default=ROOT / "configs",
+                        help="folder of the systems' configs")
     parser.add_argument("--no-ompl", action="store_true", help="skip the OMPL comparison")
+    parser.add_argument("--ompl-problems", type=int, default=20,
+                        help="how many of the RRT problems OMPL also solves (it is slower)")
     parser.add_argument("--throughput-problems", type=int, default=16)
     parser.add_argument("--calibration-problems", type=int, default=20)
     parser.add_argument("--workers", type=int, default=2)
@@ -282,28 +301,23 @@ def main(argv=None) -> int:
         "systems": {},
     }
     for name in args.systems:
-        path = SYSTEMS[name]
+        path = args.configs / SYSTEMS[name]
         if not path.exists():
             print(f"{name}: {path} not found, skipped", file=sys.stderr)
             continue
         config = load_config(path)
-        entry = {"config": str(path.relative_to(ROOT.parent)),
-                 "max_iterations": config.planner.max_iterations}
-        entry["rrt"], problems = bench_rrt(config, args.rrt_problems)
+        entry = {"config": str(path), "max_iterations": config.planner.max_iterations}
+        entry["rrt"], problems, results = bench_rrt(config, args.rrt_problems)
         if not args.no_ompl:
             try:
                 import ompl  # noqa: F401
             except ImportError:
                 entry["ompl"] = {"skipped": "ompl is not installed (pip install ompl)"}
             else:
-                ompl_r = bench_ompl(config, problems)
-                ompl_r["speedup_time_to_solution"] = (
-                    ompl_r["mean_time_to_solution_s"] / entry["rrt"]["mean_time_to_solution_s"]
-                )
-                ompl_r["success_ratio"] = (
-                    entry["rrt"]["success_rate"] / ompl_r["success_rate"]
-                    if ompl_r["success_rate"] > 0 else math.inf
-                )
+                k = min(args.ompl_problems, len(problems))
+                ompl_r, theirs = bench_ompl(config, problems[:k])
+                ompl_r["ours_on_the_same_problems"] = _summary(*zip(*results[:k], strict=True))
+                ompl_r.update(compare_with_ompl(results[:k], theirs))
                 entry["ompl"] = ompl_r
         if not args.no_throughput:
             entry["throughput"] = bench_throughput(config, args.throughput_problems,
