@@ -96,7 +96,7 @@ def _executor(name: str, workers: int | None, address: str | None):
 
 def _open_run_store(out: Path, config: ExperimentConfig, resume: bool):
     """The result store of the run in ``out``, bound to ``config``."""
-    from cct_drake.workflows.store import ResultStore, StoreMismatch
+    from cct_drake.workflows.store import ResultStore, StoreBusy, StoreMismatch
 
     path = out / STORE_NAME
     if path.exists() and not resume:
@@ -110,6 +110,9 @@ def _open_run_store(out: Path, config: ExperimentConfig, resume: bool):
     except StoreMismatch as err:
         store.close()
         raise UsageError(f"--resume: {err}") from None
+    except StoreBusy as err:
+        store.close()
+        raise UsageError(f"--out {out}: {err}") from None
     if resume:
         counts = store.counts()
         typer.echo(f"resuming {out}: {counts.get('calibration', 0)} calibration and "
@@ -276,7 +279,8 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     fig.savefig(out / "figure.png", dpi=150)
     fig.savefig(out / "figure.pdf")
     run = _provenance(config, "experiment", executor=executor, address=address,
-                      workers=workers or os.cpu_count(), resumed=resume,
+                      workers=(workers or os.cpu_count()) if executor == "local" else None,
+                      resumed=resume,
                       elapsed_s=round(elapsed, 2))
     (out / "run.json").write_text(json.dumps(run, indent=1))
     return result, elapsed

@@ -16,6 +16,7 @@ from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.progress import Progress
 from cct_drake.workflows.store import (
     ResultStore,
+    StoreBusy,
     StoreMismatch,
     calibration_key,
     config_hash,
@@ -74,6 +75,18 @@ def test_run_is_bound_to_its_config(tmp_path):
         store.bind_run(changed)
     assert "\n" not in str(err.value)
     assert "another config" in str(err.value)
+
+
+def test_a_run_is_held_by_one_process_at_a_time(tmp_path):
+    config = _config()
+    first = ResultStore(tmp_path / "s.sqlite")
+    first.bind_run(config)
+    # A second holder (flock is per open file, so this stands for another process).
+    with ResultStore(tmp_path / "s.sqlite") as second, pytest.raises(StoreBusy):
+        second.bind_run(config)
+    first.close()
+    with ResultStore(tmp_path / "s.sqlite") as third:
+        assert third.bind_run(config) is True
 
 
 def test_calibration_key_depends_on_exactly_its_sections():

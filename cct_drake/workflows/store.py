@@ -23,8 +23,10 @@ refused.
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
+import os
 import sqlite3
 import time
 from collections.abc import Callable
@@ -39,6 +41,10 @@ CALIBRATION_SECTIONS = ("seed", "system", "problems", "planner", "calibration")
 
 class StoreMismatch(ValueError):
     """The store was made for another config (or another schema); one-line message."""
+
+
+class StoreBusy(ValueError):
+    """Another live process holds the run in this store."""
 
 
 def config_hash(config: ExperimentConfig, sections: tuple[str, ...] | None = None) -> str:
@@ -105,6 +111,7 @@ class ResultStore:
     def __init__(self, path):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._lock = None
         self._conn = sqlite3.connect(self.path, timeout=30.0)
         self._conn.execute("PRAGMA journal_mode=WAL")
         self._conn.execute("PRAGMA synchronous=FULL")
@@ -131,13 +138,20 @@ class ResultStore:
         return None if row is None else row[0]
 
     def bind_run(self, config: ExperimentConfig) -> bool:
-        """Tie this store to ``config``; ``True`` if it already was (a resume).
+        """Tie this store to ``config`` and hold it; ``True`` if it was tied already (a resume).
+
+        The run stays held by this process until :meth:`close` (or the process's death, even
+        by kill -9: the lock is the kernel's ``flock`` on ``<path>.lock``), so two processes
+        cannot run the same tasks into one store.
 
         Raises
         ------
         StoreMismatch
             When the store holds a run of a different config.
+        StoreBusy
+            When another live process holds the run.
         """
+        self._hold()
         digest = config_hash(config)
         with self._conn:
             bound = self._meta("run_config_hash")
@@ -164,8 +178,22 @@ class ResultStore:
         """Finished tasks per phase (all keys)."""
         return dict(self._conn.execute("SELECT phase, COUNT(*) FROM tasks GROUP BY phase"))
 
+    def _hold(self) -> None:
+        if self._lock is not None:
+            return
+        fd = os.open(f"{self.path}.lock", os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(fd)
+            raise StoreBusy(f"{self.path} is in use by another running process") from None
+        self._lock = fd
+
     def close(self) -> None:
         self._conn.close()
+        if self._lock is not None:
+            os.close(self._lock)  # releases the flock
+            self._lock = None
 
     def __enter__(self) -> ResultStore:
         return self
