@@ -37,6 +37,11 @@ AddressOpt = Annotated[
     str | None,
     typer.Option("--address", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786."),
 ]
+CacheOpt = Annotated[
+    Path | None,
+    typer.Option("--cache", help="SQLite calibration cache shared between runs "
+                 "(reused when seed/system/problems/planner/calibration are unchanged)."),
+]
 ResumeOpt = Annotated[
     bool, typer.Option("--resume", help="Continue the run stored in --out (same config).")
 ]
@@ -239,6 +244,7 @@ def experiment(
     executor: ExecutorOpt = "local",
     address: AddressOpt = None,
     resume: ResumeOpt = False,
+    cache: CacheOpt = None,
 ):
     """Run the paper's experiment for CONFIG: results.csv, summary.csv, figure, calibrations.
 
@@ -247,28 +253,34 @@ def experiment(
     writes the same tables as an uninterrupted run.
     """
     config = load_config(config_path)
-    result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume)
+    result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume,
+                                         cache)
     cols = ["beta", "level", "q", "coverage", "planner_success_rate", "task_completion_rate",
             "baseline_task_completion_rate"]
     typer.echo(result.summary[cols].round(3).to_string(index=False))
     typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 
-def _run_experiment_to(config, out: Path, workers, quiet, executor, address, resume):
+def _run_experiment_to(config, out: Path, workers, quiet, executor, address, resume,
+                       cache: Path | None = None):
     """Run (or resume) the experiment of ``config`` and write its result directory."""
     from cct_drake.viz import plot_summary
     from cct_drake.workflows.experiment import run_experiment
+    from cct_drake.workflows.store import ResultStore
 
     start = time.perf_counter()
     # The executor first: a bad --executor/--address must not leave a bound store behind.
     with _executor(executor, workers, address) as ex:
         out.mkdir(parents=True, exist_ok=True)
         store = _open_run_store(out, config, resume)
+        cache_store = None if cache is None else ResultStore(cache)
         try:
             result = run_experiment(config, workers, progress=not quiet, store=store,
-                                    executor=ex)
+                                    executor=ex, calibration_store=cache_store)
         finally:
             store.close()
+            if cache_store is not None:
+                cache_store.close()
     elapsed = time.perf_counter() - start
     _write_config(config, out)
     result.results.to_csv(out / "results.csv", index=False)
@@ -301,6 +313,7 @@ def reproduce(
     executor: ExecutorOpt = "local",
     address: AddressOpt = None,
     resume: ResumeOpt = False,
+    cache: CacheOpt = None,
 ):
     """Run the paper's case studies and write its Figure, summary.csv and report.md.
 
@@ -326,7 +339,7 @@ def reproduce(
     for name, path, config in configs_loaded:
         typer.echo(f"{name}: running {path}", err=True)
         result, elapsed = _run_experiment_to(config, out / name, workers, quiet, executor,
-                                             address, resume)
+                                             address, resume, cache)
         summaries[name] = result.summary
         runs[name] = {"config": str(path), "elapsed_s": elapsed, "resumed": resume}
     pd.concat(summaries.values(), ignore_index=True).to_csv(out / "summary.csv", index=False)

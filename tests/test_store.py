@@ -12,6 +12,7 @@ import pytest
 from cct_drake.config import parse_config
 from cct_drake.workflows import calibrate as calibrate_module
 from cct_drake.workflows.calibrate import calibrate
+from cct_drake.workflows.experiment import run_experiment
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.progress import Progress
 from cct_drake.workflows.store import (
@@ -183,3 +184,23 @@ def test_calibration_is_reused_from_the_store_and_recomputed_after_a_change(tmp_
         changed = _config(planner={"name": "rrt", "max_iterations": 301})
         with pytest.raises(AssertionError, match="recomputed"):
             calibrate(changed, workers=1, progress=False, store=store)
+
+
+def test_a_shared_calibration_cache_serves_experiments_that_differ_in_evaluation(
+        tmp_path, monkeypatch):
+    cache = ResultStore(tmp_path / "cache.sqlite")
+    first = run_experiment(_config(), workers=1, progress=False,
+                           store=ResultStore(tmp_path / "run1.sqlite"), calibration_store=cache)
+
+    def must_not_run(config, index):
+        raise AssertionError("a cached calibration problem was recomputed")
+
+    monkeypatch.setattr(calibrate_module, "score_problem", must_not_run)
+    other = _config(evaluation={"n_problems": 3, "alphas": [0.5, 0.4]})
+    run2 = ResultStore(tmp_path / "run2.sqlite")
+    second = run_experiment(other, workers=1, progress=False, store=run2,
+                            calibration_store=cache)
+    assert second.calibrations["beta=0.1"].scores.tolist() == \
+        first.calibrations["beta=0.1"].scores.tolist()
+    assert run2.counts() == {"test": 3}  # the run's own store holds only its test problems
+    assert cache.counts() == {"calibration": 4}

@@ -141,14 +141,17 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
 def run_experiment(
     config: ExperimentConfig, workers: int | None = None, progress: bool = True,
     store: ResultStore | None = None, executor: Executor | None = None,
+    calibration_store: ResultStore | None = None,
 ) -> ExperimentResult:
     """Calibrate every true system, run every test problem, and summarise.
 
     ``store`` keeps every finished calibration and test problem (and supplies those finished
-    earlier, see :mod:`cct_drake.workflows.store`); ``executor`` says where problems run
-    (default: a local pool of ``workers`` processes).
+    earlier, see :mod:`cct_drake.workflows.store`); ``calibration_store``, if given, keeps
+    the calibration problems instead (a cache shared between runs); ``executor`` says where
+    problems run (default: a local pool of ``workers`` processes).
     """
-    calibrations = calibrate(config, workers, progress, store=store, executor=executor)
+    calibrations = calibrate(config, workers, progress, store=calibration_store or store,
+                             executor=executor)
     record = None if store is None else store.phase("test", config_hash(config))
     per_problem = run_tasks(
         partial(run_test_problem, config, calibrations), range(config.evaluation.n_problems),
