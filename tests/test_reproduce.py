@@ -8,7 +8,7 @@ import yaml
 from typer.testing import CliRunner
 
 from cct_drake.cli import app
-from cct_drake.workflows.reproduce import dubins_claims, quadrotor_claims
+from cct_drake.workflows.reproduce import dubins_claims, paper_rows, quadrotor_claims
 
 LEVELS = [0.3, 0.6, 0.9]
 
@@ -53,6 +53,15 @@ def test_quadrotor_claims_and_the_papers_numbers():
     assert claims[-1].measured.startswith("0.80 at 0.3, 1.00 at 0.9; baseline mean 0.55")
     far = s.assign(baseline_task_completion_rate=0.3)
     assert quadrotor_claims(far)[-1].holds is False
+
+
+def test_claims_read_the_first_score_of_a_multi_score_summary():
+    good = _summary([0.1], coverage=[[0.5, 0.7, 0.95]], success=[[0.9, 0.85, 0.8]],
+                    completion=[[0.5, 0.7, 0.95]], baseline=[[0.4, 0.4, 0.4]])
+    bad = good.assign(coverage=0.0)
+    both = pd.concat([good.assign(score="full-state"), bad.assign(score="position")])
+    assert paper_rows(both).equals(good.assign(score="full-state"))
+    assert dubins_claims(paper_rows(both))[0].holds is True
 
 
 @pytest.mark.slow

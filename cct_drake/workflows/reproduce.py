@@ -41,6 +41,17 @@ def find_case_studies(configs: Path) -> tuple[list[tuple[str, Path]], list[tuple
     return found, missing
 
 
+def paper_rows(summary: pd.DataFrame) -> pd.DataFrame:
+    """The rows of the config's first score (the paper's full-state score in its configs).
+
+    A config may measure several scores on the same plans; the paper's Figure and claims
+    are about one.
+    """
+    if "score" not in summary or summary.score.nunique(dropna=False) <= 1:
+        return summary
+    return summary[summary.score == summary.score.iloc[0]]
+
+
 def _fmt(x: float) -> str:
     return "n/a" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.2f}"
 
@@ -191,10 +202,10 @@ def report_markdown(summaries: dict[str, pd.DataFrame], missing: list[tuple[str,
               "| case | paper | measured | holds |", "|---|---|---|---|"]
     verdict = {True: "yes", False: "**no**", None: "n/a"}
     for name, summary in summaries.items():
-        for claim in CLAIMS[name](summary):
+        for claim in CLAIMS[name](paper_rows(summary)):
             lines.append(f"| {claim.case} | {claim.paper} | {claim.measured} | "
                          f"{verdict[claim.holds]} |")
-    cols = ["system", "beta", "level", "q", "coverage", "planner_success_rate",
+    cols = ["system", "beta", "score", "level", "q", "coverage", "planner_success_rate",
             "task_completion_rate", "baseline_task_completion_rate", "n_found"]
     for name, summary in summaries.items():
         lines += ["", f"## {name}: summary", "",
@@ -217,7 +228,7 @@ def reproduction_figure(summaries: dict[str, pd.DataFrame]):
                              sharex="col")
     for c, name in enumerate(names):
         if name in summaries:
-            plot_summary_column(summaries[name], axes[:, c], title=name)
+            plot_summary_column(paper_rows(summaries[name]), axes[:, c], title=name)
         else:
             axes[0, c].set_title(f"{name} (not run)")
             for ax in axes[:, c]:
