@@ -6,12 +6,14 @@ in order. Tasks only receive picklable values (the config, calibration scores, a
 build their own planners and models inside the worker, since Drake programs and compiled
 kernels cannot be pickled.
 
-Why Dask for the distributed engine (rather than Ray): it is pure pip (``distributed`` has
-no compiled core and pulls in a handful of small packages), it takes the same plain functions
-and ``concurrent.futures``-style futures as the local pool, and ``LocalCluster`` starts a real
-multi-process cluster on the loopback interface inside a test. Ray brings a large binary
-wheel, its own object store and a dashboard/raylet daemon, none of which these short CPU
-tasks need. Install it with ``pip install cct_drake[distributed]``.
+Why Dask for the distributed engine (rather than Ray): it is pure pip (``distributed`` is
+plain Python over a handful of small wheels, a few MB in all), it takes the same plain
+functions and ``concurrent.futures``-style futures as the local pool, and ``LocalCluster``
+starts a real multi-process cluster on the loopback interface inside a test, in seconds. Ray
+brings a large binary wheel, its own object store and raylet/GCS daemons, none of which these
+short CPU-bound tasks need. Install it with ``pip install 'cct_drake[distributed]'``; start a
+cluster with ``dask scheduler`` and ``dask worker tcp://HOST:8786`` on each machine (with
+this package installed), then pass ``--executor dask --address tcp://HOST:8786``.
 """
 
 from __future__ import annotations

@@ -135,11 +135,12 @@ def quadrotor_claims(summary: pd.DataFrame) -> list[Claim]:
     claims = [Claim("quadrotor", "Empirical coverage consistently exceeds 1-α.",
                     f"min(coverage - (1-α)) = {_fmt(gap)}", holds)]
     lo, hi = _ends(s, "planner_success_rate")
+    lowest = float(s.planner_success_rate.min())
     claims.append(Claim(
         "quadrotor", "Planner success decreases with 1-α but remains high.",
         f"success {_fmt(lo)} -> {_fmt(hi)} from lowest to highest 1-α; "
-        f"min {_fmt(float(s.planner_success_rate.min()))}",
-        hi <= lo,
+        f"min {_fmt(lowest)} (verdict: decreasing and min >= 0.5)",
+        hi <= lo and lowest >= 0.5,
     ))
     lo, hi = _ends(s, "task_completion_rate")
     claims.append(Claim(
