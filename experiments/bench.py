@@ -46,7 +46,7 @@ import numpy as np
 import cct_drake
 from cct_drake.config import load_config
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibrate
+from cct_drake.workflows.calibrate import calibrate_scores
 from cct_drake.workflows.experiment import run_test_problem
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
@@ -221,7 +221,7 @@ def bench_throughput(config, n_problems: int, n_calibration: int, workers: int) 
     })
     _warm_planner(config)  # before the pools fork
     t0 = time.perf_counter()
-    calibrations = calibrate(config, workers, progress=False)
+    calibrations = calibrate_scores(config, workers, progress=False)
     calibration_s = time.perf_counter() - t0
     task = partial(run_test_problem, config, calibrations)
     out = {"n_test_problems": n_problems, "n_calibration_problems": n_calibration,
