@@ -25,7 +25,10 @@ What it measures, per system (``SYSTEMS``; a config missing on this checkout is 
   the speed-up (target >= 1.8x with 2 workers).
 
 Timings on a machine shared with other jobs are noisy; rerun on a quiet machine for figures
-to publish. Other benchmarks (trajopt solve times) live in their own scripts; a new system
+to publish. ``cpu_share`` (CPU seconds of the tasks over elapsed seconds x workers) tells how
+much of its cores a run actually got: well below 1 means other jobs took them.
+
+Other benchmarks (trajopt solve times) live in their own scripts; a new system
 joins this one by adding its config to ``SYSTEMS``.
 """
 
@@ -213,6 +216,12 @@ def compare_with_ompl(ours: list, theirs: list) -> dict:
     }
 
 
+def _with_cpu_time(fn, item):
+    """``(fn(item), CPU seconds it took)``, measured in the process that ran it."""
+    start = time.process_time()
+    return fn(item), time.process_time() - start
+
+
 def bench_throughput(config, n_problems: int, n_calibration: int, workers: int) -> dict:
     """Test problems/s of the experiment's test phase with 1 and ``workers`` processes."""
     config = config.model_copy(update={
@@ -223,16 +232,21 @@ def bench_throughput(config, n_problems: int, n_calibration: int, workers: int) 
     t0 = time.perf_counter()
     calibrations = calibrate_scores(config, workers, progress=False)
     calibration_s = time.perf_counter() - t0
-    task = partial(run_test_problem, config, calibrations)
+    task = partial(_with_cpu_time, partial(run_test_problem, config, calibrations))
     out = {"n_test_problems": n_problems, "n_calibration_problems": n_calibration,
            "calibration_problems_per_s": n_calibration / calibration_s, "workers": {}}
     rows = {}
     for w in sorted({1, workers}):
         t0 = time.perf_counter()
         per_problem = run_tasks(task, range(n_problems), w, progress=False)
-        rows[w] = [r for problem_rows in per_problem for r in problem_rows]
         elapsed = time.perf_counter() - t0
-        out["workers"][str(w)] = {"elapsed_s": elapsed, "test_problems_per_s": n_problems / elapsed}
+        rows[w] = [r for problem_rows, _ in per_problem for r in problem_rows]
+        cpu = sum(c for _, c in per_problem)
+        out["workers"][str(w)] = {
+            "elapsed_s": elapsed, "test_problems_per_s": n_problems / elapsed, "task_cpu_s": cpu,
+            # Below 1 when other jobs take the cores: the speed-up is then not ours to judge.
+            "cpu_share": cpu / (elapsed * w),
+        }
     drop = "planning_time_s"
     same = [[{k: v for k, v in r.items() if k != drop} for r in rs] for rs in rows.values()]
     out["identical_results"] = all(s == same[0] for s in same)
@@ -270,7 +284,8 @@ def _table(report: dict) -> str:
         if tp:
             for w, v in tp["workers"].items():
                 lines.append(f"{name:10} {f'test problems/s, {w} worker(s)':34} "
-                             f"{v['test_problems_per_s']:12.2f}")
+                             f"{v['test_problems_per_s']:12.2f}  "
+                             f"(cpu share {v['cpu_share']:.2f} per worker)")
             key = next(k for k in tp if k.startswith("speedup_"))
             lines.append(f"{name:10} {key.replace('_', ' '):34} {tp[key]:12.2f}")
     return "\n".join(lines)
