@@ -12,10 +12,12 @@ import pytest
 from cct_drake.config import parse_config
 from cct_drake.workflows import calibrate as calibrate_module
 from cct_drake.workflows.calibrate import calibrate
+from cct_drake.workflows.experiment import run_experiment
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.progress import Progress
 from cct_drake.workflows.store import (
     ResultStore,
+    StoreBusy,
     StoreMismatch,
     calibration_key,
     config_hash,
@@ -74,6 +76,18 @@ def test_run_is_bound_to_its_config(tmp_path):
         store.bind_run(changed)
     assert "\n" not in str(err.value)
     assert "another config" in str(err.value)
+
+
+def test_a_run_is_held_by_one_process_at_a_time(tmp_path):
+    config = _config()
+    first = ResultStore(tmp_path / "s.sqlite")
+    first.bind_run(config)
+    # A second holder (flock is per open file, so this stands for another process).
+    with ResultStore(tmp_path / "s.sqlite") as second, pytest.raises(StoreBusy):
+        second.bind_run(config)
+    first.close()
+    with ResultStore(tmp_path / "s.sqlite") as third:
+        assert third.bind_run(config) is True
 
 
 def test_calibration_key_depends_on_exactly_its_sections():
@@ -170,3 +184,23 @@ def test_calibration_is_reused_from_the_store_and_recomputed_after_a_change(tmp_
         changed = _config(planner={"name": "rrt", "max_iterations": 301})
         with pytest.raises(AssertionError, match="recomputed"):
             calibrate(changed, workers=1, progress=False, store=store)
+
+
+def test_a_shared_calibration_cache_serves_experiments_that_differ_in_evaluation(
+        tmp_path, monkeypatch):
+    cache = ResultStore(tmp_path / "cache.sqlite")
+    first = run_experiment(_config(), workers=1, progress=False,
+                           store=ResultStore(tmp_path / "run1.sqlite"), calibration_store=cache)
+
+    def must_not_run(config, index):
+        raise AssertionError("a cached calibration problem was recomputed")
+
+    monkeypatch.setattr(calibrate_module, "score_problem", must_not_run)
+    other = _config(evaluation={"n_problems": 3, "alphas": [0.5, 0.4]})
+    run2 = ResultStore(tmp_path / "run2.sqlite")
+    second = run_experiment(other, workers=1, progress=False, store=run2,
+                            calibration_store=cache)
+    assert second.calibrations["beta=0.1"].scores.tolist() == \
+        first.calibrations["beta=0.1"].scores.tolist()
+    assert run2.counts() == {"test": 3}  # the run's own store holds only its test problems
+    assert cache.counts() == {"calibration": 4}
