@@ -138,7 +138,7 @@ def test_segment_constraint_jacobian_matches_finite_differences():
 
 def test_trajopt_config_section_is_strict():
     base = {"system": {"name": "dubins", "betas": [0.1]}}
-    with pytest.raises(ConfigError, match=r"planner\.trajopt\.hold_step: unknown key"):
+    with pytest.raises(ConfigError, match=r"planner\.hold_step: unknown key"):
         parse_config({**base, "planner": {"name": "trajopt", "hold_step": 5}})
     config = parse_config({**base, "planner": {"name": "rrt+trajopt",
                                                "trajopt": {"solver": "ipopt"}}})
