@@ -367,7 +367,8 @@ def compare(
     quiet: QuietOpt = False,
 ):
     """Compare the config's planners on the same problems: compare.csv, compare.png."""
-    from cct_drake.workflows.compare import plot_comparison, run_comparison
+    from cct_drake.viz import plot_comparison
+    from cct_drake.workflows.compare import run_comparison
 
     config = load_config(config_path)
     out.mkdir(parents=True, exist_ok=True)

@@ -192,3 +192,41 @@ def animate_execution(problem: PlanningProblem, nominal_states, radii, true_stat
         return ball, trail, robot
 
     return FuncAnimation(fig, draw, frames=frames, interval=interval_ms, blit=False)
+
+
+def plot_comparison(summary):
+    """Coverage, success, task completion and median planning time against ``1 - α``.
+
+    One colour per planner, one line style per true system (beta).
+    """
+    panels = [("coverage", "empirical coverage"), ("planner_success_rate", "planner success"),
+              ("task_completion_rate", "task completion"),
+              ("median_planning_time_s", "median planning time [s]")]
+    fig, axes = plt.subplots(1, 4, figsize=(16, 3.8))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    styles = ["-", "--", ":", "-."]
+    betas = sorted(summary.beta.dropna().unique())
+    for p, (planner, by_planner) in enumerate(summary.groupby("planner", sort=False)):
+        for beta, group in by_planner.groupby("beta", dropna=False):
+            g = group.sort_values("alpha", ascending=False)
+            known = beta in betas  # systems without a beta get the solid line
+            style = styles[betas.index(beta) % len(styles)] if known else "-"
+            label = planner if not known or beta == betas[0] else None
+            for ax, (col, _) in zip(axes, panels, strict=True):
+                ax.plot(1 - g.alpha, g[col], style, marker="o", ms=3, color=colours[p],
+                        label=label)
+    for ax, (col, name) in zip(axes, panels, strict=True):
+        ax.set_xlabel("1 - α")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+        if col == "median_planning_time_s":
+            ax.set_yscale("log")
+        else:
+            ax.set_ylim(-0.03, 1.03)
+    lo, hi = 1 - summary.alpha.max(), 1 - summary.alpha.min()
+    axes[0].plot([lo, hi], [lo, hi], color="0.6", ls="--", lw=1)
+    axes[0].legend(fontsize=7)
+    if len(betas) > 1:
+        axes[0].set_title("line style: β = " + ", ".join(f"{b:g}" for b in betas), fontsize=8)
+    fig.tight_layout()
+    return fig
