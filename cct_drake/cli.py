@@ -1,4 +1,4 @@
-"""The ``cct-drake`` command line: calibrate, solve and run experiments from YAML configs.
+"""The ``cct-drake`` command line: calibrate, solve, run experiments, compare planners.
 
 Bad input (a config error, an unknown option value, an unreadable calibration) ends with a
 one-line message on stderr and exit code 2. Result directories carry the resolved config, the
@@ -36,6 +36,11 @@ ExecutorOpt = Annotated[
 AddressOpt = Annotated[
     str | None,
     typer.Option("--address", help="Dask scheduler address, e.g. tcp://127.0.0.1:8786."),
+]
+CacheOpt = Annotated[
+    Path | None,
+    typer.Option("--cache", help="SQLite calibration cache shared between runs "
+                 "(reused when seed/system/problems/planner/calibration are unchanged)."),
 ]
 ResumeOpt = Annotated[
     bool, typer.Option("--resume", help="Continue the run stored in --out (same config).")
@@ -96,7 +101,7 @@ def _executor(name: str, workers: int | None, address: str | None):
 
 def _open_run_store(out: Path, config: ExperimentConfig, resume: bool):
     """The result store of the run in ``out``, bound to ``config``."""
-    from cct_drake.workflows.store import ResultStore, StoreMismatch
+    from cct_drake.workflows.store import ResultStore, StoreBusy, StoreMismatch
 
     path = out / STORE_NAME
     if path.exists() and not resume:
@@ -110,6 +115,9 @@ def _open_run_store(out: Path, config: ExperimentConfig, resume: bool):
     except StoreMismatch as err:
         store.close()
         raise UsageError(f"--resume: {err}") from None
+    except StoreBusy as err:
+        store.close()
+        raise UsageError(f"--out {out}: {err}") from None
     if resume:
         counts = store.counts()
         typer.echo(f"resuming {out}: {counts.get('calibration', 0)} calibration and "
@@ -154,11 +162,12 @@ def calibrate(
 ):
     """Build the calibration set of CONFIG and write its scores (one file per true system).
 
-    With one true system the scores go to OUT; with several (Dubins betas), OUT is used as a
-    stem: ``calibration_beta=0.05.json`` and so on beside it. With ``--store`` every finished
-    problem is kept there, so a killed calibration resumes and a finished one is reused.
+    With one true system and one score the scores go to OUT; otherwise OUT is used as a stem:
+    ``cal_beta=0.05.json`` (several betas), ``cal_beta=0.05_position.json`` (several scores),
+    and so on beside it. With ``--store`` every finished problem is kept there, so a killed
+    calibration resumes and a finished one is reused.
     """
-    from cct_drake.workflows.calibrate import calibrate as build_calibrations
+    from cct_drake.workflows.calibrate import calibrate_scores
     from cct_drake.workflows.store import ResultStore
 
     config = load_config(config_path)
@@ -166,17 +175,19 @@ def calibrate(
     store = None if store_path is None else ResultStore(store_path)
     try:
         with _executor(executor, workers, address) as ex:
-            calibrations = build_calibrations(config, workers, progress=not quiet, store=store,
-                                              executor=ex)
+            calibrations = calibrate_scores(config, workers, progress=not quiet, store=store,
+                                            executor=ex)
     finally:
         if store is not None:
             store.close()
     out.parent.mkdir(parents=True, exist_ok=True)
-    for label, cal in calibrations.items():
-        path = out if len(calibrations) == 1 else out.with_name(f"{out.stem}_{label}{out.suffix}")
+    several_scores = len(config.calibration.score) > 1
+    for (label, score), cal in calibrations.items():
+        name = f"{label}_{score}" if several_scores else label
+        path = out if len(calibrations) == 1 else out.with_name(f"{out.stem}_{name}{out.suffix}")
         cal.metadata["provenance"] = _provenance(config, "calibrate")
         cal.save(path)
-        typer.echo(f"{label}: n={cal.n}, q_0.9={cal.q(0.1):.4g}, q_0.5={cal.q(0.5):.4g} -> {path}")
+        typer.echo(f"{name}: n={cal.n}, q_0.9={cal.q(0.1):.4g}, q_0.5={cal.q(0.5):.4g} -> {path}")
     typer.echo(f"calibrated in {time.perf_counter() - start:.1f} s")
 
 
@@ -187,7 +198,9 @@ def solve(
     seed: Annotated[int, typer.Option("--seed", min=0, help="Index of the test problem.")],
     alpha: Annotated[float, typer.Option("--alpha", help="Failure level in (0, 1).")],
     planner: Annotated[
-        str | None, typer.Option("--planner", help="Planner name (default: the config's).")
+        str | None,
+        typer.Option("--planner", help="rrt, trajopt or rrt+trajopt: options from the config's "
+                     "planners list or planner section, else defaults (default: the config's)."),
     ] = None,
     calibration: Annotated[
         Path | None, typer.Option("--calibration", help="Calibration JSON (default: calibrate).")
@@ -207,14 +220,14 @@ def solve(
     if not 0 < alpha < 1:
         raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
     config = load_config(config_path)
-    if planner is not None and planner != config.planner.name:
-        raise UsageError(
-            f"--planner {planner!r} is not available; known: {[config.planner.name]}"
-        )
+    try:
+        planner_config = config.planner if planner is None else config.planner_named(planner)
+    except ConfigError as err:
+        raise UsageError(f"--planner: {err}") from None
     system = select_system(config, beta)
     cal = _load_calibration(calibration, config, system.label, workers, quiet)
     report = solve_problem(config, seed, alpha, cal, system,
-                           build.make_planner(config.planner, build.nominal_model(config.system)))
+                           build.make_planner(planner_config, build.nominal_model(config.system)))
     typer.echo(report.summary())
     if json_path is not None:
         json_path.parent.mkdir(parents=True, exist_ok=True)
@@ -236,6 +249,7 @@ def experiment(
     executor: ExecutorOpt = "local",
     address: AddressOpt = None,
     resume: ResumeOpt = False,
+    cache: CacheOpt = None,
 ):
     """Run the paper's experiment for CONFIG: results.csv, summary.csv, figure, calibrations.
 
@@ -244,28 +258,36 @@ def experiment(
     writes the same tables as an uninterrupted run.
     """
     config = load_config(config_path)
-    result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume)
+    result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume,
+                                         cache)
     cols = ["beta", "level", "q", "coverage", "planner_success_rate", "task_completion_rate",
             "baseline_task_completion_rate"]
+    if result.summary.score.nunique() > 1:
+        cols.insert(1, "score")
     typer.echo(result.summary[cols].round(3).to_string(index=False))
     typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 
-def _run_experiment_to(config, out: Path, workers, quiet, executor, address, resume):
+def _run_experiment_to(config, out: Path, workers, quiet, executor, address, resume,
+                       cache: Path | None = None):
     """Run (or resume) the experiment of ``config`` and write its result directory."""
     from cct_drake.viz import plot_summary
     from cct_drake.workflows.experiment import run_experiment
+    from cct_drake.workflows.store import ResultStore
 
     start = time.perf_counter()
     # The executor first: a bad --executor/--address must not leave a bound store behind.
     with _executor(executor, workers, address) as ex:
         out.mkdir(parents=True, exist_ok=True)
         store = _open_run_store(out, config, resume)
+        cache_store = None if cache is None else ResultStore(cache)
         try:
             result = run_experiment(config, workers, progress=not quiet, store=store,
-                                    executor=ex)
+                                    executor=ex, calibration_store=cache_store)
         finally:
             store.close()
+            if cache_store is not None:
+                cache_store.close()
     elapsed = time.perf_counter() - start
     _write_config(config, out)
     result.results.to_csv(out / "results.csv", index=False)
@@ -276,7 +298,8 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     fig.savefig(out / "figure.png", dpi=150)
     fig.savefig(out / "figure.pdf")
     run = _provenance(config, "experiment", executor=executor, address=address,
-                      workers=workers or os.cpu_count(), resumed=resume,
+                      workers=(workers or os.cpu_count()) if executor == "local" else None,
+                      resumed=resume,
                       elapsed_s=round(elapsed, 2))
     (out / "run.json").write_text(json.dumps(run, indent=1))
     return result, elapsed
@@ -297,6 +320,7 @@ def reproduce(
     executor: ExecutorOpt = "local",
     address: AddressOpt = None,
     resume: ResumeOpt = False,
+    cache: CacheOpt = None,
 ):
     """Run the paper's case studies and write its Figure, summary.csv and report.md.
 
@@ -322,7 +346,7 @@ def reproduce(
     for name, path, config in configs_loaded:
         typer.echo(f"{name}: running {path}", err=True)
         result, elapsed = _run_experiment_to(config, out / name, workers, quiet, executor,
-                                             address, resume)
+                                             address, resume, cache)
         summaries[name] = result.summary
         runs[name] = {"config": str(path), "elapsed_s": elapsed, "resumed": resume}
     pd.concat(summaries.values(), ignore_index=True).to_csv(out / "summary.csv", index=False)
@@ -354,6 +378,43 @@ def train_nominal(
     typer.echo(f"validation on {val['n_transitions']} held-out transitions: relative RMSE "
                + ", ".join(f"{e:.2e}" for e in val["relative_rmse"]))
     typer.echo(f"trained in {network.metadata['training_time_s']:.1f} s -> {out}")
+
+
+@app.command()
+@reports_bad_input
+def compare(
+    config_path: ConfigArg,
+    out: Annotated[Path, typer.Option("--out", help="Result directory.")],
+    workers: WorkersOpt = None,
+    quiet: QuietOpt = False,
+):
+    """Compare the config's planners on the same problems: compare.csv, compare.png."""
+    from cct_drake.viz import plot_comparison
+    from cct_drake.workflows.compare import run_comparison
+
+    config = load_config(config_path)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    result = run_comparison(config, workers, progress=not quiet)
+    elapsed = time.perf_counter() - start
+    _write_config(config, out)
+    result.results.to_csv(out / "results.csv", index=False)
+    result.summary.to_csv(out / "compare.csv", index=False)
+    result.coverage.to_csv(out / "coverage_check.csv", index=False)
+    for label, cal in result.calibrations.items():
+        cal.save(out / f"calibration_{label}.json")
+    plot_comparison(result.summary).savefig(out / "compare.png", dpi=150)
+    run = _provenance(config, "compare", workers=workers or os.cpu_count(),
+                      elapsed_s=round(elapsed, 2))
+    (out / "run.json").write_text(json.dumps(run, indent=1))
+    cols = ["planner", "beta", "alpha", "planner_success_rate", "task_completion_rate",
+            "coverage", "median_planning_time_s", "mean_control_effort", "fallback_count"]
+    typer.echo(result.summary[cols].round(3).to_string(index=False))
+    sources = " and ".join(config.comparison.calibration_planners)
+    for planner, group in result.coverage.groupby("planner", sort=False):
+        typer.echo(f"coverage >= 1 - alpha for {planner} plans (calibrated on {sources} plans): "
+                   f"{int(group.holds.sum())}/{len(group)} (beta, alpha) cells")
+    typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 
 def main() -> None:

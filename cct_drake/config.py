@@ -16,7 +16,9 @@ import yaml
 from pydantic import (
     BaseModel,
     ConfigDict,
+    Discriminator,
     Field,
+    Tag,
     ValidationError,
     field_validator,
     model_serializer,
@@ -153,7 +155,57 @@ class RRTConfig(Section):
         return hold
 
 
-PlannerConfig = RRTConfig
+class TrajoptOptionsConfig(Section):
+    """Options of the trajectory optimizer, key for key those of
+    :class:`cct_drake.planners.TrajoptOptions` (see there for their meaning)."""
+
+    solver: Literal["snopt", "ipopt"] = "snopt"
+    hold_steps: PositiveInt = 10
+    segments_per_constraint: PositiveInt = 4
+    cost: Literal["control-effort", "path-length"] = "control-effort"
+    eps: Annotated[float, Field(ge=0.0)] = 1e-3
+    feasibility_tolerance: PositiveFloat = 1e-6
+    optimality_tolerance: PositiveFloat = 1e-4
+    max_iterations: PositiveInt = 15
+    time_limit_s: PositiveFloat | None = None
+    line_speed: PositiveFloat = 1.0
+    active_distance: PositiveFloat = 3.0
+    max_rounds: PositiveInt = 3
+    feasibility_first: bool = True
+
+
+class TrajoptConfig(TrajoptOptionsConfig):
+    """Trajectory optimization from a straight-line seed, or from an RRT plan (``seed: rrt``,
+    which is ``rrt+trajopt`` with the default RRT)."""
+
+    name: Literal["trajopt"] = "trajopt"
+    seed: Literal["straight-line", "rrt"] = "straight-line"
+
+
+class RRTTrajoptConfig(Section):
+    """The RRT's plan on the (tightened) problem, optimised by trajopt; RRT plan on failure."""
+
+    name: Literal["rrt+trajopt"] = "rrt+trajopt"
+    rrt: RRTConfig = RRTConfig()
+    trajopt: TrajoptOptionsConfig = TrajoptOptionsConfig()
+
+
+PlannerName = Literal["rrt", "trajopt", "rrt+trajopt"]
+
+
+def _planner_name(value):
+    # Configs written before there were several planners omit the name: they mean the RRT.
+    if isinstance(value, dict):
+        return value.get("name", "rrt")
+    return getattr(value, "name", None)
+
+
+PlannerConfig = Annotated[
+    Annotated[RRTConfig, Tag("rrt")]
+    | Annotated[TrajoptConfig, Tag("trajopt")]
+    | Annotated[RRTTrajoptConfig, Tag("rrt+trajopt")],
+    Discriminator(_planner_name),
+]
 
 
 class ScoreConfig(Section):
@@ -254,6 +306,19 @@ class EvaluationConfig(Section):
     baseline: bool = True
 
 
+class ComparisonConfig(Section):
+    """How ``cct-drake compare`` calibrates (paper Rem. ``practical-score``).
+
+    ``calibration_planners`` names the planners whose plans form the calibration set (the
+    paper approximates the sup over feasible plans with RRT plans); with several names each
+    planning attempt draws one of them uniformly (a mixed calibration set). Each name takes
+    its options as :meth:`ExperimentConfig.planner_named` finds them.
+    """
+
+    calibration_planners: list[PlannerName] = Field(default_factory=lambda: ["rrt"],
+                                                    min_length=1)
+
+
 class ExperimentConfig(Section):
     """A whole experiment: system, problems, planner, calibration, evaluation."""
 
@@ -263,6 +328,26 @@ class ExperimentConfig(Section):
     planner: PlannerConfig = RRTConfig()
     calibration: CalibrationConfig = CalibrationConfig()
     evaluation: EvaluationConfig = EvaluationConfig()
+    planners: list[PlannerConfig] = Field(default_factory=list)
+    """Planners compared by ``cct-drake compare`` and selectable by ``solve --planner``."""
+    comparison: ComparisonConfig = ComparisonConfig()
+
+    @model_validator(mode="after")
+    def _unique_planners(self):
+        names = [p.name for p in self.planners]
+        if len(set(names)) != len(names):
+            raise ValueError(f"planners: names must be unique, got {names}")
+        return self
+
+    def planner_named(self, name: str):
+        """The config of planner ``name``: from ``planners``, ``planner``, or the defaults."""
+        for p in (*self.planners, self.planner):
+            if p.name == name:
+                return p
+        defaults = {"rrt": RRTConfig, "trajopt": TrajoptConfig, "rrt+trajopt": RRTTrajoptConfig}
+        if name not in defaults:
+            raise ConfigError(f"planner {name!r} is unknown; known: {sorted(defaults)}")
+        return defaults[name]()
 
     def updated(self, changes: dict) -> ExperimentConfig:
         """A copy with ``changes`` merged in section by section, validated like a file.
@@ -330,9 +415,29 @@ class TrainConfig(Section):
     training: TrainOptimizerConfig = TrainOptimizerConfig()
 
 
-def _first_error(err: ValidationError) -> str:
+def _key_path(loc: tuple, data) -> str:
+    """The config keys of an error location, without the tags pydantic adds for unions.
+
+    A tagged union (planners, systems) inserts the member's tag (``rrt``) into the location;
+    it is dropped when the input at that point has no such key.
+    """
+    keys, node = [], data
+    for part in loc:
+        if isinstance(node, dict) and part not in node and isinstance(part, str) and keys:
+            continue  # a union tag, not a key of the user's config
+        keys.append(str(part))
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+            node = node[part]
+        else:
+            node = None
+    return ".".join(keys)
+
+
+def _first_error(err: ValidationError, data) -> str:
     first = err.errors()[0]
-    loc = ".".join(str(p) for p in first["loc"])
+    loc = _key_path(first["loc"], data)
     msg = first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
         msg = "unknown key"
@@ -346,7 +451,7 @@ def parse_config(data: dict, source: str = "config", model=ExperimentConfig):
     try:
         return model.model_validate(data)
     except ValidationError as err:
-        raise ConfigError(f"{source}: {_first_error(err)}") from None
+        raise ConfigError(f"{source}: {_first_error(err, data)}") from None
 
 
 def load_config(path, model=ExperimentConfig):
