@@ -304,3 +304,16 @@ def test_grid_nearest_neighbour_equals_the_linear_scan():
             got = _rrt_kernel._nearest_grid(states, sample, weights, wrap, 0, 1, box, head,
                                             next_in_cell)
             assert got == expected
+
+
+def test_rrt_plus_trajopt_plans_with_the_learned_model(shipped):
+    from cct_drake.config import RRTConfig, RRTTrajoptConfig
+
+    config = parse_config(quick_config())
+    planner = build.make_planner(RRTTrajoptConfig(rrt=RRTConfig(max_iterations=75000)), shipped)
+    problem = build.sample_problem(config, "test", 1)
+    result = planner.plan(problem, np.random.default_rng(0))
+    assert result.found
+    assert problem.solved_by(shipped.rollout(problem.x_init, result.controls))
+    assert shipped.controls_within_bounds(result.controls)
+    assert result.info["optimizer_status"] == "solved"  # the optimizer ran on the MLP
