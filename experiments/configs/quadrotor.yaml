@@ -16,8 +16,9 @@
 # is an acceleration (deviations grow roughly like t^2.5, see cct_drake/dynamics/quadrotor.py),
 # and the learned model's small one-step error (relative RMSE ~0.5-1%) compounds too: on RRT
 # plans of 110-190 steps its rollout differs from the analytic one by 0.2-17 in the full-state
-# norm. With noise_std = 1, quadrotor_quick.yaml calibrates q ~ 120 at 1 - alpha = 0.3, far
-# above the goal radius, so every tightened problem is empty (planner success 0).
+# norm. With noise_std = 1 this config calibrates q = 209 at 1 - alpha = 0.3 (368 at 0.9), far
+# above the goal radius, so every tightened problem is empty (planner success 0); the nominal
+# RRT finds plans for 90% of the test problems, none of which the true system completes.
 seed: 0
 system:
   name: quadrotor
