@@ -27,7 +27,7 @@ from cct_drake.conformal import Calibration
 from cct_drake.planners import PlanResult, PlanStatus
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate
-from cct_drake.workflows.evaluate import evaluate_plan
+from cct_drake.workflows.evaluate import plan_at_level
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
 
@@ -116,18 +116,11 @@ def compare_test_problem(
         for s, system in enumerate(build.true_systems(config.system)):
             cal = calibrations[system.label]
             for a, alpha in enumerate(config.evaluation.alphas):
-                q = cal.q(alpha)
-                if np.isinf(q):
-                    plan = PlanResult(PlanStatus.INFEASIBLE, planner.name,
-                                      info={"reason": "q is infinite"})
-                else:
-                    plan = planner.plan(cal.tighten(problem, alpha),
-                                        task_rng(config.seed, "test", index, "plan", s, a))
-                evaluation = None
-                if plan.found:
-                    evaluation = evaluate_plan(
-                        plan, problem, nominal, system.dynamics, cal, alpha,
-                        task_rng(config.seed, "test", index, "execute", s, a))
+                outcome = plan_at_level(
+                    planner, problem, nominal, system.dynamics, cal, alpha,
+                    task_rng(config.seed, "test", index, "plan", s, a),
+                    task_rng(config.seed, "test", index, "execute", s, a))
+                q, plan, evaluation = outcome.q, outcome.plan, outcome.evaluation
                 rows.append(_plan_row(planner_config.name, system, alpha, index, plan, q,
                                       problem, nominal, evaluation))
     return rows

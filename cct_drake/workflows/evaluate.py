@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from cct_drake.conformal import Calibration, Certificate
 from cct_drake.dynamics import Dynamics
-from cct_drake.planners import PlanResult
+from cct_drake.planners import Planner, PlanResult, PlanStatus
 from cct_drake.problems import PlanningProblem
 
 
@@ -56,3 +57,39 @@ def evaluate_plan(
         task_completed=original.solved_by(true_states)
         and true_system.states_within_bounds(true_states),
     )
+
+
+@dataclass(frozen=True, eq=False)
+class LevelOutcome:
+    """One problem at one level: the radius, the plan on ``M_α``, and its judgement."""
+
+    q: float
+    plan: PlanResult
+    evaluation: PlanEvaluation | None
+
+
+def plan_at_level(
+    planner: Planner,
+    problem: PlanningProblem,
+    nominal: Dynamics,
+    true_system: Dynamics,
+    calibration: Calibration,
+    alpha: float,
+    plan_rng: np.random.Generator,
+    execute_rng: np.random.Generator,
+) -> LevelOutcome:
+    """Tighten ``problem`` at level ``alpha``, plan on it, and judge a returned plan.
+
+    An infinite ``q_α`` (too few calibration problems) is reported as an infeasible plan.
+    """
+    q = calibration.q(alpha)
+    if math.isinf(q):
+        plan = PlanResult(PlanStatus.INFEASIBLE, planner.name,
+                          info={"reason": f"q is infinite at alpha={alpha} with n={calibration.n}"})
+    else:
+        plan = planner.plan(calibration.tighten(problem, alpha), plan_rng)
+    evaluation = None
+    if plan.found:
+        evaluation = evaluate_plan(plan, problem, nominal, true_system, calibration, alpha,
+                                   execute_rng)
+    return LevelOutcome(q, plan, evaluation)

@@ -23,10 +23,10 @@ import pandas as pd
 
 from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration
-from cct_drake.planners import PlanResult, PlanStatus
+from cct_drake.planners import PlanResult
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate_scores
-from cct_drake.workflows.evaluate import evaluate_plan
+from cct_drake.workflows.evaluate import evaluate_plan, plan_at_level
 from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
@@ -93,17 +93,10 @@ def run_test_problem(
     ):
         cal = calibrations[system.label, spec.name]
         for a, alpha in enumerate(config.evaluation.alphas):
-            q = cal.q(alpha)
-            if np.isinf(q):
-                plan = PlanResult(PlanStatus.INFEASIBLE, planner.name,
-                                  info={"reason": "q is infinite"})
-            else:
-                plan = planner.plan(cal.tighten(problem, alpha),
-                                    task_rng(seed, "test", index, "plan", s, a))
-            evaluation = None
-            if plan.found:
-                evaluation = evaluate_plan(plan, problem, nominal, system.dynamics, cal, alpha,
-                                           task_rng(seed, "test", index, "execute", s, a))
+            outcome = plan_at_level(planner, problem, nominal, system.dynamics, cal, alpha,
+                                    task_rng(seed, "test", index, "plan", s, a),
+                                    task_rng(seed, "test", index, "execute", s, a))
+            q, plan, evaluation = outcome.q, outcome.plan, outcome.evaluation
             rows.append(_row(nominal.name, system.beta, spec.name, alpha, index, planner.name,
                              plan, q, evaluation))
             if baseline is not None:

@@ -9,10 +9,10 @@ import numpy as np
 
 from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration, CalibrationDiagnostics, diagnose, max_certified_level
-from cct_drake.planners import PlanResult, PlanStatus
+from cct_drake.planners import PlanResult
 from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
-from cct_drake.workflows.evaluate import PlanEvaluation, evaluate_plan
+from cct_drake.workflows.evaluate import PlanEvaluation, plan_at_level
 from cct_drake.workflows.seeds import task_rng
 
 
@@ -109,17 +109,12 @@ def solve_problem(
     nominal = build.nominal_model(config.system)
     planner = planner or build.make_planner(config.planner, nominal)
     problem = build.sample_problem(config, "test", index)
-    q = calibration.q(alpha)
-    if math.isinf(q):
-        plan = PlanResult(PlanStatus.INFEASIBLE, planner.name,
-                          info={"reason": f"q is infinite at alpha={alpha} with n={calibration.n}"})
-    else:
-        plan = planner.plan(calibration.tighten(problem, alpha),
-                            task_rng(config.seed, "test", index, "plan"))
-    evaluation, level = None, None
+    outcome = plan_at_level(planner, problem, nominal, system.dynamics, calibration, alpha,
+                            task_rng(config.seed, "test", index, "plan"),
+                            task_rng(config.seed, "test", index, "execute"))
+    plan = outcome.plan
+    level = None
     if plan.found:
-        evaluation = evaluate_plan(plan, problem, nominal, system.dynamics, calibration, alpha,
-                                   task_rng(config.seed, "test", index, "execute"))
         level = max_certified_level(calibration, plan.controls, problem, nominal)
-    return SolveReport(problem, system, nominal.name, nominal.dt, alpha, q, plan, evaluation,
-                       level, diagnose(calibration, alpha))
+    return SolveReport(problem, system, nominal.name, nominal.dt, alpha, outcome.q, plan,
+                       outcome.evaluation, level, diagnose(calibration, alpha))
