@@ -8,8 +8,25 @@ __version__ = "0.1.0"
 
 from cct_drake.config import ConfigError, ExperimentConfig, load_config, parse_config
 from cct_drake.conformal import Calibration, Certificate, certify, conformal_quantile
-from cct_drake.dynamics import Dubins, DubinsParams, Dynamics
-from cct_drake.planners import Planner, PlanResult, PlanStatus, RRTOptions, RRTPlanner
+from cct_drake.dynamics import (
+    Dubins,
+    DubinsParams,
+    Dynamics,
+    LearnedModel,
+    MLPNetwork,
+    PlanarQuadrotor,
+    QuadrotorParams,
+)
+from cct_drake.planners import (
+    Planner,
+    PlanResult,
+    PlanStatus,
+    RRTOptions,
+    RRTPlanner,
+    SeededPlanner,
+    TrajoptOptions,
+    TrajoptPlanner,
+)
 from cct_drake.problems import Circle, PlanningProblem, ProblemDistribution, Workspace
 
 __all__ = [
@@ -21,13 +38,20 @@ __all__ = [
     "DubinsParams",
     "Dynamics",
     "ExperimentConfig",
+    "LearnedModel",
+    "MLPNetwork",
     "PlanResult",
     "PlanStatus",
+    "PlanarQuadrotor",
     "Planner",
     "PlanningProblem",
     "ProblemDistribution",
+    "QuadrotorParams",
     "RRTOptions",
     "RRTPlanner",
+    "SeededPlanner",
+    "TrajoptOptions",
+    "TrajoptPlanner",
     "Workspace",
     "__version__",
     "certify",
