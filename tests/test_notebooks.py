@@ -15,7 +15,7 @@ TIME_LIMIT_S = 600
 
 def test_notebooks_exist():
     names = {p.stem for p in NOTEBOOKS}
-    assert {"01_single_problem", "02_compare_planners"} <= names
+    assert {"01_single_problem", "02_compare_planners", "03_quadrotor"} <= names
 
 
 @pytest.mark.slow
