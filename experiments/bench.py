@@ -48,6 +48,7 @@ import numpy as np
 
 import cct_drake
 from cct_drake.config import load_config
+from cct_drake.geometry import point_free_clearance, point_goal_clearance
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate_scores
 from cct_drake.workflows.experiment import run_test_problem
@@ -110,6 +111,9 @@ def ompl_plan(problem, nominal, options, verifier):
     import ompl.base as ob
     import ompl.control as oc
 
+    if problem.is_tightened:
+        raise ValueError("the OMPL comparison runs on original (untightened) problems")
+
     model = nominal.rrt_model()
     n, m = nominal.state_dim, nominal.control_dim
     i, j = problem.position_indices
@@ -132,17 +136,25 @@ def ompl_plan(problem, nominal, options, verifier):
     wrap = np.flatnonzero(model.wrap_angles)
     x_lo, x_hi = nominal.state_lower, nominal.state_upper
 
+    # Lean callbacks: the model's compiled step and the compiled point clearance, called on
+    # small preallocated arrays, so OMPL is not charged for numpy's per-call overhead.
+    box, circles, goal = problem.box, problem.circles, problem.goal_array
+    x_buf, u_buf, nxt = np.empty(n), np.empty(m), np.empty(n)
+
     def valid(state):
-        x = np.array([state[d] for d in range(n)])
-        if np.any(x < x_lo) or np.any(x > x_hi):  # OMPL does not enforce state bounds
-            return False
-        return bool(problem.free_clearance(x[None, [i, j]])[0] >= 0)
+        for d in range(n):
+            v = state[d]
+            if v < x_lo[d] or v > x_hi[d]:  # OMPL does not enforce state bounds
+                return False
+        return point_free_clearance(state[i], state[j], box, circles) >= 0.0
 
     def propagate(start, control, duration, result):
         # OMPL calls this once per propagation step (duration = dt).
-        x = np.array([[start[d] for d in range(n)]])
-        u = np.array([[control[d] for d in range(m)]])
-        nxt = nominal.step(x, u)[0]
+        for d in range(n):
+            x_buf[d] = start[d]
+        for d in range(m):
+            u_buf[d] = control[d]
+        model.step(x_buf, u_buf, model.params, nxt)
         nxt[wrap] = np.remainder(nxt[wrap] + np.pi, 2 * np.pi) - np.pi
         for d in range(n):
             result[d] = float(nxt[d])
@@ -154,8 +166,7 @@ def ompl_plan(problem, nominal, options, verifier):
             self.setThreshold(1e-12)
 
         def distanceGoal(self, state):  # OMPL virtual method, hence the camelCase
-            pos = np.array([[state[i], state[j]]])
-            return max(0.0, -float(problem.goal_clearance(pos)[0]))
+            return max(0.0, -point_goal_clearance(state[i], state[j], goal))
 
     setup.setStateValidityChecker(valid)
     setup.setStatePropagator(propagate)
@@ -265,6 +276,8 @@ def _table(report: dict) -> str:
             f"{name:10} {'RRT success rate':34} {rrt['success_rate']:12.2f}",
             f"{name:10} {'RRT mean time-to-solution (ms)':34} "
             f"{1e3 * rrt['mean_time_to_solution_s']:12.2f}",
+            f"{name:10} {'RRT median time-to-solution (ms)':34} "
+            f"{1e3 * rrt['median_time_to_solution_s']:12.2f}",
         ]
         ompl = r.get("ompl")
         if ompl and "skipped" not in ompl:
@@ -273,6 +286,8 @@ def _table(report: dict) -> str:
                 f"(ours {ompl['ours_on_the_same_problems']['success_rate']:.2f} on the same)",
                 f"{name:10} {'OMPL mean time-to-solution (ms)':34} "
                 f"{1e3 * ompl['mean_time_to_solution_s']:12.2f}",
+                f"{name:10} {'OMPL median time-to-solution (ms)':34} "
+                f"{1e3 * ompl['median_time_to_solution_s']:12.2f}",
                 f"{name:10} {'speed-up vs OMPL (time-to-sol.)':34} "
                 f"{ompl['speedup_time_to_solution']:12.1f}  "
                 f"(on {ompl['n_solved_by_both']}/{ompl['n_problems']} solved by both)",
