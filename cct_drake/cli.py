@@ -387,15 +387,28 @@ def compare(
     out: Annotated[Path, typer.Option("--out", help="Result directory.")],
     workers: WorkersOpt = None,
     quiet: QuietOpt = False,
+    executor: ExecutorOpt = "local",
+    address: AddressOpt = None,
+    resume: ResumeOpt = False,
 ):
-    """Compare the config's planners on the same problems: compare.csv, compare.png."""
+    """Compare the config's planners on the same problems: compare.csv, compare.png.
+
+    Like ``experiment``, every finished problem is kept in OUT/store.sqlite and ``--resume``
+    continues an interrupted comparison.
+    """
     from cct_drake.viz import plot_comparison
     from cct_drake.workflows.compare import run_comparison
 
     config = load_config(config_path)
-    out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    result = run_comparison(config, workers, progress=not quiet)
+    with _executor(executor, workers, address) as ex:
+        out.mkdir(parents=True, exist_ok=True)
+        store = _open_run_store(out, config, resume)
+        try:
+            result = run_comparison(config, workers, progress=not quiet, store=store,
+                                    executor=ex)
+        finally:
+            store.close()
     elapsed = time.perf_counter() - start
     _write_config(config, out)
     result.results.to_csv(out / "results.csv", index=False)

@@ -53,3 +53,19 @@ def test_compare_without_planners_is_a_usage_error(tmp_path):
     res = CliRunner().invoke(app, ["compare", str(config), "--out", str(tmp_path / "o")])
     assert res.exit_code == 2
     assert "planners" in res.output
+
+
+def test_compare_resumes_from_its_store(tmp_path):
+    """A finished comparison resumed runs nothing again and writes the same table."""
+    config = tmp_path / "tiny.yaml"
+    config.write_text(yaml.safe_dump(TINY))
+    out = tmp_path / "out"
+    args = ["compare", str(config), "--out", str(out), "--quiet", "--workers", "1"]
+    assert CliRunner().invoke(app, args).exit_code == 0
+    first = pd.read_csv(out / "results.csv")
+    again = CliRunner().invoke(app, args)
+    assert again.exit_code == 2 and "--resume" in again.output
+    resumed = CliRunner().invoke(app, [*args, "--resume"])
+    assert resumed.exit_code == 0, resumed.output
+    second = pd.read_csv(out / "results.csv")
+    pd.testing.assert_frame_equal(first, second)  # stored rows, timings included

@@ -28,8 +28,10 @@ from cct_drake.planners import PlanResult, PlanStatus
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate
 from cct_drake.workflows.evaluate import plan_at_level
+from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.store import ResultStore, config_hash
 
 COMPARE_COLUMNS = [
     "planner", "system", "beta", "alpha", "n_problems", "planner_success_rate",
@@ -61,13 +63,14 @@ def compared_planners(config: ExperimentConfig) -> list:
 
 
 def comparison_calibrations(
-    config: ExperimentConfig, workers: int | None = None, progress: bool = True
+    config: ExperimentConfig, workers: int | None = None, progress: bool = True,
+    store: ResultStore | None = None, executor: Executor | None = None,
 ) -> dict[str, Calibration]:
     """One calibration per true system from ``comparison.calibration_planners``' plans."""
     names = config.comparison.calibration_planners
     per_planner = [
         calibrate(config.model_copy(update={"planner": config.planner_named(name)}), workers,
-                  progress)
+                  progress, store=store, executor=executor)
         for name in names
     ]
     calibrations = {}
@@ -169,16 +172,22 @@ def coverage_check(summary: pd.DataFrame, calibration_planners: list[str]) -> pd
 
 
 def run_comparison(
-    config: ExperimentConfig, workers: int | None = None, progress: bool = True
+    config: ExperimentConfig, workers: int | None = None, progress: bool = True,
+    store: ResultStore | None = None, executor: Executor | None = None,
 ) -> ComparisonResult:
-    """Calibrate once, run every compared planner on every test problem, summarise."""
+    """Calibrate once, run every compared planner on every test problem, summarise.
+
+    ``store`` and ``executor`` work as in :func:`~cct_drake.workflows.experiment.run_experiment`:
+    finished problems are kept as they finish and a resumed comparison runs only the rest.
+    """
     nominal = build.nominal_model(config.system)
     for planner_config in compared_planners(config):
         build.make_planner(planner_config, nominal)  # compile before the pool forks
-    calibrations = comparison_calibrations(config, workers, progress)
+    calibrations = comparison_calibrations(config, workers, progress, store, executor)
+    record = None if store is None else store.phase("compare", config_hash(config))
     per_problem = run_tasks(
         partial(compare_test_problem, config, calibrations), range(config.evaluation.n_problems),
-        workers, desc="compare", progress=progress,
+        workers, desc="compare", progress=progress, executor=executor, record=record,
     )
     results = pd.DataFrame([r for rows in per_problem for r in rows], columns=ROW_COLUMNS)
     summary = summarise_comparison(results)
