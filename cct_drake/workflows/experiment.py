@@ -32,7 +32,8 @@ from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.store import ResultStore, config_hash
 
-BASELINE = "nominal-rrt"
+BASELINE_PREFIX = "nominal-"
+"""Baseline rows carry the planner's name after this prefix (``nominal-rrt`` for the RRT)."""
 
 RESULT_COLUMNS = [
     "system", "beta", "score", "alpha", "level", "problem_id", "planner", "status", "found",
@@ -106,7 +107,8 @@ def run_test_problem(
                         baseline, problem, nominal, system.dynamics, cal, alpha,
                         task_rng(seed, "test", index, "execute-baseline", s),
                     )
-                rows.append(_row(nominal.name, system.beta, spec.name, alpha, index, BASELINE,
+                rows.append(_row(nominal.name, system.beta, spec.name, alpha, index,
+                                 BASELINE_PREFIX + planner.name,
                                  baseline, q, base_eval))
     return rows
 
@@ -122,8 +124,9 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
     """
     rows = []
     keys = ["system", "beta", "score", "alpha"]
-    method = results[results.planner != BASELINE]
-    base = results[results.planner == BASELINE]
+    is_baseline = results.planner.str.startswith(BASELINE_PREFIX)
+    method = results[~is_baseline]
+    base = results[is_baseline]
     for key, group in method.groupby(keys, dropna=False, sort=False):
         found = group[group.found]
         solved_ids = set(found.problem_id)
