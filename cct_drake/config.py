@@ -61,18 +61,18 @@ class QuadrotorDynamicsConfig(Section):
     """Parameters of the planar quadrotor (:class:`cct_drake.dynamics.QuadrotorParams`).
 
     Defaults are the paper's ``m``, ``g``, ``I`` and disturbance, and the bounds chosen in
-    :mod:`cct_drake.dynamics.quadrotor` (``dt = 0.05`` s, ``|δT| <= 5``, ``|τ| <= 2``,
-    ``|v| <= 5``, ``|ω| <= 5``, ``|θ| <= π/2``).
+    :mod:`cct_drake.dynamics.quadrotor` (``dt = 0.01`` s, ``|δT| <= 20``, ``|τ| <= 4``,
+    ``|v| <= 20``, ``|ω| <= 8``, ``|θ| <= π/2``).
     """
 
-    dt: PositiveFloat = 0.05
+    dt: PositiveFloat = 0.01
     mass: PositiveFloat = 1.0
     gravity: PositiveFloat = 9.8
     inertia: PositiveFloat = 0.25
-    max_thrust_delta: PositiveFloat = 5.0
-    max_torque: PositiveFloat = 2.0
-    max_speed: PositiveFloat = 5.0
-    max_angular_rate: PositiveFloat = 5.0
+    max_thrust_delta: PositiveFloat = 20.0
+    max_torque: PositiveFloat = 4.0
+    max_speed: PositiveFloat = 20.0
+    max_angular_rate: PositiveFloat = 8.0
     max_tilt: Annotated[float, Field(gt=0.0, le=math.pi / 2)] = math.pi / 2
     noise_std: Annotated[float, Field(ge=0.0)] = 1.0
     noise_clip: Annotated[float, Field(ge=0.0)] = 3.0

@@ -59,7 +59,7 @@ def test_hover_is_an_equilibrium_and_free_fall_matches_gravity():
     np.testing.assert_allclose(x[-1], [3.0, 4.0, 0, 0, 0, 0], atol=1e-12)
     # dT = -m g switches the thrust off: v_y falls by g dt per step.
     x = NOISELESS.rollout(np.zeros(6), np.tile([-9.8, 0.0], (10, 1)))
-    np.testing.assert_allclose(x[-1, 4], -9.8 * 0.05 * 10)
+    np.testing.assert_allclose(x[-1, 4], -9.8 * NOISELESS.dt * 10)
 
 
 def test_same_seed_gives_the_same_noisy_rollout_and_another_seed_does_not():
@@ -178,7 +178,7 @@ def test_training_is_seeded_and_reports_validation_error():
     np.testing.assert_array_equal(a.increment(x, u), b.increment(x, u))
     val = a.metadata["validation"]
     assert val["n_transitions"] > 0 and len(val["relative_rmse"]) == 6
-    assert a.metadata["system"]["dt"] == 0.05
+    assert a.metadata["system"]["dt"] == 0.01
 
 
 # ------------------------------------------------------------------ configs and calibration
@@ -217,8 +217,10 @@ def test_stochastic_calibration_score_is_the_maximum_over_plans_and_draws():
     index = next(i for i in range(10)
                  if score_problem(config, i).n_plans == config.calibration.plans_per_problem)
 
+    name = config.calibration.score[0].name
+
     def calibration_score(cfg):
-        return score_problem(cfg, index).envelopes["quadrotor"]["full-state"].max()
+        return score_problem(cfg, index).envelopes["quadrotor"][name].max()
 
     problem = build.sample_problem(config, "calibration", index)
     planner = build.make_planner(config.planner, nominal)
@@ -258,7 +260,7 @@ def test_quick_quadrotor_experiment_and_solve_through_the_cli(tmp_path):
                                  "--json", str(report), "--quiet"])
     assert result.exit_code == 0, result.output
     doc = json.loads(report.read_text())
-    assert doc["system"] == "quadrotor" and doc["beta"] is None and doc["dt"] == 0.05
+    assert doc["system"] == "quadrotor" and doc["beta"] is None and doc["dt"] == 0.01
     assert len(doc["problem"]["x_init"]) == 6
 
 

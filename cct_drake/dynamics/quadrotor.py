@@ -13,16 +13,20 @@ true system (``stochastic=True``) draws ``w`` from the generator passed to ``ste
 the noiseless model (``stochastic=False``, ``w = 0``) generates the learned model's training
 data and serves as an analytic nominal model for comparisons.
 
-Choice of the unspecified numbers (the paper gives none). ``Δt = 0.05`` s, ``|δT| <= 5``,
-``|τ| <= 2``, ``|v_x|, |v_y| <= 5``, ``|ω| <= 5`` and ``|θ| <= π/2`` (the thrust never points
-down): at up to 5 units/s the 25 x 25 workspace is crossed in 3-4 s, and with controls held
-1-20 steps (0.05-1 s) the kinodynamic RRT solves ~29 of 30 sampled problems within the
-paper's 75,000 iterations at a horizon of 200 steps (``experiments/bench_quadrotor.py``).
-
-The disturbance is an acceleration: per second of open-loop execution its effect grows like
-``sqrt(Δt)`` and, through the tilt that the thrust turns into lateral acceleration, the
-position and velocity deviations grow roughly like ``t^2.5``. From hover at ``Δt = 0.05`` the
-full-state deviation after 2 s has median ~1.9 and 90th percentile ~4.6; after 3 s ~6 and ~15.
+Choice of the unspecified numbers (the paper gives none): ``Δt = 0.01`` s, ``|δT| <= 20``,
+``|τ| <= 4``, ``|v_x|, |v_y| <= 20``, ``|ω| <= 8`` and ``|θ| <= π/2`` (the vehicle never turns
+over). The planners plan open loop, so what decides whether the case study is meaningful is how
+far the true system drifts from a plan. The disturbance is an acceleration: the angular rate is
+a random walk of standard deviation ``sqrt(Δt t)``, the tilt it integrates turns the thrust
+into lateral acceleration, and the position deviation grows roughly like ``sqrt(Δt) t^3`` (at
+``Δt = 0.01`` along RRT plans: median ~0.05 after 0.5 s, ~0.2 after 1 s, ~0.6 after 1.5 s, ~1.4
+after 2 s). A small ``Δt`` and fast dynamics keep the plans short: the total thrust ``g + δT``
+ranges over [-10, 30] (reversible rotors; the bound is symmetric), so the vehicle accelerates
+at up to ~3 g, and with controls held 5-50 steps (0.05-0.5 s) the kinodynamic RRT then reaches
+the goal of most sampled problems within 2.5 s and the paper's 75,000 iterations. The first
+choice (``Δt = 0.05``, ``|δT| <= 5``, ``|τ| <= 2``, ``|v| <= 5``, ``|ω| <= 5``, 10 s plans)
+gave calibrated radii of 200-370, i.e. every tightened problem empty;
+``experiments/configs/quadrotor.yaml`` tabulates the measurements that led to this choice.
 """
 
 from __future__ import annotations
@@ -57,14 +61,14 @@ class QuadrotorParams:
         (the noiseless dynamics).
     """
 
-    dt: float = 0.05
+    dt: float = 0.01
     mass: float = 1.0
     gravity: float = 9.8
     inertia: float = 0.25
-    max_thrust_delta: float = 5.0
-    max_torque: float = 2.0
-    max_speed: float = 5.0
-    max_angular_rate: float = 5.0
+    max_thrust_delta: float = 20.0
+    max_torque: float = 4.0
+    max_speed: float = 20.0
+    max_angular_rate: float = 8.0
     max_tilt: float = np.pi / 2
     noise_std: float = 1.0
     noise_clip: float = 3.0

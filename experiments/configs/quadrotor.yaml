@@ -2,34 +2,61 @@
 # nominal model, 100 calibration problems x 10 RRT plans each, 100 test problems,
 # 1 - alpha in {0.3..0.9}, RRT with N = 75,000 iterations.
 #
-# Dynamics (the paper gives m, g, I and the disturbance; the rest is chosen here, see
-# cct_drake/dynamics/quadrotor.py): dt = 0.05 s, |dT| <= 5, |tau| <= 2, |v_x|, |v_y| <= 5,
-# |omega| <= 5, |theta| <= pi/2. Disturbance N(0, 1) per component, clipped to [-3, 3].
+# Dynamics: the paper's m = 1, g = 9.8, I = 0.25 and disturbance (each component N(0, 1),
+# clipped to [-3, 3], entering as an acceleration times dt, eq. quadrotor-dyn). The paper gives
+# no dt, bounds or horizon; they are chosen so that open-loop plans stay short enough for the
+# disturbance to leave usable tightened problems (why: cct_drake/dynamics/quadrotor.py):
+#   dt = 0.01 s; |dT| <= 20 (total thrust -10..30, up to ~3 g); |tau| <= 4; |v_x|, |v_y| <= 20;
+#   |omega| <= 8; |theta| <= pi/2; RRT controls held 5-50 steps (0.05-0.5 s); horizon
+#   H = 250 steps = 2.5 s.
+# Score: time-normalized position deviation, profile fitted on 30% of the calibration problems
+# (the quantile uses the other 70%). Deviations grow like t^3 along a plan, so a constant radius
+# is either useless late or far too large early: with the constant position score the start
+# itself was not free after tightening on 9 of 20 quick test problems at q = 1.95, although the
+# deviation at t = 0 is exactly 0. The fitted profile gives radii ~0.01 at 0.1 s, ~0.3 at 1 s,
+# ~1 at 1.5 s, ~2-3 at 2 s.
 # The nominal model is the checkpoint shipped in cct_drake/data (nominal_model omitted),
 # trained by experiments/configs/train_quadrotor_nominal.yaml on these dynamics.
 #
-# Horizon: H = 200 steps (10 s). The workspace is crossed in 3-4 s at top speed, but the RRT's
-# random held controls (1-20 steps, 0.05-1 s) give slower paths: with N = 75,000 it solves
-# ~29/30 sampled problems at H = 200 and only ~12/30 at H = 100 (experiments/bench_quadrotor.py).
+# Measurements that led here (quick sizes, seed 0, 2 shared cores). First the calibration only
+# (cct_drake.workflows.calibrate.calibrate_scores on quadrotor_quick.yaml with the system,
+# horizon and hold_steps overridden; 10-20 problems x 5-10 plans, analytic nominal model unless
+# stated): q of the constant position score at 1 - alpha = 0.3 / 0.5 / 0.9 (problems with plans)
+#   dt 0.05, |v|<=5,  dT 5,   tau 2, H 10 s   : 131 / 183 / 282     (10/10; quadrotor_dt005.yaml)
+#   dt 0.02, |v|<=10, dT 10,  tau 2, H 3 s    : 2.8 / 3.4 / 7.4     (10/10)
+#   dt 0.02, |v|<=15, dT 15,  tau 4, H 2.5 s  : 1.6 / 2.2 / 5.1     (10/10)
+#   dt 0.01, |v|<=10, dT 10,  tau 2, H 2.5 s  : 0.7 / 1.5 / 5.1     (7/10)
+#   dt 0.01, |v|<=15, dT 9.8, tau 4, H 2.5 s  : 1.8 / 2.0 / 3.9     (20/20)
+#     same, learned model at that setting     : 1.95 / 2.4 / 4.1    (19/20)
+#   dt 0.01, |v|<=15, dT 9.8, tau 4, H 2 s    : 0.5 / 1.0 / 2.1     (14/20: too few solved)
+# Then quick experiments (cct-drake experiment, 20 + 20 problems, time-normalized position
+# score unless stated; analytic nominal model unless stated): planner success at
+# 1 - alpha = 0.3 / 0.5 / 0.7 / 0.9, the RRT's plans of the nominal problem taking 2-2.5 s
+#   |v|<=15, dT 9.8, H 2.5 s, constant position score, learned: 0.10 / 0.10 / 0 / 0
+#   |v|<=15, dT 9.8, H 2.5 s, learned                         : 0.25 / 0.15 / 0.10 / 0
+#   |v|<=15, dT 9.8, H 3.5 s, learned                         : 0.15 / 0.10 / 0 / 0
+#   |v|<=15, dT 9.8, H 2.5 s, holds 10-100 steps              : 0.25 / 0.10 / 0.05 / 0.05
+#   |v|<=15, dT 15,  H 2.5 s                                  : 0.60 / 0.35 / 0.35 / 0
+#   |v|<=20, dT 20,  H 2 s                                    : 0.45 / 0.40 / 0.35 / 0.30
+#   |v|<=20, dT 20,  H 2.5 s                                  : 0.55 / 0.50 / 0.30 / 0.40
+#   |v|<=25, dT 30,  H 1.5 s                                  : 0.35 / 0.35 / 0.25 / 0.20
+#   |v|<=20, dT 20,  H 2.5 s, learned (quadrotor_quick.yaml)  : 0.45 / 0.60 / 0.35 / 0.30
+#     with q = 1.19 / 1.46 / 1.53 / 1.60, coverage 0.89 / 1 / 1 / 1, task completion
+#     0.89 / 0.83 / 1 / 0.83, nominal baseline 0.44 / 0.45 / 0.43 / 0.50 (9, 12, 7, 6 plans).
+# The remaining limit is the planner: the RRT's random held controls reach the goal in ~2 s or
+# more, where the radii are already 2-3, so tightened problems are often not solved in N.
 #
-# Caveat, measured: open-loop deviations of multi-second plans are large here. The disturbance
-# is an acceleration (deviations grow roughly like t^2.5, see cct_drake/dynamics/quadrotor.py),
-# and the learned model's small one-step error (relative RMSE ~0.5-1%) compounds too: on RRT
-# plans of 110-190 steps its rollout differs from the analytic one by 0.2-17 in the full-state
-# norm. With noise_std = 1 this config calibrates q = 209 at 1 - alpha = 0.3 (368 at 0.9), far
-# above the goal radius, so every tightened problem is empty (planner success 0); the nominal
-# RRT finds plans for 90% of the test problems, none of which the true system completes.
 seed: 0
 system:
   name: quadrotor
-  dt: 0.05
+  dt: 0.01
   mass: 1.0
   gravity: 9.8
   inertia: 0.25
-  max_thrust_delta: 5.0
-  max_torque: 2.0
-  max_speed: 5.0
-  max_angular_rate: 5.0
+  max_thrust_delta: 20.0
+  max_torque: 4.0
+  max_speed: 20.0
+  max_angular_rate: 8.0
   max_tilt: 1.5707963267948966
   noise_std: 1.0
   noise_clip: 3.0
@@ -40,16 +67,16 @@ problems:
   obstacle_radius: [1.0, 3.0]
   goal_radius: 5.0
   min_goal_distance: 15.0
-  horizon: 200
+  horizon: 250
 planner:
   name: rrt
   max_iterations: 75000
   goal_bias: 0.05
-  hold_steps: [1, 20]
+  hold_steps: [5, 50]
 calibration:
   n_problems: 100
   plans_per_problem: 10
-  score: full-state
+  score: {name: time-normalized, norm: position, profile: fitted}
 evaluation:
   n_problems: 100
   alphas: [0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1]
