@@ -11,10 +11,11 @@
 # 20% of the trajectories held out for validation.
 # Network: 2 hidden tanh layers of 32 on (theta, v_x, v_y, omega, dT, tau): the dynamics do not
 # depend on the position, and 32 units keep one compiled RRT step around a microsecond.
-# Measured: validation relative RMSE of the increments 0.5-0.8% per coordinate; on the quick
-# config's calibration plans the learned model moves q (position score) only from 1.81 to 1.95
-# at 1 - alpha = 0.3 and 3.89 to 4.1 at 0.9 against the analytic model: the disturbance, not
-# the model error, dominates the deviations.
+# Measured: 42 s on one core; validation relative RMSE of the increments 0.29 / 0.29 / 0.31 /
+# 0.44 / 0.56 / 0.29 % (x, y, theta, v_x, v_y, omega) on 165k held-out transitions. The model
+# error matters little next to the disturbance: at an earlier candidate setting (|dT| <= 9.8,
+# |v| <= 15, 10,000 trajectories, 40 epochs) the constant position score's q moved from 1.81 to
+# 1.95 at 1 - alpha = 0.3 and from 3.89 to 4.1 at 0.9 against the analytic model.
 seed: 0
 system:
   # Must match the experiment configs' system section (checked when the model is loaded).
