@@ -43,8 +43,25 @@
 #   |v|<=20, dT 20,  H 2.5 s, learned (quadrotor_quick.yaml)  : 0.45 / 0.60 / 0.35 / 0.30
 #     with q = 1.19 / 1.46 / 1.53 / 1.60, coverage 0.89 / 1 / 1 / 1, task completion
 #     0.89 / 0.83 / 1 / 0.83, nominal baseline 0.44 / 0.45 / 0.43 / 0.50 (9, 12, 7, 6 plans).
-# The remaining limit is the planner: the RRT's random held controls reach the goal in ~2 s or
-# more, where the radii are already 2-3, so tightened problems are often not solved in N.
+# This config, measured (seed 0, one worker, 510 s on a shared 2-core machine):
+#   cct-drake experiment experiments/configs/quadrotor.yaml --out runs/quadrotor --workers 1
+#   1 - alpha          0.3   0.4   0.5   0.6   0.7   0.8   0.9
+#   q                  0.84  0.88  0.93  0.96  1.02  1.04  1.10   (times the fitted profile)
+#   planner success    0.45  0.44  0.35  0.28  0.28  0.22  0.24
+#   coverage           0.84  0.95  0.97  1.00  0.93  1.00  1.00
+#   task completion    0.93  0.82  0.91  0.93  0.86  0.91  0.92
+#   nominal baseline   0.37  0.46  0.44  0.32  0.42  0.70  0.50   (same problems)
+# The nominal RRT solves 86/100 untightened test problems; the true system completes 37% of
+# those plans. Coverage and task completion are >= 1 - alpha at every level and above the
+# baseline, but the task completion does not rise with 1 - alpha as in the paper (~80% -> 100%):
+# already at 0.3 the successful tightened plans are the short ones, which rarely fail.
+# The remaining limit is the planner: the RRT's random held controls reach the goal in ~2 s,
+# where the radii are already 2-3, so 55-76% of the tightened problems are not solved within
+# N (the paper reports a high planner success).
+# RRT solve time (experiments/bench_quadrotor.py experiments/configs/quadrotor.yaml
+# --problems 20, untightened, shared machine): learned model 17/20 solved, median 0.033 s,
+# p90 0.39 s (median 3.6k iterations); analytic model median 0.018 s, p90 0.24 s;
+# rrt+trajopt on the learned model median 0.32 s, p90 0.51 s.
 #
 seed: 0
 system:
