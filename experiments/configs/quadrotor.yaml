@@ -13,8 +13,9 @@
 # (the quantile uses the other 70%). Deviations grow like t^3 along a plan, so a constant radius
 # is either useless late or far too large early: with the constant position score the start
 # itself was not free after tightening on 9 of 20 quick test problems at q = 1.95, although the
-# deviation at t = 0 is exactly 0. The fitted profile gives radii ~0.01 at 0.1 s, ~0.3 at 1 s,
-# ~1 at 1.5 s, ~2-3 at 2 s.
+# deviation at t = 0 is exactly 0. The fitted radii (paper-size run below) at 0.5 / 1 / 1.5 /
+# 2 / 2.5 s: 0.08 / 0.46 / 1.13 / 2.42 / 3.71 at 1 - alpha = 0.3, 0.10 / 0.61 / 1.49 / 3.18 /
+# 4.87 at 0.9.
 # The nominal model is the checkpoint shipped in cct_drake/data (nominal_model omitted),
 # trained by experiments/configs/train_quadrotor_nominal.yaml on these dynamics.
 #
