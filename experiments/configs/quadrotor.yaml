@@ -42,8 +42,11 @@
 #   |v|<=20, dT 20,  H 2.5 s                                  : 0.55 / 0.50 / 0.30 / 0.40
 #   |v|<=25, dT 30,  H 1.5 s                                  : 0.35 / 0.35 / 0.25 / 0.20
 #   |v|<=20, dT 20,  H 2.5 s, learned (quadrotor_quick.yaml)  : 0.45 / 0.60 / 0.35 / 0.30
-#     with q = 1.19 / 1.46 / 1.53 / 1.60, coverage 0.89 / 1 / 1 / 1, task completion
-#     0.89 / 0.83 / 1 / 0.83, nominal baseline 0.44 / 0.45 / 0.43 / 0.50 (9, 12, 7, 6 plans).
+#     same, goal_bias 0.2                                     : 0.55 / 0.45 / 0.35 / 0.25
+#     same, holds 5-25 steps                                  : 0.25 / 0.35 / 0.20 / 0.25
+#   The chosen setting (quadrotor_quick.yaml, the 0.45 / 0.60 / ... row): q = 1.19 / 1.46 /
+#   1.53 / 1.60, coverage 0.89 / 1 / 1 / 1, task completion 0.89 / 0.83 / 1 / 0.83, nominal
+#   baseline 0.44 / 0.45 / 0.43 / 0.50 (on 9, 12, 7, 6 problems with a tightened plan).
 # This config, measured (seed 0, one worker, 510 s on a shared 2-core machine):
 #   cct-drake experiment experiments/configs/quadrotor.yaml --out runs/quadrotor --workers 1
 #   1 - alpha          0.3   0.4   0.5   0.6   0.7   0.8   0.9
