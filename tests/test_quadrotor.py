@@ -242,8 +242,11 @@ def test_stochastic_calibration_score_is_the_maximum_over_plans_and_draws():
 # ------------------------------------------------------------------ end to end
 @pytest.mark.slow
 def test_quick_quadrotor_experiment_and_solve_through_the_cli(tmp_path):
+    data = quick_config()
+    scores = data["calibration"]["score"]
+    n_scores = len(scores) if isinstance(scores, list) else 1
     config = tmp_path / "quadrotor_tiny.yaml"
-    config.write_text(yaml.safe_dump(quick_config()))
+    config.write_text(yaml.safe_dump(data))
     runner = CliRunner()
     out = tmp_path / "run"
     result = runner.invoke(app, ["experiment", str(config), "--out", str(out), "--workers", "1",
@@ -251,12 +254,14 @@ def test_quick_quadrotor_experiment_and_solve_through_the_cli(tmp_path):
     assert result.exit_code == 0, result.output
     summary = pd.read_csv(out / "summary.csv")
     assert list(summary.system.unique()) == ["quadrotor"]
-    assert summary.beta.isna().all() and len(summary) == 2
-    assert (out / "figure.png").exists() and (out / "calibration_quadrotor.json").exists()
+    assert summary.beta.isna().all() and len(summary) == 2 * n_scores
+    calibration = out / ("calibration_quadrotor_full-state.json" if n_scores > 1
+                         else "calibration_quadrotor.json")
+    assert (out / "figure.png").exists() and calibration.exists()
 
     report = tmp_path / "solve.json"
     result = runner.invoke(app, ["solve", str(config), "--seed", "0", "--alpha", "0.6",
-                                 "--calibration", str(out / "calibration_quadrotor.json"),
+                                 "--calibration", str(calibration),
                                  "--json", str(report), "--quiet"])
     assert result.exit_code == 0, result.output
     doc = json.loads(report.read_text())

@@ -32,7 +32,12 @@ planner:
 calibration:
   n_problems: 20
   plans_per_problem: 10
-  score: {name: time-normalized, norm: position, profile: fitted}
+  # The paper's full-state score first (the default; reproduce reads it), then the named
+  # improvement beside it: a time-normalized position score with a profile fitted on 30% of
+  # the calibration problems (see the README's "Scores and their guarantees").
+  score:
+    - full-state
+    - {name: time-normalized, norm: position, profile: fitted}
 evaluation:
   n_problems: 20
   alphas: [0.7, 0.5, 0.3, 0.1]
