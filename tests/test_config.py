@@ -16,10 +16,15 @@ def _quick() -> dict:
     return yaml.safe_load((CONFIGS / "dubins_quick.yaml").read_text())
 
 
-@pytest.mark.parametrize("name", ["dubins.yaml", "dubins_quick.yaml"])
+EXPERIMENT_CONFIGS = sorted(p.name for p in CONFIGS.glob("*.yaml")
+                            if not p.name.startswith("train_"))
+
+
+@pytest.mark.parametrize("name", EXPERIMENT_CONFIGS)
 def test_shipped_configs_load(name):
     cfg = load_config(CONFIGS / name)
-    assert cfg.system.name == "dubins"
+    assert cfg.system.name in {"dubins", "quadrotor"}
+    assert cfg.evaluation.alphas and cfg.calibration.n_problems >= 1
 
 
 def _mutations():
