@@ -14,6 +14,7 @@ from typing import Annotated, Literal
 
 import yaml
 from pydantic import (
+    AfterValidator,
     BaseModel,
     ConfigDict,
     Discriminator,
@@ -39,6 +40,16 @@ class Section(BaseModel):
 Probability = Annotated[float, Field(gt=0.0, lt=1.0)]
 PositiveFloat = Annotated[float, Field(gt=0.0)]
 PositiveInt = Annotated[int, Field(ge=1)]
+
+
+def _ordered(pair):
+    if pair[0] > pair[1]:
+        raise ValueError("must be [min, max] with min <= max")
+    return pair
+
+
+PositiveFloatRange = Annotated[tuple[PositiveFloat, PositiveFloat], AfterValidator(_ordered)]
+PositiveIntRange = Annotated[tuple[PositiveInt, PositiveInt], AfterValidator(_ordered)]
 
 
 class DubinsSystemConfig(Section):
@@ -103,7 +114,7 @@ class ProblemsConfig(Section):
 
     workspace: tuple[float, float, float, float] = (0.0, 0.0, 25.0, 25.0)
     n_obstacles: Annotated[int, Field(ge=0)] = 5
-    obstacle_radius: tuple[PositiveFloat, PositiveFloat] = (1.0, 3.0)
+    obstacle_radius: PositiveFloatRange = (1.0, 3.0)
     goal_radius: PositiveFloat = 5.0
     min_goal_distance: Annotated[float, Field(ge=0.0)] = 15.0
     horizon: PositiveInt = 500
@@ -114,13 +125,6 @@ class ProblemsConfig(Section):
         if not (box[2] > box[0] and box[3] > box[1]):
             raise ValueError("must be [xmin, ymin, xmax, ymax] with xmax > xmin and ymax > ymin")
         return box
-
-    @field_validator("obstacle_radius")
-    @classmethod
-    def _ordered_radii(cls, radii):
-        if radii[0] > radii[1]:
-            raise ValueError("must be [min, max] with min <= max")
-        return radii
 
     @model_validator(mode="after")
     def _goal_fits(self):
@@ -145,14 +149,7 @@ class RRTConfig(Section):
     name: Literal["rrt"] = "rrt"
     max_iterations: PositiveInt = 2000
     goal_bias: Annotated[float, Field(ge=0.0, le=1.0)] = 0.05
-    hold_steps: tuple[PositiveInt, PositiveInt] = (1, 20)
-
-    @field_validator("hold_steps")
-    @classmethod
-    def _ordered_hold(cls, hold):
-        if hold[0] > hold[1]:
-            raise ValueError("must be [min, max] with min <= max")
-        return hold
+    hold_steps: PositiveIntRange = (1, 20)
 
 
 class TrajoptOptionsConfig(Section):
@@ -376,15 +373,8 @@ class TrainDataConfig(Section):
 
     n_trajectories: PositiveInt = 20000
     steps_per_trajectory: PositiveInt = 40
-    hold_steps: tuple[PositiveInt, PositiveInt] = (1, 20)
+    hold_steps: PositiveIntRange = (1, 20)
     validation_fraction: Probability = 0.2
-
-    @field_validator("hold_steps")
-    @classmethod
-    def _ordered_hold(cls, hold):
-        if hold[0] > hold[1]:
-            raise ValueError("must be [min, max] with min <= max")
-        return hold
 
 
 class TrainNetworkConfig(Section):
