@@ -12,6 +12,7 @@ import os
 import platform
 import sys
 import time
+from contextlib import contextmanager
 from functools import wraps
 from pathlib import Path
 from typing import Annotated
@@ -124,6 +125,23 @@ def _open_run_store(out: Path, config: ExperimentConfig, resume: bool):
                    f"{counts.get('test', 0)} test problems already finished"
                    if resumed else f"nothing to resume in {out}; starting", err=True)
     return store
+
+
+@contextmanager
+def _run_in(out: Path, config: ExperimentConfig, resume: bool, executor: str, workers,
+            address):
+    """The executor and the bound result store of a run in ``out``, closed afterwards.
+
+    The executor comes first: a bad ``--executor``/``--address`` must not leave a bound store
+    behind.
+    """
+    with _executor(executor, workers, address) as ex:
+        out.mkdir(parents=True, exist_ok=True)
+        store = _open_run_store(out, config, resume)
+        try:
+            yield ex, store
+        finally:
+            store.close()
 
 
 def _load_calibration(path: Path | None, config: ExperimentConfig, label: str, workers, quiet):
@@ -276,16 +294,12 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     from cct_drake.workflows.store import ResultStore
 
     start = time.perf_counter()
-    # The executor first: a bad --executor/--address must not leave a bound store behind.
-    with _executor(executor, workers, address) as ex:
-        out.mkdir(parents=True, exist_ok=True)
-        store = _open_run_store(out, config, resume)
+    with _run_in(out, config, resume, executor, workers, address) as (ex, store):
         cache_store = None if cache is None else ResultStore(cache)
         try:
             result = run_experiment(config, workers, progress=not quiet, store=store,
                                     executor=ex, calibration_store=cache_store)
         finally:
-            store.close()
             if cache_store is not None:
                 cache_store.close()
     elapsed = time.perf_counter() - start
@@ -401,14 +415,8 @@ def compare(
 
     config = load_config(config_path)
     start = time.perf_counter()
-    with _executor(executor, workers, address) as ex:
-        out.mkdir(parents=True, exist_ok=True)
-        store = _open_run_store(out, config, resume)
-        try:
-            result = run_comparison(config, workers, progress=not quiet, store=store,
-                                    executor=ex)
-        finally:
-            store.close()
+    with _run_in(out, config, resume, executor, workers, address) as (ex, store):
+        result = run_comparison(config, workers, progress=not quiet, store=store, executor=ex)
     elapsed = time.perf_counter() - start
     _write_config(config, out)
     result.results.to_csv(out / "results.csv", index=False)

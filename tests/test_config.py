@@ -94,3 +94,15 @@ def test_missing_and_malformed_files(tmp_path):
     bad.write_text("seed: [unclosed")
     result = runner.invoke(app, ["calibrate", str(bad), "--out", "x.json"])
     assert result.exit_code == 2 and "not valid YAML" in result.output
+
+
+def test_config_defaults_are_the_objects_defaults():
+    """Config sections repeat their objects' defaults; they must not drift apart."""
+    from cct_drake.config import QuadrotorDynamicsConfig, RRTConfig, TrajoptOptionsConfig
+    from cct_drake.dynamics import QuadrotorParams
+    from cct_drake.planners import RRTOptions, TrajoptOptions
+
+    assert QuadrotorParams(**QuadrotorDynamicsConfig().model_dump()) == QuadrotorParams()
+    assert TrajoptOptions(**TrajoptOptionsConfig().model_dump()) == TrajoptOptions()
+    rrt = RRTConfig().model_dump(exclude={"name"})
+    assert RRTOptions(**{**rrt, "hold_steps": tuple(rrt["hold_steps"])}) == RRTOptions()
