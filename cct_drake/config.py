@@ -211,10 +211,12 @@ class ScoreConfig(Section):
     ``full-state`` is the paper's; ``position`` takes the norm over the position only;
     ``time-normalized`` divides the deviation (``norm``) by a profile ``σ_t``: ``power``
     (``σ_t = max((t·Δt)^power, floor)``) or ``fitted`` on the first ``fit_fraction`` of the
-    calibration problems, whose scores then do not enter the quantile.
+    calibration problems, whose scores then do not enter the quantile;
+    ``displacement-normalized`` divides it by ``floor + ||p̂_t - p̂_0||``, the nominal
+    trajectory's distance from the start.
     """
 
-    name: Literal["full-state", "position", "time-normalized"]
+    name: Literal["full-state", "position", "time-normalized", "displacement-normalized"]
     norm: Literal["full-state", "position"] = "full-state"
     profile: Literal["power", "fitted"] = "fitted"
     power: PositiveFloat = 1.0
@@ -222,17 +224,24 @@ class ScoreConfig(Section):
     floor: PositiveFloat = 1e-3
 
     def _options(self) -> set[str]:
-        if self.name != "time-normalized":
-            return set()
-        return {"norm", "profile", "floor", "power" if self.profile == "power" else "fit_fraction"}
+        if self.name == "time-normalized":
+            return {"norm", "profile", "floor",
+                    "power" if self.profile == "power" else "fit_fraction"}
+        if self.name == "displacement-normalized":
+            return {"norm", "floor"}
+        return set()
 
     @model_validator(mode="after")
     def _options_belong(self):
         foreign = self.model_fields_set - {"name"} - self._options()
         if foreign:
             key = sorted(foreign)[0]
-            owner = "a time-normalized score" if self.name != "time-normalized" else (
-                f"the {'fitted' if key == 'fit_fraction' else 'power'} profile")
+            if self.name == "time-normalized":
+                owner = f"the {'fitted' if key == 'fit_fraction' else 'power'} profile"
+            elif key in ("norm", "floor"):
+                owner = "a time- or displacement-normalized score"
+            else:
+                owner = "a time-normalized score"
             raise ValueError(f"{key}: only {owner} takes this option")
         return self
 

@@ -10,6 +10,12 @@ membership and tightening for every consumer:
   :func:`goal_clearance` (thin loops over the same point functions);
 * the trajectory optimizer constrains the per-shape terms of :func:`free_clearance_terms`.
 
+A tube may also be a *capsule*: the balls around every point of a segment ``[a, b]``. Its
+clearance is the least clearance of the segment's points (:func:`segment_free_clearance`):
+the wall terms are concave, so their least value is at an end, and an obstacle's is the
+distance from its centre to the segment less its radius. The goal disc is convex, so a segment
+lies in it when both ends do.
+
 Conventions
 -----------
 ``box`` is ``[xmin, ymin, xmax, ymax]``; ``circles`` is a ``(k, 3)`` array of rows
@@ -49,6 +55,44 @@ def point_goal_clearance(px, py, goal):
     dx = px - goal[0]
     dy = py - goal[1]
     return goal[2] - np.sqrt(dx * dx + dy * dy)
+
+
+@nb.njit(cache=True, inline="always")
+def point_segment_free_clearance(ax, ay, bx, by, box, circles):
+    """Least free clearance over the segment from ``(ax, ay)`` to ``(bx, by)``."""
+    c = min(ax - box[0], ay - box[1], box[2] - ax, box[3] - ay,
+            bx - box[0], by - box[1], box[2] - bx, box[3] - by)
+    ex = bx - ax
+    ey = by - ay
+    ee = ex * ex + ey * ey
+    for i in range(circles.shape[0]):
+        s = 0.0
+        if ee > 0.0:
+            s = min(max(((circles[i, 0] - ax) * ex + (circles[i, 1] - ay) * ey) / ee, 0.0), 1.0)
+        dx = ax + s * ex - circles[i, 0]
+        dy = ay + s * ey - circles[i, 1]
+        d = np.sqrt(dx * dx + dy * dy) - circles[i, 2]
+        if d < c:
+            c = d
+    return c
+
+
+@nb.njit(cache=True, inline="always")
+def point_segment_goal_clearance(ax, ay, bx, by, goal):
+    """Least goal clearance over a segment: that of its worse end (the disc is convex)."""
+    return min(point_goal_clearance(ax, ay, goal), point_goal_clearance(bx, by, goal))
+
+
+@nb.njit(cache=True)
+def _segment_clearance_batch(a, b, box, circles, goal, use_goal):
+    out = np.empty(a.shape[0])
+    for i in range(a.shape[0]):
+        if use_goal:
+            out[i] = point_segment_goal_clearance(a[i, 0], a[i, 1], b[i, 0], b[i, 1], goal)
+        else:
+            out[i] = point_segment_free_clearance(a[i, 0], a[i, 1], b[i, 0], b[i, 1], box,
+                                                  circles)
+    return out
 
 
 @nb.njit(cache=True)
@@ -102,6 +146,68 @@ def goal_clearance(points, goal) -> np.ndarray:
     pts, shape = _as_points(points)
     goal = np.ascontiguousarray(goal, dtype=np.float64)
     return _goal_clearance_batch(pts, goal).reshape(shape)
+
+
+def segment_free_clearance(starts, ends, box, circles) -> np.ndarray:
+    """Least free clearance over each segment ``[starts[i], ends[i]]``, shape ``(...)``."""
+    a, shape = _as_points(starts)
+    b, _ = _as_points(np.broadcast_to(ends, np.shape(starts)))
+    box = np.ascontiguousarray(box, dtype=np.float64)
+    circles = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
+    return _segment_clearance_batch(a, b, box, circles, np.zeros(3), False).reshape(shape)
+
+
+def segment_goal_clearance(starts, ends, goal) -> np.ndarray:
+    """Least goal clearance over each segment (that of its worse end), shape ``(...)``."""
+    a, shape = _as_points(starts)
+    b, _ = _as_points(np.broadcast_to(ends, np.shape(starts)))
+    goal = np.ascontiguousarray(goal, dtype=np.float64)
+    return _segment_clearance_batch(a, b, np.zeros(4), np.zeros((0, 3)), goal,
+                                    True).reshape(shape)
+
+
+def segment_clearance_terms(starts, ends, box, circles):
+    """Per-shape least clearances of segments and their gradients with respect to both ends.
+
+    The segment analogue of :func:`free_clearance_terms`: a wall term is the smaller of its
+    values at the two ends, an obstacle term the distance from the centre to the segment less
+    the radius. The gradient of an obstacle term is that at the segment's closest point
+    (Danskin's theorem), split between the ends in proportion ``1 - s`` and ``s`` of where that
+    point lies.
+
+    Returns
+    -------
+    values : numpy.ndarray, shape (N, 4 + k)
+    grad_start, grad_end : numpy.ndarray, shape (N, 4 + k, 2)
+    """
+    a, _ = _as_points(starts)
+    b, _ = _as_points(ends)
+    box = np.asarray(box, dtype=np.float64)
+    circles = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
+    va, ga = free_clearance_terms(a, box, circles[:0])
+    vb, gb = free_clearance_terms(b, box, circles[:0])
+    use_a = va <= vb
+    n, k = a.shape[0], circles.shape[0]
+    values = np.empty((n, 4 + k))
+    grad_a = np.zeros((n, 4 + k, 2))
+    grad_b = np.zeros((n, 4 + k, 2))
+    values[:, :4] = np.where(use_a, va, vb)
+    grad_a[:, :4] = np.where(use_a[..., None], ga, 0.0)
+    grad_b[:, :4] = np.where(use_a[..., None], 0.0, gb)
+    if k:
+        e = b - a
+        ee = np.sum(e * e, axis=1)[:, None]
+        to_centre = circles[None, :, :2] - a[:, None, :]
+        s = np.sum(to_centre * e[:, None, :], axis=2) / np.where(ee > 0, ee, 1.0)
+        s = np.where(ee > 0, np.clip(s, 0.0, 1.0), 0.0)
+        diff = a[:, None, :] + s[..., None] * e[:, None, :] - circles[None, :, :2]
+        dist = np.sqrt(diff[..., 0] * diff[..., 0] + diff[..., 1] * diff[..., 1])
+        values[:, 4:] = dist - circles[None, :, 2]
+        unit = np.where((dist > 0.0)[..., None], diff / np.where(dist > 0, dist, 1.0)[..., None],
+                        0.0)
+        grad_a[:, 4:] = (1.0 - s)[..., None] * unit
+        grad_b[:, 4:] = s[..., None] * unit
+    return values, grad_a, grad_b
 
 
 def free_clearance_terms(points, box, circles) -> tuple[np.ndarray, np.ndarray]:

@@ -3,10 +3,18 @@
 A planning problem (paper Sec. II) is ``M = (X, X_free, x_init, X_goal, H)``. Here the free and
 goal sets are cylinders over planar sets of positions: a workspace rectangle minus circular
 obstacles, and a goal disc. Tightening (eq. ``tightened-sets``) keeps the geometry and attaches a
-*margin* per time step ``m_t``; a state at step ``t`` is free in the tightened problem when the
-ball of radius ``m_t`` around its position lies in the original free set, i.e. when its free
-clearance minus ``m_t`` is non-negative. With a constant margin ``q`` this is exactly the paper's
-inflated obstacles, eroded workspace and contracted goal.
+*margin* to every state: at step ``t`` and position ``p`` it is
+
+    m_t + k_t·||p - p_init||        (``margins[t]``, ``margin_slopes[t]``)
+
+and the state is free in the tightened problem when the ball of that radius around ``p`` lies in
+the original free set, i.e. when its free clearance minus the margin is non-negative. With a
+constant margin ``q`` and no slope this is exactly the paper's inflated obstacles, eroded
+workspace and contracted goal. A tube may also reach along the displacement from the start
+(``tube_back[t]``, ``tube_front[t]``): the balls then sit on every point of the segment from
+``p - b_t·(p - p_init)`` to ``p + f_t·(p - p_init)`` (a capsule, see
+:mod:`cct_drake.geometry`). These are the tubes of the scores in
+:mod:`cct_drake.conformal.scores`, carried by a :class:`Tube`.
 
 Example
 -------
@@ -23,6 +31,7 @@ Example
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 
@@ -71,6 +80,23 @@ class Circle:
         return np.array([self.center[0], self.center[1], self.radius], dtype=float)
 
 
+class Tube(NamedTuple):
+    """The shape of a tightening, per time step (scalars or arrays of shape ``(H + 1,)``).
+
+    At step ``t`` and position ``p`` (displacement ``δ = p - p_init``) the tube is the set of
+    balls of radius ``offsets[t] + slopes[t]·||δ||`` centred on the segment from
+    ``p - back[t]·δ`` to ``p + front[t]·δ``; with ``back = front = 0`` a single ball.
+    """
+
+    offsets: np.ndarray | float
+    slopes: np.ndarray | float = 0.0
+    back: np.ndarray | float = 0.0
+    front: np.ndarray | float = 0.0
+
+
+_TUBE_FIELDS = ("margins", "margin_slopes", "tube_back", "tube_front")
+
+
 @dataclass(frozen=True, eq=False)
 class PlanningProblem:
     """A reach-avoid planning problem, optionally tightened by per-step margins.
@@ -88,6 +114,12 @@ class PlanningProblem:
     margins : numpy.ndarray, shape (H + 1,), optional
         Tightening margin per time step (zero for the original problem). Use
         :meth:`tightened` rather than setting it directly.
+    margin_slopes : numpy.ndarray, shape (H + 1,), optional
+        Growth of the margin per unit of distance of the position from the start, per time
+        step (zero by default).
+    tube_back, tube_front : numpy.ndarray, shape (H + 1,), optional
+        How far the tube reaches back towards the start and forward, as fractions of the
+        displacement from the start, per step (zero by default: a ball). See :class:`Tube`.
     position_indices : tuple of int
         Which state coordinates are the planar position.
     """
@@ -98,6 +130,9 @@ class PlanningProblem:
     goal: Circle
     horizon: int
     margins: np.ndarray = field(default=None)
+    margin_slopes: np.ndarray = field(default=None)
+    tube_back: np.ndarray = field(default=None)
+    tube_front: np.ndarray = field(default=None)
     position_indices: tuple[int, int] = (0, 1)
 
     def __post_init__(self):
@@ -106,12 +141,15 @@ class PlanningProblem:
         object.__setattr__(self, "horizon", int(self.horizon))
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         object.__setattr__(self, "x_init", np.asarray(self.x_init, dtype=float).copy())
-        margins = np.zeros(self.horizon + 1) if self.margins is None else self.margins
-        margins = np.broadcast_to(np.asarray(margins, dtype=float), (self.horizon + 1,)).copy()
-        if np.any(~np.isfinite(margins)) or np.any(margins < 0):
-            raise ValueError("tightening margins must be finite and non-negative")
-        margins.flags.writeable = False
-        object.__setattr__(self, "margins", margins)
+        for name in _TUBE_FIELDS:
+            value = getattr(self, name)
+            value = np.zeros(self.horizon + 1) if value is None else value
+            value = np.broadcast_to(np.asarray(value, dtype=float), (self.horizon + 1,)).copy()
+            if np.any(~np.isfinite(value)) or np.any(value < 0):
+                raise ValueError(f"tightening {name.replace('_', ' ')} must be finite and "
+                                 "non-negative")
+            value.flags.writeable = False
+            object.__setattr__(self, name, value)
 
     # ------------------------------------------------------------------ arrays for kernels
     @property
@@ -131,40 +169,78 @@ class PlanningProblem:
         return self.goal.as_array()
 
     @property
+    def start(self) -> np.ndarray:
+        """Planar position of ``x_init``, ``(2,)``."""
+        return self.positions(self.x_init)
+
+    @property
     def is_tightened(self) -> bool:
-        return bool(np.any(self.margins > 0))
+        return any(bool(np.any(getattr(self, name) > 0)) for name in _TUBE_FIELDS)
+
+    @property
+    def is_capsule(self) -> bool:
+        """Whether the tube reaches along the displacement at some step (not only balls)."""
+        return bool(np.any(self.tube_back > 0) or np.any(self.tube_front > 0))
 
     def positions(self, states: np.ndarray) -> np.ndarray:
         """Planar positions ``(..., 2)`` of states ``(..., n)``."""
         return np.asarray(states)[..., list(self.position_indices)]
 
     # ------------------------------------------------------------------ tightening
-    def tightened(self, margin) -> PlanningProblem:
-        """The problem whose sets are shrunk by ``margin`` (scalar or one value per step).
+    def tightened(self, margin, slope=0.0, back=0.0, front=0.0) -> PlanningProblem:
+        """The problem whose sets are shrunk by the tube ``Tube(margin, slope, back, front)``.
 
-        The margin adds to any margin the problem already carries.
+        Each argument is a scalar or one value per step, ``(H + 1,)``; they add to whatever
+        the problem already carries. ``problem.tightened(*tube)`` takes a :class:`Tube`.
         """
-        margin = np.asarray(margin, dtype=float)
-        if margin.ndim == 0:
-            if not np.isfinite(margin) or margin < 0:
-                raise ValueError(f"tightening radius must be finite and >= 0, got {margin}")
-        elif margin.shape != (self.horizon + 1,):
-            raise ValueError(
-                f"per-step margins need shape ({self.horizon + 1},), got {margin.shape}"
-            )
-        return replace(self, margins=self.margins + margin)
+        values = [self._per_step(v, what) for v, what in
+                  ((margin, "margin"), (slope, "slope"), (back, "back"), (front, "front"))]
+        return replace(self, **{name: getattr(self, name) + v
+                                for name, v in zip(_TUBE_FIELDS, values, strict=True)})
+
+    def _per_step(self, value, what: str) -> np.ndarray:
+        value = np.asarray(value, dtype=float)
+        if value.ndim and value.shape != (self.horizon + 1,):
+            raise ValueError(f"per-step tightening {what}s need shape ({self.horizon + 1},), "
+                             f"got {value.shape}")
+        if np.any(~np.isfinite(value)) or np.any(value < 0):
+            raise ValueError(f"tightening {what} must be finite and >= 0, got "
+                             f"{value if value.ndim == 0 else 'a bad per-step value'}")
+        return np.broadcast_to(value, (self.horizon + 1,))
 
     def original(self) -> PlanningProblem:
         """The untightened problem."""
-        return replace(self, margins=np.zeros(self.horizon + 1))
+        return replace(self, **{name: np.zeros(self.horizon + 1) for name in _TUBE_FIELDS})
 
-    def _step_margins(self, shape: tuple[int, ...], steps) -> np.ndarray:
+    def _steps(self, shape: tuple[int, ...], steps) -> np.ndarray:
         if steps is None:
             steps = np.arange(shape[0]).reshape((-1,) + (1,) * (len(shape) - 1))
         steps = np.broadcast_to(np.asarray(steps, dtype=int), shape)
         if np.any(steps < 0) or np.any(steps > self.horizon):
             raise ValueError(f"time steps must lie in [0, {self.horizon}]")
-        return self.margins[steps]
+        return steps
+
+    def tube_ends(self, points, steps=None) -> tuple[np.ndarray, np.ndarray]:
+        """The ends ``p - b_t·δ`` and ``p + f_t·δ`` of the tube's segment at each position."""
+        points = np.asarray(points, dtype=float)
+        steps = self._steps(points.shape[:-1], steps)
+        delta = points - self.start
+        return (points - self.tube_back[steps][..., None] * delta,
+                points + self.tube_front[steps][..., None] * delta)
+
+    def margin_at(self, points, steps=None) -> np.ndarray:
+        """The tightening margin of positions ``(..., 2)`` at their time steps.
+
+        ``steps`` is broadcast to ``points.shape[:-1]``; by default the points are consecutive
+        states of one trajectory starting at ``t = 0`` (first axis).
+        """
+        points = np.asarray(points, dtype=float)
+        steps = self._steps(points.shape[:-1], steps)
+        margin = self.margins[steps]
+        if np.any(self.margin_slopes > 0):
+            margin = margin + self.margin_slopes[steps] * np.linalg.norm(points - self.start,
+                                                                         axis=-1)
+        return margin
 
     def free_clearance(self, points, steps=None) -> np.ndarray:
         """Clearance of positions to the (tightened) free set's boundary; ``>= 0`` means free.
@@ -177,14 +253,22 @@ class PlanningProblem:
             are consecutive states of one trajectory starting at ``t = 0`` (first axis).
         """
         points = np.asarray(points, dtype=float)
-        base = geometry.free_clearance(points, self.box, self.circles)
-        return base - self._step_margins(base.shape, steps)
+        if self.is_capsule:
+            base = geometry.segment_free_clearance(*self.tube_ends(points, steps), self.box,
+                                                   self.circles)
+        else:
+            base = geometry.free_clearance(points, self.box, self.circles)
+        return base - self.margin_at(points, steps)
 
     def goal_clearance(self, points, steps=None) -> np.ndarray:
         """Clearance of positions to the (tightened) goal's complement; ``>= 0`` means in goal."""
         points = np.asarray(points, dtype=float)
-        base = geometry.goal_clearance(points, self.goal_array)
-        return base - self._step_margins(base.shape, steps)
+        if self.is_capsule:
+            base = geometry.segment_goal_clearance(*self.tube_ends(points, steps),
+                                                   self.goal_array)
+        else:
+            base = geometry.goal_clearance(points, self.goal_array)
+        return base - self.margin_at(points, steps)
 
     def infeasibility_reason(self) -> str | None:
         """Why the tightened problem has no solution by construction, or ``None``.
@@ -192,12 +276,23 @@ class PlanningProblem:
         Checks the cheap exact conditions: the start must be free at step 0 and the goal disc
         must be non-empty at some step. Anything subtler is left to the planner.
         """
-        start = self.positions(self.x_init)[None, :]
-        if self.free_clearance(start, steps=0)[0] < 0:
+        if self.free_clearance(self.start[None, :], steps=0)[0] < 0:
             return "start is not free after tightening"
-        if np.all(self.goal.radius - self.margins <= 0):
+        if np.all(self.goal_room() <= 0):
             return "goal region is empty after tightening"
         return None
+
+    def goal_room(self) -> np.ndarray:
+        """Per step, the largest goal clearance any position has after tightening, ``(H + 1,)``.
+
+        For a ball tube the goal at step ``t`` is ``{p : ||p - g|| + k_t·||p - p_init|| <= r -
+        m_t}``; by the triangle inequality the left side is at least ``min(k_t, 1)·||g -
+        p_init||`` (attained at ``g`` or at ``p_init``), so the goal is non-empty exactly where
+        this is >= 0. A capsule's goal lies inside the ball's, so for it this is an upper bound
+        (a goal it calls empty is empty).
+        """
+        distance = float(np.linalg.norm(np.asarray(self.goal.center) - self.start))
+        return self.goal.radius - self.margins - np.minimum(self.margin_slopes, 1.0) * distance
 
     # ------------------------------------------------------------------ trajectories
     def trajectory_is_free(self, states: np.ndarray) -> bool:

@@ -9,7 +9,9 @@ from cct_drake.conformal import Calibration, FullStateScore
 def test_quantile_radii_and_tightening(open_problem):
     cal = Calibration(np.linspace(0.1, 1.0, 10), system="dubins")
     assert cal.q(0.5) == pytest.approx(0.6)  # rank ceil(11 * 0.5) = 6
-    np.testing.assert_allclose(cal.radii(0.5, 4), 0.6)
+    tube = cal.tube(0.5, 4)
+    np.testing.assert_allclose(tube.offsets, 0.6)
+    assert not np.any(tube.slopes) and tube.back == tube.front == 0.0
     tight = cal.tighten(open_problem, 0.5)
     np.testing.assert_allclose(tight.margins, 0.6)
     # Tightening starts from the original problem, whatever margins it carried.

@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from cct_drake.planners import PlanStatus, RRTOptions, RRTPlanner
+from cct_drake.problems import PlanningProblem
 
 
 def test_obstacle_free_problem_is_solved(car, open_problem):
@@ -73,9 +74,8 @@ def test_exhausted_budget_is_a_status(car, blocked_problem):
 
 
 def test_horizon_is_respected(car, open_problem):
-    from dataclasses import replace
-
-    short = replace(open_problem, horizon=60, margins=None)  # 6 s cannot cover 14 units
+    short = PlanningProblem(open_problem.workspace, open_problem.obstacles, open_problem.x_init,
+                            open_problem.goal, horizon=60)  # 6 s cannot cover 14 units
     result = RRTPlanner(car).plan(short, np.random.default_rng(0))
     assert result.status is PlanStatus.NOT_FOUND
 

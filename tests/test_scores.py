@@ -119,7 +119,8 @@ def test_every_score_round_trips_through_json():
         back = Calibration.from_json(cal.to_json())
         assert type(back.score) is type(score)
         assert back.score.to_dict() == score.to_dict()
-        np.testing.assert_array_equal(back.radii(0.5, 7), cal.radii(0.5, 7))
+        for got, want in zip(back.tube(0.5, 7), cal.tube(0.5, 7), strict=True):
+            np.testing.assert_array_equal(got, want)
 
 
 def test_position_score_ignores_other_coordinates_and_profiles_scale_radii():
@@ -129,7 +130,7 @@ def test_position_score_ignores_other_coordinates_and_profiles_scale_radii():
     assert FullStateScore().score(nominal, true) > 5
     power = TimeNormalizedScore(PowerProfile(0.5, 1.0, 1e-3), PositionScore((0, 1)))
     assert power.score(nominal, true) == pytest.approx(1.0)  # 0.5 / 0.5 and 1.0 / 1.0
-    np.testing.assert_allclose(power.radii(2.0, 3), [2e-3, 1.0, 2.0])
+    np.testing.assert_allclose(power.tube(2.0, 3).offsets, [2e-3, 1.0, 2.0])
     with pytest.raises(ValueError, match="positive"):
         PowerProfile(0.1, 1.0, 0.0)
 
@@ -150,7 +151,7 @@ def test_rrt_validity_view_and_certificate_agree_on_per_step_margins(straight_pr
     # q = 1/15 makes the terminal ball touch the goal's boundary (radius 15 q at t = 150).
     verdicts = set()
     for q in np.linspace(0.0, 0.2, 81):
-        radii = score.radii(q, straight_problem.horizon + 1)
+        radii = score.tube(q, straight_problem.horizon + 1).offsets
         tight = straight_problem.tightened(radii)
         cert = certify(controls, straight_problem, car, radii)
         assert cert.certified == tight.solved_by(states), q
@@ -174,7 +175,8 @@ def test_rrt_plans_under_per_step_margins_are_certified():
     planner = RRTPlanner(car, RRTOptions(max_iterations=2000))
     constant = planner.plan(problem.tightened(1.0), np.random.default_rng(0))
     assert constant.status is PlanStatus.INFEASIBLE
-    radii = TimeNormalizedScore(PowerProfile(car.dt, 1.0, 1e-3)).radii(0.1, problem.horizon + 1)
+    score = TimeNormalizedScore(PowerProfile(car.dt, 1.0, 1e-3))
+    radii = score.tube(0.1, problem.horizon + 1).offsets
     found = 0
     for seed in range(5):
         plan = planner.plan(problem.tightened(radii), np.random.default_rng(seed))

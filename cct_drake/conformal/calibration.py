@@ -20,7 +20,9 @@ For a score with a per-step profile (:class:`~cct_drake.conformal.scores.TimeNor
 the tube is ``r_t = q_α·σ_t`` and the same holds with ``q_α`` replaced by ``r_t`` at step
 ``t``, provided ``σ`` was fixed independently of the ``n`` problems above (see
 :mod:`cct_drake.conformal.scores`); a calibration therefore records which calibration problems
-its scores come from (``problem_indices``) and refuses a score fitted on any of them.
+its scores come from (``problem_indices``) and refuses a score fitted on any of them. A
+displacement-normalized score's tube ``r_t = q_α·(floor + ||p̂_t - p_init||)`` depends on the
+plan's own nominal trajectory, and the certificate checks it there.
 
 Example
 -------
@@ -45,7 +47,7 @@ from cct_drake.conformal.certificate import Certificate, certify
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
 from cct_drake.conformal.scores import FullStateScore, TrajectoryScore, score_from_dict
 from cct_drake.dynamics import Dynamics
-from cct_drake.problems import PlanningProblem
+from cct_drake.problems import PlanningProblem, Tube
 
 FORMAT_VERSION = 1
 _TIE_RTOL = 1e-9
@@ -114,12 +116,12 @@ class Calibration:
         """Rank of ``q_α`` among the sorted scores (may exceed ``n``)."""
         return conformal_rank(self.n, alpha)
 
-    def radii(self, alpha: float, n_states: int) -> np.ndarray:
-        """Tube radius per step, ``(n_states,)``."""
+    def tube(self, alpha: float, n_states: int) -> Tube:
+        """The tube at level ``alpha`` over ``n_states`` steps (infinite when ``q_α`` is)."""
         q = self.q(alpha)
         if math.isinf(q):
-            return np.full(n_states, math.inf)
-        return self.score.radii(q, n_states)
+            return Tube(np.full(n_states, math.inf))
+        return self.score.tube(q, n_states)
 
     def tighten(self, problem: PlanningProblem, alpha: float) -> PlanningProblem:
         """``M_α``: the problem with its sets shrunk by the tube radii at level ``alpha``.
@@ -135,21 +137,22 @@ class Calibration:
                 f"q is infinite at alpha={alpha}: {self.n} calibration scores need "
                 f"rank {self.rank(alpha)}; use more calibration problems or a larger alpha"
             )
-        return problem.original().tightened(self.radii(alpha, problem.horizon + 1))
+        return problem.original().tightened(*self.tube(alpha, problem.horizon + 1))
 
     def certify(
         self, controls, problem: PlanningProblem, nominal: Dynamics, alpha: float
     ) -> Certificate:
         """Certificate of ``controls`` at level ``alpha`` (re-rolled through ``nominal``)."""
-        return certify(controls, problem, nominal, self.radii(alpha, problem.horizon + 1))
+        return certify(controls, problem, nominal, self.tube(alpha, problem.horizon + 1))
 
     def covered(self, nominal_states, true_states, alpha: float) -> bool:
         """Whether a true trajectory stays inside the nominal tube at every step."""
-        dev = self.score.deviations(nominal_states, true_states)
+        dev = self.score.normalized_deviations(nominal_states, true_states)
         # Deviations equal in exact arithmetic can differ in the last bits (every Dubins plan's
         # first step deviates by exactly beta * v * dt, whatever its heading); such a tie with
         # the quantile is covered, as it would be without rounding.
-        return bool(np.all(dev <= self.radii(alpha, dev.shape[-1]) * (1 + _TIE_RTOL)))
+        radii = self.q(alpha) * self.score.unit_radii(dev.shape[-1])
+        return bool(np.all(dev <= radii * (1 + _TIE_RTOL)))
 
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:

@@ -1,9 +1,11 @@
 """The α-certificate of a plan (paper eq. ``alpha-certified``).
 
-A control sequence is certified at radii ``r_t`` when the balls ``B(x̂_t, r_t)`` around its
-*nominal rollout* lie in the original free set for every ``t`` and the terminal ball lies in the
-original goal set. The rollout is recomputed here from the controls through the nominal model;
-a planner's own state variables (an optimizer's knots, say) are never trusted.
+A control sequence is certified by a tube of radii ``r_t`` when the balls ``B(x̂_t, r_t)``
+around its *nominal rollout* lie in the original free set for every ``t`` and the terminal ball
+lies in the original goal set (for a capsule tube, the balls around every point of the
+segment of :class:`~cct_drake.problems.Tube` at each ``x̂_t``). The rollout is recomputed
+here from the controls through the nominal model; a planner's own state variables (an
+optimizer's knots, say) are never trusted.
 
 The free and goal sets are cylinders over planar sets, so a ball in the full state space lies
 in them exactly when the disc of the same radius around the position does, i.e. when the
@@ -17,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cct_drake.dynamics import Dynamics
-from cct_drake.problems import PlanningProblem
+from cct_drake.problems import PlanningProblem, Tube
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,6 +40,10 @@ class Certificate:
     nominal_states : numpy.ndarray, shape (T + 1, n)
         The re-rolled nominal trajectory that was checked.
     radii : numpy.ndarray, shape (T + 1,)
+        The ball radius ``r_t`` checked at each state.
+    segments : numpy.ndarray, shape (T + 1, 2, 2)
+        The two ends of the tube's segment at each state (both the nominal position for a
+        tube of balls).
     """
 
     certified: bool
@@ -47,6 +53,7 @@ class Certificate:
     goal_margin: float
     nominal_states: np.ndarray
     radii: np.ndarray
+    segments: np.ndarray
 
     def __bool__(self) -> bool:
         return self.certified
@@ -60,7 +67,7 @@ class Certificate:
 
 
 def certify(
-    controls, problem: PlanningProblem, nominal: Dynamics, radii
+    controls, problem: PlanningProblem, nominal: Dynamics, tube
 ) -> Certificate:
     """Check eq. ``alpha-certified`` for a control sequence.
 
@@ -71,24 +78,26 @@ def certify(
         The problem; its original (untightened) sets are used whatever margins it carries.
     nominal : Dynamics
         The nominal model through which the controls are re-rolled.
-    radii : float or array_like, shape (H + 1,) or (T + 1,)
-        Ball radius per step (a scalar is the paper's constant radius ``q``).
+    tube : Tube, float or array_like of shape (H + 1,)
+        The tube (:meth:`~cct_drake.conformal.scores.TrajectoryScore.tube`); a scalar or one
+        radius per step is a tube of balls (a scalar: the paper's constant radius ``q``).
     """
     original = problem.original()
+    tube = tube if isinstance(tube, Tube) else Tube(tube)
     controls = np.asarray(controls, dtype=float).reshape(-1, nominal.control_dim)
     n = len(controls)
     states = nominal.rollout(problem.x_init, controls)
-    radii = np.asarray(radii, dtype=float)
-    if radii.ndim == 0:
-        radii = np.full(n + 1, float(radii))
-    elif len(radii) < n + 1:
-        raise ValueError(f"need a radius for each of the {n + 1} states, got {len(radii)}")
-    radii = radii[: n + 1]
+    positions = original.positions(states)
+    steps = np.minimum(np.arange(n + 1), problem.horizon)
+    finite = all(np.all(np.isfinite(part)) for part in tube)
+    inside = original.tightened(*tube) if finite else original
+    radii = inside.margin_at(positions, steps) if finite else np.full(n + 1, np.inf)
 
     def verdict(reason, step=None, free=np.nan, goal=np.nan):
-        return Certificate(reason is None, reason, step, float(free), float(goal), states, radii)
+        return Certificate(reason is None, reason, step, float(free), float(goal), states, radii,
+                           np.stack(inside.tube_ends(positions, steps), axis=1))
 
-    if not np.all(np.isfinite(radii)):
+    if not finite:
         return verdict("the tube radius is infinite (too few calibration scores for this alpha)")
     if n == 0 or n > problem.horizon:
         return verdict(f"plan has {n} steps; it needs between 1 and the horizon {problem.horizon}")
@@ -96,9 +105,8 @@ def certify(
         return verdict("controls violate the control bounds")
     if not nominal.states_within_bounds(states):
         return verdict("nominal states violate the state bounds")
-    positions = original.positions(states)
-    free = original.free_clearance(positions) - radii
-    goal = float(original.goal_clearance(positions[-1:], steps=n)[0] - radii[-1])
+    free = inside.free_clearance(positions)
+    goal = float(inside.goal_clearance(positions[-1:], steps=n)[0])
     free_min = float(free.min())
     if free_min < 0:
         t = int(np.argmax(free < 0))

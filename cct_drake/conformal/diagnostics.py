@@ -147,8 +147,8 @@ def max_certified_level(
     n_states = problem.horizon + 1
 
     def certified(k: int) -> bool:
-        radii = calibration.score.radii(ordered[k - 1], n_states)
-        return certify(controls, problem, nominal, radii).certified
+        return certify(controls, problem, nominal,
+                       calibration.score.tube(ordered[k - 1], n_states)).certified
 
     lo, hi = 0, calibration.n  # invariant: rank lo is certified (0: none), ranks > hi are not
     while lo < hi:

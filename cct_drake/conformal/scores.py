@@ -1,15 +1,20 @@
 """Nonconformity scores: how far a true trajectory strays from its nominal one.
 
 A score turns a pair of trajectories into per-step deviations ``d_t`` and fixes the *shape* of
-the tube that the conformal quantile ``q`` buys: a unit profile ``s_t > 0`` with tube radius
-``r_t = q·s_t``. The score of one trajectory pair is ``R = max_t d_t / s_t``, so that
+the tube that the conformal quantile ``q`` buys: a time profile ``s_t > 0`` and a scale
+``ρ_t = a + b·||p̂_t - p̂_0|| > 0`` of the nominal state (``a = 1, b = 0`` unless the score
+says otherwise), with tube radius ``r_t = q·s_t·ρ_t``. The score of one trajectory pair is
+``R = max_t (d_t / ρ_t) / s_t``, so that
 
-    R <= q   exactly when   d_t <= q·s_t  for every step t.
+    R <= q   exactly when   d_t <= q·s_t·ρ_t  for every step t.
 
 The calibration score of a problem is the largest ``R`` over its calibration plans (and noise
 draws) (paper eq. ``ideal-score``, Rem. ``practical-score``). Since ``s_t`` is shared by the
-plans, that is ``max_t e_t / s_t`` with ``e_t`` the largest deviation at step ``t`` over the
-plans (their *envelope*), which :meth:`TrajectoryScore.from_deviations` takes.
+plans, that is ``max_t e_t / s_t`` with ``e_t`` the largest *normalized* deviation
+``d_t / ρ_t`` at step ``t`` over the plans (their *envelope*), which
+:meth:`TrajectoryScore.from_deviations` takes. In the plane the tube is the per-step margin
+``q·s_t·a + q·s_t·b·||p - p_init||`` of :class:`~cct_drake.problems.PlanningProblem`
+(:meth:`TrajectoryScore.tube`).
 
 The scores
 ----------
@@ -26,6 +31,14 @@ The scores
     ``d_t`` of a base score (full-state or position) divided by a profile ``σ_t > 0``:
     ``R = max_t d_t / σ_t`` and ``r_t = q·σ_t``. The tube is thin where the deviation is
     small (near the start) and wide where it has had time to grow.
+``displacement-normalized`` (:class:`DisplacementNormalizedScore`)
+    ``d_t`` of a base score divided by ``ρ_t = floor + ||p̂_t - p̂_0||``, how far the nominal
+    trajectory has moved from the start: ``r_t = q·(floor + ||p̂_t - p̂_0||)``. It suits model
+    errors that scale with the motion (a speed or gain error: the Dubins slowdown deviates by
+    exactly ``β·||p̂_t - p̂_0||``), and the tube is thin wherever the plan stays near the start
+    whatever the time. ``ρ_t`` is a fixed function of the nominal trajectory, chosen before any
+    score is seen, so the argument below applies unchanged: ``P(d_t <= q_α·ρ_t for all t) >=
+    1 - α``.
 
 Why the time-normalized score keeps the guarantee
 --------------------------------------------------
@@ -58,11 +71,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cct_drake.problems import Tube
+
 
 class TrajectoryScore(abc.ABC):
-    """A nonconformity score over trajectories: deviations and a unit tube profile."""
+    """A nonconformity score over trajectories: deviations and the tube's shape."""
 
     name: str
+    scale_terms: tuple[float, float] = (1.0, 0.0)
+    """``(a, b)`` of the state scale ``ρ_t = a + b·||p̂_t - p̂_0||`` (plain scores: ``ρ = 1``)."""
 
     @abc.abstractmethod
     def deviations(self, nominal_states, true_states) -> np.ndarray:
@@ -70,25 +87,36 @@ class TrajectoryScore(abc.ABC):
 
     @abc.abstractmethod
     def unit_radii(self, n_states: int) -> np.ndarray:
-        """The tube profile ``s_t > 0`` of ``n_states`` steps, ``(n_states,)`` (radii at q=1)."""
+        """The time profile ``s_t > 0`` of ``n_states`` steps, ``(n_states,)``."""
 
     @property
     def fit_indices(self) -> tuple[int, ...]:
         """Calibration problems the score was fitted on (none unless it has a fitted profile)."""
         return ()
 
-    def radii(self, q: float, n_states: int) -> np.ndarray:
-        """Tube radius ``q·s_t`` of each of ``n_states`` steps, ``(n_states,)``."""
-        return float(q) * self.unit_radii(n_states)
+    def scale(self, nominal_states) -> np.ndarray:
+        """The state scale ``ρ_t`` along nominal trajectories ``(..., T + 1, n)``."""
+        return np.ones(np.shape(nominal_states)[:-1])
+
+    def normalized_deviations(self, nominal_states, true_states) -> np.ndarray:
+        """``d_t / ρ_t``, ``(..., T + 1)``: what a problem's envelope collects."""
+        return self.deviations(nominal_states, true_states) / self.scale(nominal_states)
+
+    def tube(self, q: float, n_states: int) -> Tube:
+        """The tube at quantile ``q`` over ``n_states`` steps, as planar margins: balls of
+        radius ``r_t = offsets[t] + slopes[t]·||p̂_t - p̂_0||``."""
+        a, b = self.scale_terms
+        radii = float(q) * self.unit_radii(n_states)
+        return Tube(a * radii, b * radii)
 
     def from_deviations(self, deviations) -> float:
-        """``max_t d_t / s_t`` over deviations ``(..., T + 1)`` (e.g. a plans' envelope)."""
+        """``max_t e_t / s_t`` over normalized deviations ``(..., T + 1)`` (e.g. an envelope)."""
         dev = np.asarray(deviations, dtype=float)
         return float(np.max(dev / self.unit_radii(dev.shape[-1])))
 
     def score(self, nominal_states, true_states) -> float:
         """The score ``R`` of one or more trajectory pairs ``(..., T + 1, n)``."""
-        return self.from_deviations(self.deviations(nominal_states, true_states))
+        return self.from_deviations(self.normalized_deviations(nominal_states, true_states))
 
     def to_dict(self) -> dict:
         return {"name": self.name}
@@ -296,8 +324,9 @@ class TimeNormalizedScore(TrajectoryScore):
     >>> true = np.array([[0.0, 0.0], [0.1, 0.0], [0.3, 0.0]])
     >>> round(score.score(np.zeros((3, 2)), true), 6)  # max(0.1 / 0.5, 0.3 / 1.0)
     0.3
-    >>> score.radii(0.3, 3).round(6).tolist()
-    [0.0003, 0.15, 0.3]
+    >>> tube = score.tube(0.3, 3)
+    >>> tube.offsets.round(6).tolist(), tube.slopes.tolist()
+    ([0.0003, 0.15, 0.3], [0.0, 0.0, 0.0])
     """
 
     name = "time-normalized"
@@ -306,7 +335,8 @@ class TimeNormalizedScore(TrajectoryScore):
         self.profile = profile
         self.base = base if base is not None else FullStateScore()
         if isinstance(self.base, TimeNormalizedScore):
-            raise ValueError("the base of a time-normalized score must be a plain score")
+            raise ValueError("the base of a time-normalized score must not be time-normalized")
+        self.scale_terms = self.base.scale_terms
 
     @property
     def fit_indices(self):
@@ -314,6 +344,9 @@ class TimeNormalizedScore(TrajectoryScore):
 
     def deviations(self, nominal_states, true_states):
         return self.base.deviations(nominal_states, true_states)
+
+    def scale(self, nominal_states):
+        return self.base.scale(nominal_states)
 
     def unit_radii(self, n_states):
         return self.profile.values(n_states)
@@ -323,6 +356,64 @@ class TimeNormalizedScore(TrajectoryScore):
 
     def __repr__(self):
         return f"TimeNormalizedScore({self.profile.kind}, base={self.base.name!r})"
+
+
+class DisplacementNormalizedScore(TrajectoryScore):
+    """``R = max_t d_t / (floor + ||p̂_t - p̂_0||)``: deviation per unit of distance travelled.
+
+    Parameters
+    ----------
+    base : TrajectoryScore
+        The plain deviation measured (full-state or position).
+    position_indices : tuple of int
+        The nominal state's position coordinates (``Dynamics.position_indices``).
+    floor : float
+        Added to the displacement (workspace units) so that ``ρ_t > 0``; it is the tube's
+        radius per unit ``q`` at the start, where ``d_0 = 0``.
+
+    Example
+    -------
+    >>> import numpy as np
+    >>> score = DisplacementNormalizedScore(PositionScore(), floor=1.0)
+    >>> nominal = np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0]])
+    >>> round(score.score(nominal, 0.9 * nominal), 12)  # max(0.1 / 2, 0.3 / 4)
+    0.075
+    >>> tube = score.tube(0.5, 3)  # r_t = 0.5 + 0.5 ||p_t - p_0||
+    >>> tube.offsets.tolist(), tube.slopes.tolist()
+    ([0.5, 0.5, 0.5], [0.5, 0.5, 0.5])
+    """
+
+    name = "displacement-normalized"
+
+    def __init__(self, base: TrajectoryScore | None = None, position_indices=(0, 1),
+                 floor: float = 1e-3):
+        self.base = base if base is not None else FullStateScore()
+        if type(self.base) not in (FullStateScore, PositionScore):
+            raise ValueError("the base of a displacement-normalized score must be a plain score")
+        self.position_indices = tuple(int(i) for i in position_indices)
+        if len(self.position_indices) != 2:
+            raise ValueError(f"need two position indices, got {position_indices}")
+        if not floor > 0:
+            raise ValueError(f"the displacement floor must be positive, got {floor}")
+        self.floor = float(floor)
+        self.scale_terms = (self.floor, 1.0)
+
+    def deviations(self, nominal_states, true_states):
+        return self.base.deviations(nominal_states, true_states)
+
+    def scale(self, nominal_states):
+        pos = np.asarray(nominal_states, dtype=float)[..., list(self.position_indices)]
+        return self.floor + _norm(pos - pos[..., :1, :])
+
+    def unit_radii(self, n_states):
+        return np.ones(n_states)
+
+    def to_dict(self):
+        return {"name": self.name, "base": self.base.to_dict(),
+                "position_indices": list(self.position_indices), "floor": self.floor}
+
+    def __repr__(self):
+        return f"DisplacementNormalizedScore(base={self.base.name!r}, floor={self.floor})"
 
 
 def score_from_dict(data: dict) -> TrajectoryScore:
@@ -335,5 +426,9 @@ def score_from_dict(data: dict) -> TrajectoryScore:
     if name == TimeNormalizedScore.name:
         return TimeNormalizedScore(profile_from_dict(data["profile"]),
                                    score_from_dict(data["base"]))
-    known = [FullStateScore.name, PositionScore.name, TimeNormalizedScore.name]
+    if name == DisplacementNormalizedScore.name:
+        return DisplacementNormalizedScore(score_from_dict(data["base"]),
+                                           tuple(data["position_indices"]), float(data["floor"]))
+    known = [FullStateScore.name, PositionScore.name, TimeNormalizedScore.name,
+             DisplacementNormalizedScore.name]
     raise ValueError(f"unknown score {name!r}; known: {sorted(known)}")

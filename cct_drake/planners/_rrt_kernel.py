@@ -3,8 +3,10 @@
 Kept apart from :mod:`cct_drake.planners.rrt` so the Python side stays readable: this module
 holds only the numba kernel. The kernel grows a tree whose nodes are the end states of
 extensions; an extension holds one random control for a random number of steps, checks every
-discrete state against the state bounds and the (per-step tightened) free set, keeps the valid
-prefix, and stops the search as soon as a state lies in the (tightened) goal.
+discrete state against the state bounds and the tightened free set (the tube of
+:class:`~cct_drake.problems.Tube`: balls of radius ``margins[t] + slopes[t]·||δ||`` on the
+segment from ``p - back[t]·δ`` to ``p + front[t]·δ``, ``δ = p - p_init``), keeps the valid
+prefix, and stops the search as soon as a state lies in the tightened goal.
 """
 
 from __future__ import annotations
@@ -12,7 +14,12 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from cct_drake.geometry import point_free_clearance, point_goal_clearance
+from cct_drake.geometry import (
+    point_free_clearance,
+    point_goal_clearance,
+    point_segment_free_clearance,
+    point_segment_goal_clearance,
+)
 
 TWO_PI = 2.0 * np.pi
 GRID = 32
@@ -98,6 +105,9 @@ def rrt_kernel(
     circles,
     goal,
     margins,
+    slopes,
+    back,
+    front,
     u_lo,
     u_hi,
     x_lo,
@@ -190,6 +200,8 @@ def rrt_kernel(
         x[:] = states[best]
         valid = 0
         reached = False
+        px, py, margin = 0.0, 0.0, 0.0
+        ax, ay, bx, by, capsule = 0.0, 0.0, 0.0, 0.0, False
         for s in range(steps):
             step(x, u, params, nxt)
             t = t0 + s + 1
@@ -200,12 +212,29 @@ def rrt_kernel(
                     break
             if ok:
                 px, py = nxt[pos_i], nxt[pos_j]
-                ok = point_free_clearance(px, py, box, circles) - margins[t] >= 0.0
+                margin = margins[t]
+                if slopes[t] > 0.0:
+                    margin += slopes[t] * np.sqrt((px - x_init[pos_i]) ** 2
+                                                  + (py - x_init[pos_j]) ** 2)
+                capsule = back[t] > 0.0 or front[t] > 0.0
+                if capsule:
+                    ax = px - back[t] * (px - x_init[pos_i])
+                    ay = py - back[t] * (py - x_init[pos_j])
+                    bx = px + front[t] * (px - x_init[pos_i])
+                    by = py + front[t] * (py - x_init[pos_j])
+                    clear = point_segment_free_clearance(ax, ay, bx, by, box, circles)
+                else:
+                    clear = point_free_clearance(px, py, box, circles)
+                ok = clear - margin >= 0.0
             if not ok:
                 break
             x[:] = nxt
             valid = s + 1
-            if point_goal_clearance(x[pos_i], x[pos_j], goal) - margins[t] >= 0.0:
+            if capsule:
+                goal_clear = point_segment_goal_clearance(ax, ay, bx, by, goal)
+            else:
+                goal_clear = point_goal_clearance(px, py, goal)
+            if goal_clear - margin >= 0.0:
                 reached = True
                 break
         if valid == 0:

@@ -12,7 +12,8 @@ One :class:`SegmentGroupConstraint` covers ``G`` consecutive segments: its varia
 
 * the ``G * n`` shooting defects ``F_h(x_k, u_k) - x_{k+1}`` (equal to zero),
 * the clearance terms of :func:`cct_drake.geometry.free_clearance_terms` of every rolled-out
-  state (four walls and one term per obstacle, each bounded below by the step's margin), for
+  state (four walls and one term per obstacle), less the margin's slope times the state's
+  distance from the start, each bounded below by the step's margin offset; for
   the group's *active* shapes only: shapes far from the group's states are left out, which
   is what keeps the solver fast (see :func:`near_shapes`; the planner re-solves with more
   shapes when the re-rolled plan violates a left-out one),
@@ -60,6 +61,9 @@ class SegmentGroupConstraint:
         self.box = problem.box
         self.circles = problem.circles
         self.pos = list(problem.position_indices)
+        self.start = problem.start
+        self.slopes = problem.margin_slopes[self.steps()].reshape(-1, 1)
+        self.sloped = bool(np.any(self.slopes > 0))
         self.finite = np.flatnonzero(np.isfinite(dynamics.state_lower)
                                      | np.isfinite(dynamics.state_upper))
         n, m = dynamics.state_dim, dynamics.control_dim
@@ -117,6 +121,11 @@ class SegmentGroupConstraint:
         terms, grads = geometry.free_clearance_terms(states[..., self.pos].reshape(-1, 2),
                                                      self.box, self.circles)
         terms, grads = terms[:, self.shapes], grads[:, self.shapes]
+        if self.sloped:
+            offset = states[..., self.pos].reshape(-1, 2) - self.start
+            dist = np.maximum(np.linalg.norm(offset, axis=1, keepdims=True), 1e-12)
+            terms = terms - self.slopes * dist
+            grads = grads - (self.slopes * offset / dist)[:, None, :]
         # d term / d (x_k, u_k) = d term / d p  @  d p / d (x_k, u_k)
         d_pos = d_states[:, :, self.pos, :].reshape(g * h, 2, n + m)
         d_terms = (grads @ d_pos).reshape(g, h * self.n_terms, n + m)
@@ -170,8 +179,35 @@ def near_shapes(problem: PlanningProblem, states: np.ndarray, n_knots: int, hold
     t = np.arange(1, n_steps + 1)
     points = problem.positions(states[np.minimum(t, len(states) - 1)])
     terms, _ = geometry.free_clearance_terms(points, problem.box, problem.circles)
-    near = terms < distance + problem.margins[t][:, None]
+    near = terms < distance + problem.margin_at(points, t)[:, None]
     steps_per_group = group * hold_steps
     n_groups = -(-n_knots // group)
     return np.array([near[g * steps_per_group:(g + 1) * steps_per_group].any(axis=0)
                      for g in range(n_groups)])
+
+
+class SlopedGoalConstraint:
+    """``||p - g|| + k·||p - p_init||`` of the terminal position: the goal's clearance when the
+    margin grows by ``k`` per unit of distance from the start (bounded above by ``r - m_T``).
+    """
+
+    def __init__(self, problem: PlanningProblem, slope: float):
+        self.goal = np.asarray(problem.goal.center, dtype=float)
+        self.start = problem.start
+        self.slope = float(slope)
+
+    def evaluate(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The value ``(1,)`` and its gradient ``(1, 2)`` at position ``p``."""
+        to_goal, from_start = p - self.goal, p - self.start
+        n_goal = max(float(np.linalg.norm(to_goal)), 1e-12)
+        n_start = max(float(np.linalg.norm(from_start)), 1e-12)
+        value = n_goal + self.slope * n_start
+        grad = to_goal / n_goal + self.slope * from_start / n_start
+        return np.array([value]), grad[None, :]
+
+    def __call__(self, p):
+        """Drake's entry point: float or ``AutoDiffXd`` arrays in, the same kind out."""
+        if p.dtype != object:
+            return self.evaluate(np.asarray(p, dtype=float))[0]
+        value, grad = self.evaluate(ExtractValue(p).ravel())
+        return InitializeAutoDiff(value, grad @ ExtractGradient(p))

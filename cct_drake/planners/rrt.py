@@ -2,7 +2,7 @@
 
 The search runs in a compiled kernel (:mod:`cct_drake.planners._rrt_kernel`) that calls the
 model's numba step function and the package's one clearance function with the problem's
-per-step margins. The returned plan is re-rolled through the model's numpy ``rollout`` and
+per-state margins. The returned plan is re-rolled through the model's numpy ``rollout`` and
 checked against the problem, so the states a caller sees are those every other component
 (certificate, evaluation) computes.
 """
@@ -65,7 +65,8 @@ def _compile_for(model, dynamics: Dynamics) -> None:
     x0 = np.zeros(n)
     rrt_kernel(
         model.step, model.params, x0, np.array([-1.0, -1.0, 1.0, 1.0]), np.zeros((0, 3)),
-        np.array([5.0, 5.0, 1.0]), np.zeros(2), dynamics.control_lower, dynamics.control_upper,
+        np.array([5.0, 5.0, 1.0]), *([np.zeros(2)] * 4), dynamics.control_lower,
+        dynamics.control_upper,
         np.full(n, -np.inf), np.full(n, np.inf), model.sample_lower, model.sample_upper,
         model.distance_weights, model.wrap_angles, 0, 1, 1, 0.0, 1, 1, 0,
     )
@@ -123,8 +124,9 @@ class RRTPlanner(Planner):
         i, j = problem.position_indices
         solved, iterations, goal_node, parent, control, hold = rrt_kernel(
             m.step, m.params, problem.x_init, problem.box, problem.circles, problem.goal_array,
-            problem.margins.copy(), d.control_lower, d.control_upper,
-            d.state_lower, d.state_upper, m.sample_lower, m.sample_upper,
+            problem.margins.copy(), problem.margin_slopes.copy(), problem.tube_back.copy(),
+            problem.tube_front.copy(), d.control_lower,
+            d.control_upper, d.state_lower, d.state_upper, m.sample_lower, m.sample_upper,
             m.distance_weights, m.wrap_angles, i, j, o.max_iterations, o.goal_bias,
             o.hold_steps[0], o.hold_steps[1], seed,
         )

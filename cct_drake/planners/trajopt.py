@@ -7,13 +7,15 @@ are
 
 * ``x_0 = x_init``, control bounds and finite state bounds;
 * shooting defects ``x_{(k+1)h} = F_h(x_{kh}, u_k)`` (``h`` nominal steps);
-* for every ``dt`` state ``t`` and every shape, the signed distance ``>= m_t + eps``: each
-  obstacle ``||p_t - c_i|| - r_i >= m_t + eps`` and each eroded wall, with the problem's
-  per-step margins ``m_t``. Only shapes within ``active_distance`` of the initial guess (per
-  group of segments) are constrained; if the re-rolled solution violates a left-out shape,
+* for every ``dt`` state ``t`` and every shape, the signed distance ``>= m_t + k_t d_t + eps``:
+  each obstacle ``||p_t - c_i|| - r_i - k_t d_t >= m_t + eps`` and each eroded wall, with the
+  problem's per-step margins ``m_t`` and slopes ``k_t`` (``d_t = ||p_t - p_init||``). Only
+  shapes within ``active_distance`` of the initial guess (per group of segments) are
+  constrained; if the re-rolled solution violates a left-out shape,
   the program is rebuilt with the shapes near the solution and solved again from it (at most
   ``max_rounds`` programs);
-* terminal ``||p_T - g||^2 <= (r_g - m_T - eps)^2``.
+* terminal ``||p_T - g||^2 <= (r_g - m_T - eps)^2``, or ``||p_T - g|| + k_T d_T <= r_g - m_T -
+  eps`` when the margin has a slope there.
 
 ``eps`` (default 1e-3 workspace units) is a small extra margin over the problem's own: solvers
 return points that violate constraints by up to their feasibility tolerance (SNOPT ~1e-5), and
@@ -53,7 +55,11 @@ import numpy as np
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
 
 from cct_drake.dynamics import Dynamics
-from cct_drake.planners._transcription import SegmentGroupConstraint, near_shapes
+from cct_drake.planners._transcription import (
+    SegmentGroupConstraint,
+    SlopedGoalConstraint,
+    near_shapes,
+)
 from cct_drake.planners.base import Planner, PlanResult, PlanStatus
 from cct_drake.problems import Circle, PlanningProblem, Workspace
 
@@ -249,8 +255,7 @@ class TrajoptPlanner(Planner):
         if n_knots < 1:
             raise ValueError(f"horizon {problem.horizon} is shorter than hold_steps {h}")
         n_steps = n_knots * h
-        goal_radius = problem.goal.radius - problem.margins[n_steps] - o.eps
-        if goal_radius <= 0:
+        if problem.goal_room()[n_steps] - o.eps <= 0:
             raise ValueError(f"the tightened goal is empty at T = {n_steps}")
 
         prog = MathematicalProgram()
@@ -276,11 +281,17 @@ class TrajoptPlanner(Planner):
             prog.AddConstraint(con, lower, upper, variables,
                                description=f"segments {k0}-{k1 - 1}")
             constraints.append(con)
-        # ||p_T - g||^2 <= r^2, as 0.5 p' (2I) p - 2 g'p <= r^2 - g'g
-        g = np.asarray(problem.goal.center)
+        goal_radius = problem.goal.radius - problem.margins[n_steps] - o.eps
         p_end = x[n_knots, list(problem.position_indices)]
-        prog.AddQuadraticConstraint(2 * np.eye(2), -2 * g, -np.inf,
-                                    goal_radius**2 - g @ g, p_end)
+        slope = problem.margin_slopes[n_steps]
+        if slope > 0:
+            prog.AddConstraint(SlopedGoalConstraint(problem, slope), [-np.inf], [goal_radius],
+                               p_end, description="goal")
+        else:
+            # ||p_T - g||^2 <= r^2, as 0.5 p' (2I) p - 2 g'p <= r^2 - g'g
+            g = np.asarray(problem.goal.center)
+            prog.AddQuadraticConstraint(2 * np.eye(2), -2 * g, -np.inf,
+                                        goal_radius**2 - g @ g, p_end)
         if o.cost == "control-effort":
             prog.AddQuadraticCost(2 * h * d.dt * np.eye(n_knots * m), np.zeros(n_knots * m),
                                   u.ravel(), is_convex=True)

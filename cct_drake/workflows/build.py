@@ -22,6 +22,7 @@ from cct_drake.config import (
     TrajoptOptionsConfig,
 )
 from cct_drake.conformal import (
+    DisplacementNormalizedScore,
     FullStateScore,
     PositionScore,
     PowerProfile,
@@ -162,11 +163,16 @@ def trajopt_options(options: TrajoptOptionsConfig) -> TrajoptOptions:
 
 
 def deviation_score(spec: ScoreConfig, dynamics: Dynamics) -> TrajectoryScore:
-    """The plain score whose per-step deviations ``spec`` measures (its norm)."""
-    norm = spec.norm if spec.name == TimeNormalizedScore.name else spec.name
-    if norm == PositionScore.name:
-        return PositionScore(dynamics.position_indices)
-    return FullStateScore()
+    """The score whose normalized per-step deviations a problem's envelope collects for
+    ``spec``: the plain score of its norm, divided by the displacement for a
+    displacement-normalized score (a time profile is applied to the envelope later)."""
+    plain = spec.name in (FullStateScore.name, PositionScore.name)
+    norm = spec.name if plain else spec.norm
+    base = (PositionScore(dynamics.position_indices) if norm == PositionScore.name
+            else FullStateScore())
+    if spec.name == DisplacementNormalizedScore.name:
+        return DisplacementNormalizedScore(base, dynamics.position_indices, spec.floor)
+    return base
 
 
 def make_score(

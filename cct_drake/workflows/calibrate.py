@@ -58,7 +58,8 @@ class ProblemScores:
     """Per-step deviations of one calibration problem on each true system, for each score.
 
     ``envelopes[label][score]`` is an array ``(H + 1,)``: the largest deviation at each step
-    over the problem's plans (zero after they end), under the score's norm. A score of the
+    over the problem's plans (zero after they end), under the score's norm and divided by its
+    state scale (:meth:`TrajectoryScore.normalized_deviations`). A score of the
     problem is a function of it (:meth:`TrajectoryScore.from_deviations`), so every score is
     computed from the same plans and executions.
     """
@@ -99,7 +100,7 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
                 rng = task_rng(config.seed, "calibration", index, "execute", s, p, d)
                 true_states = system.dynamics.rollout(problem.x_init, controls, rng)
                 for name, measure in measures.items():
-                    dev = measure.deviations(nominal_states, true_states)
+                    dev = measure.normalized_deviations(nominal_states, true_states)
                     np.maximum(env[name][: dev.size], dev, out=env[name][: dev.size])
         envelopes[system.label] = env
     return ProblemScores(index, len(plans), envelopes)
