@@ -213,10 +213,13 @@ class ScoreConfig(Section):
     (``σ_t = max((t·Δt)^power, floor)``) or ``fitted`` on the first ``fit_fraction`` of the
     calibration problems, whose scores then do not enter the quantile;
     ``displacement-normalized`` divides it by ``floor + ||p̂_t - p̂_0||``, the nominal
-    trajectory's distance from the start.
+    trajectory's distance from the start; ``displacement-capsule`` measures the position
+    deviation against a capsule along that displacement, its shape fitted on the first
+    ``fit_fraction`` of the calibration problems.
     """
 
-    name: Literal["full-state", "position", "time-normalized", "displacement-normalized"]
+    name: Literal["full-state", "position", "time-normalized", "displacement-normalized",
+                  "displacement-capsule"]
     norm: Literal["full-state", "position"] = "full-state"
     profile: Literal["power", "fitted"] = "fitted"
     power: PositiveFloat = 1.0
@@ -229,6 +232,8 @@ class ScoreConfig(Section):
                     "power" if self.profile == "power" else "fit_fraction"}
         if self.name == "displacement-normalized":
             return {"norm", "floor"}
+        if self.name == "displacement-capsule":
+            return {"floor", "fit_fraction"}
         return set()
 
     @model_validator(mode="after")
@@ -238,10 +243,11 @@ class ScoreConfig(Section):
             key = sorted(foreign)[0]
             if self.name == "time-normalized":
                 owner = f"the {'fitted' if key == 'fit_fraction' else 'power'} profile"
-            elif key in ("norm", "floor"):
-                owner = "a time- or displacement-normalized score"
             else:
-                owner = "a time-normalized score"
+                owner = {"norm": "a time- or displacement-normalized score",
+                         "floor": "a time- or displacement-normalized or capsule score",
+                         "fit_fraction": "a fitted score (time-normalized or capsule)"}.get(
+                             key, "a time-normalized score")
             raise ValueError(f"{key}: only {owner} takes this option")
         return self
 
@@ -253,8 +259,9 @@ class ScoreConfig(Section):
 
     @property
     def fitted(self) -> bool:
-        """Whether the score has a profile fitted on calibration problems."""
-        return self.name == "time-normalized" and self.profile == "fitted"
+        """Whether the score has a profile or shape fitted on calibration problems."""
+        return ((self.name == "time-normalized" and self.profile == "fitted")
+                or self.name == "displacement-capsule")
 
     def n_fit(self, n_problems: int) -> int:
         """How many of ``n_problems`` calibration problems fit the profile (0 if none)."""

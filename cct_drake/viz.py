@@ -56,14 +56,23 @@ def plot_problem(problem: PlanningProblem, ax=None, margin: float | None = None)
 
 
 def plot_tube(problem: PlanningProblem, nominal_states, radii, ax=None, every: int = 5,
-              true_states=None):
-    """A nominal trajectory with its balls (every ``every``-th step) and true executions."""
+              true_states=None, segments=None):
+    """A nominal trajectory with its balls (every ``every``-th step) and true executions.
+
+    ``segments`` (``(T + 1, 2, 2)``, a certificate's ``segments``) draws a capsule tube: the
+    balls at both ends of each step's segment and the segment between them.
+    """
     fig, ax = _axes(ax)
     pos = problem.positions(np.asarray(nominal_states))
     radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(pos),))
+    ends = (np.stack([pos, pos], axis=1) if segments is None
+            else np.asarray(segments, dtype=float))
     for t in [*list(range(0, len(pos), every)), len(pos) - 1]:
         if np.isfinite(radii[t]) and radii[t] > 0:
-            ax.add_patch(CirclePatch(pos[t], radii[t], color="tab:blue", alpha=0.08, lw=0))
+            for end in ends[t] if np.ptp(ends[t], axis=0).any() else ends[t][:1]:
+                ax.add_patch(CirclePatch(end, radii[t], color="tab:blue", alpha=0.08, lw=0))
+        if np.ptp(ends[t], axis=0).any():
+            ax.plot(ends[t][:, 0], ends[t][:, 1], color="tab:blue", lw=0.6, alpha=0.35)
     ax.plot(pos[:, 0], pos[:, 1], color="tab:blue", lw=1.5, label="nominal")
     if true_states is not None:
         runs = np.asarray(true_states)
@@ -89,7 +98,8 @@ def plot_solve(report, ax=None):
     plot_problem(report.problem, ax, margin=margin)
     if ev is not None:
         cert = ev.certificate
-        plot_tube(report.problem, cert.nominal_states, cert.radii, ax, true_states=ev.true_states)
+        plot_tube(report.problem, cert.nominal_states, cert.radii, ax, true_states=ev.true_states,
+                  segments=cert.segments)
         if not cert.certified and cert.failed_step is not None:
             p = report.problem.positions(cert.nominal_states[cert.failed_step])
             ax.plot(*p, marker="x", color="red", ms=10, mew=2, label="certificate fails")

@@ -8,17 +8,26 @@ import pytest
 from cct_drake.config import ConfigError, parse_config
 from cct_drake.conformal import (
     Calibration,
+    DisplacementCapsuleScore,
+    DisplacementNormalizedScore,
     FullStateScore,
     PositionScore,
     PowerProfile,
     TimeNormalizedScore,
     certify,
+    fit_capsule,
     fit_profile,
 )
 from cct_drake.conformal.scores import score_from_dict
 from cct_drake.dynamics import Dubins
-from cct_drake.planners import PlanStatus, RRTOptions, RRTPlanner
-from cct_drake.problems import Circle, PlanningProblem, Workspace
+from cct_drake.planners import (
+    PlanStatus,
+    RRTOptions,
+    RRTPlanner,
+    SeededPlanner,
+    TrajoptPlanner,
+)
+from cct_drake.problems import Circle, PlanningProblem, Tube, Workspace
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate_scores
 
@@ -57,6 +66,14 @@ def calibration_for(kind, problems):
     elif kind == "time-normalized-power":
         score, used = TimeNormalizedScore(PowerProfile(DT, 1.0, 1e-3), position), range(
             len(problems))
+    elif kind == "displacement-normalized":
+        score, used = DisplacementNormalizedScore(position, (0, 1), 0.1), range(len(problems))
+    elif kind == "displacement-capsule":
+        probe = DisplacementCapsuleScore(1.0, 1.0, 1.0, floor=0.1)
+        fit = range(10)
+        components = [probe.normalized_deviations(*problems[i]).max(axis=0) for i in fit]
+        score = fit_capsule(components, list(fit), floor=0.1)
+        used = range(10, len(problems))
     else:
         fit = range(10)
         envelopes = [position.deviations(*problems[i]).max(axis=0) for i in fit]
@@ -66,7 +83,8 @@ def calibration_for(kind, problems):
     return Calibration(scores, "synthetic", score, problem_indices=list(used))
 
 
-@pytest.mark.parametrize("kind", ["position", "time-normalized-power", "time-normalized-fitted"])
+@pytest.mark.parametrize("kind", ["position", "time-normalized-power", "time-normalized-fitted",
+                                  "displacement-normalized", "displacement-capsule"])
 def test_coverage_holds_over_fresh_calibration_draws(kind):
     # Marginal coverage over M independent calibration/test draws must lie within
     # [1 - α, k/(n + 1)] up to 4 standard deviations of the mean (normal approximation):
@@ -111,6 +129,8 @@ def test_every_score_round_trips_through_json():
         PositionScore((0, 2)),
         TimeNormalizedScore(PowerProfile(0.1, 0.5, 1e-3)),
         TimeNormalizedScore(fitted, PositionScore((1, 2))),
+        DisplacementNormalizedScore(PositionScore((0, 1)), (0, 1), 0.05),
+        DisplacementCapsuleScore(0.2, 0.01, 0.003, (5, 6), (0, 1), 0.01),
     ]
     np.testing.assert_allclose(fitted.values(6), [0.01, 0.2, 0.3, 0.3, 0.3, 0.3])
     for score in scores:
@@ -186,6 +206,40 @@ def test_rrt_plans_under_per_step_margins_are_certified():
     assert found >= 1
 
 
+def test_rrt_trajopt_and_certificate_agree_on_displacement_tubes(straight_problem):
+    # Tubes that grow with the distance from the start, as balls and as capsules reaching
+    # back towards the start: the tightened problem's verdict on a hand-made straight plan is
+    # the certificate's, and the plans the RRT and trajopt return under a tube are certified.
+    car = Dubins()
+    controls = np.zeros((150, 1))
+    states = car.rollout(straight_problem.x_init, controls)
+    for tube in [Tube(0.0, 0.1), Tube(0.0, 0.02, 0.2), Tube(0.01, 0.05, 0.1, 0.02)]:
+        tight = straight_problem.tightened(*tube)
+        cert = certify(controls, straight_problem, car, tube)
+        assert cert.certified == tight.solved_by(states)
+        free = tight.free_clearance(tight.positions(states))
+        assert cert.free_margin == pytest.approx(free.min())
+    # The straight run ends 15 from the start, at x = 18, 2 short of the goal's centre: a ball
+    # of slope 0.2 (radius 3 there) does not fit in the radius-3 goal; a capsule of slope 0.01
+    # reaching back 0.2 of the displacement (to x = 15) does not either; one reaching back
+    # 0.04 (to x = 17.4) does.
+    assert not certify(controls, straight_problem, car, Tube(0.0, 0.2)).certified
+    assert not certify(controls, straight_problem, car, Tube(0.0, 0.01, 0.2)).certified
+    assert certify(controls, straight_problem, car, Tube(0.0, 0.01, 0.04)).certified
+
+    problem = PlanningProblem(Workspace(0, 0, 25, 25), (Circle((11.0, 16.0), 2.0),),
+                              np.array([3.0, 12.5, 0.0]), Circle((20.0, 12.5), 4.0), horizon=400)
+    tube = Tube(1e-3, 0.01, 0.2, 0.0)
+    tight = problem.tightened(*tube)
+    planners = [RRTPlanner(car, RRTOptions(max_iterations=4000)),
+                SeededPlanner(RRTPlanner(car), TrajoptPlanner(car))]
+    for planner in planners:
+        plan = planner.plan(tight, np.random.default_rng(3))
+        assert plan.found, planner.name
+        assert tight.solved_by(car.rollout(problem.x_init, plan.controls))
+        assert certify(plan.controls, problem, car, tube).certified
+
+
 # ---------------------------------------------------------------- config and workflow
 BASE = {"system": {"name": "dubins", "betas": [0.1]}}
 
@@ -231,10 +285,22 @@ def test_calibrate_scores_shares_plans_and_splits_the_fitted_profile():
         **BASE, "planner": {"max_iterations": 500},
         "problems": {"horizon": 300},
         "calibration": {"n_problems": 5, "plans_per_problem": 2, "score": [
-            "full-state", "position", {"name": "time-normalized", "fit_fraction": 0.4}]},
+            "full-state", "position", {"name": "time-normalized", "fit_fraction": 0.4},
+            "displacement-normalized", {"name": "displacement-capsule", "fit_fraction": 0.4}]},
     })
     cals = calibrate_scores(cfg, workers=1, progress=False)
-    assert set(cals) == {("beta=0.1", s) for s in ["full-state", "position", "time-normalized"]}
+    names = ["full-state", "position", "time-normalized", "displacement-normalized",
+             "displacement-capsule"]
+    assert set(cals) == {("beta=0.1", s) for s in names}
+    # The slowdown drags the car back along its displacement by exactly beta of it: the
+    # displacement-normalized score is beta (up to the floor) and the fitted capsule reaches
+    # back beta, with no forward reach (a problem where the planner found no plan scores 0).
+    displacement = cals["beta=0.1", "displacement-normalized"].scores
+    assert np.sum(displacement > 0) >= 3
+    np.testing.assert_allclose(displacement[displacement > 0], 0.1, rtol=1e-2)
+    capsule = cals["beta=0.1", "displacement-capsule"]
+    assert capsule.score.back == pytest.approx(0.1, rel=1e-2) and capsule.score.front < 1e-9
+    assert capsule.problem_indices.tolist() == [2, 3, 4] and capsule.score.fit_indices == (0, 1)
     full, pos, tn = (cals["beta=0.1", s] for s in ["full-state", "position", "time-normalized"])
     assert full.problem_indices.tolist() == pos.problem_indices.tolist() == [0, 1, 2, 3, 4]
     assert tn.problem_indices.tolist() == [2, 3, 4] and tn.score.fit_indices == (0, 1)

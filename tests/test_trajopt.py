@@ -20,7 +20,7 @@ from cct_drake.planners import (
     TrajoptOptions,
     TrajoptPlanner,
 )
-from cct_drake.planners._transcription import SegmentGroupConstraint
+from cct_drake.planners._transcription import GoalConstraint, SegmentGroupConstraint
 from cct_drake.planners.trajopt import straight_line_guess
 from cct_drake.problems import Circle, PlanningProblem, Workspace
 from cct_drake.workflows import build
@@ -125,8 +125,10 @@ def test_seeded_planner_falls_back_to_the_seed_plan():
     assert problem.solved_by(result.nominal_states)
 
 
-def test_segment_constraint_jacobian_matches_finite_differences():
-    problem = blocked_problem()
+@pytest.mark.parametrize("tube", [(0.0, 0.0, 0.0, 0.0), (0.1, 0.2, 0.3, 0.1)],
+                         ids=["ball", "sloped-capsule"])
+def test_segment_constraint_jacobian_matches_finite_differences(tube):
+    problem = blocked_problem().tightened(*tube)
     con = SegmentGroupConstraint(Dubins(), problem, 2, 5, 10, 1e-3, np.arange(5))
     z = np.random.default_rng(0).uniform(2.0, 20.0, con.n_vars)
     values, jac = con.evaluate(z)
@@ -134,6 +136,16 @@ def test_segment_constraint_jacobian_matches_finite_differences():
     numeric = np.stack([(con.evaluate(z + step * e)[0] - values) / step
                         for e in np.eye(con.n_vars)], axis=1)
     np.testing.assert_allclose(jac, numeric, atol=1e-4)
+
+
+def test_goal_constraint_gradient_matches_finite_differences():
+    problem = open_problem()
+    for factor, slope in [(1.0, 0.0), (0.7, 0.2), (1.1, 0.05)]:
+        con = GoalConstraint(problem, factor, slope)
+        p = np.array([17.0, 11.0])
+        value, grad = con.evaluate(p)
+        numeric = [(con.evaluate(p + 1e-7 * e)[0] - value) / 1e-7 for e in np.eye(2)]
+        np.testing.assert_allclose(grad.ravel(), np.ravel(numeric), atol=1e-5)
 
 
 def test_trajopt_config_section_is_strict():

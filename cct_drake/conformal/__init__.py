@@ -8,6 +8,7 @@ from cct_drake.conformal.certificate import Certificate, certify
 from cct_drake.conformal.diagnostics import CalibrationDiagnostics, diagnose, max_certified_level
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank, min_calibration_size
 from cct_drake.conformal.scores import (
+    DisplacementCapsuleScore,
     DisplacementNormalizedScore,
     FittedProfile,
     FullStateScore,
@@ -15,6 +16,7 @@ from cct_drake.conformal.scores import (
     PowerProfile,
     TimeNormalizedScore,
     TrajectoryScore,
+    fit_capsule,
     fit_profile,
 )
 
@@ -22,6 +24,7 @@ __all__ = [
     "Calibration",
     "CalibrationDiagnostics",
     "Certificate",
+    "DisplacementCapsuleScore",
     "DisplacementNormalizedScore",
     "FittedProfile",
     "FullStateScore",
@@ -33,6 +36,7 @@ __all__ = [
     "conformal_quantile",
     "conformal_rank",
     "diagnose",
+    "fit_capsule",
     "fit_profile",
     "max_certified_level",
     "min_calibration_size",

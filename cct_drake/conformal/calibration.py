@@ -146,13 +146,12 @@ class Calibration:
         return certify(controls, problem, nominal, self.tube(alpha, problem.horizon + 1))
 
     def covered(self, nominal_states, true_states, alpha: float) -> bool:
-        """Whether a true trajectory stays inside the nominal tube at every step."""
-        dev = self.score.normalized_deviations(nominal_states, true_states)
+        """Whether a true trajectory stays inside the nominal tube at every step (its score is
+        at most ``q_α``)."""
         # Deviations equal in exact arithmetic can differ in the last bits (every Dubins plan's
         # first step deviates by exactly beta * v * dt, whatever its heading); such a tie with
         # the quantile is covered, as it would be without rounding.
-        radii = self.q(alpha) * self.score.unit_radii(dev.shape[-1])
-        return bool(np.all(dev <= radii * (1 + _TIE_RTOL)))
+        return self.score.score(nominal_states, true_states) <= self.q(alpha) * (1 + _TIE_RTOL)
 
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:

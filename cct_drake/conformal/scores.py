@@ -39,6 +39,16 @@ The scores
     whatever the time. ``ρ_t`` is a fixed function of the nominal trajectory, chosen before any
     score is seen, so the argument below applies unchanged: ``P(d_t <= q_α·ρ_t for all t) >=
     1 - α``.
+``displacement-capsule`` (:class:`DisplacementCapsuleScore`)
+    The position deviation measured in the frame of the displacement ``δ_t = p̂_t - p̂_0``:
+    the tube at step ``t`` is the capsule of radius ``q·c·ρ_t`` around the segment from
+    ``p̂_t - q·a·δ_t`` to ``p̂_t + q·b·δ_t``, and ``R`` is the smallest ``q`` whose capsules
+    hold the true positions at every step (the gauge of a convex set, so ``R <= q`` exactly
+    when every ``p_t`` lies in its capsule). The shape ``(a, b, c)`` is fitted on a split of
+    the calibration problems, like a fitted profile: a model error that drags the robot back
+    towards its start (the Dubins slowdown: ``p_t - p̂_t = -β·δ_t``) gives a thin capsule that
+    reaches back along ``δ_t`` instead of a ball as wide as it is long. Guarantee: ``P(p_t ∈
+    capsule_t(q_α) for all t) >= 1 - α``, by the argument below.
 
 Why the time-normalized score keeps the guarantee
 --------------------------------------------------
@@ -97,6 +107,10 @@ class TrajectoryScore(abc.ABC):
     def scale(self, nominal_states) -> np.ndarray:
         """The state scale ``ρ_t`` along nominal trajectories ``(..., T + 1, n)``."""
         return np.ones(np.shape(nominal_states)[:-1])
+
+    def empty_envelope(self, n_states: int) -> np.ndarray:
+        """The envelope of no plans (zeros), shaped like :meth:`normalized_deviations`."""
+        return np.zeros(n_states)
 
     def normalized_deviations(self, nominal_states, true_states) -> np.ndarray:
         """``d_t / ρ_t``, ``(..., T + 1)``: what a problem's envelope collects."""
@@ -416,6 +430,146 @@ class DisplacementNormalizedScore(TrajectoryScore):
         return f"DisplacementNormalizedScore(base={self.base.name!r}, floor={self.floor})"
 
 
+def _capsule_components(nominal_states, true_states, position_indices, floor):
+    """Per-step ``(back, front, perp, 1 - w)`` of position deviations, ``(..., 4, T + 1)``.
+
+    With ``δ = p̂_t - p̂_0``, ``d = ||δ||``, ``ρ = floor + d`` and ``e = p_t - p̂_t``: ``back``
+    and ``front`` are the parts of ``e`` along ``-δ`` and ``+δ``, ``perp`` the length of its
+    part across ``δ``, all divided by ``ρ``; ``w = d / ρ``. A capsule's gauge grows with the
+    first three and with ``1 - w``, so the component-wise maximum over plans bounds every
+    plan's gauge from above.
+    """
+    idx = list(position_indices)
+    p_nom = np.asarray(nominal_states, dtype=float)[..., idx]
+    err = np.asarray(true_states, dtype=float)[..., idx] - p_nom
+    delta = p_nom - p_nom[..., :1, :]
+    d = _norm(delta)
+    rho = floor + d
+    unit = np.where(d[..., None] > 0, delta / np.where(d > 0, d, 1.0)[..., None], 0.0)
+    along = np.sum(err * unit, axis=-1)
+    across = _norm(err - along[..., None] * unit)
+    return np.stack([np.maximum(-along, 0.0) / rho, np.maximum(along, 0.0) / rho, across / rho,
+                     floor / rho], axis=-2)
+
+
+def _capsule_gauge(reach, perp, w, extent, width, iterations: int = 60):
+    """Least ``q`` with ``max(reach - q·extent·w, 0)² + perp² <= (q·width)²`` (bisection)."""
+    reach, perp, w = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (reach, perp, w)))
+    lo = np.zeros(reach.shape)
+    hi = np.hypot(reach, perp) / width  # the ball alone holds the point at this q
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        inside = np.maximum(reach - mid * extent * w, 0.0) ** 2 + perp**2 <= (mid * width) ** 2
+        hi = np.where(inside, mid, hi)
+        lo = np.where(inside, lo, mid)
+    return hi
+
+
+class DisplacementCapsuleScore(TrajectoryScore):
+    """Deviation measured against a capsule along the displacement from the start.
+
+    Parameters
+    ----------
+    back, front, width : float
+        The capsule's shape at ``q = 1``: it reaches ``back·δ_t`` towards the start and
+        ``front·δ_t`` away from it, with radius ``width·(floor + ||δ_t||)``; ``width > 0``.
+    fit_indices : tuple of int
+        The calibration problems the shape was fitted on (:func:`fit_capsule`).
+    position_indices : tuple of int
+    floor : float
+        Added to the displacement in the capsule's radius (workspace units).
+
+    Example
+    -------
+    >>> import numpy as np
+    >>> score = DisplacementCapsuleScore(0.2, 0.0, 0.01, fit_indices=(0,))
+    >>> nominal = np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0]])
+    >>> # dragged back by 0.2 of the way: the reach and the radius share it, 0.2 / (0.2 + 0.01)
+    >>> round(score.score(nominal, 0.8 * nominal), 3)
+    0.952
+    >>> score.tube(1.0, 3).back.tolist()
+    [0.2, 0.2, 0.2]
+    """
+
+    name = "displacement-capsule"
+
+    def __init__(self, back: float, front: float, width: float, fit_indices=(),
+                 position_indices=(0, 1), floor: float = 1e-3):
+        self.back, self.front, self.width = float(back), float(front), float(width)
+        if not (self.back >= 0 and self.front >= 0 and self.width > 0):
+            raise ValueError("a capsule needs back, front >= 0 and width > 0, got "
+                             f"{(back, front, width)}")
+        if not floor > 0:
+            raise ValueError(f"the displacement floor must be positive, got {floor}")
+        self._fit_indices = tuple(int(i) for i in fit_indices)
+        self.position_indices = tuple(int(i) for i in position_indices)
+        self.floor = float(floor)
+
+    @property
+    def fit_indices(self):
+        return self._fit_indices
+
+    def deviations(self, nominal_states, true_states):
+        return PositionScore(self.position_indices).deviations(nominal_states, true_states)
+
+    def empty_envelope(self, n_states):
+        return np.zeros((4, n_states))
+
+    def normalized_deviations(self, nominal_states, true_states):
+        """The capsule components ``(..., 4, T + 1)`` (see :func:`_capsule_components`)."""
+        return _capsule_components(nominal_states, true_states, self.position_indices,
+                                   self.floor)
+
+    def unit_radii(self, n_states):
+        return np.ones(n_states)
+
+    def from_deviations(self, deviations):
+        comp = np.asarray(deviations, dtype=float)
+        back, front, perp = comp[..., 0, :], comp[..., 1, :], comp[..., 2, :]
+        w = 1.0 - comp[..., 3, :]
+        gauge = np.maximum(_capsule_gauge(back, perp, w, self.back, self.width),
+                           _capsule_gauge(front, perp, w, self.front, self.width))
+        return float(np.max(gauge))
+
+    def tube(self, q, n_states):
+        q = float(q)
+        ones = np.ones(n_states)
+        return Tube(q * self.width * self.floor * ones, q * self.width * ones,
+                    q * self.back * ones, q * self.front * ones)
+
+    def to_dict(self):
+        return {"name": self.name, "back": self.back, "front": self.front, "width": self.width,
+                "fit_indices": list(self.fit_indices),
+                "position_indices": list(self.position_indices), "floor": self.floor}
+
+    def __repr__(self):
+        return (f"DisplacementCapsuleScore(back={self.back:.4g}, front={self.front:.4g}, "
+                f"width={self.width:.4g})")
+
+
+def fit_capsule(fit_components, fit_indices, position_indices=(0, 1), floor: float = 1e-3,
+                min_width: float = 0.01) -> DisplacementCapsuleScore:
+    """The capsule that just holds the fit split's deviations: ``back``, ``front`` and
+    ``width`` are the largest back, front and across components over its problems and steps
+    (the width at least ``min_width`` times the longer reach, so the tube is never flat).
+
+    Parameters
+    ----------
+    fit_components : array_like, shape (k, 4, H + 1)
+        Component envelopes (:meth:`DisplacementCapsuleScore.normalized_deviations`, maxima
+        over each problem's plans) of the fit-split problems.
+    fit_indices : sequence of int, length k
+    """
+    comp = np.asarray(fit_components, dtype=float)
+    if comp.ndim != 3 or comp.shape[1] != 4 or len(fit_indices) != comp.shape[0]:
+        raise ValueError(f"need ({len(fit_indices)}, 4, H + 1) capsule components, got "
+                         f"{comp.shape}")
+    back, front, perp = (float(comp[:, i].max()) for i in range(3))
+    width = max(perp, min_width * max(back, front), 1e-12)
+    return DisplacementCapsuleScore(back, front, width, tuple(fit_indices), position_indices,
+                                    floor)
+
+
 def score_from_dict(data: dict) -> TrajectoryScore:
     """Rebuild a score saved with :meth:`TrajectoryScore.to_dict`."""
     name = data.get("name")
@@ -429,6 +583,10 @@ def score_from_dict(data: dict) -> TrajectoryScore:
     if name == DisplacementNormalizedScore.name:
         return DisplacementNormalizedScore(score_from_dict(data["base"]),
                                            tuple(data["position_indices"]), float(data["floor"]))
+    if name == DisplacementCapsuleScore.name:
+        return DisplacementCapsuleScore(data["back"], data["front"], data["width"],
+                                        tuple(data["fit_indices"]),
+                                        tuple(data["position_indices"]), data["floor"])
     known = [FullStateScore.name, PositionScore.name, TimeNormalizedScore.name,
-             DisplacementNormalizedScore.name]
+             DisplacementNormalizedScore.name, DisplacementCapsuleScore.name]
     raise ValueError(f"unknown score {name!r}; known: {sorted(known)}")

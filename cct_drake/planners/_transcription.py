@@ -62,8 +62,12 @@ class SegmentGroupConstraint:
         self.circles = problem.circles
         self.pos = list(problem.position_indices)
         self.start = problem.start
-        self.slopes = problem.margin_slopes[self.steps()].reshape(-1, 1)
+        steps = self.steps().ravel()
+        self.slopes = problem.margin_slopes[steps][:, None]
         self.sloped = bool(np.any(self.slopes > 0))
+        self.back = problem.tube_back[steps][:, None]
+        self.front = problem.tube_front[steps][:, None]
+        self.capsule = bool(np.any(self.back > 0) or np.any(self.front > 0))
         self.finite = np.flatnonzero(np.isfinite(dynamics.state_lower)
                                      | np.isfinite(dynamics.state_upper))
         n, m = dynamics.state_dim, dynamics.control_dim
@@ -118,11 +122,12 @@ class SegmentGroupConstraint:
             states[:, j] = x
             d_states[:, j, :, :n] = dx
             d_states[:, j, :, n:] = du
-        terms, grads = geometry.free_clearance_terms(states[..., self.pos].reshape(-1, 2),
-                                                     self.box, self.circles)
+        points = states[..., self.pos].reshape(-1, 2)
+        terms, grads = clearance_terms(points, self.start, self.back, self.front, self.box,
+                                       self.circles, self.capsule)
         terms, grads = terms[:, self.shapes], grads[:, self.shapes]
         if self.sloped:
-            offset = states[..., self.pos].reshape(-1, 2) - self.start
+            offset = points - self.start
             dist = np.maximum(np.linalg.norm(offset, axis=1, keepdims=True), 1e-12)
             terms = terms - self.slopes * dist
             grads = grads - (self.slopes * offset / dist)[:, None, :]
@@ -178,7 +183,9 @@ def near_shapes(problem: PlanningProblem, states: np.ndarray, n_knots: int, hold
     n_steps = n_knots * hold_steps
     t = np.arange(1, n_steps + 1)
     points = problem.positions(states[np.minimum(t, len(states) - 1)])
-    terms, _ = geometry.free_clearance_terms(points, problem.box, problem.circles)
+    terms, _ = clearance_terms(points, problem.start, problem.tube_back[t][:, None],
+                               problem.tube_front[t][:, None], problem.box, problem.circles,
+                               problem.is_capsule)
     near = terms < distance + problem.margin_at(points, t)[:, None]
     steps_per_group = group * hold_steps
     n_groups = -(-n_knots // group)
@@ -186,23 +193,44 @@ def near_shapes(problem: PlanningProblem, states: np.ndarray, n_knots: int, hold
                      for g in range(n_groups)])
 
 
-class SlopedGoalConstraint:
-    """``||p - g|| + k·||p - p_init||`` of the terminal position: the goal's clearance when the
-    margin grows by ``k`` per unit of distance from the start (bounded above by ``r - m_T``).
+def clearance_terms(points, start, back, front, box, circles, capsule: bool):
+    """Per-shape clearance terms of the tube at positions ``(N, 2)`` and their gradients.
+
+    For a capsule the terms are those of the segment from ``a = p - back·δ`` to ``b = p +
+    front·δ`` (``δ = p - start``; ``back`` and ``front`` broadcast as ``(N, 1)``); both ends
+    are affine in ``p`` with scalar factors, so the gradient is ``(1 - back)·∂/∂a + (1 +
+    front)·∂/∂b``. Otherwise they are the point terms.
+    """
+    if not capsule:
+        return geometry.free_clearance_terms(points, box, circles)
+    delta = points - start
+    values, grad_a, grad_b = geometry.segment_clearance_terms(points - back * delta,
+                                                              points + front * delta, box,
+                                                              circles)
+    return values, (1.0 - back)[..., None] * grad_a + (1.0 + front)[..., None] * grad_b
+
+
+class GoalConstraint:
+    """``||s + λ(p - s) - g|| + k·||p - s||`` of the terminal position ``p`` (``s`` the start).
+
+    A point ``s + λ(p - s)`` of the tube's segment (``λ = 1 - back`` or ``1 + front``, ``λ = 1``
+    for a ball) must lie ``r - m_T`` inside the goal disc, less the margin's slope ``k`` times
+    the distance from the start: bounded above by ``r - m_T``.
     """
 
-    def __init__(self, problem: PlanningProblem, slope: float):
+    def __init__(self, problem: PlanningProblem, factor: float, slope: float):
         self.goal = np.asarray(problem.goal.center, dtype=float)
         self.start = problem.start
-        self.slope = float(slope)
+        self.factor, self.slope = float(factor), float(slope)
 
     def evaluate(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The value ``(1,)`` and its gradient ``(1, 2)`` at position ``p``."""
-        to_goal, from_start = p - self.goal, p - self.start
+        from_start = p - self.start
+        to_goal = self.start + self.factor * from_start - self.goal
         n_goal = max(float(np.linalg.norm(to_goal)), 1e-12)
         n_start = max(float(np.linalg.norm(from_start)), 1e-12)
         value = n_goal + self.slope * n_start
-        grad = to_goal / n_goal + self.slope * from_start / n_start
+        grad = self.factor * to_goal / n_goal + self.slope * from_start / n_start
         return np.array([value]), grad[None, :]
 
     def __call__(self, p):

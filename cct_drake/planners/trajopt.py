@@ -15,7 +15,9 @@ are
   the program is rebuilt with the shapes near the solution and solved again from it (at most
   ``max_rounds`` programs);
 * terminal ``||p_T - g||^2 <= (r_g - m_T - eps)^2``, or ``||p_T - g|| + k_T d_T <= r_g - m_T -
-  eps`` when the margin has a slope there.
+  eps`` when the margin has a slope there. A capsule tube (:class:`~cct_drake.problems.Tube`)
+  constrains its whole segment: the clearance terms are the segment's
+  (:func:`~cct_drake.geometry.segment_clearance_terms`) and both ends must lie in the goal.
 
 ``eps`` (default 1e-3 workspace units) is a small extra margin over the problem's own: solvers
 return points that violate constraints by up to their feasibility tolerance (SNOPT ~1e-5), and
@@ -56,8 +58,8 @@ from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, Solve
 
 from cct_drake.dynamics import Dynamics
 from cct_drake.planners._transcription import (
+    GoalConstraint,
     SegmentGroupConstraint,
-    SlopedGoalConstraint,
     near_shapes,
 )
 from cct_drake.planners.base import Planner, PlanResult, PlanStatus
@@ -284,9 +286,12 @@ class TrajoptPlanner(Planner):
         goal_radius = problem.goal.radius - problem.margins[n_steps] - o.eps
         p_end = x[n_knots, list(problem.position_indices)]
         slope = problem.margin_slopes[n_steps]
-        if slope > 0:
-            prog.AddConstraint(SlopedGoalConstraint(problem, slope), [-np.inf], [goal_radius],
-                               p_end, description="goal")
+        back, front = problem.tube_back[n_steps], problem.tube_front[n_steps]
+        if slope > 0 or back > 0 or front > 0:
+            # Both ends of the tube's segment (the same point for a ball).
+            for factor in sorted({1.0 - back, 1.0 + front}):
+                prog.AddConstraint(GoalConstraint(problem, factor, slope), [-np.inf],
+                                   [goal_radius], p_end, description="goal")
         else:
             # ||p_T - g||^2 <= r^2, as 0.5 p' (2I) p - 2 g'p <= r^2 - g'g
             g = np.asarray(problem.goal.center)

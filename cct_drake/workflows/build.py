@@ -22,12 +22,14 @@ from cct_drake.config import (
     TrajoptOptionsConfig,
 )
 from cct_drake.conformal import (
+    DisplacementCapsuleScore,
     DisplacementNormalizedScore,
     FullStateScore,
     PositionScore,
     PowerProfile,
     TimeNormalizedScore,
     TrajectoryScore,
+    fit_capsule,
     fit_profile,
 )
 from cct_drake.dynamics import (
@@ -166,6 +168,10 @@ def deviation_score(spec: ScoreConfig, dynamics: Dynamics) -> TrajectoryScore:
     """The score whose normalized per-step deviations a problem's envelope collects for
     ``spec``: the plain score of its norm, divided by the displacement for a
     displacement-normalized score (a time profile is applied to the envelope later)."""
+    if spec.name == DisplacementCapsuleScore.name:
+        # Its components do not depend on the shape, which is fitted later on the envelopes.
+        return DisplacementCapsuleScore(1.0, 1.0, 1.0, (), dynamics.position_indices,
+                                        spec.floor)
     plain = spec.name in (FullStateScore.name, PositionScore.name)
     norm = spec.name if plain else spec.norm
     base = (PositionScore(dynamics.position_indices) if norm == PositionScore.name
@@ -195,6 +201,8 @@ def make_score(
     if spec.fitted != (fit_deviations is not None):
         raise ValueError(f"calibration.score {spec.name!r}: fit deviations are needed by a "
                          "fitted profile and only by it")
+    if spec.name == DisplacementCapsuleScore.name:
+        return fit_capsule(fit_deviations, fit_indices, dynamics.position_indices, spec.floor)
     if spec.name != TimeNormalizedScore.name:
         return base
     if spec.fitted:

@@ -93,7 +93,8 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
                           cal.attempts)
     envelopes = {}
     for s, system in enumerate(build.true_systems(config.system)):
-        env = {name: np.zeros(problem.horizon + 1) for name in measures}
+        env = {name: measure.empty_envelope(problem.horizon + 1)
+               for name, measure in measures.items()}
         for p, controls in enumerate(plans):
             nominal_states = nominal.rollout(problem.x_init, controls)
             for d in range(system.draws):
@@ -101,7 +102,8 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
                 true_states = system.dynamics.rollout(problem.x_init, controls, rng)
                 for name, measure in measures.items():
                     dev = measure.normalized_deviations(nominal_states, true_states)
-                    np.maximum(env[name][: dev.size], dev, out=env[name][: dev.size])
+                    part = env[name][..., : dev.shape[-1]]
+                    np.maximum(part, dev, out=part)
         envelopes[system.label] = env
     return ProblemScores(index, len(plans), envelopes)
 

@@ -1,11 +1,15 @@
 # The paper's Dubins setting (dubins.yaml: 100 calibration problems x 10 RRT plans, 100 test
-# problems, four slowdowns beta) run with three nonconformity scores on the same plans:
-#   full-state       the paper's: one radius q at every step, over (x, y, theta);
-#   position         the norm over (x, y) only (the sets constrain nothing else);
-#   time-normalized  radius q * sigma_t, sigma fitted on the first 30 calibration problems
-#                    (the other 70 give the quantile).
+# problems, four slowdowns beta) run with five nonconformity scores on the same plans:
+#   full-state               the paper's: one radius q at every step, over (x, y, theta);
+#   position                 the norm over (x, y) only (the sets constrain nothing else);
+#   time-normalized          radius q * sigma_t, sigma fitted on the first 30 calibration
+#                            problems (the other 70 give the quantile);
+#   displacement-normalized  radius q * (floor + distance of the nominal from the start);
+#   displacement-capsule     a capsule along the displacement from the start, its shape fitted
+#                            on the first 30 calibration problems.
 # The slowdown's deviation is beta * (distance from the start), zero at t = 0 and growing
-# along the plan, so a constant radius erodes the free space around the start for nothing.
+# along the plan, so a constant radius erodes the free space around the start for nothing; and
+# it points back at the start, so a ball as wide as it is long wastes the rest.
 seed: 0
 system:
   name: dubins
@@ -36,6 +40,10 @@ calibration:
       profile: fitted
       fit_fraction: 0.3
       floor: 0.001
+    - name: displacement-normalized
+      norm: position
+    - name: displacement-capsule
+      fit_fraction: 0.3
 evaluation:
   n_problems: 100
   alphas: [0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1]
