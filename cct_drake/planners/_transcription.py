@@ -35,6 +35,15 @@ from cct_drake.dynamics import Dynamics
 from cct_drake.problems import PlanningProblem
 
 
+def drake_call(evaluate, z):
+    """Call ``evaluate(z) -> (values, jacobian)`` the way Drake calls a constraint: floats in,
+    values out; ``AutoDiffXd`` in, the values with their chained derivatives out."""
+    if z.dtype != object:
+        return evaluate(np.asarray(z, dtype=float))[0]
+    values, jac = evaluate(ExtractValue(z).ravel())
+    return InitializeAutoDiff(values, jac @ ExtractGradient(z))
+
+
 class SegmentGroupConstraint:
     """Defects, clearances and state bounds of segments ``k0 .. k1 - 1``.
 
@@ -153,10 +162,7 @@ class SegmentGroupConstraint:
 
     def __call__(self, z):
         """Drake's entry point: float or ``AutoDiffXd`` arrays in, the same kind out."""
-        if z.dtype != object:
-            return self.evaluate(np.asarray(z, dtype=float))[0]
-        values, jac = self.evaluate(ExtractValue(z).ravel())
-        return InitializeAutoDiff(values, jac @ ExtractGradient(z))
+        return drake_call(self.evaluate, z)
 
 
 def near_shapes(problem: PlanningProblem, states: np.ndarray, n_knots: int, hold_steps: int,
@@ -233,9 +239,6 @@ class GoalConstraint:
         grad = self.factor * to_goal / n_goal + self.slope * from_start / n_start
         return np.array([value]), grad[None, :]
 
-    def __call__(self, p):
+    def __call__(self, z):
         """Drake's entry point: float or ``AutoDiffXd`` arrays in, the same kind out."""
-        if p.dtype != object:
-            return self.evaluate(np.asarray(p, dtype=float))[0]
-        value, grad = self.evaluate(ExtractValue(p).ravel())
-        return InitializeAutoDiff(value, grad @ ExtractGradient(p))
+        return drake_call(self.evaluate, z)
