@@ -5,13 +5,13 @@ goal sets are cylinders over planar sets of positions: a workspace rectangle min
 obstacles, and a goal disc. Tightening (eq. ``tightened-sets``) keeps the geometry and attaches a
 *margin* to every state: at step ``t`` and position ``p`` it is
 
-    m_t + k_t·||p - p_init||        (``margins[t]``, ``margin_slopes[t]``)
+    m_t + k_t·||p - p_init||        (``tube.offsets[t]``, ``tube.slopes[t]``)
 
 and the state is free in the tightened problem when the ball of that radius around ``p`` lies in
 the original free set, i.e. when its free clearance minus the margin is non-negative. With a
 constant margin ``q`` and no slope this is exactly the paper's inflated obstacles, eroded
 workspace and contracted goal. A tube may also reach along the displacement from the start
-(``tube_back[t]``, ``tube_front[t]``): the balls then sit on every point of the segment from
+(``tube.back[t]``, ``tube.front[t]``): the balls then sit on every point of the segment from
 ``p - b_t·(p - p_init)`` to ``p + f_t·(p - p_init)`` (a capsule, see
 :mod:`cct_drake.geometry`). These are the tubes of the scores in
 :mod:`cct_drake.conformal.scores`, carried by a :class:`Tube`.
@@ -85,7 +85,8 @@ class Tube(NamedTuple):
 
     At step ``t`` and position ``p`` (displacement ``δ = p - p_init``) the tube is the set of
     balls of radius ``offsets[t] + slopes[t]·||δ||`` centred on the segment from
-    ``p - back[t]·δ`` to ``p + front[t]·δ``; with ``back = front = 0`` a single ball.
+    ``p - back[t]·δ`` to ``p + front[t]·δ``; with ``back = front = 0`` a single ball, and a
+    plain margin (a scalar or one value per step) is ``Tube(margin)``.
     """
 
     offsets: np.ndarray | float
@@ -93,8 +94,10 @@ class Tube(NamedTuple):
     back: np.ndarray | float = 0.0
     front: np.ndarray | float = 0.0
 
-
-_TUBE_FIELDS = ("margins", "margin_slopes", "tube_back", "tube_front")
+    @property
+    def is_capsule(self) -> bool:
+        """Whether the tube reaches along the displacement at some step (not only balls)."""
+        return bool(np.any(np.asarray(self.back) > 0) or np.any(np.asarray(self.front) > 0))
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,15 +114,9 @@ class PlanningProblem:
         Goal region in the plane.
     horizon : int
         Largest admissible number of control steps ``H``; a plan has ``T <= H`` steps.
-    margins : numpy.ndarray, shape (H + 1,), optional
-        Tightening margin per time step (zero for the original problem). Use
-        :meth:`tightened` rather than setting it directly.
-    margin_slopes : numpy.ndarray, shape (H + 1,), optional
-        Growth of the margin per unit of distance of the position from the start, per time
-        step (zero by default).
-    tube_back, tube_front : numpy.ndarray, shape (H + 1,), optional
-        How far the tube reaches back towards the start and forward, as fractions of the
-        displacement from the start, per step (zero by default: a ball). See :class:`Tube`.
+    tube : Tube, optional
+        The tightening, stored as four read-only arrays of shape ``(H + 1,)`` (zero for the
+        original problem). Use :meth:`tightened` rather than setting it directly.
     position_indices : tuple of int
         Which state coordinates are the planar position.
     """
@@ -129,10 +126,7 @@ class PlanningProblem:
     x_init: np.ndarray
     goal: Circle
     horizon: int
-    margins: np.ndarray = field(default=None)
-    margin_slopes: np.ndarray = field(default=None)
-    tube_back: np.ndarray = field(default=None)
-    tube_front: np.ndarray = field(default=None)
+    tube: Tube = field(default=None)
     position_indices: tuple[int, int] = (0, 1)
 
     def __post_init__(self):
@@ -141,15 +135,8 @@ class PlanningProblem:
         object.__setattr__(self, "horizon", int(self.horizon))
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         object.__setattr__(self, "x_init", np.asarray(self.x_init, dtype=float).copy())
-        for name in _TUBE_FIELDS:
-            value = getattr(self, name)
-            value = np.zeros(self.horizon + 1) if value is None else value
-            value = np.broadcast_to(np.asarray(value, dtype=float), (self.horizon + 1,)).copy()
-            if np.any(~np.isfinite(value)) or np.any(value < 0):
-                raise ValueError(f"tightening {name.replace('_', ' ')} must be finite and "
-                                 "non-negative")
-            value.flags.writeable = False
-            object.__setattr__(self, name, value)
+        object.__setattr__(self, "tube", self._per_step(Tube(0.0) if self.tube is None
+                                                        else self.tube))
 
     # ------------------------------------------------------------------ arrays for kernels
     @property
@@ -175,42 +162,38 @@ class PlanningProblem:
 
     @property
     def is_tightened(self) -> bool:
-        return any(bool(np.any(getattr(self, name) > 0)) for name in _TUBE_FIELDS)
-
-    @property
-    def is_capsule(self) -> bool:
-        """Whether the tube reaches along the displacement at some step (not only balls)."""
-        return bool(np.any(self.tube_back > 0) or np.any(self.tube_front > 0))
+        return any(bool(np.any(part > 0)) for part in self.tube)
 
     def positions(self, states: np.ndarray) -> np.ndarray:
         """Planar positions ``(..., 2)`` of states ``(..., n)``."""
         return np.asarray(states)[..., list(self.position_indices)]
 
     # ------------------------------------------------------------------ tightening
-    def tightened(self, margin, slope=0.0, back=0.0, front=0.0) -> PlanningProblem:
-        """The problem whose sets are shrunk by the tube ``Tube(margin, slope, back, front)``.
+    def tightened(self, tube) -> PlanningProblem:
+        """The problem whose sets are shrunk by ``tube``: a :class:`Tube`, or a margin (a
+        scalar or one value per step, ``(H + 1,)``). It adds to the problem's own tube."""
+        extra = self._per_step(tube if isinstance(tube, Tube) else Tube(tube))
+        return replace(self, tube=Tube(*(a + b for a, b in zip(self.tube, extra, strict=True))))
 
-        Each argument is a scalar or one value per step, ``(H + 1,)``; they add to whatever
-        the problem already carries. ``problem.tightened(*tube)`` takes a :class:`Tube`.
-        """
-        values = [self._per_step(v, what) for v, what in
-                  ((margin, "margin"), (slope, "slope"), (back, "back"), (front, "front"))]
-        return replace(self, **{name: getattr(self, name) + v
-                                for name, v in zip(_TUBE_FIELDS, values, strict=True)})
-
-    def _per_step(self, value, what: str) -> np.ndarray:
-        value = np.asarray(value, dtype=float)
-        if value.ndim and value.shape != (self.horizon + 1,):
-            raise ValueError(f"per-step tightening {what}s need shape ({self.horizon + 1},), "
-                             f"got {value.shape}")
-        if np.any(~np.isfinite(value)) or np.any(value < 0):
-            raise ValueError(f"tightening {what} must be finite and >= 0, got "
-                             f"{value if value.ndim == 0 else 'a bad per-step value'}")
-        return np.broadcast_to(value, (self.horizon + 1,))
+    def _per_step(self, tube: Tube) -> Tube:
+        """``tube`` as four read-only ``(H + 1,)`` arrays, checked finite and non-negative."""
+        parts = []
+        for name, value in zip(Tube._fields, tube, strict=True):
+            value = np.asarray(value, dtype=float)
+            if value.ndim and value.shape != (self.horizon + 1,):
+                raise ValueError(f"per-step tube {name} need shape ({self.horizon + 1},), "
+                                 f"got {value.shape}")
+            if np.any(~np.isfinite(value)) or np.any(value < 0):
+                raise ValueError(f"tube {name} must be finite and >= 0, got "
+                                 f"{value if value.ndim == 0 else 'a bad per-step value'}")
+            value = np.broadcast_to(value, (self.horizon + 1,)).copy()
+            value.flags.writeable = False
+            parts.append(value)
+        return Tube(*parts)
 
     def original(self) -> PlanningProblem:
         """The untightened problem."""
-        return replace(self, **{name: np.zeros(self.horizon + 1) for name in _TUBE_FIELDS})
+        return replace(self, tube=None)
 
     def _steps(self, shape: tuple[int, ...], steps) -> np.ndarray:
         if steps is None:
@@ -225,8 +208,8 @@ class PlanningProblem:
         points = np.asarray(points, dtype=float)
         steps = self._steps(points.shape[:-1], steps)
         delta = points - self.start
-        return (points - self.tube_back[steps][..., None] * delta,
-                points + self.tube_front[steps][..., None] * delta)
+        return (points - self.tube.back[steps][..., None] * delta,
+                points + self.tube.front[steps][..., None] * delta)
 
     def margin_at(self, points, steps=None) -> np.ndarray:
         """The tightening margin of positions ``(..., 2)`` at their time steps.
@@ -236,10 +219,10 @@ class PlanningProblem:
         """
         points = np.asarray(points, dtype=float)
         steps = self._steps(points.shape[:-1], steps)
-        margin = self.margins[steps]
-        if np.any(self.margin_slopes > 0):
-            margin = margin + self.margin_slopes[steps] * np.linalg.norm(points - self.start,
-                                                                         axis=-1)
+        margin = self.tube.offsets[steps]
+        if np.any(self.tube.slopes > 0):
+            margin = margin + self.tube.slopes[steps] * np.linalg.norm(points - self.start,
+                                                                       axis=-1)
         return margin
 
     def free_clearance(self, points, steps=None) -> np.ndarray:
@@ -253,7 +236,7 @@ class PlanningProblem:
             are consecutive states of one trajectory starting at ``t = 0`` (first axis).
         """
         points = np.asarray(points, dtype=float)
-        if self.is_capsule:
+        if self.tube.is_capsule:
             base = geometry.segment_free_clearance(*self.tube_ends(points, steps), self.box,
                                                    self.circles)
         else:
@@ -263,7 +246,7 @@ class PlanningProblem:
     def goal_clearance(self, points, steps=None) -> np.ndarray:
         """Clearance of positions to the (tightened) goal's complement; ``>= 0`` means in goal."""
         points = np.asarray(points, dtype=float)
-        if self.is_capsule:
+        if self.tube.is_capsule:
             base = geometry.segment_goal_clearance(*self.tube_ends(points, steps),
                                                    self.goal_array)
         else:
@@ -292,7 +275,8 @@ class PlanningProblem:
         (a goal it calls empty is empty).
         """
         distance = float(np.linalg.norm(np.asarray(self.goal.center) - self.start))
-        return self.goal.radius - self.margins - np.minimum(self.margin_slopes, 1.0) * distance
+        return (self.goal.radius - self.tube.offsets
+                - np.minimum(self.tube.slopes, 1.0) * distance)
 
     # ------------------------------------------------------------------ trajectories
     def trajectory_is_free(self, states: np.ndarray) -> bool:
@@ -334,7 +318,7 @@ class PlanningProblem:
         )
 
     def __repr__(self) -> str:
-        tight = f", margin={self.margins.max():.3g}" if self.is_tightened else ""
+        tight = f", margin={self.tube.offsets.max():.3g}" if self.is_tightened else ""
         return (
             f"PlanningProblem(workspace={self.box.tolist()}, {len(self.obstacles)} obstacles, "
             f"x_init={np.round(self.x_init, 3).tolist()}, goal=({self.goal.center[0]:.3g}, "

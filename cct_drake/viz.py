@@ -30,7 +30,7 @@ def plot_problem(problem: PlanningProblem, ax=None, margin: float | None = None)
     """
     fig, ax = _axes(ax)
     ws = problem.workspace
-    margin = float(problem.margins.max()) if margin is None else margin
+    margin = float(problem.tube.offsets.max()) if margin is None else margin
     ax.add_patch(Rectangle((ws.xmin, ws.ymin), ws.width, ws.height, fill=False, color="k"))
     for obs in problem.obstacles:
         ax.add_patch(CirclePatch(obs.center, obs.radius, color="0.35", zorder=2))

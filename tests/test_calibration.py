@@ -13,9 +13,9 @@ def test_quantile_radii_and_tightening(open_problem):
     np.testing.assert_allclose(tube.offsets, 0.6)
     assert not np.any(tube.slopes) and tube.back == tube.front == 0.0
     tight = cal.tighten(open_problem, 0.5)
-    np.testing.assert_allclose(tight.margins, 0.6)
+    np.testing.assert_allclose(tight.tube.offsets, 0.6)
     # Tightening starts from the original problem, whatever margins it carried.
-    np.testing.assert_allclose(cal.tighten(open_problem.tightened(2.0), 0.5).margins, 0.6)
+    np.testing.assert_allclose(cal.tighten(open_problem.tightened(2.0), 0.5).tube.offsets, 0.6)
 
 
 def test_infinite_q_is_a_clear_error(open_problem):

@@ -21,7 +21,7 @@ def test_tightening_inflates_obstacles_erodes_walls_and_contracts_goal():
     assert p.goal_clearance([[8.0, 9.1]], steps=0)[0] < 0 <= p.goal_clearance([[8.0, 8.9]], 0)[0]
     # Original problem unchanged; margins add up.
     assert p.original().free_clearance([[5.0, 6.4]], steps=0)[0] > 0
-    assert np.allclose(p.tightened(0.25).margins, 0.75)
+    assert np.allclose(p.tightened(0.25).tube.offsets, 0.75)
 
 
 def test_per_step_margins_apply_by_time_index():

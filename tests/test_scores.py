@@ -175,7 +175,7 @@ def test_rrt_validity_view_and_certificate_agree_on_per_step_margins(straight_pr
         tight = straight_problem.tightened(radii)
         cert = certify(controls, straight_problem, car, radii)
         assert cert.certified == tight.solved_by(states), q
-        np.testing.assert_allclose(cert.radii, tight.margins[:151])
+        np.testing.assert_allclose(cert.radii, tight.tube.offsets[:151])
         free = tight.free_clearance(tight.positions(states))
         assert cert.free_margin == pytest.approx(free.min())
         if cert.failed_step is not None and cert.failed_step < 150:
@@ -214,7 +214,7 @@ def test_rrt_trajopt_and_certificate_agree_on_displacement_tubes(straight_proble
     controls = np.zeros((150, 1))
     states = car.rollout(straight_problem.x_init, controls)
     for tube in [Tube(0.0, 0.1), Tube(0.0, 0.02, 0.2), Tube(0.01, 0.05, 0.1, 0.02)]:
-        tight = straight_problem.tightened(*tube)
+        tight = straight_problem.tightened(tube)
         cert = certify(controls, straight_problem, car, tube)
         assert cert.certified == tight.solved_by(states)
         free = tight.free_clearance(tight.positions(states))
@@ -230,7 +230,7 @@ def test_rrt_trajopt_and_certificate_agree_on_displacement_tubes(straight_proble
     problem = PlanningProblem(Workspace(0, 0, 25, 25), (Circle((11.0, 16.0), 2.0),),
                               np.array([3.0, 12.5, 0.0]), Circle((20.0, 12.5), 4.0), horizon=400)
     tube = Tube(1e-3, 0.01, 0.2, 0.0)
-    tight = problem.tightened(*tube)
+    tight = problem.tightened(tube)
     planners = [RRTPlanner(car, RRTOptions(max_iterations=4000)),
                 SeededPlanner(RRTPlanner(car), TrajoptPlanner(car))]
     for planner in planners:

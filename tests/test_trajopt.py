@@ -22,7 +22,7 @@ from cct_drake.planners import (
 )
 from cct_drake.planners._transcription import GoalConstraint, SegmentGroupConstraint
 from cct_drake.planners.trajopt import straight_line_guess
-from cct_drake.problems import Circle, PlanningProblem, Workspace
+from cct_drake.problems import Circle, PlanningProblem, Tube, Workspace
 from cct_drake.workflows import build
 
 START = np.array([2.0, 12.5, 0.0])
@@ -128,7 +128,7 @@ def test_seeded_planner_falls_back_to_the_seed_plan():
 @pytest.mark.parametrize("tube", [(0.0, 0.0, 0.0, 0.0), (0.1, 0.2, 0.3, 0.1)],
                          ids=["ball", "sloped-capsule"])
 def test_segment_constraint_jacobian_matches_finite_differences(tube):
-    problem = blocked_problem().tightened(*tube)
+    problem = blocked_problem().tightened(Tube(*tube))
     con = SegmentGroupConstraint(Dubins(), problem, 2, 5, 10, 1e-3, np.arange(5))
     z = np.random.default_rng(0).uniform(2.0, 20.0, con.n_vars)
     values, jac = con.evaluate(z)

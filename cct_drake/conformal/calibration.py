@@ -137,7 +137,7 @@ class Calibration:
                 f"q is infinite at alpha={alpha}: {self.n} calibration scores need "
                 f"rank {self.rank(alpha)}; use more calibration problems or a larger alpha"
             )
-        return problem.original().tightened(*self.tube(alpha, problem.horizon + 1))
+        return problem.original().tightened(self.tube(alpha, problem.horizon + 1))
 
     def certify(
         self, controls, problem: PlanningProblem, nominal: Dynamics, alpha: float

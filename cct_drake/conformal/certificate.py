@@ -90,7 +90,7 @@ def certify(
     positions = original.positions(states)
     steps = np.minimum(np.arange(n + 1), problem.horizon)
     finite = all(np.all(np.isfinite(part)) for part in tube)
-    inside = original.tightened(*tube) if finite else original
+    inside = original.tightened(tube) if finite else original
     radii = inside.margin_at(positions, steps) if finite else np.full(n + 1, np.inf)
 
     def verdict(reason, step=None, free=np.nan, goal=np.nan):

@@ -72,10 +72,10 @@ class SegmentGroupConstraint:
         self.pos = list(problem.position_indices)
         self.start = problem.start
         steps = self.steps().ravel()
-        self.slopes = problem.margin_slopes[steps][:, None]
+        self.slopes = problem.tube.slopes[steps][:, None]
         self.sloped = bool(np.any(self.slopes > 0))
-        self.back = problem.tube_back[steps][:, None]
-        self.front = problem.tube_front[steps][:, None]
+        self.back = problem.tube.back[steps][:, None]
+        self.front = problem.tube.front[steps][:, None]
         self.capsule = bool(np.any(self.back > 0) or np.any(self.front > 0))
         self.finite = np.flatnonzero(np.isfinite(dynamics.state_lower)
                                      | np.isfinite(dynamics.state_upper))
@@ -189,9 +189,9 @@ def near_shapes(problem: PlanningProblem, states: np.ndarray, n_knots: int, hold
     n_steps = n_knots * hold_steps
     t = np.arange(1, n_steps + 1)
     points = problem.positions(states[np.minimum(t, len(states) - 1)])
-    terms, _ = clearance_terms(points, problem.start, problem.tube_back[t][:, None],
-                               problem.tube_front[t][:, None], problem.box, problem.circles,
-                               problem.is_capsule)
+    terms, _ = clearance_terms(points, problem.start, problem.tube.back[t][:, None],
+                               problem.tube.front[t][:, None], problem.box, problem.circles,
+                               problem.tube.is_capsule)
     near = terms < distance + problem.margin_at(points, t)[:, None]
     steps_per_group = group * hold_steps
     n_groups = -(-n_knots // group)

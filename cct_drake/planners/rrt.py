@@ -124,8 +124,7 @@ class RRTPlanner(Planner):
         i, j = problem.position_indices
         solved, iterations, goal_node, parent, control, hold = rrt_kernel(
             m.step, m.params, problem.x_init, problem.box, problem.circles, problem.goal_array,
-            problem.margins.copy(), problem.margin_slopes.copy(), problem.tube_back.copy(),
-            problem.tube_front.copy(), d.control_lower,
+            *(part.copy() for part in problem.tube), d.control_lower,
             d.control_upper, d.state_lower, d.state_upper, m.sample_lower, m.sample_upper,
             m.distance_weights, m.wrap_angles, i, j, o.max_iterations, o.goal_bias,
             o.hold_steps[0], o.hold_steps[1], seed,

@@ -278,15 +278,15 @@ class TrajoptPlanner(Planner):
             k1 = min(k0 + group, n_knots)
             shapes = np.flatnonzero(active[k0 // group])
             con = SegmentGroupConstraint(d, problem, k0, k1, h, o.eps, shapes)
-            lower, upper = con.bounds(problem.margins)
+            lower, upper = con.bounds(problem.tube.offsets)
             variables = np.concatenate([np.hstack([x[k0:k1], u[k0:k1]]).ravel(), x[k1]])
             prog.AddConstraint(con, lower, upper, variables,
                                description=f"segments {k0}-{k1 - 1}")
             constraints.append(con)
-        goal_radius = problem.goal.radius - problem.margins[n_steps] - o.eps
+        goal_radius = problem.goal.radius - problem.tube.offsets[n_steps] - o.eps
         p_end = x[n_knots, list(problem.position_indices)]
-        slope = problem.margin_slopes[n_steps]
-        back, front = problem.tube_back[n_steps], problem.tube_front[n_steps]
+        tube = problem.tube
+        slope, back, front = tube.slopes[n_steps], tube.back[n_steps], tube.front[n_steps]
         if slope > 0 or back > 0 or front > 0:
             # Both ends of the tube's segment (the same point for a ball).
             for factor in sorted({1.0 - back, 1.0 + front}):
