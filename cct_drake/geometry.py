@@ -4,14 +4,16 @@ Every planning set in this package is a set of *positions* in the plane (the fre
 sets of the state space are cylinders over them), so one clearance function decides
 membership and tightening for every consumer:
 
-* the RRT calls :func:`point_free_clearance` / :func:`point_goal_clearance` inside its
-  compiled loop;
-* the certificate and the evaluation call the batched :func:`free_clearance` /
-  :func:`goal_clearance` (thin loops over the same point functions);
+* the RRT calls :func:`point_tube_free_clearance` / :func:`point_tube_goal_clearance` inside
+  its compiled loop;
+* the certificate and the evaluation call the batched :func:`tube_free_clearance` /
+  :func:`tube_goal_clearance` (thin loops over the same point functions);
 * the trajectory optimizer constrains the per-shape terms of :func:`free_clearance_terms`.
 
-A tube may also be a *capsule*: the balls around every point of a segment ``[a, b]``. Its
-clearance is the least clearance of the segment's points (:func:`segment_free_clearance`):
+A tightened state's *tube* (:func:`point_tube_free_clearance`) is a ball whose radius may grow
+with the distance from the start, or a *capsule*: the balls around every point of a segment
+``[a, b]``. A capsule's clearance is the least clearance of the segment's points
+(:func:`point_segment_free_clearance`):
 the wall terms are concave, so their least value is at an end, and an obstacle's is the
 distance from its centre to the segment less its radius. The goal disc is convex, so a segment
 lies in it when both ends do.
@@ -83,15 +85,56 @@ def point_segment_goal_clearance(ax, ay, bx, by, goal):
     return min(point_goal_clearance(ax, ay, goal), point_goal_clearance(bx, by, goal))
 
 
+@nb.njit(cache=True, inline="always")
+def point_tube_free_clearance(px, py, sx, sy, offset, slope, back, front, box, circles):
+    """Free clearance of the tube around one state, less its radius (``>= 0``: inside).
+
+    The tube of :class:`~cct_drake.problems.Tube` at position ``(px, py)`` with start
+    ``(sx, sy)``: balls of radius ``offset + slope·||δ||`` on the segment from ``p - back·δ`` to
+    ``p + front·δ``, ``δ = p - s``. This is the one definition the RRT kernel and the
+    batched checks (certificate, evaluation, plan verification) share.
+    """
+    dx = px - sx
+    dy = py - sy
+    radius = offset
+    if slope > 0.0:
+        radius += slope * np.sqrt(dx * dx + dy * dy)
+    if back > 0.0 or front > 0.0:
+        return point_segment_free_clearance(px - back * dx, py - back * dy, px + front * dx,
+                                            py + front * dy, box, circles) - radius
+    return point_free_clearance(px, py, box, circles) - radius
+
+
+@nb.njit(cache=True, inline="always")
+def point_tube_goal_clearance(px, py, sx, sy, offset, slope, back, front, goal):
+    """Goal clearance of the tube around one state, less its radius (``>= 0``: inside)."""
+    dx = px - sx
+    dy = py - sy
+    radius = offset
+    if slope > 0.0:
+        radius += slope * np.sqrt(dx * dx + dy * dy)
+    if back > 0.0 or front > 0.0:
+        return point_segment_goal_clearance(px - back * dx, py - back * dy, px + front * dx,
+                                            py + front * dy, goal) - radius
+    return point_goal_clearance(px, py, goal) - radius
+
+
 @nb.njit(cache=True)
-def _segment_clearance_batch(a, b, box, circles, goal, use_goal):
-    out = np.empty(a.shape[0])
-    for i in range(a.shape[0]):
-        if use_goal:
-            out[i] = point_segment_goal_clearance(a[i, 0], a[i, 1], b[i, 0], b[i, 1], goal)
-        else:
-            out[i] = point_segment_free_clearance(a[i, 0], a[i, 1], b[i, 0], b[i, 1], box,
-                                                  circles)
+def _tube_free_clearance_batch(points, start, offsets, slopes, back, front, box, circles):
+    out = np.empty(points.shape[0])
+    for i in range(points.shape[0]):
+        out[i] = point_tube_free_clearance(points[i, 0], points[i, 1], start[0], start[1],
+                                           offsets[i], slopes[i], back[i], front[i], box,
+                                           circles)
+    return out
+
+
+@nb.njit(cache=True)
+def _tube_goal_clearance_batch(points, start, offsets, slopes, back, front, goal):
+    out = np.empty(points.shape[0])
+    for i in range(points.shape[0]):
+        out[i] = point_tube_goal_clearance(points[i, 0], points[i, 1], start[0], start[1],
+                                           offsets[i], slopes[i], back[i], front[i], goal)
     return out
 
 
@@ -148,22 +191,30 @@ def goal_clearance(points, goal) -> np.ndarray:
     return _goal_clearance_batch(pts, goal).reshape(shape)
 
 
-def segment_free_clearance(starts, ends, box, circles) -> np.ndarray:
-    """Least free clearance over each segment ``[starts[i], ends[i]]``, shape ``(...)``."""
-    a, shape = _as_points(starts)
-    b, _ = _as_points(np.broadcast_to(ends, np.shape(starts)))
+def _tube_arrays(points, start, tube):
+    pts, shape = _as_points(points)
+    parts = [np.ascontiguousarray(np.broadcast_to(v, shape), dtype=np.float64).ravel()
+             for v in tube]
+    return pts, shape, np.ascontiguousarray(start, dtype=np.float64), parts
+
+
+def tube_free_clearance(points, start, tube, box, circles) -> np.ndarray:
+    """:func:`point_tube_free_clearance` of many positions ``(..., 2)``, shape ``(...)``.
+
+    ``tube`` is ``(offsets, slopes, back, front)``, each broadcast to the points' shape: the
+    tube of each point at its own time step.
+    """
+    pts, shape, start, parts = _tube_arrays(points, start, tube)
     box = np.ascontiguousarray(box, dtype=np.float64)
     circles = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
-    return _segment_clearance_batch(a, b, box, circles, np.zeros(3), False).reshape(shape)
+    return _tube_free_clearance_batch(pts, start, *parts, box, circles).reshape(shape)
 
 
-def segment_goal_clearance(starts, ends, goal) -> np.ndarray:
-    """Least goal clearance over each segment (that of its worse end), shape ``(...)``."""
-    a, shape = _as_points(starts)
-    b, _ = _as_points(np.broadcast_to(ends, np.shape(starts)))
+def tube_goal_clearance(points, start, tube, goal) -> np.ndarray:
+    """:func:`point_tube_goal_clearance` of many positions ``(..., 2)``, shape ``(...)``."""
+    pts, shape, start, parts = _tube_arrays(points, start, tube)
     goal = np.ascontiguousarray(goal, dtype=np.float64)
-    return _segment_clearance_batch(a, b, np.zeros(4), np.zeros((0, 3)), goal,
-                                    True).reshape(shape)
+    return _tube_goal_clearance_batch(pts, start, *parts, goal).reshape(shape)
 
 
 def segment_clearance_terms(starts, ends, box, circles):

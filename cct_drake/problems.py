@@ -236,22 +236,19 @@ class PlanningProblem:
             are consecutive states of one trajectory starting at ``t = 0`` (first axis).
         """
         points = np.asarray(points, dtype=float)
-        if self.tube.is_capsule:
-            base = geometry.segment_free_clearance(*self.tube_ends(points, steps), self.box,
-                                                   self.circles)
-        else:
-            base = geometry.free_clearance(points, self.box, self.circles)
-        return base - self.margin_at(points, steps)
+        return geometry.tube_free_clearance(points, self.start, self._tube_of(points, steps),
+                                            self.box, self.circles)
 
     def goal_clearance(self, points, steps=None) -> np.ndarray:
         """Clearance of positions to the (tightened) goal's complement; ``>= 0`` means in goal."""
         points = np.asarray(points, dtype=float)
-        if self.tube.is_capsule:
-            base = geometry.segment_goal_clearance(*self.tube_ends(points, steps),
-                                                   self.goal_array)
-        else:
-            base = geometry.goal_clearance(points, self.goal_array)
-        return base - self.margin_at(points, steps)
+        return geometry.tube_goal_clearance(points, self.start, self._tube_of(points, steps),
+                                            self.goal_array)
+
+    def _tube_of(self, points: np.ndarray, steps) -> Tube:
+        """The tube of each point at its time step (arrays of shape ``points.shape[:-1]``)."""
+        steps = self._steps(points.shape[:-1], steps)
+        return Tube(*(part[steps] for part in self.tube))
 
     def infeasibility_reason(self) -> str | None:
         """Why the tightened problem has no solution by construction, or ``None``.

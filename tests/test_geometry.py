@@ -62,3 +62,37 @@ def test_terms_are_consistent_with_clearance_and_have_correct_gradients():
 def test_shapes_are_preserved():
     pts = np.zeros((4, 3, 2)) + 5.0
     assert geometry.free_clearance(pts, [0, 0, 10, 10], np.zeros((0, 3))).shape == (4, 3)
+
+
+def test_capsule_tube_clearance_matches_shapely():
+    # A tube reaching back and forward along the displacement from the start: its clearance
+    # plus its radius is the distance from the segment to the free set's boundary when the
+    # segment is free, and the goal's is that of the segment's worse end.
+    from shapely.geometry import LineString
+
+    rng = np.random.default_rng(2)
+    ws = np.array([0.0, 0.0, 25.0, 25.0])
+    circles = np.column_stack([rng.uniform(0, 25, (5, 2)), rng.uniform(1, 3, 5)])
+    start = np.array([3.0, 4.0])
+    points = rng.uniform(0, 25, (300, 2))
+    offset, slope, back, front = 0.05, 0.02, 0.3, 0.1
+    ours = geometry.tube_free_clearance(points, start, (offset, slope, back, front), ws,
+                                        circles)
+    radius = offset + slope * np.linalg.norm(points - start, axis=1)
+    region = box(*ws)
+    for cx, cy, r in circles:
+        region = region.difference(Point(cx, cy).buffer(r, quad_segs=512))
+    checked = 0
+    for p, got, rad in zip(points, ours, radius, strict=True):
+        seg = LineString([p - back * (p - start), p + front * (p - start)])
+        if region.contains(seg):
+            np.testing.assert_allclose(got + rad, region.boundary.distance(seg), atol=1e-4)
+            checked += 1
+        else:
+            assert got + rad <= 1e-4
+    assert checked > 50
+    goal = np.array([12.0, 12.0, 6.0])
+    got = geometry.tube_goal_clearance(points, start, (offset, slope, back, front), goal)
+    ends = [points - back * (points - start), points + front * (points - start)]
+    worse = np.minimum(*(goal[2] - np.linalg.norm(e - goal[:2], axis=1) for e in ends))
+    np.testing.assert_allclose(got, worse - radius, atol=1e-12)

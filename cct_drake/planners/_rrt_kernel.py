@@ -14,12 +14,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from cct_drake.geometry import (
-    point_free_clearance,
-    point_goal_clearance,
-    point_segment_free_clearance,
-    point_segment_goal_clearance,
-)
+from cct_drake.geometry import point_tube_free_clearance, point_tube_goal_clearance
 
 TWO_PI = 2.0 * np.pi
 GRID = 32
@@ -200,8 +195,6 @@ def rrt_kernel(
         x[:] = states[best]
         valid = 0
         reached = False
-        px, py, margin = 0.0, 0.0, 0.0
-        ax, ay, bx, by, capsule = 0.0, 0.0, 0.0, 0.0, False
         for s in range(steps):
             step(x, u, params, nxt)
             t = t0 + s + 1
@@ -211,30 +204,16 @@ def rrt_kernel(
                     ok = False
                     break
             if ok:
-                px, py = nxt[pos_i], nxt[pos_j]
-                margin = margins[t]
-                if slopes[t] > 0.0:
-                    margin += slopes[t] * np.sqrt((px - x_init[pos_i]) ** 2
-                                                  + (py - x_init[pos_j]) ** 2)
-                capsule = back[t] > 0.0 or front[t] > 0.0
-                if capsule:
-                    ax = px - back[t] * (px - x_init[pos_i])
-                    ay = py - back[t] * (py - x_init[pos_j])
-                    bx = px + front[t] * (px - x_init[pos_i])
-                    by = py + front[t] * (py - x_init[pos_j])
-                    clear = point_segment_free_clearance(ax, ay, bx, by, box, circles)
-                else:
-                    clear = point_free_clearance(px, py, box, circles)
-                ok = clear - margin >= 0.0
+                ok = point_tube_free_clearance(nxt[pos_i], nxt[pos_j], x_init[pos_i],
+                                               x_init[pos_j], margins[t], slopes[t], back[t],
+                                               front[t], box, circles) >= 0.0
             if not ok:
                 break
             x[:] = nxt
             valid = s + 1
-            if capsule:
-                goal_clear = point_segment_goal_clearance(ax, ay, bx, by, goal)
-            else:
-                goal_clear = point_goal_clearance(px, py, goal)
-            if goal_clear - margin >= 0.0:
+            if point_tube_goal_clearance(x[pos_i], x[pos_j], x_init[pos_i], x_init[pos_j],
+                                         margins[t], slopes[t], back[t], front[t],
+                                         goal) >= 0.0:
                 reached = True
                 break
         if valid == 0:
