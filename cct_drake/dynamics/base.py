@@ -18,8 +18,25 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
+
+
+@lru_cache(maxsize=64)
+def _identity_template(batch: int, n: int) -> np.ndarray:
+    template = np.broadcast_to(np.eye(n), (batch, n, n)).copy()
+    template.flags.writeable = False
+    return template
+
+
+def batched_identity(batch: int, n: int) -> np.ndarray:
+    """A fresh ``(batch, n, n)`` stack of identity matrices, the start of a state Jacobian.
+
+    Copied from a cached template: building it anew costs several times more, and
+    ``step_with_jacobians`` needs one per call in the trajectory optimizer's inner loop.
+    """
+    return _identity_template(int(batch), int(n)).copy()
 
 
 @dataclass(frozen=True, eq=False)
@@ -52,8 +69,8 @@ class RRTModel:
 class Dynamics(abc.ABC):
     """A discrete-time model with batched numpy evaluation.
 
-    Subclasses set ``name``, ``state_dim``, ``control_dim``, ``dt``, the bound arrays and
-    ``position_indices``, and implement :meth:`step`.
+    Subclasses set ``name``, ``state_dim``, ``control_dim``, ``dt``, the bound arrays,
+    ``position_indices`` (and ``heading_index`` if they have one), and implement :meth:`step`.
     """
 
     name: str
@@ -65,7 +82,14 @@ class Dynamics(abc.ABC):
     state_lower: np.ndarray
     state_upper: np.ndarray
     position_indices: tuple[int, int] = (0, 1)
+    heading_index: int | None = None
+    """The state coordinate that is the direction of travel, if the model has one."""
     stochastic: bool = False
+
+    @property
+    def control_mid(self) -> np.ndarray:
+        """The middle of the control bounds, ``(m,)``."""
+        return 0.5 * (self.control_lower + self.control_upper)
 
     @abc.abstractmethod
     def step(self, states: np.ndarray, controls: np.ndarray, rng=None) -> np.ndarray:

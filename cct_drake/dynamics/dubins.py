@@ -16,7 +16,7 @@ from dataclasses import asdict, dataclass
 import numba as nb
 import numpy as np
 
-from cct_drake.dynamics.base import Dynamics, RRTModel
+from cct_drake.dynamics.base import Dynamics, RRTModel, batched_identity
 
 
 @dataclass(frozen=True)
@@ -80,27 +80,29 @@ class Dubins(Dynamics):
         self.state_lower = np.full(3, -np.inf)
         self.state_upper = np.full(3, np.inf)
         self._v = p.speed * (1.0 - p.beta)
-
-    @property
-    def beta(self) -> float:
-        return self.params.beta
+        self.heading_index = 2
 
     def step(self, states, controls, rng=None):
         x = np.asarray(states, dtype=float)
-        u = np.asarray(controls, dtype=float)
+        return self._advance(x, np.asarray(controls, dtype=float), np.sin(x[:, 2]),
+                             np.cos(x[:, 2]))
+
+    def _advance(self, x, u, sin, cos):
+        """The step from states, controls and the sine and cosine of the headings."""
         out = np.empty_like(x)
-        out[:, 0] = x[:, 0] + self.dt * (self._v * np.cos(x[:, 2]))
-        out[:, 1] = x[:, 1] + self.dt * (self._v * np.sin(x[:, 2]))
+        out[:, 0] = x[:, 0] + self.dt * (self._v * cos)
+        out[:, 1] = x[:, 1] + self.dt * (self._v * sin)
         out[:, 2] = x[:, 2] + self.dt * u[:, 0]
         return out
 
     def step_with_jacobians(self, states, controls):
         x = np.asarray(states, dtype=float)
-        nxt = self.step(x, controls)
+        sin, cos = np.sin(x[:, 2]), np.cos(x[:, 2])
+        nxt = self._advance(x, np.asarray(controls, dtype=float), sin, cos)
         b = x.shape[0]
-        dx = np.broadcast_to(np.eye(3), (b, 3, 3)).copy()
-        dx[:, 0, 2] = -self.dt * self._v * np.sin(x[:, 2])
-        dx[:, 1, 2] = self.dt * self._v * np.cos(x[:, 2])
+        dx = batched_identity(b, 3)
+        dx[:, 0, 2] = -self.dt * self._v * sin
+        dx[:, 1, 2] = self.dt * self._v * cos
         du = np.zeros((b, 3, 1))
         du[:, 2, 0] = self.dt
         return nxt, dx, du

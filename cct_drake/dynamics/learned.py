@@ -29,7 +29,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from cct_drake.dynamics.base import Dynamics, RRTModel
+from cct_drake.dynamics.base import Dynamics, RRTModel, batched_identity
 
 FORMAT = "cct_drake.increment-mlp/1"
 
@@ -319,6 +319,7 @@ class LearnedModel(Dynamics):
         self.state_dim, self.control_dim = base.state_dim, base.control_dim
         self.dt = base.dt
         self.position_indices = base.position_indices
+        self.heading_index = base.heading_index
         self.control_lower, self.control_upper = base.control_lower, base.control_upper
         self.state_lower, self.state_upper = base.state_lower, base.state_upper
         self._packed = network.packed()
@@ -332,7 +333,7 @@ class LearnedModel(Dynamics):
         inc, jac = self.network.increment_and_jacobian(x, controls)
         k = len(self.network.state_inputs)
         b = x.shape[0]
-        dx = np.broadcast_to(np.eye(self.state_dim), (b, self.state_dim, self.state_dim)).copy()
+        dx = batched_identity(b, self.state_dim)
         dx[:, :, list(self.network.state_inputs)] += jac[:, :, :k]
         return x + inc, dx, np.ascontiguousarray(jac[:, :, k:])
 

@@ -36,7 +36,7 @@ from dataclasses import asdict, dataclass
 import numba as nb
 import numpy as np
 
-from cct_drake.dynamics.base import Dynamics, RRTModel
+from cct_drake.dynamics.base import Dynamics, RRTModel, batched_identity
 
 
 @dataclass(frozen=True)
@@ -126,17 +126,22 @@ class PlanarQuadrotor(Dynamics):
         self.state_lower = -self.state_upper
         self._params = np.array([p.dt, p.gravity, 1.0 / p.mass, 1.0 / p.inertia])
 
-    def _drift(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        dt, g, inv_m, inv_i = self._params
-        force = g + u[:, 0] * inv_m
+    def _drift(self, x: np.ndarray, u: np.ndarray, sin: np.ndarray, cos: np.ndarray,
+               force: np.ndarray) -> np.ndarray:
+        """The noiseless step, from the sine and cosine of the tilts and the thrust force."""
+        dt, g, _, inv_i = self._params
         out = np.empty_like(x)
         out[:, 0] = x[:, 0] + dt * x[:, 3]
         out[:, 1] = x[:, 1] + dt * x[:, 4]
         out[:, 2] = x[:, 2] + dt * x[:, 5]
-        out[:, 3] = x[:, 3] + dt * (-force * np.sin(x[:, 2]))
-        out[:, 4] = x[:, 4] + dt * (force * np.cos(x[:, 2]) - g)
+        out[:, 3] = x[:, 3] + dt * (-force * sin)
+        out[:, 4] = x[:, 4] + dt * (force * cos - g)
         out[:, 5] = x[:, 5] + dt * (u[:, 1] * inv_i)
         return out
+
+    def _trig_and_force(self, x: np.ndarray, u: np.ndarray):
+        _, g, inv_m, _ = self._params
+        return np.sin(x[:, 2]), np.cos(x[:, 2]), g + u[:, 0] * inv_m
 
     def disturbance(self, batch: int, rng: np.random.Generator) -> np.ndarray:
         """Clipped disturbance ``(batch, 3)``: ``[w_x, w_y, w_ω]`` per row."""
@@ -147,7 +152,7 @@ class PlanarQuadrotor(Dynamics):
     def step(self, states, controls, rng=None):
         x = np.asarray(states, dtype=float)
         u = np.asarray(controls, dtype=float)
-        out = self._drift(x, u)
+        out = self._drift(x, u, *self._trig_and_force(x, u))
         if self.stochastic:
             if rng is None:
                 raise ValueError("the stochastic quadrotor needs an rng to step")
@@ -158,12 +163,11 @@ class PlanarQuadrotor(Dynamics):
         """Noiseless next states and their Jacobians (the disturbance has mean zero)."""
         x = np.asarray(states, dtype=float)
         u = np.asarray(controls, dtype=float)
-        dt, g, inv_m, inv_i = self._params
-        nxt = self._drift(x, u)
-        force = g + u[:, 0] * inv_m
-        s, c = np.sin(x[:, 2]), np.cos(x[:, 2])
+        dt, _, inv_m, inv_i = self._params
+        s, c, force = self._trig_and_force(x, u)
+        nxt = self._drift(x, u, s, c, force)
         b = x.shape[0]
-        dx = np.broadcast_to(np.eye(6), (b, 6, 6)).copy()
+        dx = batched_identity(b, 6)
         dx[:, 0, 3] = dx[:, 1, 4] = dx[:, 2, 5] = dt
         dx[:, 3, 2] = -dt * force * c
         dx[:, 4, 2] = -dt * force * s

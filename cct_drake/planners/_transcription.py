@@ -32,6 +32,7 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 
 from cct_drake import geometry
 from cct_drake.dynamics import Dynamics
+from cct_drake.dynamics.base import batched_identity
 from cct_drake.problems import PlanningProblem
 
 
@@ -52,7 +53,7 @@ class SegmentGroupConstraint:
     dynamics : Dynamics
         Model providing ``step_with_jacobians``.
     problem : PlanningProblem
-        Supplies the geometry; margins enter through :meth:`bounds`.
+        Supplies the geometry and the tube (its offsets bound the rows, see :meth:`bounds`).
     k0, k1 : int
         First and one-past-last segment of the group.
     hold_steps : int
@@ -60,7 +61,8 @@ class SegmentGroupConstraint:
     eps : float
         Extra margin added to every clearance and state-bound row (see :meth:`bounds`).
     shapes : numpy.ndarray of int
-        Indices of the constrained clearance terms (0-3 walls, ``4 + i`` obstacle ``i``).
+        Indices of the constrained clearance terms (0-3 walls, ``4 + i`` obstacle ``i``),
+        ascending; only these shapes are evaluated.
     """
 
     def __init__(self, dynamics: Dynamics, problem: PlanningProblem, k0: int, k1: int,
@@ -68,9 +70,14 @@ class SegmentGroupConstraint:
         self.dynamics = dynamics
         self.k0, self.k1, self.h, self.eps = k0, k1, hold_steps, eps
         self.box = problem.box
-        self.circles = problem.circles
+        shapes = np.asarray(shapes, dtype=int)
+        walls, obstacles = shapes[shapes < 4], shapes[shapes >= 4] - 4
+        self.circles = problem.circles[obstacles]
+        # columns of the active shapes among the terms of the walls and the active obstacles
+        self.columns = np.concatenate([walls, 4 + np.arange(len(obstacles))])
         self.pos = list(problem.position_indices)
         self.start = problem.start
+        self.offsets = problem.tube.offsets[self.steps()]
         steps = self.steps().ravel()
         self.slopes = problem.tube.slopes[steps][:, None]
         self.sloped = bool(np.any(self.slopes > 0))
@@ -81,8 +88,7 @@ class SegmentGroupConstraint:
                                      | np.isfinite(dynamics.state_upper))
         n, m = dynamics.state_dim, dynamics.control_dim
         self.n, self.m, self.g = n, m, k1 - k0
-        self.shapes = np.asarray(shapes, dtype=int)
-        self.n_terms = len(self.shapes)
+        self.n_terms = len(shapes)
         self.n_vars = self.g * (n + m) + n
         self.evaluations = 0
 
@@ -95,7 +101,7 @@ class SegmentGroupConstraint:
         k = np.arange(self.k0, self.k1)[:, None]
         return k * self.h + np.arange(1, self.h + 1)[None, :]
 
-    def bounds(self, margins: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Row bounds: defects ``= 0``; clearance ``>= m_t + eps``; state bounds shrunk by eps.
 
         ``eps`` absorbs the solver's constraint tolerance (SNOPT returns points that violate
@@ -103,8 +109,7 @@ class SegmentGroupConstraint:
         knots, satisfy the tightened problem.
         """
         g, n, h = self.g, self.n, self.h
-        t = self.steps()
-        clear_lb = np.repeat((margins[t] + self.eps)[..., None], self.n_terms, axis=2)
+        clear_lb = np.repeat((self.offsets + self.eps)[..., None], self.n_terms, axis=2)
         lo = self.dynamics.state_lower[self.finite] + self.eps
         hi = self.dynamics.state_upper[self.finite] - self.eps
         lower = np.concatenate([np.zeros(g * n), clear_lb.ravel(),
@@ -120,7 +125,7 @@ class SegmentGroupConstraint:
         seg = z[:-n].reshape(g, n + m)
         x, u = seg[:, :n], seg[:, n:]
         x_next = np.concatenate([seg[1:, :n], z[None, -n:]])
-        dx = np.broadcast_to(np.eye(n), (g, n, n)).copy()
+        dx = batched_identity(g, n)
         du = np.zeros((g, n, m))
         states = np.empty((g, h, n))
         d_states = np.empty((g, h, n, n + m))
@@ -134,7 +139,7 @@ class SegmentGroupConstraint:
         points = states[..., self.pos].reshape(-1, 2)
         terms, grads = clearance_terms(points, self.start, self.back, self.front, self.box,
                                        self.circles, self.capsule)
-        terms, grads = terms[:, self.shapes], grads[:, self.shapes]
+        terms, grads = terms[:, self.columns], grads[:, self.columns]
         if self.sloped:
             offset = points - self.start
             dist = np.maximum(np.linalg.norm(offset, axis=1, keepdims=True), 1e-12)

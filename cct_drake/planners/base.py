@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import abc
 import enum
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -90,9 +91,23 @@ class Planner(abc.ABC):
     def verified(self, problem: PlanningProblem, controls: np.ndarray) -> np.ndarray | None:
         """Nominal rollout of ``controls`` if it solves ``problem`` within all bounds, else None."""
         controls = np.asarray(controls, dtype=float)
-        if not self.dynamics.controls_within_bounds(controls):
-            return None
         states = self.dynamics.rollout(problem.x_init, controls)
-        if not self.dynamics.states_within_bounds(states) or not problem.solved_by(states):
+        return states if self.solves(problem, controls, states) else None
+
+    def solves(self, problem: PlanningProblem, controls: np.ndarray, states: np.ndarray) -> bool:
+        """Whether ``controls`` and their nominal rollout ``states`` solve ``problem`` within
+        all bounds (for a caller that already rolled the controls out)."""
+        return (self.dynamics.controls_within_bounds(controls)
+                and self.dynamics.states_within_bounds(states) and problem.solved_by(states))
+
+    def infeasible(self, problem: PlanningProblem, started: float) -> PlanResult | None:
+        """The INFEASIBLE result when ``problem`` cannot be solved by construction, else None.
+
+        ``started`` is the ``time.perf_counter()`` at which planning began.
+        """
+        reason = problem.infeasibility_reason()
+        if reason is None and self.dynamics.states_within_bounds(problem.x_init):
             return None
-        return states
+        return PlanResult(PlanStatus.INFEASIBLE, self.name,
+                          info={"reason": reason or "start violates the state bounds"},
+                          planning_time_s=time.perf_counter() - started)

@@ -98,14 +98,9 @@ class RRTPlanner(Planner):
 
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
         start = time.perf_counter()
-        reason = problem.infeasibility_reason()
-        if reason is not None or not self.dynamics.states_within_bounds(problem.x_init):
-            return PlanResult(
-                PlanStatus.INFEASIBLE,
-                self.name,
-                info={"reason": reason or "start violates the state bounds"},
-                planning_time_s=time.perf_counter() - start,
-            )
+        infeasible = self.infeasible(problem, start)
+        if infeasible is not None:
+            return infeasible
         controls, iterations = self._search(problem, int(rng.integers(2**31 - 1)))
         elapsed = time.perf_counter() - start
         if controls is None:

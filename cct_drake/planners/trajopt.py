@@ -203,9 +203,9 @@ def straight_line_guess(problem: PlanningProblem, dynamics: Dynamics, speed: flo
     """Positions on the segment from the start to the goal centre, at ``speed``.
 
     ``T`` is the travel time at ``speed`` (at least one step, at most the horizon). The other
-    state coordinates keep their initial values, except that a model with a heading (the
-    Dubins car, whose third coordinate is its heading) faces along the segment; controls are
-    the middle of their bounds.
+    state coordinates keep their initial values, except that a model with a heading
+    (``Dynamics.heading_index``, the Dubins car's third coordinate) faces along the segment;
+    controls are the middle of their bounds.
     """
     start = problem.positions(problem.x_init)
     goal = np.asarray(problem.goal.center)
@@ -214,13 +214,13 @@ def straight_line_guess(problem: PlanningProblem, dynamics: Dynamics, speed: flo
     s = np.linspace(0.0, 1.0, n_steps + 1)[:, None]
     states = np.repeat(problem.x_init[None], n_steps + 1, axis=0)
     states[:, list(problem.position_indices)] = start + s * (goal - start)
-    if dynamics.name == "dubins" and distance > 0:
+    h = dynamics.heading_index
+    if h is not None and distance > 0:
         heading = math.atan2(*(goal - start)[::-1])
         # the representative of the line's direction nearest the initial heading
-        theta0 = problem.x_init[2]
-        states[1:, 2] = theta0 + (heading - theta0 + math.pi) % (2 * math.pi) - math.pi
-    mid = 0.5 * (dynamics.control_lower + dynamics.control_upper)
-    return InitialGuess(states, np.repeat(mid[None], n_steps, axis=0))
+        theta0 = problem.x_init[h]
+        states[1:, h] = theta0 + (heading - theta0 + math.pi) % (2 * math.pi) - math.pi
+    return InitialGuess(states, np.repeat(dynamics.control_mid[None], n_steps, axis=0))
 
 
 class TrajoptPlanner(Planner):
@@ -231,6 +231,7 @@ class TrajoptPlanner(Planner):
     def __init__(self, dynamics: Dynamics, options: TrajoptOptions | None = None):
         super().__init__(dynamics)
         self.options = options or TrajoptOptions()
+        self._solver, self._solver_options = self._make_solver()
         _warm_up(self)
 
     # ------------------------------------------------------------------ building
@@ -278,7 +279,7 @@ class TrajoptPlanner(Planner):
             k1 = min(k0 + group, n_knots)
             shapes = np.flatnonzero(active[k0 // group])
             con = SegmentGroupConstraint(d, problem, k0, k1, h, o.eps, shapes)
-            lower, upper = con.bounds(problem.tube.offsets)
+            lower, upper = con.bounds()
             variables = np.concatenate([np.hstack([x[k0:k1], u[k0:k1]]).ravel(), x[k1]])
             prog.AddConstraint(con, lower, upper, variables,
                                description=f"segments {k0}-{k1 - 1}")
@@ -307,7 +308,7 @@ class TrajoptPlanner(Planner):
         # The guess: knot states read off the guess, controls averaged over each segment.
         idx = np.minimum(np.arange(n_knots + 1) * h, len(guess_u))
         pad = n_steps - len(guess_u)
-        filler = guess_u[-1:] if len(guess_u) else 0.5 * (d.control_lower + d.control_upper)[None]
+        filler = guess_u[-1:] if len(guess_u) else d.control_mid[None]
         held = np.concatenate([guess_u, np.repeat(filler, max(pad, 0), axis=0)])[:n_steps]
         u0 = np.clip(held.reshape(n_knots, h, m).mean(axis=1), d.control_lower, d.control_upper)
         prog.SetInitialGuess(x, guess_x[idx])
@@ -316,7 +317,8 @@ class TrajoptPlanner(Planner):
                               time.perf_counter() - start)
 
     # ------------------------------------------------------------------ solving
-    def _solver(self):
+    def _make_solver(self):
+        """The solver and its options (they depend only on :attr:`options`)."""
         o = self.options
         solver = SnoptSolver() if o.solver == "snopt" else IpoptSolver()
         options = SolverOptions()
@@ -379,9 +381,8 @@ class TrajoptPlanner(Planner):
         On failure ``info`` gets the reason (and ``verification_failed``); the re-rollout
         of the solution is kept on ``program`` for :meth:`plan_from`'s next round.
         """
-        solver, options = self._solver()
         try:
-            result = solver.Solve(prog, guess, options)
+            result = self._solver.Solve(prog, guess, self._solver_options)
         except RuntimeError as err:  # a solver error is a reported status
             info["reason"] = f"solver raised: {err}"
             return None
@@ -393,7 +394,8 @@ class TrajoptPlanner(Planner):
         controls = np.repeat(knots, program.hold_steps, axis=0)
         program.rollout_controls = controls
         program.rollout = self.dynamics.rollout(program.problem.x_init, controls)
-        states = self.verified(program.problem, controls)
+        states = (program.rollout if self.solves(program.problem, controls, program.rollout)
+                  else None)
         if states is None and not info["converged"]:
             info["reason"] = f"solver stopped ({info['solution_result']}) at an infeasible point"
             return None
@@ -415,21 +417,20 @@ class TrajoptPlanner(Planner):
     def plan_from(self, problem: PlanningProblem, initial_guess: InitialGuess) -> PlanResult:
         """Build and solve from ``initial_guess``; never raises for a planning failure."""
         start = time.perf_counter()
-        reason = problem.infeasibility_reason()
-        if reason is not None or not self.dynamics.states_within_bounds(problem.x_init):
-            return PlanResult(PlanStatus.INFEASIBLE, self.name,
-                              info={"reason": reason or "start violates the state bounds"},
-                              planning_time_s=time.perf_counter() - start)
+        infeasible = self.infeasible(problem, start)
+        if infeasible is not None:
+            return infeasible
         try:
             program = self.build(problem, initial_guess)
         except ValueError as err:
             return PlanResult(PlanStatus.FAILED, self.name, info={"reason": str(err)},
                               planning_time_s=time.perf_counter() - start)
         o = self.options
-        rejected = 0
+        rejected = evaluations = 0
         for rounds in range(1, o.max_rounds + 1):
             result = self.solve(program)
             rejected += result.info.get("rejected_solutions", 0)
+            evaluations += result.iterations
             if not result.info["verification_failed"] or rounds == o.max_rounds:
                 break
             n_knots = len(program.knot_controls)
@@ -441,8 +442,10 @@ class TrajoptPlanner(Planner):
             program = self.build(problem, InitialGuess(program.rollout,
                                                        program.rollout_controls), more)
         result.info["rounds"] = rounds
-        # solver solutions whose re-rolled controls failed verification, over all rounds
+        # solver solutions whose re-rolled controls failed verification, and constraint
+        # evaluations, over all rounds
         result.info["rejected_solutions"] = rejected
+        result.info["evaluations"] = result.iterations = evaluations
         result.planning_time_s = time.perf_counter() - start
         return result
 
@@ -488,6 +491,5 @@ def _warm_up(planner: TrajoptPlanner) -> None:
     problem = PlanningProblem(Workspace(-50, -50, 50, 50), (Circle((40.0, 40.0), 1.0),),
                               x_init, Circle((1.0, 1.0), 10.0), horizon)
     guess = InitialGuess(np.repeat(x_init[None], horizon + 1, axis=0),
-                         np.repeat(0.5 * (d.control_lower + d.control_upper)[None], horizon,
-                                   axis=0))
+                         np.repeat(d.control_mid[None], horizon, axis=0))
     planner.plan_from(problem, guess)
