@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+import pytest
 import yaml
 from typer.testing import CliRunner
 
@@ -27,6 +28,17 @@ def test_mixed_calibration_takes_the_sup_over_both_planners():
 
     rrt, opt, mixed = scores(["rrt"]), scores(["rrt+trajopt"]), scores(["rrt", "rrt+trajopt"])
     np.testing.assert_array_equal(mixed, np.maximum(rrt, opt))
+
+
+def test_a_fitted_score_calibrates_on_its_quantile_split_from_one_planner_only():
+    fitted = {**TINY["calibration"], "score": {"name": "time-normalized", "fit_fraction": 0.5}}
+    config = parse_config({**TINY, "calibration": fitted})
+    cal = comparison_calibrations(config, workers=1, progress=False)["beta=0.1"]
+    assert cal.problem_indices.tolist() == [3, 4, 5] and cal.score.fit_indices == (0, 1, 2)
+    both = parse_config({**TINY, "calibration": fitted,
+                         "comparison": {"calibration_planners": ["rrt", "rrt+trajopt"]}})
+    with pytest.raises(ValueError, match="needs a single calibration planner"):
+        comparison_calibrations(both, workers=1, progress=False)
 
 
 def test_compare_command_end_to_end(tmp_path):

@@ -91,12 +91,12 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
     cal = config.calibration
     plans = collect_plans(planner, problem, config.seed, index, cal.plans_per_problem,
                           cal.attempts)
+    nominal_runs = [nominal.rollout(problem.x_init, controls) for controls in plans]
     envelopes = {}
     for s, system in enumerate(build.true_systems(config.system)):
         env = {name: measure.empty_envelope(problem.horizon + 1)
                for name, measure in measures.items()}
-        for p, controls in enumerate(plans):
-            nominal_states = nominal.rollout(problem.x_init, controls)
+        for p, (controls, nominal_states) in enumerate(zip(plans, nominal_runs, strict=True)):
             for d in range(system.draws):
                 rng = task_rng(config.seed, "calibration", index, "execute", s, p, d)
                 true_states = system.dynamics.rollout(problem.x_init, controls, rng)

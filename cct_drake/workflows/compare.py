@@ -75,11 +75,16 @@ def comparison_calibrations(
     ]
     calibrations = {}
     for label, first in per_planner[0].items():
+        if len(names) > 1 and first.score.fit_indices:
+            # each planner's profile was fitted on its own plans: their scores do not mix
+            raise ValueError(f"comparison.calibration_planners: the fitted {first.score.name} "
+                             "score needs a single calibration planner")
         scores = np.max([c[label].scores for c in per_planner], axis=0)
         calibrations[label] = Calibration(
             scores, first.system, first.score,
             {**first.metadata, "calibration_planners": list(names),
              "plans_per_problem": [c[label].metadata["plans_per_problem"] for c in per_planner]},
+            first.problem_indices,
         )
     return calibrations
 

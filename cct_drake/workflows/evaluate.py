@@ -42,14 +42,21 @@ def evaluate_plan(
     true_system: Dynamics,
     calibration: Calibration,
     alpha: float,
-    rng: np.random.Generator,
+    rng: np.random.Generator | None = None,
+    true_states: np.ndarray | None = None,
 ) -> PlanEvaluation:
-    """Certify ``plan`` at level ``alpha``, execute it on ``true_system`` and judge it."""
+    """Certify ``plan`` at level ``alpha``, execute it on ``true_system`` and judge it.
+
+    The execution draws its disturbance from ``rng``; a caller judging one plan at several
+    levels passes the execution it already has as ``true_states`` instead (it does not depend
+    on the level).
+    """
     if not plan.found:
         raise ValueError("only found plans can be evaluated")
     original = problem.original()
     certificate = calibration.certify(plan.controls, original, nominal, alpha)
-    true_states = true_system.rollout(original.x_init, plan.controls, rng)
+    if true_states is None:
+        true_states = true_system.rollout(original.x_init, plan.controls, rng)
     return PlanEvaluation(
         certificate=certificate,
         true_states=true_states,

@@ -88,10 +88,16 @@ def run_test_problem(
     baseline = None
     if config.evaluation.baseline:
         baseline = planner.plan(problem, task_rng(seed, "test", index, "baseline"))
+    systems = build.true_systems(config.system)
+    # The baseline's execution on each true system does not depend on the level or the score.
+    baseline_runs = {}
+    if baseline is not None and baseline.found:
+        baseline_runs = {s: system.dynamics.rollout(problem.x_init, baseline.controls,
+                                                    task_rng(seed, "test", index,
+                                                             "execute-baseline", s))
+                         for s, system in enumerate(systems)}
     rows = []
-    for (s, system), spec in itertools.product(
-        enumerate(build.true_systems(config.system)), config.calibration.score
-    ):
+    for (s, system), spec in itertools.product(enumerate(systems), config.calibration.score):
         cal = calibrations[system.label, spec.name]
         for a, alpha in enumerate(config.evaluation.alphas):
             outcome = plan_at_level(planner, problem, nominal, system.dynamics, cal, alpha,
@@ -103,10 +109,8 @@ def run_test_problem(
             if baseline is not None:
                 base_eval = None
                 if baseline.found:
-                    base_eval = evaluate_plan(
-                        baseline, problem, nominal, system.dynamics, cal, alpha,
-                        task_rng(seed, "test", index, "execute-baseline", s),
-                    )
+                    base_eval = evaluate_plan(baseline, problem, nominal, system.dynamics, cal,
+                                              alpha, true_states=baseline_runs[s])
                 rows.append(_row(nominal.name, system.beta, spec.name, alpha, index,
                                  BASELINE_PREFIX + planner.name,
                                  baseline, q, base_eval))
