@@ -8,7 +8,6 @@ seed and the package version, so every run can be replayed.
 from __future__ import annotations
 
 import json
-import os
 import platform
 import sys
 import time
@@ -73,15 +72,32 @@ def reports_bad_input(fn):
     return wrapper
 
 
-def _provenance(config: ExperimentConfig, command: str, **extra) -> dict:
+def _provenance(config: ExperimentConfig, command: str, started: float, **extra) -> dict:
+    """Who made a result and when (``started``: the ``time.time()`` the command began)."""
     return {
         "command": command,
         "cct_drake_version": cct_drake.__version__,
         "python": platform.python_version(),
         "seed": config.seed,
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
         **extra,
     }
+
+
+def _write_run(out: Path, config: ExperimentConfig, command: str, calibrations: dict,
+               started: float, elapsed: float, executor: str, address: str | None,
+               workers: int | None, resume: bool) -> None:
+    """What a batch command leaves in OUT beside its tables: config.yaml, the calibrations
+    and run.json."""
+    from cct_drake.workflows.executors import default_workers
+
+    _write_config(config, out)
+    for label, cal in calibrations.items():
+        cal.save(out / f"calibration_{label}.json")
+    run = _provenance(config, command, started, executor=executor, address=address,
+                      workers=(workers or default_workers()) if executor == "local" else None,
+                      resumed=resume, elapsed_s=round(elapsed, 2))
+    (out / "run.json").write_text(json.dumps(run, indent=1))
 
 
 def _write_config(config: ExperimentConfig, out: Path) -> None:
@@ -189,7 +205,7 @@ def calibrate(
     from cct_drake.workflows.store import ResultStore
 
     config = load_config(config_path)
-    start = time.perf_counter()
+    started, start = time.time(), time.perf_counter()
     store = None if store_path is None else ResultStore(store_path)
     try:
         with _executor(executor, workers, address) as ex:
@@ -203,7 +219,7 @@ def calibrate(
     for (label, score), cal in calibrations.items():
         name = f"{label}_{score}" if several_scores else label
         path = out if len(calibrations) == 1 else out.with_name(f"{out.stem}_{name}{out.suffix}")
-        cal.metadata["provenance"] = _provenance(config, "calibrate")
+        cal.metadata["provenance"] = _provenance(config, "calibrate", started)
         cal.save(path)
         typer.echo(f"{name}: n={cal.n}, q_0.9={cal.q(0.1):.4g}, q_0.5={cal.q(0.5):.4g} -> {path}")
     typer.echo(f"calibrated in {time.perf_counter() - start:.1f} s")
@@ -293,7 +309,7 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     from cct_drake.workflows.experiment import run_experiment
     from cct_drake.workflows.store import ResultStore
 
-    start = time.perf_counter()
+    started, start = time.time(), time.perf_counter()
     with _run_in(out, config, resume, executor, workers, address) as (ex, store):
         cache_store = None if cache is None else ResultStore(cache)
         try:
@@ -303,19 +319,13 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
             if cache_store is not None:
                 cache_store.close()
     elapsed = time.perf_counter() - start
-    _write_config(config, out)
     result.results.to_csv(out / "results.csv", index=False)
     result.summary.to_csv(out / "summary.csv", index=False)
-    for label, cal in result.calibrations.items():
-        cal.save(out / f"calibration_{label}.json")
     fig = plot_summary(result.summary)
     fig.savefig(out / "figure.png", dpi=150)
     fig.savefig(out / "figure.pdf")
-    run = _provenance(config, "experiment", executor=executor, address=address,
-                      workers=(workers or os.cpu_count()) if executor == "local" else None,
-                      resumed=resume,
-                      elapsed_s=round(elapsed, 2))
-    (out / "run.json").write_text(json.dumps(run, indent=1))
+    _write_run(out, config, "experiment", result.calibrations, started, elapsed, executor,
+               address, workers, resume)
     return result, elapsed
 
 
@@ -384,8 +394,9 @@ def train_nominal(
     from cct_drake.workflows.train_nominal import train_nominal as train
 
     config = load_config(config_path, TrainConfig)
+    started = time.time()
     network = train(config, progress=not quiet)
-    network.metadata["provenance"] = _provenance(config, "train-nominal")
+    network.metadata["provenance"] = _provenance(config, "train-nominal", started)
     out.parent.mkdir(parents=True, exist_ok=True)
     network.save(out)
     val = network.metadata["validation"]
@@ -414,20 +425,16 @@ def compare(
     from cct_drake.workflows.compare import run_comparison
 
     config = load_config(config_path)
-    start = time.perf_counter()
+    started, start = time.time(), time.perf_counter()
     with _run_in(out, config, resume, executor, workers, address) as (ex, store):
         result = run_comparison(config, workers, progress=not quiet, store=store, executor=ex)
     elapsed = time.perf_counter() - start
-    _write_config(config, out)
     result.results.to_csv(out / "results.csv", index=False)
     result.summary.to_csv(out / "compare.csv", index=False)
     result.coverage.to_csv(out / "coverage_check.csv", index=False)
-    for label, cal in result.calibrations.items():
-        cal.save(out / f"calibration_{label}.json")
     plot_comparison(result.summary).savefig(out / "compare.png", dpi=150)
-    run = _provenance(config, "compare", workers=workers or os.cpu_count(),
-                      elapsed_s=round(elapsed, 2))
-    (out / "run.json").write_text(json.dumps(run, indent=1))
+    _write_run(out, config, "compare", result.calibrations, started, elapsed, executor,
+               address, workers, resume)
     cols = ["planner", "beta", "alpha", "planner_success_rate", "task_completion_rate",
             "coverage", "median_planning_time_s", "mean_control_effort", "fallback_count"]
     typer.echo(result.summary[cols].round(3).to_string(index=False))

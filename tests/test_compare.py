@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+import time
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -45,9 +48,17 @@ def test_compare_command_end_to_end(tmp_path):
     config = tmp_path / "tiny.yaml"
     config.write_text(yaml.safe_dump(TINY))
     out = tmp_path / "out"
+    before = time.time()
     res = CliRunner().invoke(app, ["compare", str(config), "--out", str(out), "--quiet",
                                    "--workers", "1"])
     assert res.exit_code == 0, res.output
+    # run.json records the same provenance as an experiment's, stamped when the run began.
+    run = json.loads((out / "run.json").read_text())
+    assert run["command"] == "compare" and run["executor"] == "local"
+    assert run["workers"] == 1 and run["resumed"] is False
+    started = time.mktime(time.strptime(run["started"], "%Y-%m-%dT%H:%M:%S%z"))
+    assert run["elapsed_s"] > 2.0 and before - 1.0 <= started <= before + 1.0
+    assert (out / "calibration_beta=0.1.json").is_file()
     table = pd.read_csv(out / "compare.csv")
     assert list(table.columns) == COMPARE_COLUMNS
     assert sorted(table.planner) == ["rrt", "rrt+trajopt", "trajopt"]
