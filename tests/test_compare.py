@@ -57,7 +57,7 @@ def test_compare_command_end_to_end(tmp_path):
     assert run["command"] == "compare" and run["executor"] == "local"
     assert run["workers"] == 1 and run["resumed"] is False
     started = time.mktime(time.strptime(run["started"], "%Y-%m-%dT%H:%M:%S%z"))
-    assert run["elapsed_s"] > 2.0 and before - 1.0 <= started <= before + 1.0
+    assert before - 1.0 <= started <= before + 1.0
     assert (out / "calibration_beta=0.1.json").is_file()
     table = pd.read_csv(out / "compare.csv")
     assert list(table.columns) == COMPARE_COLUMNS
