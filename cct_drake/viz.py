@@ -65,13 +65,13 @@ def plot_tube(problem: PlanningProblem, nominal_states, radii, ax=None, every: i
     fig, ax = _axes(ax)
     pos = problem.positions(np.asarray(nominal_states))
     radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(pos),))
-    ends = (np.stack([pos, pos], axis=1) if segments is None
-            else np.asarray(segments, dtype=float))
+    ends = pos[:, None, :] if segments is None else np.asarray(segments, dtype=float)
     for t in [*list(range(0, len(pos), every)), len(pos) - 1]:
+        capsule = bool(np.ptp(ends[t], axis=0).any())
         if np.isfinite(radii[t]) and radii[t] > 0:
-            for end in ends[t] if np.ptp(ends[t], axis=0).any() else ends[t][:1]:
+            for end in ends[t] if capsule else ends[t][:1]:
                 ax.add_patch(CirclePatch(end, radii[t], color="tab:blue", alpha=0.08, lw=0))
-        if np.ptp(ends[t], axis=0).any():
+        if capsule:
             ax.plot(ends[t][:, 0], ends[t][:, 1], color="tab:blue", lw=0.6, alpha=0.35)
     ax.plot(pos[:, 0], pos[:, 1], color="tab:blue", lw=1.5, label="nominal")
     if true_states is not None:

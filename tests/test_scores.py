@@ -8,6 +8,7 @@ import pytest
 from cct_drake.config import ConfigError, parse_config
 from cct_drake.conformal import (
     Calibration,
+    CapsuleComponents,
     DisplacementCapsuleScore,
     DisplacementNormalizedScore,
     FullStateScore,
@@ -69,9 +70,9 @@ def calibration_for(kind, problems):
     elif kind == "displacement-normalized":
         score, used = DisplacementNormalizedScore(position, (0, 1), 0.1), range(len(problems))
     elif kind == "displacement-capsule":
-        probe = DisplacementCapsuleScore(1.0, 1.0, 1.0, floor=0.1)
+        measure = CapsuleComponents(floor=0.1)
         fit = range(10)
-        components = [probe.normalized_deviations(*problems[i]).max(axis=0) for i in fit]
+        components = [measure.normalized_deviations(*problems[i]).max(axis=0) for i in fit]
         score = fit_capsule(components, list(fit), floor=0.1)
         used = range(10, len(problems))
     else:

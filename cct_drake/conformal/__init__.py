@@ -8,6 +8,7 @@ from cct_drake.conformal.certificate import Certificate, certify
 from cct_drake.conformal.diagnostics import CalibrationDiagnostics, diagnose, max_certified_level
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank, min_calibration_size
 from cct_drake.conformal.scores import (
+    CapsuleComponents,
     DisplacementCapsuleScore,
     DisplacementNormalizedScore,
     FittedProfile,
@@ -23,6 +24,7 @@ from cct_drake.conformal.scores import (
 __all__ = [
     "Calibration",
     "CalibrationDiagnostics",
+    "CapsuleComponents",
     "Certificate",
     "DisplacementCapsuleScore",
     "DisplacementNormalizedScore",

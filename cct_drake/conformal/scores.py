@@ -430,26 +430,52 @@ class DisplacementNormalizedScore(TrajectoryScore):
         return f"DisplacementNormalizedScore(base={self.base.name!r}, floor={self.floor})"
 
 
-def _capsule_components(nominal_states, true_states, position_indices, floor):
-    """Per-step ``(back, front, perp, 1 - w)`` of position deviations, ``(..., 4, T + 1)``.
+@dataclass(frozen=True)
+class CapsuleComponents:
+    """What a problem's envelope collects for :class:`DisplacementCapsuleScore`.
 
-    With ``δ = p̂_t - p̂_0``, ``d = ||δ||``, ``ρ = floor + d`` and ``e = p_t - p̂_t``: ``back``
-    and ``front`` are the parts of ``e`` along ``-δ`` and ``+δ``, ``perp`` the length of its
-    part across ``δ``, all divided by ``ρ``; ``w = d / ρ``. A capsule's gauge grows with the
-    first three and with ``1 - w``, so the component-wise maximum over plans bounds every
-    plan's gauge from above.
+    The components do not depend on the capsule's shape, so they can be gathered before the
+    shape is fitted on them (:func:`fit_capsule`).
+
+    Attributes
+    ----------
+    position_indices : tuple of int
+    floor : float
+        Added to the displacement (workspace units), so that ``ρ > 0`` at the start.
     """
-    idx = list(position_indices)
-    p_nom = np.asarray(nominal_states, dtype=float)[..., idx]
-    err = np.asarray(true_states, dtype=float)[..., idx] - p_nom
-    delta = p_nom - p_nom[..., :1, :]
-    d = _norm(delta)
-    rho = floor + d
-    unit = np.where(d[..., None] > 0, delta / np.where(d > 0, d, 1.0)[..., None], 0.0)
-    along = np.sum(err * unit, axis=-1)
-    across = _norm(err - along[..., None] * unit)
-    return np.stack([np.maximum(-along, 0.0) / rho, np.maximum(along, 0.0) / rho, across / rho,
-                     floor / rho], axis=-2)
+
+    position_indices: tuple[int, int] = (0, 1)
+    floor: float = 1e-3
+
+    def __post_init__(self):
+        object.__setattr__(self, "position_indices", tuple(int(i) for i in self.position_indices))
+        if not self.floor > 0:
+            raise ValueError(f"the displacement floor must be positive, got {self.floor}")
+
+    def normalized_deviations(self, nominal_states, true_states) -> np.ndarray:
+        """Per-step ``(back, front, perp, 1 - w)`` of position deviations, ``(..., 4, T + 1)``.
+
+        With ``δ = p̂_t - p̂_0``, ``d = ||δ||``, ``ρ = floor + d`` and ``e = p_t - p̂_t``:
+        ``back`` and ``front`` are the parts of ``e`` along ``-δ`` and ``+δ``, ``perp`` the
+        length of its part across ``δ``, all divided by ``ρ``; ``w = d / ρ``. A capsule's gauge
+        grows with the first three and with ``1 - w``, so the component-wise maximum over plans
+        bounds every plan's gauge from above.
+        """
+        idx = list(self.position_indices)
+        p_nom = np.asarray(nominal_states, dtype=float)[..., idx]
+        err = np.asarray(true_states, dtype=float)[..., idx] - p_nom
+        delta = p_nom - p_nom[..., :1, :]
+        d = _norm(delta)
+        rho = self.floor + d
+        unit = np.where(d[..., None] > 0, delta / np.where(d > 0, d, 1.0)[..., None], 0.0)
+        along = np.sum(err * unit, axis=-1)
+        across = _norm(err - along[..., None] * unit)
+        return np.stack([np.maximum(-along, 0.0) / rho, np.maximum(along, 0.0) / rho,
+                         across / rho, self.floor / rho], axis=-2)
+
+    def empty_envelope(self, n_states: int) -> np.ndarray:
+        """The envelope of no plans, ``(4, n_states)``."""
+        return np.zeros((4, n_states))
 
 
 def _capsule_gauge(reach, perp, w, extent, width, iterations: int = 60):
@@ -499,26 +525,30 @@ class DisplacementCapsuleScore(TrajectoryScore):
         if not (self.back >= 0 and self.front >= 0 and self.width > 0):
             raise ValueError("a capsule needs back, front >= 0 and width > 0, got "
                              f"{(back, front, width)}")
-        if not floor > 0:
-            raise ValueError(f"the displacement floor must be positive, got {floor}")
+        self.components = CapsuleComponents(position_indices, floor)
         self._fit_indices = tuple(int(i) for i in fit_indices)
-        self.position_indices = tuple(int(i) for i in position_indices)
-        self.floor = float(floor)
 
     @property
     def fit_indices(self):
         return self._fit_indices
 
+    @property
+    def position_indices(self) -> tuple[int, int]:
+        return self.components.position_indices
+
+    @property
+    def floor(self) -> float:
+        return self.components.floor
+
     def deviations(self, nominal_states, true_states):
         return PositionScore(self.position_indices).deviations(nominal_states, true_states)
 
     def empty_envelope(self, n_states):
-        return np.zeros((4, n_states))
+        return self.components.empty_envelope(n_states)
 
     def normalized_deviations(self, nominal_states, true_states):
-        """The capsule components ``(..., 4, T + 1)`` (see :func:`_capsule_components`)."""
-        return _capsule_components(nominal_states, true_states, self.position_indices,
-                                   self.floor)
+        """The capsule components ``(..., 4, T + 1)`` (:class:`CapsuleComponents`)."""
+        return self.components.normalized_deviations(nominal_states, true_states)
 
     def unit_radii(self, n_states):
         return np.ones(n_states)
@@ -556,8 +586,8 @@ def fit_capsule(fit_components, fit_indices, position_indices=(0, 1), floor: flo
     Parameters
     ----------
     fit_components : array_like, shape (k, 4, H + 1)
-        Component envelopes (:meth:`DisplacementCapsuleScore.normalized_deviations`, maxima
-        over each problem's plans) of the fit-split problems.
+        Component envelopes (:class:`CapsuleComponents`, maxima over each problem's plans)
+        of the fit-split problems.
     fit_indices : sequence of int, length k
     """
     comp = np.asarray(fit_components, dtype=float)

@@ -22,6 +22,7 @@ from cct_drake.config import (
     TrajoptOptionsConfig,
 )
 from cct_drake.conformal import (
+    CapsuleComponents,
     DisplacementCapsuleScore,
     DisplacementNormalizedScore,
     FullStateScore,
@@ -164,14 +165,14 @@ def trajopt_options(options: TrajoptOptionsConfig) -> TrajoptOptions:
     return TrajoptOptions(**{k: getattr(options, k) for k in keys})
 
 
-def deviation_score(spec: ScoreConfig, dynamics: Dynamics) -> TrajectoryScore:
-    """The score whose normalized per-step deviations a problem's envelope collects for
-    ``spec``: the plain score of its norm, divided by the displacement for a
-    displacement-normalized score (a time profile is applied to the envelope later)."""
+def deviation_score(spec: ScoreConfig, dynamics: Dynamics
+                    ) -> TrajectoryScore | CapsuleComponents:
+    """What a problem's envelope collects for ``spec`` (its ``normalized_deviations``): the
+    plain score of its norm, divided by the displacement for a displacement-normalized score;
+    the capsule's components for a capsule score. A fitted time profile or capsule shape is
+    applied to the envelopes later (:func:`make_score`)."""
     if spec.name == DisplacementCapsuleScore.name:
-        # Its components do not depend on the shape, which is fitted later on the envelopes.
-        return DisplacementCapsuleScore(1.0, 1.0, 1.0, (), dynamics.position_indices,
-                                        spec.floor)
+        return CapsuleComponents(dynamics.position_indices, spec.floor)
     plain = spec.name in (FullStateScore.name, PositionScore.name)
     norm = spec.name if plain else spec.norm
     base = (PositionScore(dynamics.position_indices) if norm == PositionScore.name
