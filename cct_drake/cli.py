@@ -201,7 +201,7 @@ def calibrate(
     and so on beside it. With ``--store`` every finished problem is kept there, so a killed
     calibration resumes and a finished one is reused.
     """
-    from cct_drake.workflows.calibrate import calibrate_scores
+    from cct_drake.workflows.calibrate import calibrate_scores, named_calibrations
     from cct_drake.workflows.store import ResultStore
 
     config = load_config(config_path)
@@ -215,9 +215,7 @@ def calibrate(
         if store is not None:
             store.close()
     out.parent.mkdir(parents=True, exist_ok=True)
-    several_scores = len(config.calibration.score) > 1
-    for (label, score), cal in calibrations.items():
-        name = f"{label}_{score}" if several_scores else label
+    for name, cal in named_calibrations(config, calibrations).items():
         path = out if len(calibrations) == 1 else out.with_name(f"{out.stem}_{name}{out.suffix}")
         cal.metadata["provenance"] = _provenance(config, "calibrate", started)
         cal.save(path)

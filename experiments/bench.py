@@ -58,6 +58,9 @@ from cct_drake.workflows.seeds import task_rng
 ROOT = Path(__file__).resolve().parent
 SYSTEMS = {"dubins": "dubins.yaml", "quadrotor": "quadrotor.yaml"}
 """System name -> its config file under ``--configs``; a new system joins the benchmark here."""
+THROUGHPUT_PROBLEMS = {"dubins": 200, "quadrotor": 16}
+"""Default test problems per throughput run: a few seconds of work per worker count or more
+(Dubins test problems take ~0.2 s each, quadrotor ones ~3 s)."""
 
 
 def _summary(times, iterations, found) -> dict:
@@ -315,7 +318,10 @@ def main(argv=None) -> int:
     parser.add_argument("--no-ompl", action="store_true", help="skip the OMPL comparison")
     parser.add_argument("--ompl-problems", type=int, default=20,
                         help="how many of the RRT problems OMPL also solves (it is slower)")
-    parser.add_argument("--throughput-problems", type=int, default=16)
+    parser.add_argument("--throughput-problems", type=int, default=None,
+                        help="test problems per throughput run (default: "
+                        + ", ".join(f"{k} {v}" for k, v in THROUGHPUT_PROBLEMS.items())
+                        + "; enough for a few seconds of work, or the ratio is noise)")
     parser.add_argument("--calibration-problems", type=int, default=20)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--no-throughput", action="store_true")
@@ -350,7 +356,8 @@ def main(argv=None) -> int:
                 ompl_r.update(compare_with_ompl(results[:k], theirs))
                 entry["ompl"] = ompl_r
         if not args.no_throughput:
-            entry["throughput"] = bench_throughput(config, args.throughput_problems,
+            entry["throughput"] = bench_throughput(config, args.throughput_problems
+                                                   or THROUGHPUT_PROBLEMS[name],
                                                    args.calibration_problems, args.workers)
         report["systems"][name] = entry
     print(_table(report))

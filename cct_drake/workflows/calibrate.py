@@ -108,6 +108,14 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
     return ProblemScores(index, len(plans), envelopes)
 
 
+def named_calibrations(config: ExperimentConfig, calibrations: dict) -> dict[str, Calibration]:
+    """``calibrate_scores``' result keyed by file-name labels: the true system's label
+    (``beta=0.05``) with one score, ``f"{label}_{score}"`` with several."""
+    several = len(config.calibration.score) > 1
+    return {f"{label}_{score}" if several else label: cal
+            for (label, score), cal in calibrations.items()}
+
+
 def calibrate_scores(
     config: ExperimentConfig, workers: int | None = None, progress: bool = True,
     store: ResultStore | None = None, executor: Executor | None = None,

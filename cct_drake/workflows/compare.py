@@ -27,7 +27,7 @@ from cct_drake.conformal import Calibration
 from cct_drake.planners import PlanResult, PlanStatus
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate
-from cct_drake.workflows.evaluate import plan_at_level
+from cct_drake.workflows.evaluate import outcome_fields, plan_at_level
 from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
@@ -93,18 +93,15 @@ def _plan_row(planner_name, system, alpha, index, plan: PlanResult, q, problem, 
               evaluation) -> dict:
     row = {
         "planner": planner_name, "system": nominal.name, "beta": system.beta, "alpha": alpha,
-        "problem_id": index, "status": plan.status.value, "found": plan.found,
-        "certified": bool(evaluation and evaluation.certificate.certified),
-        "covered": bool(evaluation and evaluation.covered),
-        "task_completed": bool(evaluation and evaluation.task_completed), "q": q,
-        "planning_time_s": plan.planning_time_s, "control_effort": np.nan,
-        "path_length": np.nan, "min_clearance": np.nan,
+        "problem_id": index, **outcome_fields(plan, q, evaluation),
+        "control_effort": np.nan, "path_length": np.nan, "min_clearance": np.nan,
         "fell_back": bool(plan.info.get("fell_back", False)),
         "verification_failed": bool(plan.info.get("verification_failed", False)),
     }
     if plan.found:
+        # metrics of the nominal plan on the original problem (the certificate's re-rollout)
         original = problem.original()
-        positions = original.positions(plan.nominal_states)
+        positions = original.positions(evaluation.certificate.nominal_states)
         row["control_effort"] = float(nominal.dt * np.sum(plan.controls**2))
         row["path_length"] = float(np.sum(np.linalg.norm(np.diff(positions, axis=0), axis=1)))
         # clearance of the nominal plan to the original obstacles and walls

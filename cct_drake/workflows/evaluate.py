@@ -100,3 +100,14 @@ def plan_at_level(
         evaluation = evaluate_plan(plan, problem, nominal, true_system, calibration, alpha,
                                    execute_rng)
     return LevelOutcome(q, plan, evaluation)
+
+
+def outcome_fields(plan: PlanResult, q: float, evaluation: PlanEvaluation | None) -> dict:
+    """The result-table fields of one plan at one level, shared by experiment and compare."""
+    return {
+        "status": plan.status.value, "found": plan.found,
+        "certified": bool(evaluation and evaluation.certificate.certified),
+        "covered": bool(evaluation and evaluation.covered),
+        "task_completed": bool(evaluation and evaluation.task_completed),
+        "q": q, "planning_time_s": plan.planning_time_s,
+    }

@@ -25,8 +25,8 @@ from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration
 from cct_drake.planners import PlanResult
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibrate_scores
-from cct_drake.workflows.evaluate import evaluate_plan, plan_at_level
+from cct_drake.workflows.calibrate import calibrate_scores, named_calibrations
+from cct_drake.workflows.evaluate import evaluate_plan, outcome_fields, plan_at_level
 from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
@@ -63,14 +63,9 @@ def _row(system, beta, score, alpha, index, planner, plan: PlanResult, q,
          evaluation=None) -> dict:
     return {
         "system": system, "beta": beta, "score": score, "alpha": alpha,
-        "level": round(1 - alpha, 10),
-        "problem_id": index, "planner": planner, "status": plan.status.value,
-        "found": plan.found,
-        "certified": bool(evaluation and evaluation.certificate.certified),
-        "covered": bool(evaluation and evaluation.covered),
-        "task_completed": bool(evaluation and evaluation.task_completed),
-        "q": q, "planning_time_s": plan.planning_time_s, "iterations": plan.iterations,
-        "n_steps": plan.n_steps,
+        "level": round(1 - alpha, 10), "problem_id": index, "planner": planner,
+        **outcome_fields(plan, q, evaluation),
+        "iterations": plan.iterations, "n_steps": plan.n_steps,
     }
 
 
@@ -175,7 +170,5 @@ def run_experiment(
         workers, desc="test problems", progress=progress, executor=executor, record=record,
     )
     results = pd.DataFrame([r for rows in per_problem for r in rows], columns=RESULT_COLUMNS)
-    several = len(config.calibration.score) > 1
-    named = {f"{label}_{score}" if several else label: cal
-             for (label, score), cal in calibrations.items()}
-    return ExperimentResult(results, summarise(results), named)
+    return ExperimentResult(results, summarise(results),
+                            named_calibrations(config, calibrations))
