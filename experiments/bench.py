@@ -208,6 +208,11 @@ def bench_ompl(config, problems) -> tuple[dict, list]:
     import ompl.util as ou
 
     ou.setLogLevel(ou.LogLevel.LOG_WARN)
+    # OMPL seeds every planner's generator from one process-wide seed, which takes effect only
+    # before its first generator exists: set here, a run of the same systems in the same order
+    # repeats OMPL's draws (unseeded, its success on the quadrotor varied from 30 to 55 %).
+    # OMPL refuses a seed of 0, hence the +1.
+    ou.RNG.setSeed(config.seed + 1)
     nominal = build.nominal_model(config.system)
     planner = build.make_planner(config.planner, nominal)
     results = [ompl_plan(p, nominal, planner.options, planner.verified) for p in problems]

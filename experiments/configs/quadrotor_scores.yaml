@@ -71,7 +71,7 @@
 # RRT solve time (experiments/bench_quadrotor.py experiments/configs/quadrotor.yaml
 # --problems 20, untightened, shared machine): learned model 17/20 solved, median 0.033 s,
 # p90 0.39 s (median 3.6k iterations); analytic model median 0.018 s, p90 0.24 s;
-# rrt+trajopt on the learned model median 0.32 s, p90 0.51 s.
+# rrt+trajopt on the learned model median 0.29 s, p90 0.47 s.
 #
 seed: 0
 system:

@@ -2,7 +2,8 @@
 # produced the checkpoint shipped as cct_drake/data/quadrotor_mlp.pt:
 #   cct-drake train-nominal experiments/configs/train_quadrotor_nominal.yaml \
 #       --out cct_drake/data/quadrotor_mlp.pt
-# (under a minute on one core; seeded, single-threaded, so a rerun reproduces it closely).
+# (under a minute on one core; seeded and single-threaded: a rerun reproduces every tensor of
+# the shipped checkpoint bit for bit, measured).
 #
 # Dynamics: the setting of experiments/configs/quadrotor.yaml (dt = 0.01 s, see the comments
 # there for why). Data: 20,000 trajectories of the noiseless dynamics, 100 steps (1 s) each,
