@@ -86,6 +86,14 @@ def point_segment_goal_clearance(ax, ay, bx, by, goal):
 
 
 @nb.njit(cache=True, inline="always")
+def point_tube_radius(dx, dy, offset, slope):
+    """The radius ``offset + slope·||δ||`` of a tube's balls at displacement ``δ = (dx, dy)``."""
+    if slope > 0.0:
+        return offset + slope * np.sqrt(dx * dx + dy * dy)
+    return offset
+
+
+@nb.njit(cache=True, inline="always")
 def point_tube_free_clearance(px, py, sx, sy, offset, slope, back, front, box, circles):
     """Free clearance of the tube around one state, less its radius (``>= 0``: inside).
 
@@ -96,9 +104,7 @@ def point_tube_free_clearance(px, py, sx, sy, offset, slope, back, front, box, c
     """
     dx = px - sx
     dy = py - sy
-    radius = offset
-    if slope > 0.0:
-        radius += slope * np.sqrt(dx * dx + dy * dy)
+    radius = point_tube_radius(dx, dy, offset, slope)
     if back > 0.0 or front > 0.0:
         return point_segment_free_clearance(px - back * dx, py - back * dy, px + front * dx,
                                             py + front * dy, box, circles) - radius
@@ -110,9 +116,7 @@ def point_tube_goal_clearance(px, py, sx, sy, offset, slope, back, front, goal):
     """Goal clearance of the tube around one state, less its radius (``>= 0``: inside)."""
     dx = px - sx
     dy = py - sy
-    radius = offset
-    if slope > 0.0:
-        radius += slope * np.sqrt(dx * dx + dy * dy)
+    radius = point_tube_radius(dx, dy, offset, slope)
     if back > 0.0 or front > 0.0:
         return point_segment_goal_clearance(px - back * dx, py - back * dy, px + front * dx,
                                             py + front * dy, goal) - radius
