@@ -100,6 +100,16 @@ def _write_run(out: Path, config: ExperimentConfig, command: str, calibrations: 
     (out / "run.json").write_text(json.dumps(run, indent=1))
 
 
+def _warn_unplanned(calibrations: dict) -> None:
+    """Say on stderr which calibrations had more than 5 % of problems without a plan."""
+    from cct_drake.conformal import unplanned_warning
+
+    for label, cal in calibrations.items():
+        warning = unplanned_warning(cal)
+        if warning:
+            typer.echo(f"calibration {label}: {warning}", err=True)
+
+
 def _write_config(config: ExperimentConfig, out: Path) -> None:
     (out / "config.yaml").write_text(yaml.safe_dump(config.model_dump(mode="json"),
                                                     sort_keys=False))
@@ -160,24 +170,32 @@ def _run_in(out: Path, config: ExperimentConfig, resume: bool, executor: str, wo
             store.close()
 
 
-def _load_calibration(path: Path | None, config: ExperimentConfig, label: str, workers, quiet):
-    from cct_drake.conformal import Calibration
+def _solve_calibration(path: Path | None, config: ExperimentConfig, planner_config,
+                       beta: float | None, workers, quiet):
+    """The calibration ``solve`` certifies with, and its true system.
+
+    From ``path`` (the true system is the file's; ``--beta`` chooses or checks it), else
+    calibrated here with the deployed planner's own plans.
+    """
+    from cct_drake.conformal import unplanned_warning
     from cct_drake.workflows.calibrate import calibrate
+    from cct_drake.workflows.solve import calibration_for_solve, select_system
 
     if path is None:
-        return calibrate(config, workers, progress=not quiet)[label]
-    try:
-        cal = Calibration.load(path)
-    except OSError as err:
-        raise UsageError(f"--calibration {path}: cannot read ({err.strerror})") from None
-    except ValueError as err:
-        raise UsageError(f"--calibration {path}: {err}") from None
-    if cal.system != config.system.name:
-        raise UsageError(
-            f"--calibration {path} was made for system {cal.system!r}, "
-            f"the config is for {config.system.name!r}"
-        )
-    return cal
+        system = select_system(config, beta)
+        cal = calibrate(config.model_copy(update={"planner": planner_config}), workers,
+                        progress=not quiet)[system.label]
+    else:
+        try:
+            cal, system = calibration_for_solve(path, config, planner_config, beta)
+        except OSError as err:
+            raise UsageError(f"--calibration {path}: cannot read ({err.strerror})") from None
+        except ValueError as err:
+            raise UsageError(f"--calibration {path}: {err}") from None
+    warning = unplanned_warning(cal)
+    if warning:
+        typer.echo(warning, err=True)
+    return cal, system
 
 
 @app.command()
@@ -194,14 +212,16 @@ def calibrate(
         typer.Option("--store", help="SQLite result store: resumes and reuses calibrations."),
     ] = None,
 ):
-    """Build the calibration set of CONFIG and write its scores (one file per true system).
+    """Build the calibration set of CONFIG and write it to OUT, one JSON file.
 
-    With one true system and one score the scores go to OUT; otherwise OUT is used as a stem:
-    ``cal_beta=0.05.json`` (several betas), ``cal_beta=0.05_position.json`` (several scores),
-    and so on beside it. With ``--store`` every finished problem is kept there, so a killed
-    calibration resumes and a finished one is reused.
+    The file holds one calibration per true system and score, each with the identity it is
+    bound to (true system, nominal model, problems, planner, score, method); ``solve
+    --calibration OUT`` reads it (``--beta`` chooses among several true systems). With
+    ``--store`` every finished problem is kept there, so a killed calibration resumes and a
+    finished one is reused.
     """
-    from cct_drake.workflows.calibrate import calibrate_scores, named_calibrations
+    from cct_drake.conformal import save_calibrations, unplanned_warning
+    from cct_drake.workflows.calibrate import calibrate_scores
     from cct_drake.workflows.store import ResultStore
 
     config = load_config(config_path)
@@ -215,12 +235,16 @@ def calibrate(
         if store is not None:
             store.close()
     out.parent.mkdir(parents=True, exist_ok=True)
-    for name, cal in named_calibrations(config, calibrations).items():
-        path = out if len(calibrations) == 1 else out.with_name(f"{out.stem}_{name}{out.suffix}")
+    for (label, score), cal in calibrations.items():
         cal.metadata["provenance"] = _provenance(config, "calibrate", started)
-        cal.save(path)
-        typer.echo(f"{name}: n={cal.n}, q_0.9={cal.q(0.1):.4g}, q_0.5={cal.q(0.5):.4g} -> {path}")
-    typer.echo(f"calibrated in {time.perf_counter() - start:.1f} s")
+        alpha = config.evaluation.alphas[-1]
+        typer.echo(f"{label} ({score}, {cal.method}): q at 1-alpha={1 - alpha:g} is "
+                   f"{cal.q(alpha):.4g} (n={cal.n_scores(alpha)})")
+        warning = unplanned_warning(cal)
+        if warning:
+            typer.echo(f"{label} ({score}): {warning}", err=True)
+    save_calibrations(out, list(calibrations.values()))
+    typer.echo(f"calibrated in {time.perf_counter() - start:.1f} s -> {out}")
 
 
 @app.command()
@@ -235,10 +259,14 @@ def solve(
                      "planners list or planner section, else defaults (default: the config's)."),
     ] = None,
     calibration: Annotated[
-        Path | None, typer.Option("--calibration", help="Calibration JSON (default: calibrate).")
+        Path | None, typer.Option("--calibration", help="Calibration JSON from cct-drake "
+                                  "calibrate; its true system is the one executed (default: "
+                                  "calibrate here with the planner's own plans).")
     ] = None,
     beta: Annotated[
-        float | None, typer.Option("--beta", help="Which true system (default: the first).")
+        float | None, typer.Option("--beta", help="Which true system: chooses among the "
+                                   "calibration file's, or checks its one (default: the "
+                                   "config's first).")
     ] = None,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the report.")] = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write a picture.")] = None,
@@ -247,7 +275,7 @@ def solve(
 ):
     """Solve test problem SEED of CONFIG at level ALPHA and report the outcome."""
     from cct_drake.workflows import build
-    from cct_drake.workflows.solve import select_system, solve_problem
+    from cct_drake.workflows.solve import solve_problem
 
     if not 0 < alpha < 1:
         raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
@@ -256,8 +284,7 @@ def solve(
         planner_config = config.planner if planner is None else config.planner_named(planner)
     except ConfigError as err:
         raise UsageError(f"--planner: {err}") from None
-    system = select_system(config, beta)
-    cal = _load_calibration(calibration, config, system.label, workers, quiet)
+    cal, system = _solve_calibration(calibration, config, planner_config, beta, workers, quiet)
     report = solve_problem(config, seed, alpha, cal, system,
                            build.make_planner(planner_config, build.nominal_model(config.system)))
     typer.echo(report.summary())
@@ -317,6 +344,7 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
             if cache_store is not None:
                 cache_store.close()
     elapsed = time.perf_counter() - start
+    _warn_unplanned(result.calibrations)
     result.results.to_csv(out / "results.csv", index=False)
     result.summary.to_csv(out / "summary.csv", index=False)
     fig = plot_summary(result.summary)
@@ -436,10 +464,12 @@ def compare(
     cols = ["planner", "beta", "alpha", "planner_success_rate", "task_completion_rate",
             "coverage", "median_planning_time_s", "mean_control_effort", "fallback_count"]
     typer.echo(result.summary[cols].round(3).to_string(index=False))
-    sources = " and ".join(config.comparison.calibration_planners)
+    shared = config.comparison.calibration_planners
     for planner, group in result.coverage.groupby("planner", sort=False):
-        typer.echo(f"coverage >= 1 - alpha for {planner} plans (calibrated on {sources} plans): "
-                   f"{int(group.holds.sum())}/{len(group)} (beta, alpha) cells")
+        sources = f"{' and '.join(shared)} plans" if shared else "its own plans"
+        typer.echo(f"coverage >= 1 - alpha for {planner} plans (calibrated on {sources}, "
+                   f"{config.calibration.method}): {int(group.holds.sum())}/{len(group)} "
+                   "(true system, alpha) cells")
     typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 

@@ -52,20 +52,57 @@ PositiveFloatRange = Annotated[tuple[PositiveFloat, PositiveFloat], AfterValidat
 PositiveIntRange = Annotated[tuple[PositiveInt, PositiveInt], AfterValidator(_ordered)]
 
 
+class DubinsMismatchConfig(Section):
+    """One true Dubins car with a mismatch of any kind (:class:`~cct_drake.dynamics.DubinsParams`).
+
+    ``label`` names its rows in the result tables (default: its non-nominal parameters, e.g.
+    ``gain=0.8``).
+    """
+
+    label: str | None = None
+    beta: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0
+    turn_gain: PositiveFloat = 1.0
+    heading_drift: float = 0.0
+    noise_std: Annotated[float, Field(ge=0.0)] = 0.0
+    noise_clip: Annotated[float, Field(ge=0.0)] = 3.0
+
+    def default_label(self) -> str:
+        nominal = DubinsMismatchConfig()
+        names = {"beta": "beta", "turn_gain": "gain", "heading_drift": "drift",
+                 "noise_std": "noise", "noise_clip": "clip"}
+        parts = [f"{short}={getattr(self, key):g}" for key, short in names.items()
+                 if getattr(self, key) != getattr(nominal, key)]
+        return "_".join(parts) or "nominal"
+
+
 class DubinsSystemConfig(Section):
-    """The Dubins car (paper Sec. V-A (i)); one true system per ``betas`` entry.
+    """The Dubins car (paper Sec. V-A (i)); one true system per ``betas`` entry (the paper's
+    slowdown), then one per ``true_systems`` entry (mismatches of other kinds).
 
     Defaults: unit speed, ``dt = 0.1`` s and ``|u| <= 1`` rad/s. A 25-unit workspace is
     crossed in a few hundred steps, the turning radius (1 unit) is small next to the
     obstacles (radius 1-3), and the RRT holding controls 1-20 steps solves most sampled
-    problems within the paper's 2,000 iterations.
+    problems within the paper's 2,000 iterations. A noisy true system executes each
+    calibration plan ``noise_draws_per_plan`` times (Rem. stochastic-dynamics).
     """
 
     name: Literal["dubins"]
     dt: PositiveFloat = 0.1
     speed: PositiveFloat = 1.0
     max_turn_rate: PositiveFloat = 1.0
-    betas: list[Annotated[float, Field(ge=0.0, lt=1.0)]] = Field(min_length=1)
+    betas: list[Annotated[float, Field(ge=0.0, lt=1.0)]] = Field(default_factory=list)
+    true_systems: list[DubinsMismatchConfig] = Field(default_factory=list)
+    noise_draws_per_plan: PositiveInt = 1
+
+    @model_validator(mode="after")
+    def _some_true_system(self):
+        if not self.betas and not self.true_systems:
+            raise ValueError("betas: give at least one true system (betas or true_systems)")
+        labels = [f"beta={b:g}" for b in self.betas] + [
+            t.label or t.default_label() for t in self.true_systems]
+        if len(set(labels)) != len(labels):
+            raise ValueError(f"true_systems: labels must be unique, got {labels}")
+        return self
 
 
 class QuadrotorDynamicsConfig(Section):
@@ -268,11 +305,23 @@ class ScoreConfig(Section):
         return round(self.fit_fraction * n_problems) if self.fitted else 0
 
 
+CALIBRATION_METHODS = ("sup-over-plans", "deployment-matched")
+PILOT_OPTIONS = ("pilot_fraction", "pilot_iterations", "pilot_margin")
+
+
 class CalibrationConfig(Section):
     """How the calibration set is built (paper Sec. V-A, CP application).
 
     ``score`` is one score (a name, or a mapping for a time-normalized one's options) or a list
     of them; every score is measured on the same calibration plans and executions.
+
+    ``method`` is the paper's ``sup-over-plans`` (a problem's score is the largest deviation
+    over ``plans_per_problem`` plans of the original problem) or ``deployment-matched``
+    (:mod:`cct_drake.workflows.matched`: a pilot radius per level from the first
+    ``pilot_fraction`` of the problems, refined by ``pilot_iterations`` fixed-point rounds and
+    widened by ``pilot_margin``; the quantile from one deployed plan per remaining problem,
+    planned on the problem tightened by the pilot). ``unplanned`` says what a problem without
+    a plan scores: ``skip`` (left out of the quantile) or ``infinite``.
     """
 
     n_problems: PositiveInt = 100
@@ -282,6 +331,37 @@ class CalibrationConfig(Section):
     score: list[ScoreConfig] = Field(
         default_factory=lambda: [ScoreConfig(name="full-state")], min_length=1
     )
+    method: Literal["sup-over-plans", "deployment-matched"] = "sup-over-plans"
+    unplanned: Literal["skip", "infinite"] = "skip"
+    pilot_fraction: Probability = 0.5
+    pilot_iterations: Annotated[int, Field(ge=0)] = 2
+    pilot_margin: Annotated[float, Field(ge=0.0)] = 0.1
+
+    @model_validator(mode="after")
+    def _pilot_options_belong(self):
+        if self.method != "deployment-matched":
+            foreign = sorted(self.model_fields_set & set(PILOT_OPTIONS))
+            if foreign:
+                raise ValueError(f"{foreign[0]}: only the deployment-matched method takes "
+                                 "this option")
+        elif not 1 <= round(self.pilot_fraction * self.n_problems) < self.n_problems:
+            raise ValueError(f"pilot_fraction: {self.pilot_fraction} of {self.n_problems} "
+                             "problems leaves no problem for the pilot or for the quantile")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _dump_own_options(self, handler):
+        # The pilot options are dumped only for the method that takes them, so that a dumped
+        # config validates again.
+        data = handler(self)
+        if self.method != "deployment-matched":
+            for key in PILOT_OPTIONS:
+                data.pop(key, None)
+        return data
+
+    def n_pilot(self) -> int:
+        """Problems of the pilot split (deployment-matched), the first of the calibration set."""
+        return round(self.pilot_fraction * self.n_problems)
 
     @field_validator("score", mode="before")
     @classmethod
@@ -322,14 +402,16 @@ class EvaluationConfig(Section):
 class ComparisonConfig(Section):
     """How ``cct-drake compare`` calibrates (paper Rem. ``practical-score``).
 
-    ``calibration_planners`` names the planners whose plans form the calibration set (the
-    paper approximates the sup over feasible plans with RRT plans); with several names each
-    planning attempt draws one of them uniformly (a mixed calibration set). Each name takes
-    its options as :meth:`ExperimentConfig.planner_named` finds them.
+    By default (``calibration_planners`` omitted) every compared planner is calibrated with
+    its own plans (with the calibration section's method), so that each one's certificate
+    covers the plans it deploys. ``calibration_planners`` instead names the planners whose
+    plans form one calibration set shared by every compared planner: with several names, each
+    problem's score is the largest over their plans (a mixed set; the paper approximates the
+    sup over feasible plans with RRT plans). Each name takes its options as
+    :meth:`ExperimentConfig.planner_named` finds them.
     """
 
-    calibration_planners: list[PlannerName] = Field(default_factory=lambda: ["rrt"],
-                                                    min_length=1)
+    calibration_planners: list[PlannerName] | None = Field(default=None, min_length=1)
 
 
 class ExperimentConfig(Section):

@@ -3,7 +3,15 @@ import math
 import numpy as np
 import pytest
 
-from cct_drake.conformal import Calibration, FullStateScore
+from cct_drake.conformal import (
+    Calibration,
+    CalibrationMismatch,
+    FullStateScore,
+    load_calibrations,
+    save_calibrations,
+)
+from cct_drake.conformal.calibration import identity_mismatch
+from cct_drake.dynamics import Dubins, DubinsParams
 
 
 def test_quantile_radii_and_tightening(open_problem):
@@ -39,12 +47,60 @@ def test_json_round_trip(tmp_path):
 
 def test_bad_files_are_refused(tmp_path):
     bad = tmp_path / "bad.json"
-    bad.write_text('{"format_version": 1}')
-    with pytest.raises(ValueError, match="not a calibration file"):
-        Calibration.load(bad)
-    bad.write_text('{"format_version": 99, "scores": []}')
-    with pytest.raises(ValueError, match="unsupported calibration format"):
-        Calibration.load(bad)
+    for text, message in [
+        ('{"format_version": 1}', "predates identity checks"),
+        ('{"format": "something/9", "calibrations": []}', "unsupported calibration format"),
+        ('{"format": "cct_drake.calibrations/2", "calibrations": []}', "no calibrations"),
+        ('{"format": "cct_drake.calibrations/2", "calibrations": [{"scores": []}]}',
+         "not a calibration file"),
+        ("[1, 2]", "expected a JSON object"),
+        ("{not json", "not JSON"),
+    ]:
+        bad.write_text(text)
+        with pytest.raises(ValueError, match=message):
+            Calibration.load(bad)
+
+
+def test_one_file_holds_several_calibrations(tmp_path):
+    a = Calibration([0.1, 0.2], "dubins", metadata={"label": "beta=0.05"})
+    b = Calibration([0.3, float("inf")], "dubins", metadata={"label": "beta=0.1"})
+    path = tmp_path / "cal.json"
+    save_calibrations(path, [a, b])
+    back = load_calibrations(path)
+    assert [c.label for c in back] == ["beta=0.05", "beta=0.1"]
+    assert back[1].scores[1] == math.inf  # an unplanned problem's score survives JSON
+    with pytest.raises(ValueError, match="holds 2 calibrations"):
+        Calibration.load(path)
+
+
+def test_infinite_scores_give_an_infinite_radius_where_the_quantile_reaches_them():
+    # two problems without a plan (unplanned: infinite) among five
+    cal = Calibration([0.1, 0.2, 0.3, math.inf, math.inf], "dubins")
+    assert cal.q(0.5) == pytest.approx(0.3)  # rank ceil(6 * 0.5) = 3
+    assert math.isinf(cal.q(0.4))  # rank 4 lands on an infinite score
+    assert "not certifiable at this level" in cal.infinite_reason(0.4)
+    with pytest.raises(ValueError, match="non-negative"):
+        Calibration([math.nan], "dubins")
+
+
+def test_identity_mismatch_names_the_first_differing_field(car):
+    identity = {"true_system": {"name": "dubins", "beta": 0.2}, "nominal_model": car.identity()}
+    cal = Calibration([0.1, 0.2], "dubins", identity=identity)
+    cal.check({"true_system": {"name": "dubins", "beta": 0.2}})
+    with pytest.raises(CalibrationMismatch, match=r"true_system\.beta: 0\.2 in the "
+                       r"calibration, 0\.05 expected"):
+        cal.check({"true_system": {"name": "dubins", "beta": 0.05}})
+    faster = Dubins(DubinsParams(speed=2.0))
+    with pytest.raises(CalibrationMismatch, match=r"nominal_model\.speed"):
+        cal.certify(np.zeros((3, 1)), _open(), faster, 0.5)
+    assert identity_mismatch(identity, {"nominal_model": car.identity()}) is None
+
+
+def _open():
+    from cct_drake.problems import Circle, PlanningProblem, Workspace
+
+    return PlanningProblem(Workspace(0, 0, 25, 25), (), np.array([3.0, 12.5, 0.0]),
+                           Circle((20.0, 12.5), 3.0), horizon=400)
 
 
 def test_coverage_check_uses_every_step():

@@ -106,7 +106,7 @@ def test_solve_bad_input_is_one_line_exit_2(args, message):
     assert message in result.output and len(result.output.strip().splitlines()) == 1
 
 
-def test_calibrate_writes_one_file_per_true_system(tmp_path):
+def test_calibrate_writes_one_file_holding_every_true_system(tmp_path):
     cfg = yaml.safe_load((CONFIGS / "dubins_quick.yaml").read_text())
     cfg["calibration"].update(n_problems=12, plans_per_problem=2)
     cfg["system"]["betas"] = [0.05, 0.2]
@@ -115,8 +115,8 @@ def test_calibrate_writes_one_file_per_true_system(tmp_path):
     result = CliRunner().invoke(app, ["calibrate", str(path), "--out",
                                       str(tmp_path / "cal.json"), "--quiet", "--workers", "1"])
     assert result.exit_code == 0, result.output
-    a = json.loads((tmp_path / "cal_beta=0.05.json").read_text())
-    b = json.loads((tmp_path / "cal_beta=0.2.json").read_text())
-    assert len(a["scores"]) == 12 and a["metadata"]["true_system"]["beta"] == 0.05
+    a, b = json.loads((tmp_path / "cal.json").read_text())["calibrations"]
+    assert len(a["scores"]) == 12 and a["identity"]["true_system"]["beta"] == 0.05
+    assert b["identity"]["true_system"]["beta"] == 0.2
     # Same plans executed on a 4x slower car: every score is 4x larger (deviation = β·distance).
     np.testing.assert_allclose(np.array(b["scores"]), 4 * np.array(a["scores"]), rtol=1e-9)

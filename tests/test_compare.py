@@ -27,7 +27,9 @@ TINY = {
 def test_mixed_calibration_takes_the_sup_over_both_planners():
     def scores(names):
         config = parse_config({**TINY, "comparison": {"calibration_planners": names}})
-        return comparison_calibrations(config, workers=1, progress=False)["beta=0.1"].scores
+        calibrations = comparison_calibrations(config, workers=1, progress=False)
+        assert calibrations["rrt"] is calibrations["trajopt"]  # one shared set
+        return calibrations["rrt"]["beta=0.1"].scores
 
     rrt, opt, mixed = scores(["rrt"]), scores(["rrt+trajopt"]), scores(["rrt", "rrt+trajopt"])
     np.testing.assert_array_equal(mixed, np.maximum(rrt, opt))
@@ -36,7 +38,7 @@ def test_mixed_calibration_takes_the_sup_over_both_planners():
 def test_a_fitted_score_calibrates_on_its_quantile_split_from_one_planner_only():
     fitted = {**TINY["calibration"], "score": {"name": "time-normalized", "fit_fraction": 0.5}}
     config = parse_config({**TINY, "calibration": fitted})
-    cal = comparison_calibrations(config, workers=1, progress=False)["beta=0.1"]
+    cal = comparison_calibrations(config, workers=1, progress=False)["rrt"]["beta=0.1"]
     assert cal.problem_indices.tolist() == [3, 4, 5] and cal.score.fit_indices == (0, 1, 2)
     both = parse_config({**TINY, "calibration": fitted,
                          "comparison": {"calibration_planners": ["rrt", "rrt+trajopt"]}})
@@ -58,16 +60,18 @@ def test_compare_command_end_to_end(tmp_path):
     assert run["workers"] == 1 and run["resumed"] is False
     started = time.mktime(time.strptime(run["started"], "%Y-%m-%dT%H:%M:%S%z"))
     assert before - 1.0 <= started <= before + 1.0
-    assert (out / "calibration_beta=0.1.json").is_file()
+    for planner in ("rrt", "trajopt", "rrt+trajopt"):  # each calibrated with its own plans
+        assert (out / f"calibration_{planner}_beta=0.1.json").is_file()
     table = pd.read_csv(out / "compare.csv")
     assert list(table.columns) == COMPARE_COLUMNS
     assert sorted(table.planner) == ["rrt", "rrt+trajopt", "trajopt"]
     assert (table.n_problems == 3).all()
     assert table.planner_success_rate.between(0, 1).all()
     assert (out / "compare.png").stat().st_size > 0
+    assert table.certified_failure_rate.between(0, 1).all()
     check = pd.read_csv(out / "coverage_check.csv")
-    assert set(check.calibration_planners) == {"rrt"}
-    assert "calibrated on rrt plans" in res.output
+    assert set(check.calibration_planners) == {"own plans"}
+    assert "calibrated on its own plans" in res.output
 
 
 def test_compare_without_planners_is_a_usage_error(tmp_path):

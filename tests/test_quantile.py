@@ -34,9 +34,14 @@ def test_alpha_outside_unit_interval_is_an_error(alpha):
         conformal_quantile([1.0, 2.0], alpha)
 
 
-def test_non_finite_scores_are_an_error():
-    with pytest.raises(ValueError, match="finite"):
-        conformal_quantile([1.0, np.nan], 0.5)
+def test_nan_and_minus_infinity_are_errors_but_plus_infinity_is_a_score():
+    for bad in (np.nan, -np.inf):
+        with pytest.raises(ValueError, match=r"real numbers or \+inf"):
+            conformal_quantile([1.0, bad], 0.5)
+    # rank ceil(4 * 0.5) = 2 of 3: the infinite score lies above it
+    assert conformal_quantile([1.0, 2.0, np.inf], 0.5) == 2.0
+    assert conformal_quantile([1.0, np.inf], 0.5) == np.inf  # rank 2 of 2 is the infinite one
+
 
 
 @pytest.mark.parametrize("alpha", [0.1, 0.3, 0.5])

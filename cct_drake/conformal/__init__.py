@@ -3,9 +3,20 @@
 See :mod:`cct_drake.conformal.calibration` for the guarantee.
 """
 
-from cct_drake.conformal.calibration import Calibration
+from cct_drake.conformal.calibration import (
+    Calibration,
+    CalibrationMismatch,
+    load_calibrations,
+    save_calibrations,
+)
 from cct_drake.conformal.certificate import Certificate, certify
-from cct_drake.conformal.diagnostics import CalibrationDiagnostics, diagnose, max_certified_level
+from cct_drake.conformal.diagnostics import (
+    CalibrationDiagnostics,
+    diagnose,
+    max_certified_level,
+    unplanned_warning,
+)
+from cct_drake.conformal.matched import MatchedCalibration, MatchedLevel
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank, min_calibration_size
 from cct_drake.conformal.scores import (
     CapsuleComponents,
@@ -24,12 +35,15 @@ from cct_drake.conformal.scores import (
 __all__ = [
     "Calibration",
     "CalibrationDiagnostics",
+    "CalibrationMismatch",
     "CapsuleComponents",
     "Certificate",
     "DisplacementCapsuleScore",
     "DisplacementNormalizedScore",
     "FittedProfile",
     "FullStateScore",
+    "MatchedCalibration",
+    "MatchedLevel",
     "PositionScore",
     "PowerProfile",
     "TimeNormalizedScore",
@@ -40,6 +54,9 @@ __all__ = [
     "diagnose",
     "fit_capsule",
     "fit_profile",
+    "load_calibrations",
     "max_certified_level",
     "min_calibration_size",
+    "save_calibrations",
+    "unplanned_warning",
 ]

@@ -24,6 +24,26 @@ its scores come from (``problem_indices``) and refuses a score fitted on any of 
 displacement-normalized score's tube ``r_t = q_α·(floor + ||p̂_t - p_init||)`` depends on the
 plan's own nominal trajectory, and the certificate checks it there.
 
+What a calibration is bound to
+------------------------------
+A radius is only valid for what it was measured on. A calibration therefore records its
+*identity* (:attr:`Calibration.identity`): the true system (name and every parameter), the
+nominal model (for a learned model, a hash of the checkpoint's bytes), the problem
+distribution, the planner and options that made the calibration plans, the score with its
+fitted shape, and the method. :meth:`Calibration.check` compares it with what a caller is
+about to certify and raises :class:`CalibrationMismatch`, naming the first differing field;
+:meth:`Calibration.certify` checks the nominal model itself.
+
+Problems without a plan
+-----------------------
+A calibration problem on which the planner found no plan has no score. By default
+(``unplanned="skip"``) it is left out of the quantile: the scores are those of problems the
+calibration planner can solve, and the guarantee is for such problems, which is where plans
+are deployed (a test problem whose plan is returned is one the planner solved). With no plan
+anywhere, ``n = 0`` and ``q = +inf``. ``unplanned="infinite"`` scores such a problem ``+inf``
+instead: the conservative reading, valid whatever the planner misses. Scoring it 0 (the
+lowest possible score) would pull ``q`` down and is not offered.
+
 Example
 -------
 >>> import numpy as np
@@ -49,8 +69,48 @@ from cct_drake.conformal.scores import FullStateScore, TrajectoryScore, score_fr
 from cct_drake.dynamics import Dynamics
 from cct_drake.problems import PlanningProblem, Tube
 
-FORMAT_VERSION = 1
+FORMAT = "cct_drake.calibrations/2"
+"""The file format: ``{"format": FORMAT, "calibrations": [entry, ...]}``."""
+METHOD = "sup-over-plans"
 _TIE_RTOL = 1e-9
+
+
+class CalibrationMismatch(ValueError):
+    """A calibration used for something it was not made for; one line naming the field."""
+
+
+def _plain(value):
+    """``value`` as JSON would give it back (tuples as lists, numpy scalars as floats)."""
+    return json.loads(json.dumps(value))
+
+
+def identity_mismatch(recorded: dict, expected: dict, prefix: str = "") -> str | None:
+    """The first field where two identities differ, as ``"field: X in the calibration, Y
+    expected"``, or None when every field ``expected`` names agrees.
+
+    Fields that ``expected`` does not name are not compared (a caller checks what it knows).
+    """
+    for key, want in expected.items():
+        field_name = f"{prefix}{key}"
+        if key not in recorded:
+            return f"{field_name}: not recorded in the calibration, {want!r} expected"
+        have = recorded[key]
+        if isinstance(want, dict) and isinstance(have, dict):
+            found = identity_mismatch(have, want, f"{field_name}.")
+            if found:
+                return found
+        elif _plain(have) != _plain(want):
+            return f"{field_name}: {have!r} in the calibration, {want!r} expected"
+    return None
+
+
+def encode_scores(scores: np.ndarray) -> list:
+    """Scores for JSON: ``+inf`` (an unplanned problem's score) as the string ``"inf"``."""
+    return ["inf" if math.isinf(v) else float(v) for v in scores]
+
+
+def decode_scores(values) -> np.ndarray:
+    return np.array([math.inf if v == "inf" else v for v in values], dtype=float)
 
 
 @dataclass(eq=False)
@@ -70,6 +130,10 @@ class Calibration:
     problem_indices : array_like of int, shape (n,), optional
         Which calibration problems the scores come from (default ``0 .. n - 1``). They must
         not include any problem the score's profile was fitted on (``score.fit_indices``).
+    identity : dict, optional
+        What the scores depend on (see the module docstring): ``true_system``,
+        ``nominal_model``, ``problems``, ``planner``, ``score``, ``method``. Empty for a
+        calibration assembled by hand, which is then checked against nothing.
 
     Raises
     ------
@@ -82,11 +146,15 @@ class Calibration:
     score: TrajectoryScore = field(default_factory=FullStateScore)
     metadata: dict = field(default_factory=dict)
     problem_indices: np.ndarray | None = None
+    identity: dict = field(default_factory=dict)
+
+    method = METHOD
 
     def __post_init__(self):
         self.scores = np.asarray(self.scores, dtype=float).ravel()
-        if np.any(~np.isfinite(self.scores)) or np.any(self.scores < 0):
-            raise ValueError("calibration scores must be finite and non-negative")
+        if np.any(np.isnan(self.scores)) or np.any(self.scores < 0):
+            raise ValueError("calibration scores must be non-negative (+inf for a problem "
+                             "without a plan under unplanned='infinite')")
         if self.problem_indices is None:
             self.problem_indices = np.arange(self.n)
         self.problem_indices = np.asarray(self.problem_indices, dtype=int).ravel()
@@ -108,13 +176,40 @@ class Calibration:
     def n(self) -> int:
         return int(self.scores.size)
 
+    def n_scores(self, alpha: float) -> int:
+        """Scores behind ``q_α`` (all of them: the method has one score set for every level)."""
+        return self.n
+
     def q(self, alpha: float) -> float:
-        """The conformal quantile ``q_α`` (``inf`` if ``n`` is too small for ``alpha``)."""
+        """The conformal quantile ``q_α`` (``inf`` if ``n`` is too small for ``alpha``, or
+        when the quantile falls on an unplanned problem's infinite score)."""
         return conformal_quantile(self.scores, alpha)
+
+    def tightening_q(self, alpha: float) -> float:
+        """The radius the problem is tightened by at level ``alpha``: ``q_α`` itself."""
+        return self.q(alpha)
 
     def rank(self, alpha: float) -> int:
         """Rank of ``q_α`` among the sorted scores (may exceed ``n``)."""
         return conformal_rank(self.n, alpha)
+
+    def check(self, expected: dict) -> None:
+        """Raise :class:`CalibrationMismatch` unless the identity agrees with ``expected``
+        on every field it names (nothing is checked for a calibration without identity)."""
+        if not self.identity:
+            return
+        found = identity_mismatch(self.identity, expected)
+        if found:
+            raise CalibrationMismatch(f"calibration mismatch: {found}")
+
+    def check_nominal(self, nominal: Dynamics) -> None:
+        """Raise :class:`CalibrationMismatch` if ``nominal`` is not the calibration's model."""
+        self.check({"nominal_model": nominal.identity()})
+
+    @property
+    def label(self) -> str:
+        """The true system's label (``beta=0.05``), as its result rows carry it."""
+        return self.metadata.get("label", self.system)
 
     def tube(self, alpha: float, n_states: int) -> Tube:
         """The tube at level ``alpha`` over ``n_states`` steps (infinite when ``q_α`` is)."""
@@ -129,20 +224,34 @@ class Calibration:
         Raises
         ------
         ValueError
-            When ``q_α`` is infinite (too few calibration problems for ``alpha``).
+            When ``q_α`` is infinite: not certifiable at this level.
         """
         q = self.q(alpha)
         if math.isinf(q):
-            raise ValueError(
-                f"q is infinite at alpha={alpha}: {self.n} calibration scores need "
-                f"rank {self.rank(alpha)}; use more calibration problems or a larger alpha"
-            )
+            raise ValueError(self.infinite_reason(alpha))
         return problem.original().tightened(self.tube(alpha, problem.horizon + 1))
+
+    def infinite_reason(self, alpha: float) -> str:
+        """Why ``q_α`` is infinite, in one line (for reports and errors)."""
+        unplanned = int(np.sum(np.isinf(self.scores)))
+        why = (f"{self.n} calibration scores need rank {self.rank(alpha)}"
+               if self.rank(alpha) > self.n else
+               f"the quantile falls on the infinite score of a problem without a plan "
+               f"({unplanned} of {self.n})")
+        return (f"q is infinite at alpha={alpha:g}: not certifiable at this level ({why}); "
+                "use more calibration problems or a larger alpha")
 
     def certify(
         self, controls, problem: PlanningProblem, nominal: Dynamics, alpha: float
     ) -> Certificate:
-        """Certificate of ``controls`` at level ``alpha`` (re-rolled through ``nominal``)."""
+        """Certificate of ``controls`` at level ``alpha`` (re-rolled through ``nominal``).
+
+        Raises
+        ------
+        CalibrationMismatch
+            When ``nominal`` is not the model the calibration was made with.
+        """
+        self.check_nominal(nominal)
         return certify(controls, problem, nominal, self.tube(alpha, problem.horizon + 1))
 
     def covered(self, nominal_states, true_states, alpha: float) -> bool:
@@ -155,52 +264,114 @@ class Calibration:
 
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:
+        """One entry of a calibration file."""
         return {
-            "format_version": FORMAT_VERSION,
+            "method": self.method,
             "system": self.system,
             "score": self.score.to_dict(),
-            "scores": self.scores.tolist(),
+            "scores": encode_scores(self.scores),
             "problem_indices": self.problem_indices.tolist(),
+            "identity": self.identity,
             "metadata": self.metadata,
         }
 
     @classmethod
     def from_dict(cls, data: dict) -> Calibration:
-        if data.get("format_version") != FORMAT_VERSION:
-            raise ValueError(
-                f"unsupported calibration format {data.get('format_version')!r} "
-                f"(this version reads {FORMAT_VERSION})"
-            )
         return cls(
-            np.asarray(data["scores"], dtype=float),
+            decode_scores(data["scores"]),
             data["system"],
             score_from_dict(data["score"]),
             data.get("metadata", {}),
             data.get("problem_indices"),
+            data.get("identity", {}),
         )
 
     def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=1)
+        return calibrations_to_json([self])
 
     @classmethod
     def from_json(cls, text: str) -> Calibration:
-        return cls.from_dict(json.loads(text))
+        return _single(calibrations_from_json(text), "this text")
 
     def save(self, path) -> None:
-        Path(path).write_text(self.to_json())
+        """Write a calibration file holding this calibration alone."""
+        save_calibrations(path, [self])
 
     @classmethod
     def load(cls, path) -> Calibration:
-        try:
-            return cls.from_json(Path(path).read_text())
-        except (KeyError, TypeError, json.JSONDecodeError) as err:
-            raise ValueError(f"{path} is not a calibration file: {err}") from err
+        """Read a calibration file that holds exactly one calibration."""
+        return _single(load_calibrations(path), path)
 
     def __repr__(self) -> str:
-        beta = self.metadata.get("true_system", {}).get("beta")
+        true_system = self.identity.get("true_system") or self.metadata.get("true_system", {})
+        beta = true_system.get("beta")
         beta_txt = f", beta={beta}" if beta is not None else ""
         q90 = self.q(0.1)
         return (
             f"Calibration(system={self.system!r}{beta_txt}, score={self.score.name!r}, "
             f"n={self.n}, q_0.9={q90:.4g})"
         )
+
+
+def calibration_from_dict(data: dict):
+    """One file entry as the calibration class of its method."""
+    if not isinstance(data, dict):
+        raise ValueError("a calibration entry must be a JSON object")
+    method = data.get("method", METHOD)
+    if method == METHOD:
+        return Calibration.from_dict(data)
+    from cct_drake.conformal.matched import MatchedCalibration
+
+    if method == MatchedCalibration.method:
+        return MatchedCalibration.from_dict(data)
+    raise ValueError(f"unknown calibration method {method!r}")
+
+
+def calibrations_to_json(calibrations) -> str:
+    return json.dumps({"format": FORMAT, "calibrations": [c.to_dict() for c in calibrations]},
+                      indent=1)
+
+
+def calibrations_from_json(text: str) -> list:
+    """Every calibration of a file's text; a one-line ``ValueError`` for anything else."""
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ValueError(f"not a calibration file (not JSON: {err.msg})") from None
+    if not isinstance(data, dict):
+        raise ValueError("not a calibration file (expected a JSON object)")
+    if "format_version" in data:
+        raise ValueError(f"unsupported calibration format {data['format_version']!r}: it "
+                         "predates identity checks; recalibrate with cct-drake calibrate")
+    if data.get("format") != FORMAT:
+        raise ValueError(f"unsupported calibration format {data.get('format')!r} "
+                         f"(this version reads {FORMAT!r})")
+    entries = data.get("calibrations")
+    if not isinstance(entries, list) or not entries:
+        raise ValueError("not a calibration file (no calibrations)")
+    try:
+        return [calibration_from_dict(entry) for entry in entries]
+    except (KeyError, TypeError) as err:
+        raise ValueError(f"not a calibration file (bad entry: {err})") from None
+
+
+def save_calibrations(path, calibrations) -> None:
+    """Write several calibrations (true systems, scores) into one file."""
+    Path(path).write_text(calibrations_to_json(calibrations))
+
+
+def load_calibrations(path) -> list:
+    """Every calibration of the file at ``path``."""
+    text = Path(path).read_text()
+    try:
+        return calibrations_from_json(text)
+    except ValueError as err:
+        raise ValueError(f"{path}: {err}") from None
+
+
+def _single(calibrations: list, source):
+    if len(calibrations) != 1:
+        labels = ", ".join(f"{c.label} ({c.score.name})" for c in calibrations)
+        raise ValueError(f"{source} holds {len(calibrations)} calibrations ({labels}); read "
+                         "it with load_calibrations and choose one")
+    return calibrations[0]

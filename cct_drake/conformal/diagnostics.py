@@ -116,21 +116,41 @@ def diagnose(
     """Diagnostics of ``calibration`` at level ``alpha`` (see the module docstring)."""
     if not 0 <= epsilon < 1:
         raise ValueError(f"epsilon must lie in [0, 1), got {epsilon}")
-    n, k, q = calibration.n, calibration.rank(alpha), calibration.q(alpha)
+    n, k, q = calibration.n_scores(alpha), calibration.rank(alpha), calibration.q(alpha)
     min_n = min_calibration_size(alpha)
     level = 1 - alpha
+    warning = unplanned_warning(calibration)
+    suffix = f"; {warning}" if warning else ""
     if k > n:
         return CalibrationDiagnostics(
             n, alpha, k, q, min_n, None, 1.0, epsilon, 1.0,
             f"q is infinite at alpha={alpha:g}: {n} calibration scores, but 1-alpha={level:g} "
-            f"needs rank {k}; use at least {min_n} calibration problems or a larger alpha",
+            f"needs rank {k}; not certifiable at this level: use at least {min_n} calibration "
+            f"problems with a plan, or a larger alpha{suffix}",
+        )
+    if math.isinf(q):
+        return CalibrationDiagnostics(
+            n, alpha, k, q, min_n, None, 1.0, epsilon, 1.0,
+            f"q is infinite at alpha={alpha:g}: the quantile falls on the infinite score of a "
+            f"calibration problem without a plan; not certifiable at this level{suffix}",
         )
     p_at_least = 1.0 - beta_cdf(level - epsilon, k, n + 1 - k)
     return CalibrationDiagnostics(
         n, alpha, k, q, min_n, (k, n + 1 - k), k / (n + 1), epsilon, p_at_least,
         f"n={n}, rank {k}, q={q:.4g}: coverage ~ Beta({k}, {n + 1 - k}), mean {k / (n + 1):.3f}; "
-        f"P(coverage >= {level - epsilon:.3g}) = {p_at_least:.3f}",
+        f"P(coverage >= {level - epsilon:.3g}) = {p_at_least:.3f}{suffix}",
     )
+
+
+def unplanned_warning(calibration) -> str | None:
+    """A one-line warning when more than 5 % of the calibration problems had no plan."""
+    meta = calibration.metadata
+    n, k = meta.get("n_problems", 0), meta.get("problems_without_plans", 0)
+    if not n or k / n <= 0.05:
+        return None
+    what = "left out of the quantile" if meta.get("unplanned") == "skip" else "scored +inf"
+    return (f"warning: {k} of {n} calibration problems ({k / n:.0%}) had no plan ({what}); "
+            "the guarantee covers problems the calibration planner solves")
 
 
 def max_certified_level(
@@ -142,15 +162,21 @@ def max_certified_level(
     at which the tube is the one of the ``k``-th score are those up to ``k / (n + 1)``. The
     tube grows with ``k``, hence certification is monotone in ``k`` and a bisection over the
     sorted scores finds the largest certified ``k`` with :func:`certify` itself.
+
+    A deployment-matched calibration certifies at its calibrated levels only, each for plans
+    made on that level's pilot-tightened problem, so there is no level to search: None.
     """
-    ordered = np.sort(calibration.scores)
+    if not isinstance(calibration, Calibration):
+        return None
+    calibration.check_nominal(nominal)
+    ordered = np.sort(calibration.scores[np.isfinite(calibration.scores)])
     n_states = problem.horizon + 1
 
     def certified(k: int) -> bool:
         return certify(controls, problem, nominal,
                        calibration.score.tube(ordered[k - 1], n_states)).certified
 
-    lo, hi = 0, calibration.n  # invariant: rank lo is certified (0: none), ranks > hi are not
+    lo, hi = 0, ordered.size  # invariant: rank lo is certified (0: none), ranks > hi are not
     while lo < hi:
         mid = (lo + hi + 1) // 2
         if certified(mid):

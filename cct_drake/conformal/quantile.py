@@ -29,7 +29,8 @@ def conformal_quantile(scores, alpha: float) -> float:
     Parameters
     ----------
     scores : array_like, shape (n,)
-        Calibration scores ``R_i`` (finite reals).
+        Calibration scores ``R_i``: reals, or ``+inf`` for a problem that counts as
+        uncoverable (a calibration problem without a plan under ``unplanned="infinite"``).
     alpha : float
         Failure level in ``(0, 1)``.
 
@@ -39,10 +40,12 @@ def conformal_quantile(scores, alpha: float) -> float:
     3.0
     >>> conformal_quantile([3.0, 1.0, 2.0, 4.0], 0.1)  # rank 5 > 4
     inf
+    >>> conformal_quantile([3.0, 1.0, 2.0, float("inf")], 0.4)  # rank 3 of 4
+    3.0
     """
     values = np.asarray(scores, dtype=float).ravel()
-    if np.any(~np.isfinite(values)):
-        raise ValueError("calibration scores must be finite")
+    if np.any(np.isnan(values)) or np.any(values == -np.inf):
+        raise ValueError("calibration scores must be real numbers or +inf")
     k = conformal_rank(values.size, alpha)
     if k > values.size:
         return math.inf

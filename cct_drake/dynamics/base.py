@@ -163,6 +163,11 @@ class Dynamics(abc.ABC):
         """Parameters of the model, for result metadata."""
         return {"name": self.name, "dt": self.dt}
 
+    def identity(self) -> dict:
+        """What the model computes, for binding a calibration to it: the name and every
+        parameter (:meth:`describe` unless that also holds incidental facts such as a path)."""
+        return self.describe()
+
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v}" for k, v in self.describe().items() if k != "name")
         return f"{type(self).__name__}({params})"

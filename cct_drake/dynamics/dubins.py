@@ -1,10 +1,18 @@
 """The Dubins vehicle of the paper's first case study (Sec. V-A (i)).
 
 State ``(x, y, θ)``, control: the turn rate ``u``. The nominal model drives at ``speed``; the
-true system is slowed by a translational factor ``1 - β_v``:
+paper's true system is slowed by a translational factor ``1 - β_v``:
 
-    x_{t+1} = x_t + Δt (1 - β_v) v cos θ_t,   y_{t+1} = y_t + Δt (1 - β_v) v sin θ_t,
-    θ_{t+1} = θ_t + Δt u_t.
+    x_{t+1} = x_t + Δt (1 - β_v) v cos θ_t + Δt w_x,
+    y_{t+1} = y_t + Δt (1 - β_v) v sin θ_t + Δt w_y,
+    θ_{t+1} = θ_t + Δt (g u_t + d) + Δt w_θ.
+
+Besides the paper's slowdown ``β_v``, a true system may carry mismatches of other kinds, so
+that a score or a calibration method is never shown only on the mismatch it was tuned on: a
+turn-rate gain ``g`` (``turn_gain``, 1 for the nominal model), a heading drift ``d`` (rad/s)
+and clipped Gaussian process noise ``w`` (each component ``N(0, noise_std²)`` clipped to
+``±noise_clip``, entering as a velocity; with ``noise_std > 0`` the system is stochastic and
+draws ``w`` from the generator passed to ``step``/``rollout``).
 
 ``Dubins(DubinsParams(beta=0))`` is the nominal model; ``beta > 0`` gives the true systems.
 """
@@ -33,27 +41,43 @@ class DubinsParams:
         Bound on ``|u|`` in rad/s.
     beta : float
         Translational slowdown ``β_v`` of the true system; 0 for the nominal model.
+    turn_gain : float
+        Factor on the commanded turn rate (a gain error); 1 for the nominal model.
+    heading_drift : float
+        Turn rate added to every command (rad/s); 0 for the nominal model.
+    noise_std, noise_clip : float
+        Process noise: each of ``w_x, w_y, w_θ`` is ``N(0, noise_std²)`` clipped to
+        ``±noise_clip`` (units per second); ``noise_std = 0`` is deterministic.
     """
 
     dt: float = 0.1
     speed: float = 1.0
     max_turn_rate: float = 1.0
     beta: float = 0.0
+    turn_gain: float = 1.0
+    heading_drift: float = 0.0
+    noise_std: float = 0.0
+    noise_clip: float = 3.0
 
     def __post_init__(self):
         if not (self.dt > 0 and self.speed > 0 and self.max_turn_rate > 0):
             raise ValueError("dt, speed and max_turn_rate must be positive")
         if not 0 <= self.beta < 1:
             raise ValueError(f"beta must lie in [0, 1), got {self.beta}")
+        if not self.turn_gain > 0:
+            raise ValueError(f"turn_gain must be positive, got {self.turn_gain}")
+        if self.noise_std < 0 or self.noise_clip < 0:
+            raise ValueError("noise_std and noise_clip must be non-negative")
 
 
 @nb.njit(cache=True)
 def _dubins_step(x, u, params, out):
-    # params = [dt, effective speed]; same operation order as Dubins.step.
+    # params = [dt, effective speed, turn gain, heading drift]; same operation order as
+    # Dubins.step (with gain 1 and drift 0 the turn is exactly dt * u).
     dt, v = params[0], params[1]
     out[0] = x[0] + dt * (v * np.cos(x[2]))
     out[1] = x[1] + dt * (v * np.sin(x[2]))
-    out[2] = x[2] + dt * u[0]
+    out[2] = x[2] + dt * (params[2] * u[0] + params[3])
 
 
 class Dubins(Dynamics):
@@ -81,18 +105,28 @@ class Dubins(Dynamics):
         self.state_upper = np.full(3, np.inf)
         self._v = p.speed * (1.0 - p.beta)
         self.heading_index = 2
+        self.stochastic = p.noise_std > 0
 
     def step(self, states, controls, rng=None):
         x = np.asarray(states, dtype=float)
-        return self._advance(x, np.asarray(controls, dtype=float), np.sin(x[:, 2]),
-                             np.cos(x[:, 2]))
+        out = self._advance(x, np.asarray(controls, dtype=float), np.sin(x[:, 2]),
+                            np.cos(x[:, 2]))
+        if self.stochastic:
+            if rng is None:
+                raise ValueError("the noisy Dubins car needs an rng to step")
+            p = self.params
+            w = np.clip(p.noise_std * rng.standard_normal((x.shape[0], 3)), -p.noise_clip,
+                        p.noise_clip)
+            out += self.dt * w
+        return out
 
     def _advance(self, x, u, sin, cos):
-        """The step from states, controls and the sine and cosine of the headings."""
+        """The noiseless step from states, controls and the sines and cosines of the headings."""
+        p = self.params
         out = np.empty_like(x)
         out[:, 0] = x[:, 0] + self.dt * (self._v * cos)
         out[:, 1] = x[:, 1] + self.dt * (self._v * sin)
-        out[:, 2] = x[:, 2] + self.dt * u[:, 0]
+        out[:, 2] = x[:, 2] + self.dt * (p.turn_gain * u[:, 0] + p.heading_drift)
         return out
 
     def step_with_jacobians(self, states, controls):
@@ -104,7 +138,7 @@ class Dubins(Dynamics):
         dx[:, 0, 2] = -self.dt * self._v * sin
         dx[:, 1, 2] = self.dt * self._v * cos
         du = np.zeros((b, 3, 1))
-        du[:, 2, 0] = self.dt
+        du[:, 2, 0] = self.dt * self.params.turn_gain
         return nxt, dx, du
 
     def initial_state(self, position, rng):
@@ -112,9 +146,11 @@ class Dubins(Dynamics):
         return np.array([position[0], position[1], rng.uniform(-np.pi, np.pi)])
 
     def rrt_model(self) -> RRTModel:
+        if self.stochastic:
+            raise ValueError("the RRT plans on a deterministic model; use noise_std=0")
         return RRTModel(
             step=_dubins_step,
-            params=np.array([self.dt, self._v]),
+            params=np.array([self.dt, self._v, self.params.turn_gain, self.params.heading_drift]),
             sample_lower=np.array([0.0, 0.0, -np.pi]),
             sample_upper=np.array([0.0, 0.0, np.pi]),
             distance_weights=np.array([1.0, 1.0, 1.0]),

@@ -21,6 +21,7 @@ never unpickles arbitrary objects.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 from dataclasses import dataclass, field, replace
@@ -302,9 +303,13 @@ class LearnedModel(Dynamics):
         bounds and the RRT's sampling and metric (its step function is not used).
     source : str, optional
         Where the network was loaded from, for result metadata.
+    checkpoint_sha256 : str, optional
+        SHA-256 of the checkpoint file's bytes; it identifies the model in calibrations
+        (:meth:`identity`). Without it the packed parameters are hashed instead.
     """
 
-    def __init__(self, network: MLPNetwork, base: Dynamics, source: str | None = None):
+    def __init__(self, network: MLPNetwork, base: Dynamics, source: str | None = None,
+                 checkpoint_sha256: str | None = None):
         if network.sizes[-1] != base.state_dim or network.control_dim != base.control_dim:
             raise ValueError(
                 f"network maps {network.sizes[0]} inputs to {network.sizes[-1]} outputs, "
@@ -315,6 +320,7 @@ class LearnedModel(Dynamics):
         self.network = network
         self.base = base
         self.source = source
+        self.checkpoint_sha256 = checkpoint_sha256
         self.name = base.name
         self.state_dim, self.control_dim = base.state_dim, base.control_dim
         self.dt = base.dt
@@ -346,3 +352,13 @@ class LearnedModel(Dynamics):
     def describe(self) -> dict:
         return {"name": self.name, "dt": self.dt, "model": "mlp", "sizes": self.network.sizes,
                 "checkpoint": self.source, "validation": self.network.metadata.get("validation")}
+
+    def identity(self) -> dict:
+        """The network by the hash of its checkpoint's bytes (or of its parameters), and the
+        bounds of its base model; not where the file happens to lie."""
+        if self.checkpoint_sha256 is not None:
+            digest = {"checkpoint_sha256": self.checkpoint_sha256}
+        else:
+            digest = {"parameters_sha256": hashlib.sha256(self._packed.tobytes()).hexdigest()}
+        return {"name": self.name, "dt": self.dt, "model": "mlp", "sizes": self.network.sizes,
+                **digest, "base": self.base.identity()}

@@ -80,6 +80,8 @@ class Planner(abc.ABC):
     """Base class of planners: subclasses implement :meth:`plan`."""
 
     name: str
+    deterministic: bool = False
+    """Whether every call on the same problem returns the same plan, whatever the ``rng``."""
 
     def __init__(self, dynamics: Dynamics):
         self.dynamics = dynamics

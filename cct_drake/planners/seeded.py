@@ -42,6 +42,7 @@ class SeededPlanner(Planner):
         self.seed_planner = seed_planner
         self.optimizer = optimizer
         self.name = f"{seed_planner.name}+{optimizer.name}"
+        self.deterministic = seed_planner.deterministic
 
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
         start = time.perf_counter()

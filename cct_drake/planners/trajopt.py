@@ -227,6 +227,7 @@ class TrajoptPlanner(Planner):
     """Direct multiple shooting with held controls, solved by SNOPT or IPOPT."""
 
     name = "trajopt"
+    deterministic = True
 
     def __init__(self, dynamics: Dynamics, options: TrajoptOptions | None = None):
         super().__init__(dynamics)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
@@ -82,7 +83,7 @@ def nominal_model(system: SystemConfig) -> Dynamics:
         except OSError as err:
             raise ValueError(f"system.nominal_model: cannot read {path} ({err.strerror})") from None
         _check_trained_for(network, system)
-        return LearnedModel(network, analytic, source=path)
+        return LearnedModel(network, analytic, source=path, checkpoint_sha256=file_sha256(path))
     raise TypeError(f"unsupported system config {type(system).__name__}")
 
 
@@ -96,9 +97,31 @@ def quadrotor_params(system: QuadrotorDynamicsConfig, stochastic: bool) -> Quadr
     return QuadrotorParams(**fields, stochastic=stochastic)
 
 
+def _file_key(path: str) -> tuple:
+    """A file's path with its modification time and size: a cache key that a rewritten file
+    (a retrained checkpoint) does not match."""
+    stat = Path(path).stat()
+    return path, stat.st_mtime_ns, stat.st_size
+
+
+def file_sha256(path: str) -> str:
+    """SHA-256 of a file's bytes (a checkpoint's identity), read once per version of the file."""
+    return _sha256(*_file_key(path))
+
+
 @lru_cache(maxsize=8)
+def _sha256(path: str, mtime_ns: int, size: int) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
 def load_network(path: str) -> MLPNetwork:
-    """The network of a checkpoint, read once per process (every task builds the model)."""
+    """The network of a checkpoint, read once per process and version of the file (every task
+    builds the model)."""
+    return _load_network(*_file_key(path))
+
+
+@lru_cache(maxsize=8)
+def _load_network(path: str, mtime_ns: int, size: int) -> MLPNetwork:
     return MLPNetwork.load(path)
 
 
@@ -118,18 +141,35 @@ def _check_trained_for(network: MLPNetwork, system: QuadrotorSystemConfig) -> No
 def true_systems(system: SystemConfig) -> list[TrueSystem]:
     """The true systems ``f`` the plans are executed on (one per ``beta`` for Dubins)."""
     if isinstance(system, DubinsSystemConfig):
-        return [
-            TrueSystem(
-                f"beta={beta:g}",
-                beta,
-                Dubins(DubinsParams(system.dt, system.speed, system.max_turn_rate, beta=beta)),
-            )
-            for beta in system.betas
-        ]
+        common = (system.dt, system.speed, system.max_turn_rate)
+        slowed = [TrueSystem(f"beta={beta:g}", beta, Dubins(DubinsParams(*common, beta=beta)))
+                  for beta in system.betas]
+        others = []
+        for spec in system.true_systems:
+            params = DubinsParams(*common, beta=spec.beta, turn_gain=spec.turn_gain,
+                                  heading_drift=spec.heading_drift, noise_std=spec.noise_std,
+                                  noise_clip=spec.noise_clip)
+            car = Dubins(params)
+            others.append(TrueSystem(spec.label or spec.default_label(), spec.beta, car,
+                                     system.noise_draws_per_plan if car.stochastic else 1))
+        return slowed + others
     if isinstance(system, QuadrotorSystemConfig):
         true = PlanarQuadrotor(quadrotor_params(system, stochastic=True))
         return [TrueSystem("quadrotor", None, true, system.noise_draws_per_plan)]
     raise TypeError(f"unsupported system config {type(system).__name__}")
+
+
+def dynamics_from_identity(identity: dict) -> Dynamics:
+    """The true system a calibration's identity describes (``{"name": ..., **params}``)."""
+    params = {k: v for k, v in identity.items() if k != "name"}
+    kinds = {"dubins": (Dubins, DubinsParams), "quadrotor": (PlanarQuadrotor, QuadrotorParams)}
+    if identity.get("name") not in kinds:
+        raise ValueError(f"unknown true system {identity.get('name')!r} in the calibration")
+    model, parameters = kinds[identity["name"]]
+    try:
+        return model(parameters(**params))
+    except TypeError as err:
+        raise ValueError(f"the calibration's true system has unknown parameters ({err})") from None
 
 
 def problem_distribution(problems: ProblemsConfig) -> ProblemDistribution:
@@ -209,6 +249,29 @@ def make_score(
     if spec.fitted:
         return TimeNormalizedScore(fit_profile(fit_deviations, fit_indices, spec.floor), base)
     return TimeNormalizedScore(PowerProfile(dynamics.dt, spec.power, spec.floor), base)
+
+
+def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: ScoreConfig,
+                         planners: list[PlannerConfig], nominal: Dynamics) -> dict:
+    """What a calibration of ``config`` on ``system`` under ``spec`` depends on, made with the
+    plans of ``planners`` (:attr:`cct_drake.conformal.Calibration.identity`)."""
+    cal = config.calibration
+    method = {"name": cal.method, "unplanned": cal.unplanned,
+              "noise_draws_per_plan": system.draws}
+    if cal.method == "sup-over-plans":
+        method.update(plans_per_problem=cal.plans_per_problem,
+                      max_attempts_per_problem=cal.attempts)
+    else:
+        method.update(pilot_fraction=cal.pilot_fraction, pilot_iterations=cal.pilot_iterations,
+                      pilot_margin=cal.pilot_margin)
+    return {
+        "true_system": system.dynamics.identity(),
+        "nominal_model": nominal.identity(),
+        "problems": config.problems.model_dump(mode="json"),
+        "planner": [p.model_dump(mode="json") for p in planners],
+        "score": spec.model_dump(mode="json"),
+        "method": method,
+    }
 
 
 def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningProblem:

@@ -6,9 +6,14 @@ nominally feasible plans (or ``max_attempts_per_problem`` calls were made). Each
 executed on every true system and the problem's score is the largest deviation over its plans
 and time steps (paper eq. ``ideal-score`` approximated as in Rem. ``practical-score``). A
 stochastic true system executes each plan ``draws`` times, each with its own noise stream, and
-the maximum runs over the draws too (Rem. ``stochastic-dynamics``). A problem
-on which no plan was found scores 0, the supremum over the (apparently) empty set of feasible
-plans being no constraint; how many such problems there were is recorded in the metadata.
+the maximum runs over the draws too (Rem. ``stochastic-dynamics``). A problem on which no
+plan was found is left out of the quantile or scores ``+inf`` (``calibration.unplanned``, see
+:mod:`cct_drake.conformal.calibration`); how many such problems there were is recorded in the
+metadata. A deterministic planner (trajectory optimization from a fixed seed) returns the same
+plan at every attempt, so it is asked once.
+
+This module is the paper's ``sup-over-plans`` method; ``deployment-matched`` lives in
+:mod:`cct_drake.workflows.matched` and starts from the scores computed here.
 
 The plans of a problem do not depend on the true system, so they are computed once and
 executed on all of them; likewise every score of the config is computed from the same plans
@@ -42,8 +47,11 @@ def collect_plans(
     planner: Planner, problem: PlanningProblem, seed: int, index: int, n_plans: int,
     max_attempts: int,
 ) -> list[np.ndarray]:
-    """Up to ``n_plans`` control sequences solving ``problem``, one planner seed per attempt."""
+    """Up to ``n_plans`` control sequences solving ``problem``, one planner seed per attempt
+    (one attempt for a deterministic planner, whose every attempt gives the same plan)."""
     plans = []
+    if planner.deterministic:
+        n_plans = max_attempts = 1
     for attempt in range(max_attempts):
         result = planner.plan(problem, task_rng(seed, "calibration", index, "plan", attempt))
         if result.found:
@@ -120,49 +128,86 @@ def calibrate_scores(
     config: ExperimentConfig, workers: int | None = None, progress: bool = True,
     store: ResultStore | None = None, executor: Executor | None = None,
 ) -> dict[tuple[str, str], Calibration]:
-    """One :class:`Calibration` per true system and score, keyed by ``(label, score name)``.
+    """One calibration per true system and score, keyed by ``(label, score name)``, made with
+    the plans of ``config.planner`` by ``config.calibration.method``.
 
     A score with a fitted profile is fitted on the first ``n_fit`` calibration problems and
     takes its quantile on the others; the other scores use every problem. ``store`` keeps
     every calibration problem's deviations as it finishes (and supplies those finished
     earlier); ``executor`` says where problems run (default: a local pool of ``workers``).
     """
+    if config.calibration.method == "deployment-matched":
+        from cct_drake.workflows.matched import calibrate_matched
+
+        return calibrate_matched(config, workers, progress, store, executor)
+    results = score_problems(config, range(config.calibration.n_problems), workers, progress,
+                             store, executor)
+    return {key: sup_over_plans(config, results, *key) for key in calibration_keys(config)}
+
+
+def calibration_keys(config: ExperimentConfig) -> list[tuple[str, str]]:
+    """``(true system label, score name)`` of every calibration a config makes."""
+    return [(system.label, spec.name) for system in build.true_systems(config.system)
+            for spec in config.calibration.score]
+
+
+def score_problems(config: ExperimentConfig, indices, workers=None, progress=True, store=None,
+                   executor=None) -> list[ProblemScores]:
+    """:func:`score_problem` of every calibration problem in ``indices``, in order."""
     nominal = build.nominal_model(config.system)
     build.make_planner(config.planner, nominal)  # compile before the pool forks
-    n = config.calibration.n_problems
     record = None
     if store is not None:
         record = store.phase("calibration", calibration_key(config), ProblemScores.to_json,
                              ProblemScores.from_json)
-    results = run_tasks(
-        partial(score_problem, config), range(n), workers, desc="calibration", progress=progress,
-        executor=executor, record=record,
+    return run_tasks(partial(score_problem, config), indices, workers, desc="calibration",
+                     progress=progress, executor=executor, record=record)
+
+
+def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label: str,
+                   score_name: str) -> Calibration:
+    """The paper's calibration of one true system and score from every problem's scores.
+
+    The fit split of a fitted score is the first ``n_fit`` problems; the quantile takes the
+    others, less those without a plan under ``unplanned: skip``.
+    """
+    nominal = build.nominal_model(config.system)
+    system = next(s for s in build.true_systems(config.system) if s.label == label)
+    spec = next(s for s in config.calibration.score if s.name == score_name)
+    n = len(results)
+    envelopes = np.stack([r.envelopes[label][score_name] for r in results])
+    planned = np.array([r.n_plans > 0 for r in results])
+    n_fit = spec.n_fit(n)
+    fit = np.arange(n_fit)
+    score = build.make_score(spec, nominal, envelopes[fit] if spec.fitted else None, fit)
+    quantile = np.arange(n_fit, n)
+    scores = np.array([score.from_deviations(envelopes[i]) if planned[i] or
+                       config.calibration.unplanned == "skip" else np.inf for i in quantile])
+    return Calibration(
+        scores, system=nominal.name, score=score, problem_indices=quantile,
+        identity=build.calibration_identity(config, system, spec, [config.planner], nominal),
+        metadata=calibration_metadata(config, system, nominal, [r.n_plans for r in results],
+                                      n - n_fit),
     )
-    n_plans = [r.n_plans for r in results]
-    calibrations = {}
-    for system in build.true_systems(config.system):
-        for spec in config.calibration.score:
-            envelopes = np.stack([r.envelopes[system.label][spec.name] for r in results])
-            n_fit = spec.n_fit(n)
-            fit, quantile = np.arange(n_fit), np.arange(n_fit, n)
-            score = build.make_score(spec, nominal, envelopes[fit] if spec.fitted else None, fit)
-            calibrations[system.label, spec.name] = Calibration(
-                np.array([score.from_deviations(envelopes[i]) for i in quantile]),
-                system=nominal.name,
-                score=score,
-                problem_indices=quantile,
-                metadata={
-                    "version": cct_drake.__version__,
-                    "label": system.label,
-                    "true_system": system.dynamics.describe(),
-                    "nominal_model": nominal.describe(),
-                    "seed": config.seed,
-                    "plans_per_problem": n_plans,
-                    "problems_without_plans": int(sum(k == 0 for k in n_plans)),
-                    "config": config.model_dump(mode="json"),
-                },
-            )
-    return calibrations
+
+
+def calibration_metadata(config: ExperimentConfig, system, nominal, n_plans: list[int],
+                         n_quantile: int) -> dict:
+    """Provenance of a calibration, with the count of problems that had no plan."""
+    unplanned = int(sum(k == 0 for k in n_plans))
+    return {
+        "version": cct_drake.__version__,
+        "label": system.label,
+        "true_system": system.dynamics.describe(),
+        "nominal_model": nominal.describe(),
+        "seed": config.seed,
+        "plans_per_problem": n_plans,
+        "n_problems": len(n_plans),
+        "problems_without_plans": unplanned,
+        "unplanned": config.calibration.unplanned,
+        "n_quantile_problems": n_quantile,
+        "config": config.model_dump(mode="json"),
+    }
 
 
 def calibrate(

@@ -68,11 +68,14 @@ def evaluate_plan(
 
 @dataclass(frozen=True, eq=False)
 class LevelOutcome:
-    """One problem at one level: the radius, the plan on ``M_α``, and its judgement."""
+    """One problem at one level: the certificate's radius ``q``, the radius the problem was
+    tightened by (``q`` itself but for a deployment-matched calibration's pilot), the plan on
+    the tightened problem, and its judgement."""
 
     q: float
     plan: PlanResult
     evaluation: PlanEvaluation | None
+    q_tightened: float = math.nan
 
 
 def plan_at_level(
@@ -87,27 +90,40 @@ def plan_at_level(
 ) -> LevelOutcome:
     """Tighten ``problem`` at level ``alpha``, plan on it, and judge a returned plan.
 
-    An infinite ``q_α`` (too few calibration problems) is reported as an infeasible plan.
+    An infinite radius (too few calibration scores, or the quantile on an unplanned problem's
+    infinite score) is not certifiable at this level: it is reported as an infeasible plan,
+    never as a certified one.
     """
-    q = calibration.q(alpha)
-    if math.isinf(q):
+    q, q_tightened = calibration.q(alpha), calibration.tightening_q(alpha)
+    if math.isinf(q) or math.isinf(q_tightened):
         plan = PlanResult(PlanStatus.INFEASIBLE, planner.name,
-                          info={"reason": f"q is infinite at alpha={alpha} with n={calibration.n}"})
+                          info={"reason": calibration.infinite_reason(alpha)})
     else:
         plan = planner.plan(calibration.tighten(problem, alpha), plan_rng)
     evaluation = None
     if plan.found:
         evaluation = evaluate_plan(plan, problem, nominal, true_system, calibration, alpha,
                                    execute_rng)
-    return LevelOutcome(q, plan, evaluation)
+    return LevelOutcome(q, plan, evaluation, q_tightened)
 
 
-def outcome_fields(plan: PlanResult, q: float, evaluation: PlanEvaluation | None) -> dict:
-    """The result-table fields of one plan at one level, shared by experiment and compare."""
+def outcome_fields(plan: PlanResult, q: float, evaluation: PlanEvaluation | None,
+                   q_tightened: float | None = None) -> dict:
+    """The result-table fields of one plan at one level, shared by experiment and compare.
+
+    ``q_tightened`` (default ``q``) is the radius the problem was tightened by.
+    """
     return {
         "status": plan.status.value, "found": plan.found,
         "certified": bool(evaluation and evaluation.certificate.certified),
         "covered": bool(evaluation and evaluation.covered),
         "task_completed": bool(evaluation and evaluation.task_completed),
         "q": q, "planning_time_s": plan.planning_time_s,
+        "q_tightened": q if q_tightened is None else q_tightened,
     }
+
+
+def certified_failures(rows) -> int:
+    """Rows (a results table) whose plan was found, certified, and failed its task: the event
+    whose probability the guarantee bounds by ``alpha``."""
+    return int((rows.found & rows.certified & ~rows.task_completed).sum())

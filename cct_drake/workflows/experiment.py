@@ -26,7 +26,12 @@ from cct_drake.conformal import Calibration
 from cct_drake.planners import PlanResult
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate_scores, named_calibrations
-from cct_drake.workflows.evaluate import evaluate_plan, outcome_fields, plan_at_level
+from cct_drake.workflows.evaluate import (
+    certified_failures,
+    evaluate_plan,
+    outcome_fields,
+    plan_at_level,
+)
 from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
@@ -38,12 +43,16 @@ BASELINE_PREFIX = "nominal-"
 RESULT_COLUMNS = [
     "system", "beta", "score", "alpha", "level", "problem_id", "planner", "status", "found",
     "certified", "covered", "task_completed", "q", "planning_time_s", "iterations", "n_steps",
+    "true_system", "q_tightened",
 ]
 SUMMARY_COLUMNS = [
     "system", "beta", "alpha", "n_problems", "q", "coverage", "planner_success_rate",
     "task_completion_rate", "baseline_task_completion_rate", "score", "level", "n_found",
-    "n_baseline",
+    "n_baseline", "certified_failure_rate", "true_system", "q_tightened", "n_certified",
 ]
+"""Summary columns; ``certified_failure_rate`` is P(found, certified and task failed) over all
+test problems, the quantity the guarantee bounds by ``alpha``; ``true_system`` is the true
+system's label (``beta=0.05``, ``gain=0.8``), which tells apart systems of equal ``beta``."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,13 +68,14 @@ class ExperimentResult:
     calibrations: dict[str, Calibration]
 
 
-def _row(system, beta, score, alpha, index, planner, plan: PlanResult, q,
-         evaluation=None) -> dict:
+def _row(system, true_system, score, alpha, index, planner, plan: PlanResult, q,
+         evaluation=None, q_tightened=None) -> dict:
     return {
-        "system": system, "beta": beta, "score": score, "alpha": alpha,
+        "system": system, "beta": true_system.beta, "score": score, "alpha": alpha,
         "level": round(1 - alpha, 10), "problem_id": index, "planner": planner,
-        **outcome_fields(plan, q, evaluation),
+        **outcome_fields(plan, q, evaluation, q_tightened),
         "iterations": plan.iterations, "n_steps": plan.n_steps,
+        "true_system": true_system.label,
     }
 
 
@@ -99,16 +109,15 @@ def run_test_problem(
                                     task_rng(seed, "test", index, "plan", s, a),
                                     task_rng(seed, "test", index, "execute", s, a))
             q, plan, evaluation = outcome.q, outcome.plan, outcome.evaluation
-            rows.append(_row(nominal.name, system.beta, spec.name, alpha, index, planner.name,
-                             plan, q, evaluation))
+            rows.append(_row(nominal.name, system, spec.name, alpha, index, planner.name,
+                             plan, q, evaluation, outcome.q_tightened))
             if baseline is not None:
                 base_eval = None
                 if baseline.found:
                     base_eval = evaluate_plan(baseline, problem, nominal, system.dynamics, cal,
                                               alpha, true_states=baseline_runs[s])
-                rows.append(_row(nominal.name, system.beta, spec.name, alpha, index,
-                                 BASELINE_PREFIX + planner.name,
-                                 baseline, q, base_eval))
+                rows.append(_row(nominal.name, system, spec.name, alpha, index,
+                                 BASELINE_PREFIX + planner.name, baseline, q, base_eval, 0.0))
     return rows
 
 
@@ -122,7 +131,7 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
     the profile ``σ_t`` for the time-normalized one.
     """
     rows = []
-    keys = ["system", "beta", "score", "alpha"]
+    keys = ["system", "true_system", "beta", "score", "alpha"]
     is_baseline = results.planner.str.startswith(BASELINE_PREFIX)
     method = results[~is_baseline]
     base = results[is_baseline]
@@ -137,15 +146,17 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
             b = b[b.problem_id.isin(solved_ids) & b.found]
         else:
             b = base
+        fields = dict(zip(keys, key, strict=True))
         rows.append({
-            "system": key[0], "beta": key[1], "score": key[2], "alpha": key[3],
-            "level": round(1 - key[3], 10), "n_problems": len(group),
-            "q": float(group.q.iloc[0]),
+            **fields, "level": round(1 - fields["alpha"], 10), "n_problems": len(group),
+            "q": float(group.q.iloc[0]), "q_tightened": float(group.q_tightened.iloc[0]),
             "coverage": found.covered.mean() if len(found) else np.nan,
             "planner_success_rate": group.found.mean(),
             "task_completion_rate": found.task_completed.mean() if len(found) else np.nan,
             "baseline_task_completion_rate": b.task_completed.mean() if len(b) else np.nan,
             "n_found": len(found), "n_baseline": len(b),
+            "certified_failure_rate": certified_failures(group) / len(group),
+            "n_certified": int(group.certified.sum()),
         })
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
 

@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 _ROLES = {"calibration": 0, "test": 1}
-_PURPOSES = {"problem": 0, "plan": 1, "execute": 2, "baseline": 3, "execute-baseline": 4}
+_PURPOSES = {"problem": 0, "plan": 1, "execute": 2, "baseline": 3, "execute-baseline": 4,
+             "pilot": 5, "matched": 6}
 
 
 def task_rng(seed: int, role: str, index: int, purpose: str, *extra: int) -> np.random.Generator:
@@ -24,7 +25,8 @@ def task_rng(seed: int, role: str, index: int, purpose: str, *extra: int) -> np.
     role : {"calibration", "test"}
     index : int
         Problem index within its role.
-    purpose : {"problem", "plan", "execute", "baseline", "execute-baseline"}
+    purpose : {"problem", "plan", "execute", "baseline", "execute-baseline", "pilot", "matched"}
+        ``pilot`` and ``matched``: the deployment-matched calibration's plans and executions.
     *extra : int
         Further keys (attempt number, system index, alpha index).
     """

@@ -85,6 +85,67 @@ def _jsonable(v) -> bool:
     return isinstance(v, str | int | float | bool) or v is None
 
 
+def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: float | None,
+                          score_name: str | None = None):
+    """The calibration of a file that ``solve`` certifies with, and the true system it was made
+    on, checked against what ``solve`` is about to do.
+
+    The file may hold several true systems and scores: ``beta`` chooses among the systems (it
+    is only a check when there is one), ``score_name`` (default: the config's first score)
+    among the scores. The calibration's identity must agree with the config (nominal model,
+    problem distribution, score, method) and name ``planner_config`` among its planners.
+
+    Raises
+    ------
+    ValueError
+        One line naming what does not match (:class:`CalibrationMismatch` for the identity).
+    """
+    from cct_drake.conformal import CalibrationMismatch, load_calibrations
+
+    score_name = score_name or config.calibration.score[0].name
+    entries = load_calibrations(path)
+    scored = [c for c in entries if c.score.name == score_name]
+    if not scored:
+        have = sorted({c.score.name for c in entries})
+        raise CalibrationMismatch(f"calibration mismatch: score: the file holds {have}, "
+                                  f"the config's score is {score_name!r}")
+    if beta is not None:
+        chosen = [c for c in scored if c.identity.get("true_system", {}).get("beta") is not None
+                  and np.isclose(c.identity["true_system"]["beta"], beta)]
+        if not chosen:
+            have = [c.identity.get("true_system", {}).get("beta") for c in scored]
+            raise CalibrationMismatch(f"calibration mismatch: true_system.beta: the file holds "
+                                      f"{have}, --beta {beta:g} asked")
+    else:
+        chosen = scored
+    if len(chosen) > 1:
+        labels = ", ".join(c.label for c in chosen)
+        raise ValueError(f"the file holds several true systems ({labels}); choose one with --beta")
+    cal = chosen[0]
+    if "true_system" not in cal.identity:
+        raise CalibrationMismatch("calibration mismatch: the file records no true system")
+    dynamics = build.dynamics_from_identity(cal.identity["true_system"])
+    draws = cal.identity.get("method", {}).get("noise_draws_per_plan", 1)
+    system = build.TrueSystem(cal.label, getattr(dynamics.params, "beta", None), dynamics,
+                              draws)
+    spec = next((s for s in config.calibration.score if s.name == score_name), None)
+    if spec is None:
+        raise CalibrationMismatch(f"calibration mismatch: score: the config has no "
+                                  f"{score_name!r} score")
+    nominal = build.nominal_model(config.system)
+    expected = build.calibration_identity(config, system, spec, [planner_config], nominal)
+    planners = expected.pop("planner")
+    cal.check(expected)
+    recorded = cal.identity.get("planner", [])
+    if planners[0] not in recorded:
+        names = [p.get("name") for p in recorded]
+        raise CalibrationMismatch(
+            f"calibration mismatch: planner: the calibration plans came from {names} "
+            f"(with their options), the plan is made by {planners[0]['name']!r} as configured "
+            "here; calibrate with the planner you deploy")
+    return cal, system
+
+
 def select_system(config: ExperimentConfig, beta: float | None) -> build.TrueSystem:
     """The true system with the given ``beta`` (the first one when ``beta`` is None)."""
     systems = build.true_systems(config.system)
@@ -121,5 +182,7 @@ def solve_problem(
     level = None
     if plan.found:
         level = max_certified_level(calibration, plan.controls, problem, nominal)
+        if level is None and outcome.evaluation.certificate.certified:
+            level = round(1 - alpha, 10)  # a deployment-matched calibration: this level only
     return SolveReport(problem, system, nominal.name, nominal.dt, alpha, outcome.q, plan,
                        outcome.evaluation, level, diagnose(calibration, alpha))

@@ -48,15 +48,21 @@ class StoreBusy(ValueError):
 
 
 def config_hash(config: ExperimentConfig, sections: tuple[str, ...] | None = None) -> str:
-    """SHA-256 of the resolved config (or of ``sections`` of it) and the package version.
+    """SHA-256 of the resolved config (or of ``sections`` of it), the nominal model's identity
+    and the package version.
 
     The version is part of the hash because results of the same config may change when the
-    code does.
+    code does; the nominal model's identity (for a learned model, the hash of its
+    checkpoint's bytes) because the config names a checkpoint by its path only, and a
+    retrained checkpoint at the same path must not resume an old run.
     """
+    from cct_drake.workflows.build import nominal_model
+
     data = config.model_dump(mode="json")
     if sections is not None:
         data = {k: data[k] for k in sections}
-    text = json.dumps({"config": data, "version": cct_drake.__version__}, sort_keys=True)
+    text = json.dumps({"config": data, "nominal_model": nominal_model(config.system).identity(),
+                       "version": cct_drake.__version__}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
@@ -164,8 +170,9 @@ class ResultStore:
                 return False
         if bound != digest:
             raise StoreMismatch(
-                f"{self.path} holds a run of another config (hash {bound[:12]}, this config "
-                f"{digest[:12]}): resume with the original config or use a new --out"
+                f"{self.path} holds a run of another config or nominal model (hash "
+                f"{bound[:12]}, this one {digest[:12]}): resume with the original config and "
+                "checkpoint, or use a new --out"
             )
         return True
 

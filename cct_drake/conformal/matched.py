@@ -1,0 +1,224 @@
+"""Deployment-matched calibration: the radius measured on the plans that will be deployed.
+
+The paper's method (:class:`~cct_drake.conformal.calibration.Calibration`) scores a
+calibration problem by the largest deviation over a few plans of the *original* problem,
+made by the calibration planner, and certifies any plan of the *tightened* problem. Deployed
+plans differ from those (they avoid inflated obstacles, so they are longer; another planner
+makes them differently), and the guarantee then leans on the slack of the max over plans.
+This method scores exactly the kind of plan that is deployed.
+
+The method, per true system, score and level ``α``
+-------------------------------------------------
+Split the i.i.d. calibration problems into ``A`` (the pilot split) and ``B``.
+
+1. On ``A`` alone choose a *pilot* radius ``r_α`` (:mod:`cct_drake.workflows.matched`: the
+   paper's quantile on ``A``, refined by fixed-point rounds, widened by a margin).
+2. On every problem ``M_i`` of ``B``, run the deployed planner on ``M_i`` tightened by the
+   pilot tube; if it returns a plan, execute it on the true system and record its score
+   ``S_i`` (one plan's deviation; the max over noise draws for a stochastic system).
+3. ``q_α`` is the conformal quantile of the ``S_i`` of the problems whose plan was found.
+
+At test time the problem is tightened by the pilot, planned with the same planner, and the
+returned plan is certified with ``q_α`` (the ball condition with radius ``q_α``).
+
+Why ``P(certified and task failed | plan returned) <= α``
+----------------------------------------------------------
+Fix ``A`` (so ``r_α`` is fixed). The problems of ``B`` and the test problem are i.i.d., and
+each one's planner run uses its own independent seed, so the pairs ``(found_i, S_i)`` are
+i.i.d. Conditioning i.i.d. pairs on the event that each member's own ``found`` holds keeps
+the selected members i.i.d. (from the conditional law), whatever their number: given the
+set of found problems of ``B`` and that the test plan is found, the scores of those
+problems and the test score ``S`` are exchangeable. The split-conformal argument then gives
+``P(S <= q_α | found) >= 1 - α``. When ``S <= q_α`` the true trajectory lies in the tube of
+radius ``q_α`` around the nominal one at every step; a certified plan's tube lies in the free
+set and ends in the goal, so its task is completed. Hence ``P(certified, task failed |
+found) <= P(S > q_α | found) <= α``. Tubes grow with ``q``, so when ``q_α <= r_α`` every
+returned plan (it solves the pilot-tightened problem) is certified, and task completion over
+returned plans -- the paper's metric -- is at least ``1 - α``. The same holds for any score
+whose tube grows with ``q`` (time-varying and displacement scores included), with a fitted
+shape fitted on ``A``.
+
+What it does not promise: anything for a plan made by another planner, or on a problem
+tightened by another radius, than the one calibrated (the plan is then not of the kind the
+scores were measured on); a per-problem guarantee; anything at a level that was not
+calibrated (each level has its own pilot and scores). When ``q_α > r_α`` a returned plan may
+fail its certificate; the bound on certified failures still holds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cct_drake.conformal.calibration import (
+    Calibration,
+    CalibrationMismatch,
+    decode_scores,
+    encode_scores,
+)
+from cct_drake.conformal.certificate import Certificate, certify
+from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
+from cct_drake.conformal.scores import FullStateScore, TrajectoryScore, score_from_dict
+from cct_drake.dynamics import Dynamics
+from cct_drake.problems import PlanningProblem, Tube
+
+
+def level_key(alpha: float) -> float:
+    """The key of a level in :attr:`MatchedCalibration.levels` (``alpha`` to 10 decimals)."""
+    return round(float(alpha), 10)
+
+
+@dataclass(eq=False)
+class MatchedLevel:
+    """One level of a deployment-matched calibration.
+
+    Attributes
+    ----------
+    alpha : float
+    pilot : float
+        The pilot radius ``r_α`` the problems are tightened by (in score units).
+    scores : numpy.ndarray, shape (n,)
+        Scores of the ``B`` problems whose pilot-tightened plan was found.
+    problem_indices : numpy.ndarray of int, shape (n,)
+        Those problems.
+    n_unplanned : int
+        ``B`` problems without a plan at this level (left out, see the module docstring).
+    """
+
+    alpha: float
+    pilot: float
+    scores: np.ndarray
+    problem_indices: np.ndarray
+    n_unplanned: int = 0
+
+    def __post_init__(self):
+        self.scores = np.asarray(self.scores, dtype=float).ravel()
+        self.problem_indices = np.asarray(self.problem_indices, dtype=int).ravel()
+        if self.scores.shape != self.problem_indices.shape:
+            raise ValueError("a matched level needs one problem index per score")
+        if np.any(~np.isfinite(self.scores)) or np.any(self.scores < 0):
+            raise ValueError("matched scores must be finite and non-negative")
+        if not (self.pilot >= 0):
+            raise ValueError(f"the pilot radius must be >= 0 (or inf), got {self.pilot}")
+
+    def to_dict(self) -> dict:
+        return {"alpha": self.alpha, "pilot": encode_scores([self.pilot])[0],
+                "scores": self.scores.tolist(), "problem_indices": self.problem_indices.tolist(),
+                "n_unplanned": self.n_unplanned}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> MatchedLevel:
+        return cls(float(data["alpha"]), float(decode_scores([data["pilot"]])[0]),
+                   data["scores"], data["problem_indices"], int(data.get("n_unplanned", 0)))
+
+
+@dataclass(eq=False)
+class MatchedCalibration:
+    """A deployment-matched calibration: per level, a pilot radius and the matched scores.
+
+    It offers what :class:`~cct_drake.conformal.calibration.Calibration` offers, level by
+    level: :meth:`tighten` shrinks a problem by the *pilot* tube, :meth:`q` is the quantile
+    ``q_α`` of the matched scores, and :meth:`certify` / :meth:`covered` use ``q_α``. Only the
+    calibrated levels exist; any other ``alpha`` is an error.
+    """
+
+    levels: dict[float, MatchedLevel]
+    system: str
+    score: TrajectoryScore = field(default_factory=FullStateScore)
+    metadata: dict = field(default_factory=dict)
+    identity: dict = field(default_factory=dict)
+
+    method = "deployment-matched"
+
+    def __post_init__(self):
+        self.levels = {level_key(lv.alpha): lv for lv in self.levels.values()}
+        if not self.levels:
+            raise ValueError("a deployment-matched calibration needs at least one level")
+        used = np.concatenate([lv.problem_indices for lv in self.levels.values()])
+        shared = np.intersect1d(used, self.score.fit_indices)
+        if shared.size:
+            raise ValueError(f"the {self.score.name} score was fitted on calibration problems "
+                             f"{shared[:5].tolist()} whose matched scores give the quantile")
+
+    check = Calibration.check
+    check_nominal = Calibration.check_nominal
+    label = Calibration.label
+
+    def level(self, alpha: float) -> MatchedLevel:
+        """The calibrated level ``alpha``; a one-line error naming the calibrated ones."""
+        try:
+            return self.levels[level_key(alpha)]
+        except KeyError:
+            known = ", ".join(f"{a:g}" for a in sorted(self.levels))
+            raise CalibrationMismatch(f"alpha={alpha:g} was not calibrated by this "
+                                      f"deployment-matched calibration (alphas: {known})"
+                                      ) from None
+
+    @property
+    def alphas(self) -> list[float]:
+        return sorted(self.levels)
+
+    def n_scores(self, alpha: float) -> int:
+        return int(self.level(alpha).scores.size)
+
+    def q(self, alpha: float) -> float:
+        """``q_α``: the conformal quantile of the matched scores (``inf`` with too few)."""
+        return conformal_quantile(self.level(alpha).scores, alpha)
+
+    def tightening_q(self, alpha: float) -> float:
+        """The pilot radius ``r_α`` the problem is tightened by."""
+        return self.level(alpha).pilot
+
+    def rank(self, alpha: float) -> int:
+        return conformal_rank(self.n_scores(alpha), alpha)
+
+    def tube(self, alpha: float, n_states: int) -> Tube:
+        """The certificate's tube at level ``alpha`` (radius ``q_α``)."""
+        q = self.q(alpha)
+        if math.isinf(q):
+            return Tube(np.full(n_states, math.inf))
+        return self.score.tube(q, n_states)
+
+    def infinite_reason(self, alpha: float) -> str:
+        lv = self.level(alpha)
+        what = ("the pilot radius is infinite" if math.isinf(lv.pilot) else
+                f"{lv.scores.size} matched scores need rank {self.rank(alpha)}")
+        return (f"q is infinite at alpha={alpha:g}: not certifiable at this level ({what}); "
+                "use more calibration problems or a larger alpha")
+
+    def tighten(self, problem: PlanningProblem, alpha: float) -> PlanningProblem:
+        """The problem shrunk by the pilot tube of level ``alpha``."""
+        pilot = self.tightening_q(alpha)
+        if math.isinf(pilot) or math.isinf(self.q(alpha)):
+            raise ValueError(self.infinite_reason(alpha))
+        return problem.original().tightened(self.score.tube(pilot, problem.horizon + 1))
+
+    def certify(self, controls, problem: PlanningProblem, nominal: Dynamics,
+                alpha: float) -> Certificate:
+        """Certificate of ``controls`` at level ``alpha`` with radius ``q_α``."""
+        self.check_nominal(nominal)
+        return certify(controls, problem, nominal, self.tube(alpha, problem.horizon + 1))
+
+    def covered(self, nominal_states, true_states, alpha: float) -> bool:
+        return self.score.score(nominal_states, true_states) <= self.q(alpha) * (1 + 1e-9)
+
+    # ------------------------------------------------------------------ persistence
+    def to_dict(self) -> dict:
+        return {"method": self.method, "system": self.system, "score": self.score.to_dict(),
+                "levels": [lv.to_dict() for lv in self.levels.values()],
+                "identity": self.identity, "metadata": self.metadata}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> MatchedCalibration:
+        levels = [MatchedLevel.from_dict(lv) for lv in data["levels"]]
+        return cls({level_key(lv.alpha): lv for lv in levels}, data["system"],
+                   score_from_dict(data["score"]), data.get("metadata", {}),
+                   data.get("identity", {}))
+
+    def __repr__(self) -> str:
+        parts = ", ".join(f"1-α={1 - a:.2g}: pilot {lv.pilot:.3g}, q {self.q(a):.3g} "
+                          f"(n={lv.scores.size})" for a, lv in sorted(self.levels.items()))
+        return (f"MatchedCalibration(system={self.system!r}, label={self.label!r}, "
+                f"score={self.score.name!r}; {parts})")

@@ -1,0 +1,169 @@
+"""Building a deployment-matched calibration (:mod:`cct_drake.conformal.matched`).
+
+For each true system, score and level ``α`` of the config (``evaluation.alphas``):
+
+1. *Pilot split* ``A`` (the first ``calibration.pilot_fraction`` of the calibration
+   problems): the paper's scores (max over ``plans_per_problem`` plans of the original
+   problem, :mod:`cct_drake.workflows.calibrate`) give a first radius ``r_0`` = their
+   conformal quantile; a fitted score's shape is fitted on ``A``. Then
+   ``calibration.pilot_iterations`` fixed-point rounds: plan every ``A`` problem on the problem
+   tightened by ``r_k`` with the deployed planner, execute each found plan, and take ``r_{k+1}``
+   = the conformal quantile of those one-plan scores. The pilot is ``r_K`` widened by
+   ``calibration.pilot_margin`` (a factor ``1 + margin``), so that the quantile measured on
+   ``B``, which estimates the same fixed point from other problems, usually lies below it and
+   every returned plan is certified.
+2. *Matched split* ``B`` (the other problems): plan each on the problem tightened by the
+   pilot, execute a found plan, and keep its score. The quantile of the found scores is the
+   certificate's radius ``q_α``.
+
+Everything the pilot depends on comes from ``A``, so ``B`` and the test problems are
+exchangeable given it (the argument is in :mod:`cct_drake.conformal.matched`). Each planning
+call and execution draws from its own :func:`~cct_drake.workflows.seeds.task_rng` stream, and
+with a result store every problem's scores of every round are stored as they finish.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from functools import partial
+
+import numpy as np
+
+from cct_drake.config import ExperimentConfig
+from cct_drake.conformal import MatchedCalibration, MatchedLevel, TrajectoryScore
+from cct_drake.conformal.matched import level_key
+from cct_drake.conformal.quantile import conformal_quantile
+from cct_drake.workflows import build
+from cct_drake.workflows.calibrate import calibration_metadata, score_problems
+from cct_drake.workflows.executors import Executor
+from cct_drake.workflows.pool import run_tasks
+from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.store import ResultStore, calibration_key
+
+Key = tuple[str, str]
+"""``(true system label, score name)``."""
+
+
+def _code(key: Key) -> str:
+    return f"{key[0]}|{key[1]}"
+
+
+def deployed_scores(config: ExperimentConfig, scores: dict[Key, TrajectoryScore],
+                    radii: dict[Key, list[float]], purpose: str, round_: int,
+                    index: int) -> dict[str, list[float | None]]:
+    """One deployed plan per true system, score and level on calibration problem ``index``.
+
+    The problem is tightened by ``radii[key][a]`` (the tube of ``scores[key]``), planned with
+    ``config.planner`` and, when a plan is found, executed on the true system; the entry is
+    the plan's score (the max over noise draws), or None without a plan or with an infinite
+    radius. Keys are ``"label|score"`` (JSON-ready for the store).
+    """
+    nominal = build.nominal_model(config.system)
+    planner = build.make_planner(config.planner, nominal)
+    problem = build.sample_problem(config, "calibration", index)
+    systems = {s.label: (i, s) for i, s in enumerate(build.true_systems(config.system))}
+    names = [spec.name for spec in config.calibration.score]
+    out = {}
+    for key, score in scores.items():
+        s, system = systems[key[0]]
+        c = names.index(key[1])
+        row = []
+        for a, radius in enumerate(radii[key]):
+            if math.isinf(radius):
+                row.append(None)
+                continue
+            tight = problem.original().tightened(score.tube(radius, problem.horizon + 1))
+            plan = planner.plan(tight, task_rng(config.seed, "calibration", index, purpose,
+                                                round_, s, c, a, 0))
+            if not plan.found:
+                row.append(None)
+                continue
+            nominal_states = nominal.rollout(problem.x_init, plan.controls)
+            worst = 0.0
+            for d in range(system.draws):
+                rng = task_rng(config.seed, "calibration", index, purpose, round_, s, c, a, 1 + d)
+                true_states = system.dynamics.rollout(problem.x_init, plan.controls, rng)
+                worst = max(worst, score.score(nominal_states, true_states))
+            row.append(worst)
+        out[_code(key)] = row
+    return out
+
+
+def _round(config, scores, radii, purpose, round_, indices, workers, progress, store,
+           executor) -> list[dict]:
+    """:func:`deployed_scores` of every problem in ``indices``, stored under a key that names
+    the radii (a round with other radii is another set of tasks)."""
+    record = None
+    if store is not None:
+        text = json.dumps({"base": calibration_key(config), "purpose": purpose, "round": round_,
+                           "radii": {_code(k): v for k, v in radii.items()},
+                           "scores": {_code(k): s.to_dict() for k, s in scores.items()}},
+                          sort_keys=True)
+        record = store.phase(f"calibration-{purpose}", hashlib.sha256(text.encode()).hexdigest())
+    return run_tasks(partial(deployed_scores, config, scores, radii, purpose, round_), indices,
+                     workers, desc=f"calibration ({purpose} {round_})" if purpose == "pilot"
+                     else "calibration (matched)", progress=progress, executor=executor,
+                     record=record)
+
+
+def _quantiles(rows: list[dict], key: Key, alphas: list[float]) -> list[float]:
+    """Per level, the conformal quantile of the found plans' scores of ``rows``."""
+    values = [[r[_code(key)][a] for r in rows if r[_code(key)][a] is not None]
+              for a in range(len(alphas))]
+    return [conformal_quantile(v, alpha) for v, alpha in zip(values, alphas, strict=True)]
+
+
+def calibrate_matched(
+    config: ExperimentConfig, workers: int | None = None, progress: bool = True,
+    store: ResultStore | None = None, executor: Executor | None = None,
+) -> dict[Key, MatchedCalibration]:
+    """One :class:`MatchedCalibration` per true system and score (see the module docstring)."""
+    cal = config.calibration
+    alphas = list(config.evaluation.alphas)
+    nominal = build.nominal_model(config.system)
+    n_a = cal.n_pilot()
+    pilot_split, matched_split = range(n_a), range(n_a, cal.n_problems)
+    first = score_problems(config, pilot_split, workers, progress, store, executor)
+    planned = [r for r in first if r.n_plans > 0]
+    scores, radii, history = {}, {}, {}
+    for system in build.true_systems(config.system):
+        for spec in cal.score:
+            key = (system.label, spec.name)
+            envelopes = np.stack([r.envelopes[system.label][spec.name] for r in first])
+            fit = np.arange(n_a)
+            score = build.make_score(spec, nominal, envelopes if spec.fitted else None, fit)
+            scores[key] = score
+            sup = [score.from_deviations(r.envelopes[system.label][spec.name]) for r in planned]
+            radii[key] = [conformal_quantile(sup, alpha) for alpha in alphas]
+            history[key] = [radii[key]]
+    for round_ in range(1, cal.pilot_iterations + 1):
+        rows = _round(config, scores, radii, "pilot", round_, pilot_split, workers, progress,
+                      store, executor)
+        radii = {key: _quantiles(rows, key, alphas) for key in scores}
+        for key in scores:
+            history[key].append(radii[key])
+    pilots = {key: [r * (1.0 + cal.pilot_margin) for r in radii[key]] for key in scores}
+    rows = _round(config, scores, pilots, "matched", 0, matched_split, workers, progress, store,
+                  executor)
+    systems = {s.label: s for s in build.true_systems(config.system)}
+    calibrations = {}
+    for key, score in scores.items():
+        levels = {}
+        for a, alpha in enumerate(alphas):
+            found = [(i, r[_code(key)][a]) for i, r in zip(matched_split, rows, strict=True)
+                     if r[_code(key)][a] is not None]
+            levels[level_key(alpha)] = MatchedLevel(
+                alpha, pilots[key][a], [s for _, s in found], [i for i, _ in found],
+                len(matched_split) - len(found))
+        system = systems[key[0]]
+        spec = next(s for s in cal.score if s.name == key[1])
+        metadata = calibration_metadata(config, system, nominal, [r.n_plans for r in first],
+                                        len(matched_split))
+        metadata.update(pilot_history=history[key], pilot_split=[0, n_a],
+                        matched_split=[n_a, cal.n_problems])
+        calibrations[key] = MatchedCalibration(
+            levels, nominal.name, score, metadata,
+            build.calibration_identity(config, system, spec, [config.planner], nominal))
+    return calibrations
