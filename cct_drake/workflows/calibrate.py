@@ -181,8 +181,10 @@ def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label
     fit = np.arange(n_fit)
     score = build.make_score(spec, nominal, envelopes[fit] if spec.fitted else None, fit)
     quantile = np.arange(n_fit, n)
-    scores = np.array([score.from_deviations(envelopes[i]) if planned[i] or
-                       config.calibration.unplanned == "skip" else np.inf for i in quantile])
+    if config.calibration.unplanned == "skip":
+        quantile = quantile[planned[quantile]]
+    scores = np.array([score.from_deviations(envelopes[i]) if planned[i] else np.inf
+                       for i in quantile])
     return Calibration(
         scores, system=nominal.name, score=score, problem_indices=quantile,
         identity=build.calibration_identity(config, system, spec, [config.planner], nominal),
