@@ -333,8 +333,8 @@ class CalibrationConfig(Section):
     )
     method: Literal["sup-over-plans", "deployment-matched"] = "sup-over-plans"
     unplanned: Literal["skip", "infinite"] = "skip"
-    pilot_fraction: Probability = 0.5
-    pilot_iterations: Annotated[int, Field(ge=0)] = 2
+    pilot_fraction: Probability = 0.4
+    pilot_iterations: Annotated[int, Field(ge=0)] = 3
     pilot_margin: Annotated[float, Field(ge=0.0)] = 0.1
 
     @model_validator(mode="after")

@@ -295,16 +295,20 @@ def test_calibrate_scores_shares_plans_and_splits_the_fitted_profile():
     assert set(cals) == {("beta=0.1", s) for s in names}
     # The slowdown drags the car back along its displacement by exactly beta of it: the
     # displacement-normalized score is beta (up to the floor) and the fitted capsule reaches
-    # back beta, with no forward reach (a problem where the planner found no plan scores 0).
+    # back beta, with no forward reach (a problem where the planner found no plan is left out).
     displacement = cals["beta=0.1", "displacement-normalized"].scores
-    assert np.sum(displacement > 0) >= 3
-    np.testing.assert_allclose(displacement[displacement > 0], 0.1, rtol=1e-2)
+    assert displacement.size >= 3
+    np.testing.assert_allclose(displacement, 0.1, rtol=1e-2)
+    planned = [i for i, k in enumerate(cals["beta=0.1", "full-state"].metadata[
+        "plans_per_problem"]) if k > 0]
     capsule = cals["beta=0.1", "displacement-capsule"]
     assert capsule.score.back == pytest.approx(0.1, rel=1e-2) and capsule.score.front < 1e-9
-    assert capsule.problem_indices.tolist() == [2, 3, 4] and capsule.score.fit_indices == (0, 1)
+    assert capsule.problem_indices.tolist() == [i for i in planned if i >= 2]
+    assert capsule.score.fit_indices == (0, 1)
     full, pos, tn = (cals["beta=0.1", s] for s in ["full-state", "position", "time-normalized"])
-    assert full.problem_indices.tolist() == pos.problem_indices.tolist() == [0, 1, 2, 3, 4]
-    assert tn.problem_indices.tolist() == [2, 3, 4] and tn.score.fit_indices == (0, 1)
+    assert full.problem_indices.tolist() == pos.problem_indices.tolist() == planned
+    assert tn.problem_indices.tolist() == [i for i in planned if i >= 2]
+    assert tn.score.fit_indices == (0, 1)
     # Same plans: the slowdown leaves the heading alone, so position and full state agree.
     np.testing.assert_allclose(pos.scores, full.scores)
     assert tn.score.unit_radii(301)[0] == pytest.approx(1e-3)

@@ -145,6 +145,8 @@ class MatchedCalibration:
     check = Calibration.check
     check_nominal = Calibration.check_nominal
     label = Calibration.label
+    save = Calibration.save
+    to_json = Calibration.to_json
 
     def level(self, alpha: float) -> MatchedLevel:
         """The calibrated level ``alpha``; a one-line error naming the calibrated ones."""

@@ -8,10 +8,12 @@ For each true system, score and level ``α`` of the config (``evaluation.alphas`
    conformal quantile; a fitted score's shape is fitted on ``A``. Then
    ``calibration.pilot_iterations`` fixed-point rounds: plan every ``A`` problem on the problem
    tightened by ``r_k`` with the deployed planner, execute each found plan, and take ``r_{k+1}``
-   = the conformal quantile of those one-plan scores. The pilot is ``r_K`` widened by
-   ``calibration.pilot_margin`` (a factor ``1 + margin``), so that the quantile measured on
-   ``B``, which estimates the same fixed point from other problems, usually lies below it and
-   every returned plan is certified.
+   = the conformal quantile of those one-plan scores (half ``r_k`` when too few problems had
+   a plan for a finite quantile: the radius was too large to plan at). The pilot is the
+   smallest tested radius whose plans' quantile lies below it (:func:`choose_pilot`), widened
+   by ``calibration.pilot_margin``, so that the quantile measured on ``B``, which estimates
+   the same thing on other problems, usually lies below it and every returned plan is
+   certified.
 2. *Matched split* ``B`` (the other problems): plan each on the problem tightened by the
    pilot, execute a found plan, and keep its score. The quantile of the found scores is the
    certificate's radius ``q_α``.
@@ -115,6 +117,33 @@ def _quantiles(rows: list[dict], key: Key, alphas: list[float]) -> list[float]:
     return [conformal_quantile(v, alpha) for v, alpha in zip(values, alphas, strict=True)]
 
 
+def _next_radii(radii: list[float], quantiles: list[float]) -> list[float]:
+    """The next fixed-point radii: the round's quantiles, or half the radius where too few
+    pilot problems had a plan for a finite quantile (the radius was too large to plan at)."""
+    return [q if math.isfinite(q) else r / 2 for r, q in zip(radii, quantiles, strict=True)]
+
+
+def choose_pilot(tested: list[tuple[float, float]], first: float, margin: float) -> float:
+    """The pilot radius from the pilot split's rounds ``(radius r, quantile q_A(r))``.
+
+    A radius is *self-consistent* when the one-plan scores of the plans made at it have their
+    quantile below it (``q_A(r) <= r``): the matched quantile measured at it on other problems
+    then usually lies below it too, and every returned plan is certified. The pilot is the
+    smallest self-consistent radius, widened to ``(1 + margin)·q_A(r)`` when that is larger.
+    Without one, it is ``(1 + margin)`` times the last finite quantile (the rounds were still
+    climbing), or ``(1 + margin)·first`` (the paper's radius on the pilot split) when no
+    round was run; infinite when nothing was ever found.
+    """
+    consistent = [(r, q) for r, q in tested if math.isfinite(q) and q <= r]
+    if consistent:
+        r, q = min(consistent)
+        return max(r, (1.0 + margin) * q)
+    finite = [q for _, q in tested if math.isfinite(q)]
+    if finite:
+        return (1.0 + margin) * finite[-1]
+    return (1.0 + margin) * first if not tested else math.inf
+
+
 def calibrate_matched(
     config: ExperimentConfig, workers: int | None = None, progress: bool = True,
     store: ResultStore | None = None, executor: Executor | None = None,
@@ -138,13 +167,19 @@ def calibrate_matched(
             sup = [score.from_deviations(r.envelopes[system.label][spec.name]) for r in planned]
             radii[key] = [conformal_quantile(sup, alpha) for alpha in alphas]
             history[key] = [radii[key]]
+    initial = {key: list(r) for key, r in radii.items()}
+    tested = {key: [[] for _ in alphas] for key in scores}
     for round_ in range(1, cal.pilot_iterations + 1):
         rows = _round(config, scores, radii, "pilot", round_, pilot_split, workers, progress,
                       store, executor)
-        radii = {key: _quantiles(rows, key, alphas) for key in scores}
         for key in scores:
-            history[key].append(radii[key])
-    pilots = {key: [r * (1.0 + cal.pilot_margin) for r in radii[key]] for key in scores}
+            quantiles = _quantiles(rows, key, alphas)
+            for a, pair in enumerate(zip(radii[key], quantiles, strict=True)):
+                tested[key][a].append(pair)
+            radii[key] = _next_radii(radii[key], quantiles)
+            history[key].append(quantiles)
+    pilots = {key: [choose_pilot(tested[key][a], initial[key][a], cal.pilot_margin)
+                    for a in range(len(alphas))] for key in scores}
     rows = _round(config, scores, pilots, "matched", 0, matched_split, workers, progress, store,
                   executor)
     systems = {s.label: s for s in build.true_systems(config.system)}
@@ -161,8 +196,8 @@ def calibrate_matched(
         spec = next(s for s in cal.score if s.name == key[1])
         metadata = calibration_metadata(config, system, nominal, [r.n_plans for r in first],
                                         len(matched_split))
-        metadata.update(pilot_history=history[key], pilot_split=[0, n_a],
-                        matched_split=[n_a, cal.n_problems])
+        metadata.update(pilot_history=history[key], pilot_rounds=tested[key],
+                        pilot_split=[0, n_a], matched_split=[n_a, cal.n_problems])
         calibrations[key] = MatchedCalibration(
             levels, nominal.name, score, metadata,
             build.calibration_identity(config, system, spec, [config.planner], nominal))

@@ -2,12 +2,14 @@
 # the same tightened test problems with the same calibration and alpha grid. Small enough to
 # run in a minute or two:  cct-drake compare experiments/configs/compare_planners.yaml --out DIR
 #
-# The distribution and dynamics are those of dubins.yaml. Calibration uses RRT plans only
-# (the paper's approximation of the sup over feasible plans); set calibration_planners to
-# [rrt+trajopt] or [rrt, rrt+trajopt] (mixed) to calibrate on optimised plans as well.
-# RRT calibration plans cost about a millisecond each, so the calibration keeps the paper's 10
-# plans per problem (fewer under-estimate the sup, see dubins_quick.yaml); the test set is
-# what costs time (three planners x two betas x three alphas per problem).
+# The distribution and dynamics are those of dubins.yaml. Each planner is calibrated with its
+# own plans (the paper's sup over 10 plans of the original problem; trajopt from a straight
+# line is deterministic, so its "sup" is over its one plan), so that each one's certificate
+# covers the plans it deploys. Add `comparison: {calibration_planners: [rrt]}` to certify every
+# planner with RRT plans only (the paper's approximation of the sup over feasible plans), or
+# [rrt, rrt+trajopt] for a mixed set; compare_deployment_matched.yaml calibrates each planner
+# on the plans it deploys on tightened problems. The test set is what costs time (three
+# planners x two betas x three alphas per problem).
 seed: 0
 system:
   name: dubins
@@ -47,5 +49,3 @@ planners:
     rrt: {max_iterations: 2000}
     trajopt: {solver: snopt, hold_steps: 10, segments_per_constraint: 4, max_iterations: 30,
               eps: 0.001, cost: control-effort}
-comparison:
-  calibration_planners: [rrt]

@@ -1,0 +1,79 @@
+"""Check a run's summary against the guarantee, cell by cell, with binomial error bars.
+
+    python experiments/guarantee_table.py runs/compare/compare.csv
+    python experiments/guarantee_table.py runs/dubins_dm/summary.csv --markdown
+
+For every (planner or score, true system, α) cell it prints the number of returned plans, the
+coverage and task completion with their Wilson 95 % intervals, and whether each is at least
+``1 - α - 2·SE`` with ``SE = sqrt(α(1 - α)/n)`` (the standard error of a rate whose true value
+is ``1 - α``, on the cell's ``n`` plans); and ``certified_failure_rate`` (over all test
+problems) against ``α + 2·SE``. Cells without plans are listed as such and not judged. The
+last line counts the cells that hold.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+
+def wilson(k: float, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval of a binomial rate ``k / n`` (``(nan, nan)`` when ``n = 0``)."""
+    if n == 0:
+        return math.nan, math.nan
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return centre - half, centre + half
+
+
+def table(summary: pd.DataFrame) -> pd.DataFrame:
+    who = "planner" if "planner" in summary else "score"
+    system = "true_system" if "true_system" in summary else "beta"
+    n_found = summary.n_found if "n_found" in summary else summary.planner_success_rate * \
+        summary.n_problems
+    rows = []
+    for (_, row), n in zip(summary.iterrows(), n_found.round().astype(int), strict=True):
+        alpha = row.alpha
+        se = math.sqrt(alpha * (1 - alpha) / n) if n else math.nan
+        out = {who: row[who], "system": row[system], "1-alpha": round(1 - alpha, 3), "n": n,
+               "q": row.get("q", math.nan)}
+        for col, name in (("coverage", "coverage"), ("task_completion_rate", "completion")):
+            value = row[col]
+            lo, hi = wilson(value * n, n) if n else (math.nan, math.nan)
+            out[name] = value
+            out[f"{name}_95"] = f"[{lo:.2f}, {hi:.2f}]" if n else "n/a"
+            out[f"{name}_ok"] = bool(value >= 1 - alpha - 2 * se) if n else None
+        n_all = int(row.n_problems)
+        cfr = row.get("certified_failure_rate", math.nan)
+        out["certified_failure_rate"] = cfr
+        out["cfr_ok"] = bool(cfr <= alpha + 2 * math.sqrt(alpha * (1 - alpha) / n_all))
+        out["success"] = row.planner_success_rate
+        rows.append(out)
+    return pd.DataFrame(rows)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("summary", type=Path, help="summary.csv or compare.csv")
+    parser.add_argument("--markdown", action="store_true", help="print a markdown table")
+    args = parser.parse_args()
+    frame = table(pd.read_csv(args.summary))
+    if args.markdown:
+        print(frame.round(3).to_markdown(index=False))
+    else:
+        print(frame.round(3).to_string(index=False))
+    judged = frame[frame.n > 0]
+    ok = judged.coverage_ok.astype(bool) & judged.completion_ok.astype(bool) & judged.cfr_ok
+    print(f"{int(ok.sum())}/{len(judged)} cells with plans hold coverage and completion >= "
+          f"1 - alpha - 2 SE and certified failures <= alpha + 2 SE; "
+          f"{int((frame.n == 0).sum())} cells without plans")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
