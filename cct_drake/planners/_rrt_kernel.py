@@ -1,9 +1,13 @@
 """Compiled inner loop of the kinodynamic RRT (LaValle & Kuffner 2001).
 
 Kept apart from :mod:`cct_drake.planners.rrt` so the Python side stays readable: this module
-holds only the numba kernel. The kernel grows a tree whose nodes are the end states of
-extensions; an extension holds one random control for a random number of steps, checks every
-discrete state against the state bounds and the tightened free set (the tube of
+holds only the numba kernel. :func:`rrt_kernel` takes the model's step function as an argument
+and is not cached; it is the template that :mod:`cct_drake.planners._kernel_cache` specialises
+per step function into a cached kernel (and the fallback for a step that cannot be imported).
+
+The kernel grows a tree whose nodes are the end states of extensions; an extension holds one
+random control for a random number of steps, checks every discrete state against the state
+bounds and the tightened free set (the tube of
 :class:`~cct_drake.problems.Tube`: balls of radius ``margins[t] + slopes[t]·||δ||`` on the
 segment from ``p - back[t]·δ`` to ``p + front[t]·δ``, ``δ = p - p_init``), keeps the valid
 prefix, and stops the search as soon as a state lies in the tightened goal.

@@ -2,9 +2,10 @@
 
 The search runs in a compiled kernel (:mod:`cct_drake.planners._rrt_kernel`) that calls the
 model's numba step function and the package's one clearance function with the problem's
-per-state margins. The returned plan is re-rolled through the model's numpy ``rollout`` and
-checked against the problem, so the states a caller sees are those every other component
-(certificate, evaluation) computes.
+per-state margins; it is specialised per step function and cached on disk
+(:mod:`cct_drake.planners._kernel_cache`), so it compiles once per machine. The returned plan
+is re-rolled through the model's numpy ``rollout`` and checked against the problem, so the
+states a caller sees are those every other component (certificate, evaluation) computes.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from cct_drake.dynamics import Dynamics
-from cct_drake.planners._rrt_kernel import rrt_kernel
+from cct_drake.planners._kernel_cache import compile_notice, rrt_kernel_for
 from cct_drake.planners.base import Planner, PlanResult, PlanStatus
 from cct_drake.problems import PlanningProblem
 
@@ -52,24 +53,26 @@ _COMPILED: set = set()
 
 
 def _compile_for(model, dynamics: Dynamics) -> None:
-    """Compile the kernel for ``model``'s step function once per process.
+    """Load or compile the kernel for ``model``'s step function once per process.
 
-    Compilation takes seconds; doing it here keeps it out of every reported planning time,
-    and a pool forked after a planner was built inherits the compiled code. The warm-up call
-    passes arrays of the same types (all writable) as :meth:`RRTPlanner._search`, so no
-    second specialisation is compiled later.
+    Compilation takes seconds (once per machine: the kernel is cached on disk); doing it here
+    keeps it out of every reported planning time, and a pool forked after a planner was built
+    inherits the compiled code. The warm-up call passes arrays of the same types (all
+    writable) as :meth:`RRTPlanner._search`, so no second specialisation is compiled later.
     """
     if model.step in _COMPILED:
         return
     n = dynamics.state_dim
     x0 = np.zeros(n)
-    rrt_kernel(
-        model.step, model.params, x0, np.array([-1.0, -1.0, 1.0, 1.0]), np.zeros((0, 3)),
-        np.array([5.0, 5.0, 1.0]), *([np.zeros(2)] * 4), dynamics.control_lower,
-        dynamics.control_upper,
-        np.full(n, -np.inf), np.full(n, np.inf), model.sample_lower, model.sample_upper,
-        model.distance_weights, model.wrap_angles, 0, 1, 1, 0.0, 1, 1, 0,
-    )
+    kernel = rrt_kernel_for(model.step)
+    with compile_notice(kernel, dynamics.name):
+        kernel(
+            model.params, x0, np.array([-1.0, -1.0, 1.0, 1.0]), np.zeros((0, 3)),
+            np.array([5.0, 5.0, 1.0]), *([np.zeros(2)] * 4), dynamics.control_lower,
+            dynamics.control_upper,
+            np.full(n, -np.inf), np.full(n, np.inf), model.sample_lower, model.sample_upper,
+            model.distance_weights, model.wrap_angles, 0, 1, 1, 0.0, 1, 1, 0,
+        )
     _COMPILED.add(model.step)
 
 
@@ -117,8 +120,8 @@ class RRTPlanner(Planner):
     def _search(self, problem: PlanningProblem, seed: int):
         m, d, o = self._model, self.dynamics, self.options
         i, j = problem.position_indices
-        solved, iterations, goal_node, parent, control, hold = rrt_kernel(
-            m.step, m.params, problem.x_init, problem.box, problem.circles, problem.goal_array,
+        solved, iterations, goal_node, parent, control, hold = rrt_kernel_for(m.step)(
+            m.params, problem.x_init, problem.box, problem.circles, problem.goal_array,
             *(part.copy() for part in problem.tube), d.control_lower,
             d.control_upper, d.state_lower, d.state_upper, m.sample_lower, m.sample_upper,
             m.distance_weights, m.wrap_angles, i, j, o.max_iterations, o.goal_bias,
