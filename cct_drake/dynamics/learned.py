@@ -15,8 +15,8 @@ Three evaluations of the same network give the same numbers (to rounding):
   vector (:meth:`MLPNetwork.packed`); the compiled RRT calls it.
 
 Checkpoints are a ``torch.save`` of a plain dict: a JSON header string and named float64
-tensors. :func:`MLPNetwork.load` reads them with ``torch.load(weights_only=True)``, which
-never unpickles arbitrary objects.
+tensors. :func:`MLPNetwork.load` reads them with numpy (:mod:`cct_drake.dynamics._checkpoint`),
+which never unpickles arbitrary objects and spares an interactive solve importing torch.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
+from cct_drake.dynamics._checkpoint import read_checkpoint
 from cct_drake.dynamics.base import Dynamics, RRTModel, batched_identity
 
 FORMAT = "cct_drake.increment-mlp/1"
@@ -196,17 +197,13 @@ class MLPNetwork:
 
     @classmethod
     def load(cls, path) -> MLPNetwork:
-        """Read a checkpoint written by :meth:`save` (no arbitrary unpickling)."""
-        import torch
-
+        """Read a checkpoint written by :meth:`save` (no arbitrary unpickling, no torch)."""
         path = Path(path)
         try:
-            data = torch.load(path, map_location="cpu", weights_only=True)
+            data = read_checkpoint(path)
             header = json.loads(data["header"])
-            tensors = {k: v.double().numpy() for k, v in data["tensors"].items()}
-        except FileNotFoundError:
-            raise
-        except Exception as err:  # torch raises several types for a foreign or corrupt file
+            tensors = dict(data["tensors"])
+        except (ValueError, KeyError, TypeError) as err:
             raise ValueError(f"{path}: not a cct_drake MLP checkpoint ({err})") from None
         if header.get("format") != FORMAT or header.get("activation") != "tanh":
             raise ValueError(f"{path}: unsupported checkpoint format {header.get('format')!r}")

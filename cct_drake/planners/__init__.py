@@ -1,18 +1,14 @@
-"""Planners on the nominal model, behind one interface (:class:`Planner`)."""
+"""Planners on the nominal model, behind one interface (:class:`Planner`).
 
-from cct_drake.planners.base import Planner, PlanResult, PlanStatus
-from cct_drake.planners.rrt import RRTOptions, RRTPlanner
-from cct_drake.planners.seeded import SeededPlanner
-from cct_drake.planners.trajopt import InitialGuess, TrajoptOptions, TrajoptPlanner
+The names are imported on first use (:mod:`cct_drake._lazy`): Drake loads only when a
+trajectory-optimization planner is used.
+"""
 
-__all__ = [
-    "InitialGuess",
-    "PlanResult",
-    "PlanStatus",
-    "Planner",
-    "RRTOptions",
-    "RRTPlanner",
-    "SeededPlanner",
-    "TrajoptOptions",
-    "TrajoptPlanner",
-]
+from cct_drake._lazy import lazy_exports
+
+__getattr__, __dir__, __all__ = lazy_exports(__name__, {
+    "cct_drake.planners.base": ("Planner", "PlanResult", "PlanStatus"),
+    "cct_drake.planners.rrt": ("RRTOptions", "RRTPlanner"),
+    "cct_drake.planners.seeded": ("SeededPlanner",),
+    "cct_drake.planners.trajopt": ("InitialGuess", "TrajoptOptions", "TrajoptPlanner"),
+})

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cct_drake.config import (
     DubinsSystemConfig,
@@ -42,16 +43,12 @@ from cct_drake.dynamics import (
     PlanarQuadrotor,
     QuadrotorParams,
 )
-from cct_drake.planners import (
-    Planner,
-    RRTOptions,
-    RRTPlanner,
-    SeededPlanner,
-    TrajoptOptions,
-    TrajoptPlanner,
-)
+from cct_drake.planners import Planner, RRTOptions, RRTPlanner
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
 from cct_drake.workflows.seeds import task_rng
+
+if TYPE_CHECKING:  # Drake loads only when a trajopt planner is built
+    from cct_drake.planners import TrajoptOptions
 
 
 @dataclass(frozen=True, eq=False)
@@ -144,10 +141,12 @@ def problem_distribution(problems: ProblemsConfig) -> ProblemDistribution:
 
 
 def make_planner(planner: PlannerConfig, dynamics: Dynamics) -> Planner:
-    """A planner on ``dynamics`` from its config section."""
+    """A planner on ``dynamics`` from its config section (Drake loads only for trajopt)."""
     if isinstance(planner, RRTConfig):
         options = RRTOptions(planner.max_iterations, planner.goal_bias, tuple(planner.hold_steps))
         return RRTPlanner(dynamics, options)
+    from cct_drake.planners import SeededPlanner, TrajoptPlanner
+
     if isinstance(planner, TrajoptConfig):
         trajopt = TrajoptPlanner(dynamics, trajopt_options(planner))
         if planner.seed == "rrt":
@@ -161,6 +160,8 @@ def make_planner(planner: PlannerConfig, dynamics: Dynamics) -> Planner:
 
 def trajopt_options(options: TrajoptOptionsConfig) -> TrajoptOptions:
     """:class:`TrajoptOptions` from the trajopt section (the keys are the same)."""
+    from cct_drake.planners import TrajoptOptions
+
     keys = TrajoptOptionsConfig.model_fields
     return TrajoptOptions(**{k: getattr(options, k) for k in keys})
 
