@@ -8,6 +8,7 @@ seed and the package version, so every run can be replayed.
 from __future__ import annotations
 
 import json
+import logging
 import platform
 import sys
 import time
@@ -177,6 +178,7 @@ def _load_calibration(path: Path | None, config: ExperimentConfig, label: str, w
             f"--calibration {path} was made for system {cal.system!r}, "
             f"the config is for {config.system.name!r}"
         )
+    typer.echo(f"loaded calibration {path} (n={cal.n})", err=True)
     return cal
 
 
@@ -443,8 +445,22 @@ def compare(
     typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 
+def _show_notices() -> None:
+    """Print the package's notices (``logging``, INFO and up) on stderr as they happen.
+
+    The library says what a long step is doing through its loggers ("compiling the RRT for
+    dubins ..."); the command line is where they are shown, before the first result.
+    """
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    logger = logging.getLogger("cct_drake")
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+
+
 def main() -> None:
     """Console-script entry point."""
+    _show_notices()
     try:
         app()
     except KeyboardInterrupt:

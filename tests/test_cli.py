@@ -1,6 +1,8 @@
 """End-to-end runs of the command line on small configs."""
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -120,3 +122,13 @@ def test_calibrate_writes_one_file_per_true_system(tmp_path):
     assert len(a["scores"]) == 12 and a["metadata"]["true_system"]["beta"] == 0.05
     # Same plans executed on a 4x slower car: every score is 4x larger (deviation = β·distance).
     np.testing.assert_allclose(np.array(b["scores"]), 4 * np.array(a["scores"]), rtol=1e-9)
+
+
+def test_solve_says_on_stderr_what_it_is_doing_before_the_result():
+    calibration = CONFIGS.parent / "calibrations" / "dubins_beta=0.05.json"
+    run = subprocess.run([sys.executable, "-m", "cct_drake.cli", "solve",
+                          str(CONFIGS / "dubins_quick.yaml"), "--seed", "3", "--alpha", "0.2",
+                          "--planner", "rrt", "--calibration", str(calibration), "--quiet"],
+                         check=True, capture_output=True, text=True)
+    assert run.stderr.startswith(f"loaded calibration {calibration} (n=100)")
+    assert run.stdout.startswith("problem PlanningProblem")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
@@ -50,6 +51,8 @@ from cct_drake.workflows.seeds import task_rng
 if TYPE_CHECKING:  # Drake loads only when a trajopt planner is built
     from cct_drake.planners import TrajoptOptions
 
+logger = logging.getLogger(__name__)
+
 
 @dataclass(frozen=True, eq=False)
 class TrueSystem:
@@ -96,6 +99,7 @@ def quadrotor_params(system: QuadrotorDynamicsConfig, stochastic: bool) -> Quadr
 @lru_cache(maxsize=8)
 def load_network(path: str) -> MLPNetwork:
     """The network of a checkpoint, read once per process (every task builds the model)."""
+    logger.info("loading the learned nominal model %s", path)
     return MLPNetwork.load(path)
 
 
