@@ -138,10 +138,17 @@ def _generated_file(step) -> Path:
     path = cache_dir() / f"{stem}.py"
     if not path.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
-        # Written aside and renamed, so a concurrent process never imports half a file.
-        partial_path = path.with_suffix(f".{os.getpid()}.tmp")
-        partial_path.write_text(_specialised_source(module, qualname))
-        os.replace(partial_path, path)
+        # Written aside, then linked into place only if still absent: a concurrent process
+        # never imports half a file, nor sees the file change under numba's cache index
+        # (which records the source's modification time).
+        aside = path.with_suffix(f".{os.getpid()}.tmp")
+        aside.write_text(_specialised_source(module, qualname))
+        try:
+            os.link(aside, path)
+        except FileExistsError:
+            pass
+        finally:
+            aside.unlink()
     return path
 
 
