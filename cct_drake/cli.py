@@ -15,13 +15,15 @@ import time
 from contextlib import contextmanager
 from functools import wraps
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 import yaml
 
 import cct_drake
-from cct_drake.config import ConfigError, ExperimentConfig, load_config
+
+if TYPE_CHECKING:  # the commands import the config module: --help stays fast without it
+    from cct_drake.config import ExperimentConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help=__doc__.splitlines()[0])
@@ -63,6 +65,8 @@ def reports_bad_input(fn):
 
     @wraps(fn)
     def wrapper(*args, **kwargs):
+        from cct_drake.config import ConfigError
+
         try:
             return fn(*args, **kwargs)
         except (ConfigError, UsageError) as err:
@@ -203,6 +207,7 @@ def calibrate(
     and so on beside it. With ``--store`` every finished problem is kept there, so a killed
     calibration resumes and a finished one is reused.
     """
+    from cct_drake.config import load_config
     from cct_drake.workflows.calibrate import calibrate_scores, named_calibrations
     from cct_drake.workflows.store import ResultStore
 
@@ -248,6 +253,7 @@ def solve(
     quiet: QuietOpt = False,
 ):
     """Solve test problem SEED of CONFIG at level ALPHA and report the outcome."""
+    from cct_drake.config import ConfigError, load_config
     from cct_drake.workflows import build
     from cct_drake.workflows.solve import select_system, solve_problem
 
@@ -291,6 +297,8 @@ def experiment(
     after an interruption (even kill -9), ``--resume`` runs only the missing problems and
     writes the same tables as an uninterrupted run.
     """
+    from cct_drake.config import load_config
+
     config = load_config(config_path)
     result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume,
                                          cache)
@@ -353,6 +361,7 @@ def reproduce(
     """
     import pandas as pd
 
+    from cct_drake.config import load_config
     from cct_drake.workflows.reproduce import (
         find_case_studies,
         report_markdown,
@@ -390,7 +399,7 @@ def train_nominal(
     quiet: QuietOpt = False,
 ):
     """Train the quadrotor's learned nominal model from CONFIG and write it to OUT."""
-    from cct_drake.config import TrainConfig
+    from cct_drake.config import TrainConfig, load_config
     from cct_drake.workflows.train_nominal import train_nominal as train
 
     config = load_config(config_path, TrainConfig)
@@ -421,6 +430,7 @@ def compare(
     Like ``experiment``, every finished problem is kept in OUT/store.sqlite and ``--resume``
     continues an interrupted comparison.
     """
+    from cct_drake.config import load_config
     from cct_drake.viz import plot_comparison
     from cct_drake.workflows.compare import run_comparison
 
