@@ -1,9 +1,10 @@
 """Compiled inner loop of the kinodynamic RRT (LaValle & Kuffner 2001).
 
 Kept apart from :mod:`cct_drake.planners.rrt` so the Python side stays readable: this module
-holds only the numba kernel. :func:`rrt_kernel` takes the model's step function as an argument
-and is not cached; it is the template that :mod:`cct_drake.planners._kernel_cache` specialises
-per step function into a cached kernel (and the fallback for a step that cannot be imported).
+holds only the numba kernel. :func:`rrt_kernel` takes the model's step function as an argument,
+so numba cannot cache it (its helpers, which do not, are cached); it is the template that
+:mod:`cct_drake.planners._kernel_cache` specialises per step function into a cached kernel
+(and the fallback for a step that cannot be imported).
 
 The kernel grows a tree whose nodes are the end states of extensions; an extension holds one
 random control for a random number of steps, checks every discrete state against the state
@@ -25,20 +26,20 @@ GRID = 32
 LINEAR_SCAN_NODES = 1024
 
 
-@nb.njit(cache=False)
+@nb.njit(cache=True)
 def _cell_coords(px, py, box):
     ci = int((px - box[0]) / (box[2] - box[0]) * GRID)
     cj = int((py - box[1]) / (box[3] - box[1]) * GRID)
     return min(max(ci, 0), GRID - 1), min(max(cj, 0), GRID - 1)
 
 
-@nb.njit(cache=False)
+@nb.njit(cache=True)
 def _cell(px, py, box):
     ci, cj = _cell_coords(px, py, box)
     return ci * GRID + cj
 
 
-@nb.njit(cache=False)
+@nb.njit(cache=True)
 def _nearest_grid(states, sample, weights, wrap, pos_i, pos_j, box, head, next_in_cell):
     """The node the linear scan returns (the lowest index among the nearest), from the grid.
 
