@@ -63,12 +63,11 @@ def cache_dir() -> Path:
 
 @cache
 def rrt_kernel_for(step):
-    """The RRT kernel for ``step``: ``kernel(params, x_init, ...)``, the template's arguments
-    after ``step``.
+    """The RRT kernel for ``step``, called with the template's arguments after ``step``.
 
-    Returns the specialised, disk-cached kernel, or the template bound to ``step`` when the
-    step function cannot be imported by name or the cache cannot be written (with a warning).
-    The result is kept for the life of the process.
+    Returns the specialised, disk-cached kernel; or, with a one-line warning, the template
+    bound to ``step`` when the step function cannot be imported by name or the cache cannot
+    be written. The result is kept for the life of the process.
     """
     name = f"{step.py_func.__module__}.{step.py_func.__qualname__}"
     reason = _not_importable(step)
@@ -113,10 +112,13 @@ def _not_importable(step) -> str | None:
         return f"{module}.{qualname} cannot be imported by name (define it at the top of a module)"
     if getattr(sys.modules.get(module), qualname, None) is not step:
         return f"{module}.{qualname} is not the step function imported under that name"
+    if inspect.getsourcefile(sys.modules[module]) is None:
+        return f"{module} has no source file (the cache is keyed by its source)"
     return None
 
 
 def _load(step):
+    """The kernel of ``step``'s generated module, imported (numba loads or compiles it later)."""
     path = _generated_file(step)
     spec = importlib.util.spec_from_file_location(path.stem, path)
     module = importlib.util.module_from_spec(spec)
