@@ -8,19 +8,22 @@ seed and the package version, so every run can be replayed.
 from __future__ import annotations
 
 import json
+import logging
 import platform
 import sys
 import time
 from contextlib import contextmanager
 from functools import wraps
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 import yaml
 
 import cct_drake
-from cct_drake.config import ConfigError, ExperimentConfig, load_config
+
+if TYPE_CHECKING:  # the commands import the config module: --help stays fast without it
+    from cct_drake.config import ExperimentConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
                   help=__doc__.splitlines()[0])
@@ -42,6 +45,11 @@ CacheOpt = Annotated[
     typer.Option("--cache", help="SQLite calibration cache shared between runs "
                  "(reused when seed/system/problems/planner/calibration are unchanged)."),
 ]
+PlannerOpt = Annotated[
+    str | None,
+    typer.Option("--planner", help="rrt, trajopt or rrt+trajopt: options from the config's "
+                 "planners list or planner section, else defaults (default: the config's)."),
+]
 ResumeOpt = Annotated[
     bool, typer.Option("--resume", help="Continue the run stored in --out (same config).")
 ]
@@ -62,6 +70,8 @@ def reports_bad_input(fn):
 
     @wraps(fn)
     def wrapper(*args, **kwargs):
+        from cct_drake.config import ConfigError
+
         try:
             return fn(*args, **kwargs)
         except (ConfigError, UsageError) as err:
@@ -170,8 +180,18 @@ def _run_in(out: Path, config: ExperimentConfig, resume: bool, executor: str, wo
             store.close()
 
 
+def _planner_config(config: ExperimentConfig, name: str):
+    """The options of planner ``name`` as the config gives them (``--planner``)."""
+    from cct_drake.config import ConfigError
+
+    try:
+        return config.planner_named(name)
+    except ConfigError as err:
+        raise UsageError(f"--planner: {err}") from None
+
+
 def _solve_calibration(path: Path | None, config: ExperimentConfig, planner_config,
-                       beta: float | None, workers, quiet):
+                       beta: float | None, score: str | None, workers, quiet):
     """The calibration ``solve`` certifies with, and its true system.
 
     From ``path`` (the true system is the file's; ``--beta`` chooses or checks it), else
@@ -187,11 +207,13 @@ def _solve_calibration(path: Path | None, config: ExperimentConfig, planner_conf
                         progress=not quiet)[system.label]
     else:
         try:
-            cal, system = calibration_for_solve(path, config, planner_config, beta)
+            cal, system = calibration_for_solve(path, config, planner_config, beta, score)
         except OSError as err:
             raise UsageError(f"--calibration {path}: cannot read ({err.strerror})") from None
         except ValueError as err:
             raise UsageError(f"--calibration {path}: {err}") from None
+        typer.echo(f"loaded calibration {path} ({cal.label}, {cal.score.name}, {cal.method})",
+                   err=True)
     warning = unplanned_warning(cal)
     if warning:
         typer.echo(warning, err=True)
@@ -211,20 +233,25 @@ def calibrate(
         Path | None,
         typer.Option("--store", help="SQLite result store: resumes and reuses calibrations."),
     ] = None,
+    planner: PlannerOpt = None,
 ):
     """Build the calibration set of CONFIG and write it to OUT, one JSON file.
 
     The file holds one calibration per true system and score, each with the identity it is
     bound to (true system, nominal model, problems, planner, score, method); ``solve
-    --calibration OUT`` reads it (``--beta`` chooses among several true systems). With
-    ``--store`` every finished problem is kept there, so a killed calibration resumes and a
-    finished one is reused.
+    --calibration OUT`` reads it (``--beta`` chooses among several true systems). The plans
+    come from ``--planner`` (default: the config's planner): calibrate with the planner you
+    deploy. With ``--store`` every finished problem is kept there, so a killed calibration
+    resumes and a finished one is reused.
     """
+    from cct_drake.config import load_config
     from cct_drake.conformal import save_calibrations, unplanned_warning
     from cct_drake.workflows.calibrate import calibrate_scores
     from cct_drake.workflows.store import ResultStore
 
     config = load_config(config_path)
+    if planner is not None:
+        config = config.model_copy(update={"planner": _planner_config(config, planner)})
     started, start = time.time(), time.perf_counter()
     store = None if store_path is None else ResultStore(store_path)
     try:
@@ -253,11 +280,7 @@ def solve(
     config_path: ConfigArg,
     seed: Annotated[int, typer.Option("--seed", min=0, help="Index of the test problem.")],
     alpha: Annotated[float, typer.Option("--alpha", help="Failure level in (0, 1).")],
-    planner: Annotated[
-        str | None,
-        typer.Option("--planner", help="rrt, trajopt or rrt+trajopt: options from the config's "
-                     "planners list or planner section, else defaults (default: the config's)."),
-    ] = None,
+    planner: PlannerOpt = None,
     calibration: Annotated[
         Path | None, typer.Option("--calibration", help="Calibration JSON from cct-drake "
                                   "calibrate; its true system is the one executed (default: "
@@ -268,23 +291,26 @@ def solve(
                                    "calibration file's, or checks its one (default: the "
                                    "config's first).")
     ] = None,
+    score: Annotated[
+        str | None, typer.Option("--score", help="Which score of the calibration file "
+                                 "(default: the config's first).")
+    ] = None,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the report.")] = None,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write a picture.")] = None,
     workers: WorkersOpt = None,
     quiet: QuietOpt = False,
 ):
     """Solve test problem SEED of CONFIG at level ALPHA and report the outcome."""
+    from cct_drake.config import load_config
     from cct_drake.workflows import build
     from cct_drake.workflows.solve import solve_problem
 
     if not 0 < alpha < 1:
         raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
     config = load_config(config_path)
-    try:
-        planner_config = config.planner if planner is None else config.planner_named(planner)
-    except ConfigError as err:
-        raise UsageError(f"--planner: {err}") from None
-    cal, system = _solve_calibration(calibration, config, planner_config, beta, workers, quiet)
+    planner_config = config.planner if planner is None else _planner_config(config, planner)
+    cal, system = _solve_calibration(calibration, config, planner_config, beta, score, workers,
+                                     quiet)
     report = solve_problem(config, seed, alpha, cal, system,
                            build.make_planner(planner_config, build.nominal_model(config.system)))
     typer.echo(report.summary())
@@ -316,6 +342,8 @@ def experiment(
     after an interruption (even kill -9), ``--resume`` runs only the missing problems and
     writes the same tables as an uninterrupted run.
     """
+    from cct_drake.config import load_config
+
     config = load_config(config_path)
     result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume,
                                          cache)
@@ -379,6 +407,7 @@ def reproduce(
     """
     import pandas as pd
 
+    from cct_drake.config import load_config
     from cct_drake.workflows.reproduce import (
         find_case_studies,
         report_markdown,
@@ -416,7 +445,7 @@ def train_nominal(
     quiet: QuietOpt = False,
 ):
     """Train the quadrotor's learned nominal model from CONFIG and write it to OUT."""
-    from cct_drake.config import TrainConfig
+    from cct_drake.config import TrainConfig, load_config
     from cct_drake.workflows.train_nominal import train_nominal as train
 
     config = load_config(config_path, TrainConfig)
@@ -447,6 +476,7 @@ def compare(
     Like ``experiment``, every finished problem is kept in OUT/store.sqlite and ``--resume``
     continues an interrupted comparison.
     """
+    from cct_drake.config import load_config
     from cct_drake.viz import plot_comparison
     from cct_drake.workflows.compare import run_comparison
 
@@ -473,8 +503,22 @@ def compare(
     typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 
+def _show_notices() -> None:
+    """Print the package's notices (``logging``, INFO and up) on stderr as they happen.
+
+    The library says what a long step is doing through its loggers ("compiling the RRT for
+    dubins ..."); the command line is where they are shown, before the first result.
+    """
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    logger = logging.getLogger("cct_drake")
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+
+
 def main() -> None:
     """Console-script entry point."""
+    _show_notices()
     try:
         app()
     except KeyboardInterrupt:

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import hashlib
+import logging
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cct_drake.config import (
     DubinsSystemConfig,
@@ -43,16 +45,14 @@ from cct_drake.dynamics import (
     PlanarQuadrotor,
     QuadrotorParams,
 )
-from cct_drake.planners import (
-    Planner,
-    RRTOptions,
-    RRTPlanner,
-    SeededPlanner,
-    TrajoptOptions,
-    TrajoptPlanner,
-)
+from cct_drake.planners import Planner, RRTOptions, RRTPlanner
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
 from cct_drake.workflows.seeds import task_rng
+
+if TYPE_CHECKING:  # Drake loads only when a trajopt planner is built
+    from cct_drake.planners import TrajoptOptions
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, eq=False)
@@ -122,6 +122,7 @@ def load_network(path: str) -> MLPNetwork:
 
 @lru_cache(maxsize=8)
 def _load_network(path: str, mtime_ns: int, size: int) -> MLPNetwork:
+    logger.info("loading the learned nominal model %s", path)
     return MLPNetwork.load(path)
 
 
@@ -184,10 +185,12 @@ def problem_distribution(problems: ProblemsConfig) -> ProblemDistribution:
 
 
 def make_planner(planner: PlannerConfig, dynamics: Dynamics) -> Planner:
-    """A planner on ``dynamics`` from its config section."""
+    """A planner on ``dynamics`` from its config section (Drake loads only for trajopt)."""
     if isinstance(planner, RRTConfig):
         options = RRTOptions(planner.max_iterations, planner.goal_bias, tuple(planner.hold_steps))
         return RRTPlanner(dynamics, options)
+    from cct_drake.planners import SeededPlanner, TrajoptPlanner
+
     if isinstance(planner, TrajoptConfig):
         trajopt = TrajoptPlanner(dynamics, trajopt_options(planner))
         if planner.seed == "rrt":
@@ -201,6 +204,8 @@ def make_planner(planner: PlannerConfig, dynamics: Dynamics) -> Planner:
 
 def trajopt_options(options: TrajoptOptionsConfig) -> TrajoptOptions:
     """:class:`TrajoptOptions` from the trajopt section (the keys are the same)."""
+    from cct_drake.planners import TrajoptOptions
+
     keys = TrajoptOptionsConfig.model_fields
     return TrajoptOptions(**{k: getattr(options, k) for k in keys})
 

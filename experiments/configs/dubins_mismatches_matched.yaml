@@ -1,9 +1,12 @@
 # Mismatches of other kinds than the paper's slowdown, so that no score or method is shown
 # only on the mismatch it was tuned on: the paper's Dubins distribution and nominal car, and
-# four true systems: a 10 % slowdown (the paper's kind), a turn-rate gain error (the car turns
-# 10 % less than commanded), a heading drift of 0.02 rad/s (about 0.6 rad over a 30-s plan),
-# and clipped Gaussian process noise (std 0.3 units/s on x, y and heading, clipped at 3 std;
-# each calibration plan executed 3 times). Five scores on the same calibration plans.
+# four true systems of comparable size (each moves the end of a 25-unit plan by about one
+# unit): a 5 % slowdown (the paper's kind), a turn-rate gain error (the car turns 3 % less
+# than commanded), a heading drift of 0.003 rad/s (0.09 rad over a 30-s plan), and clipped
+# Gaussian process noise (std 0.02 units/s on x, y and heading, clipped at 3 std; each
+# calibration plan executed 3 times). Five scores on the same calibration plans. (A first
+# try with a 10 % gain error, 0.02 rad/s drift and 0.3 noise gave radii of 4-16 and no plan
+# at all for every score but the time-normalized one.)
 #   cct-drake experiment experiments/configs/dubins_mismatches_matched.yaml --out DIR
 # This is dubins_mismatches.yaml with the deployment-matched calibration (pilot on the first
 # 40 calibration problems, see dubins_deployment_matched.yaml).
@@ -13,11 +16,11 @@ system:
   dt: 0.1
   speed: 1.0
   max_turn_rate: 1.0
-  betas: [0.1]
+  betas: [0.05]
   true_systems:
-    - {label: gain=0.9, turn_gain: 0.9}
-    - {label: drift=0.02, heading_drift: 0.02}
-    - {label: noise=0.3, noise_std: 0.3, noise_clip: 0.9}
+    - {label: gain=0.97, turn_gain: 0.97}
+    - {label: drift=0.003, heading_drift: 0.003}
+    - {label: noise=0.02, noise_std: 0.02, noise_clip: 0.06}
   noise_draws_per_plan: 3
 problems:
   workspace: [0.0, 0.0, 25.0, 25.0]
