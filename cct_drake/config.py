@@ -187,6 +187,7 @@ class RRTConfig(Section):
     max_iterations: PositiveInt = 2000
     goal_bias: Annotated[float, Field(ge=0.0, le=1.0)] = 0.05
     hold_steps: PositiveIntRange = (1, 20)
+    goal_check: Literal["motion-end", "every-step"] = "motion-end"
 
 
 class TrajoptOptionsConfig(Section):

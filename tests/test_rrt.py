@@ -85,3 +85,24 @@ def test_horizon_is_respected(car, open_problem):
 def test_bad_options_are_refused(kw):
     with pytest.raises(ValueError):
         RRTOptions(**kw)
+
+
+def test_goal_check_every_step_ends_on_the_rim_and_motion_end_inside(open_problem, car):
+    """``every-step`` stops at the first state in the goal, so the plan's last state is the
+    only one inside; ``motion-end`` tests the end of each held control, so plans end deeper
+    inside on average (OMPL's oc::RRT rule)."""
+    depth = {}
+    for rule in ("every-step", "motion-end"):
+        planner = RRTPlanner(car, RRTOptions(goal_check=rule))
+        ends = []
+        for seed in range(20):
+            plan = planner.plan(open_problem, np.random.default_rng(seed))
+            assert plan.found and open_problem.solved_by(plan.nominal_states)
+            clearance = open_problem.goal_clearance(
+                open_problem.positions(plan.nominal_states), steps=np.arange(plan.n_steps + 1))
+            if rule == "every-step":
+                assert clearance[-1] >= 0 and np.all(clearance[:-1] < 0)
+            ends.append(clearance[-1])
+        depth[rule] = np.mean(ends)
+    # a Dubins step moves 0.1, so rim plans end within 0.1 of the edge
+    assert depth["every-step"] < 0.1 < depth["motion-end"]

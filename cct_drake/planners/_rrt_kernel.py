@@ -11,7 +11,10 @@ random control for a random number of steps, checks every discrete state against
 bounds and the tightened free set (the tube of
 :class:`~cct_drake.problems.Tube`: balls of radius ``margins[t] + slopes[t]·||δ||`` on the
 segment from ``p - back[t]·δ`` to ``p + front[t]·δ``, ``δ = p - p_init``), keeps the valid
-prefix, and stops the search as soon as a state lies in the tightened goal.
+prefix, and stops the search when the extension reaches the tightened goal: by default
+(``goal_every_step`` false, ``goal_check: motion-end``) when the extension's end state lies in
+it, as OMPL's ``oc::RRT`` tests a motion; with ``goal_every_step`` at the first state of the
+extension that lies in it (the plan then ends on the goal's rim).
 """
 
 from __future__ import annotations
@@ -122,6 +125,7 @@ def rrt_kernel(
     goal_bias,
     hold_min,
     hold_max,
+    goal_every_step,
     seed,
 ):
     """Grow the tree; return ``(solved, iterations, goal_node, parent, control, hold)``.
@@ -216,13 +220,20 @@ def rrt_kernel(
                 break
             x[:] = nxt
             valid = s + 1
-            if point_tube_goal_clearance(x[pos_i], x[pos_j], x_init[pos_i], x_init[pos_j],
-                                         margins[t], slopes[t], back[t], front[t],
-                                         goal) >= 0.0:
+            if goal_every_step and point_tube_goal_clearance(
+                    x[pos_i], x[pos_j], x_init[pos_i], x_init[pos_j], margins[t], slopes[t],
+                    back[t], front[t], goal) >= 0.0:
                 reached = True
                 break
         if valid == 0:
             continue
+        if not goal_every_step:
+            # OMPL's oc::RRT rule: the goal is tested on the motion's end state (the last
+            # valid one), so a plan may end up to one motion inside the goal.
+            t = t0 + valid
+            reached = point_tube_goal_clearance(x[pos_i], x[pos_j], x_init[pos_i],
+                                                x_init[pos_j], margins[t], slopes[t], back[t],
+                                                front[t], goal) >= 0.0
         k = n_nodes
         states[k] = x
         cell = _cell(x[pos_i], x[pos_j], box)

@@ -20,6 +20,8 @@ from cct_drake.planners._kernel_cache import compile_notice, rrt_kernel_for
 from cct_drake.planners.base import Planner, PlanResult, PlanStatus
 from cct_drake.problems import PlanningProblem
 
+GOAL_CHECKS = ("motion-end", "every-step")
+
 
 @dataclass(frozen=True)
 class RRTOptions:
@@ -33,11 +35,18 @@ class RRTOptions:
         Probability of sampling the goal centre instead of a uniform workspace point.
     hold_steps : tuple of int
         Inclusive range of the number of ``dt`` steps a random control is held.
+    goal_check : {"motion-end", "every-step"}
+        Where an extension is tested against the goal. ``motion-end`` (default): its end
+        state, the last valid one of the held control, as OMPL's ``oc::RRT`` (the kinodynamic
+        RRT the paper cites) tests a motion, so a plan may end up to one motion inside the
+        goal. ``every-step``: the first state that lies in the goal ends the extension and the
+        plan, which then ends on the goal's rim (a slower true system stops short of it).
     """
 
     max_iterations: int = 2000
     goal_bias: float = 0.05
     hold_steps: tuple[int, int] = (1, 20)
+    goal_check: str = "motion-end"
 
     def __post_init__(self):
         if self.max_iterations < 1:
@@ -47,6 +56,8 @@ class RRTOptions:
         lo, hi = self.hold_steps
         if not 1 <= lo <= hi:
             raise ValueError("hold_steps must satisfy 1 <= min <= max")
+        if self.goal_check not in GOAL_CHECKS:
+            raise ValueError(f"goal_check must be one of {GOAL_CHECKS}, got {self.goal_check!r}")
 
 
 _COMPILED: set = set()
@@ -71,7 +82,7 @@ def _compile_for(model, dynamics: Dynamics) -> None:
             np.array([5.0, 5.0, 1.0]), *([np.zeros(2)] * 4), dynamics.control_lower,
             dynamics.control_upper,
             np.full(n, -np.inf), np.full(n, np.inf), model.sample_lower, model.sample_upper,
-            model.distance_weights, model.wrap_angles, 0, 1, 1, 0.0, 1, 1, 0,
+            model.distance_weights, model.wrap_angles, 0, 1, 1, 0.0, 1, 1, False, 0,
         )
     _COMPILED.add(model.step)
 
@@ -125,7 +136,7 @@ class RRTPlanner(Planner):
             *(part.copy() for part in problem.tube), d.control_lower,
             d.control_upper, d.state_lower, d.state_upper, m.sample_lower, m.sample_upper,
             m.distance_weights, m.wrap_angles, i, j, o.max_iterations, o.goal_bias,
-            o.hold_steps[0], o.hold_steps[1], seed,
+            o.hold_steps[0], o.hold_steps[1], o.goal_check == "every-step", seed,
         )
         if not solved:
             return None, int(iterations)

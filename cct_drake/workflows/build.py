@@ -187,7 +187,8 @@ def problem_distribution(problems: ProblemsConfig) -> ProblemDistribution:
 def make_planner(planner: PlannerConfig, dynamics: Dynamics) -> Planner:
     """A planner on ``dynamics`` from its config section (Drake loads only for trajopt)."""
     if isinstance(planner, RRTConfig):
-        options = RRTOptions(planner.max_iterations, planner.goal_bias, tuple(planner.hold_steps))
+        options = RRTOptions(planner.max_iterations, planner.goal_bias, tuple(planner.hold_steps),
+                             planner.goal_check)
         return RRTPlanner(dynamics, options)
     from cct_drake.planners import SeededPlanner, TrajoptPlanner
 
