@@ -1,19 +1,23 @@
 """Pictures of problems, tubes, certificates and experiment summaries (matplotlib).
 
 Every function draws on a given axes (or makes a figure) and returns the figure; nothing is
-shown or saved here, so the CLI, notebooks and tests decide what to do with it.
+shown or saved here, so the CLI, notebooks and tests decide what to do with it. Every picture
+carries a legend naming what it draws, so that it reads without the code.
 """
 
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.lines import Line2D
 from matplotlib.patches import Circle as CirclePatch
-from matplotlib.patches import Rectangle
+from matplotlib.patches import Polygon, Rectangle
 
 from cct_drake.problems import PlanningProblem
+from cct_drake.stats import FEW_PLANS, wilson_interval
 
 TIGHT_STYLE = {"fill": False, "linestyle": "--", "linewidth": 1.0}
+TUBE_STYLE = {"color": "tab:blue", "alpha": 0.08, "lw": 0}
 
 
 def _axes(ax):
@@ -26,51 +30,79 @@ def _axes(ax):
 def plot_problem(problem: PlanningProblem, ax=None, margin: float | None = None):
     """Workspace, obstacles, start and goal; with ``margin``, the tightened sets over them.
 
-    ``margin`` defaults to the problem's largest margin (none for an original problem).
+    ``margin`` defaults to the problem's largest margin (none for an original problem). The
+    goal is drawn clipped to the workspace, as only that part of it can be reached.
     """
     fig, ax = _axes(ax)
     ws = problem.workspace
     margin = float(problem.tube.offsets.max()) if margin is None else margin
-    ax.add_patch(Rectangle((ws.xmin, ws.ymin), ws.width, ws.height, fill=False, color="k"))
-    for obs in problem.obstacles:
-        ax.add_patch(CirclePatch(obs.center, obs.radius, color="0.35", zorder=2))
+    box = Rectangle((ws.xmin, ws.ymin), ws.width, ws.height, fill=False, color="k")
+    ax.add_patch(box)
+    for i, obs in enumerate(problem.obstacles):
+        ax.add_patch(CirclePatch(obs.center, obs.radius, color="0.35", zorder=2,
+                                 label="obstacle" if i == 0 else None))
     goal = problem.goal
-    ax.add_patch(CirclePatch(goal.center, goal.radius, color="tab:green", alpha=0.25))
+    ax.add_patch(CirclePatch(goal.center, goal.radius, color="tab:green", alpha=0.25,
+                             label="goal")).set_clip_path(box)
     if margin > 0:
-        if ws.width > 2 * margin and ws.height > 2 * margin:
-            ax.add_patch(Rectangle((ws.xmin + margin, ws.ymin + margin), ws.width - 2 * margin,
-                                   ws.height - 2 * margin, color="tab:red", **TIGHT_STYLE))
-        for obs in problem.obstacles:
-            ax.add_patch(CirclePatch(obs.center, obs.radius + margin, color="tab:red",
-                                     **TIGHT_STYLE))
-        if goal.radius > margin:
-            ax.add_patch(CirclePatch(goal.center, goal.radius - margin, color="tab:green",
-                                     **TIGHT_STYLE))
+        _plot_tightened(problem, ax, margin, f"tightened by {margin:.3g}")
     start = problem.positions(problem.x_init)
-    ax.plot(*start, marker="o", color="tab:blue", zorder=5, label="start")
+    ax.plot(*start, marker="o", color="tab:blue", zorder=5, ls="none", label="start")
     pad = 0.05 * max(ws.width, ws.height)
     ax.set_xlim(ws.xmin - pad, ws.xmax + pad)
     ax.set_ylim(ws.ymin - pad, ws.ymax + pad)
     ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
     return fig
+
+
+def _plot_tightened(problem: PlanningProblem, ax, margin: float, label: str) -> None:
+    """The free and goal sets shrunk by ``margin``: dashed red walls and obstacles, a dashed
+    green goal."""
+    ws, goal = problem.workspace, problem.goal
+    if ws.width > 2 * margin and ws.height > 2 * margin:
+        ax.add_patch(Rectangle((ws.xmin + margin, ws.ymin + margin), ws.width - 2 * margin,
+                               ws.height - 2 * margin, color="tab:red", **TIGHT_STYLE))
+    for i, obs in enumerate(problem.obstacles):
+        ax.add_patch(CirclePatch(obs.center, obs.radius + margin, color="tab:red",
+                                 label=label if i == 0 else None, **TIGHT_STYLE))
+    if goal.radius > margin:
+        ax.add_patch(CirclePatch(goal.center, goal.radius - margin, color="tab:green",
+                                 label="tightened goal", **TIGHT_STYLE))
+
+
+def _capsule(a, b, radius: float, n: int = 16) -> Polygon:
+    """The capsule of the segment ``a``–``b`` (positions, (2,)) and ``radius``: a polygon."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    heading = np.arctan2(*(b - a)[::-1]) if np.any(b != a) else 0.0
+    half = np.linspace(-np.pi / 2, np.pi / 2, n)
+    ends = [b + radius * np.column_stack([np.cos(heading + half), np.sin(heading + half)]),
+            a + radius * np.column_stack([np.cos(heading + np.pi + half),
+                                          np.sin(heading + np.pi + half)])]
+    return Polygon(np.vstack(ends), closed=True, **TUBE_STYLE)
 
 
 def plot_tube(problem: PlanningProblem, nominal_states, radii, ax=None, every: int = 5,
               true_states=None, segments=None):
-    """A nominal trajectory with its balls (every ``every``-th step) and true executions.
+    """A nominal trajectory with its tube (every ``every``-th step) and true executions.
 
-    ``segments`` (``(T + 1, 2, 2)``, a certificate's ``segments``) draws a capsule tube: the
-    balls at both ends of each step's segment and the segment between them.
+    ``segments`` (``(T + 1, 2, 2)``, a certificate's ``segments``) draws a capsule tube: each
+    step's capsule (its segment widened by the step's radius) and the segment inside it.
     """
     fig, ax = _axes(ax)
     pos = problem.positions(np.asarray(nominal_states))
     radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(pos),))
     ends = pos[:, None, :] if segments is None else np.asarray(segments, dtype=float)
+    label = f"tube (every {every} steps)"
     for t in [*list(range(0, len(pos), every)), len(pos) - 1]:
         capsule = bool(np.ptp(ends[t], axis=0).any())
         if np.isfinite(radii[t]) and radii[t] > 0:
-            for end in ends[t] if capsule else ends[t][:1]:
-                ax.add_patch(CirclePatch(end, radii[t], color="tab:blue", alpha=0.08, lw=0))
+            patch = (_capsule(ends[t][0], ends[t][-1], radii[t]) if capsule
+                     else CirclePatch(ends[t][0], radii[t], **TUBE_STYLE))
+            patch.set_label(label)
+            label = None
+            ax.add_patch(patch)
         if capsule:
             ax.plot(ends[t][:, 0], ends[t][:, 1], color="tab:blue", lw=0.6, alpha=0.35)
     ax.plot(pos[:, 0], pos[:, 1], color="tab:blue", lw=1.5, label="nominal")
@@ -84,78 +116,134 @@ def plot_tube(problem: PlanningProblem, nominal_states, radii, ax=None, every: i
     return fig
 
 
-def plot_solve(report, ax=None):
+def plot_solve(report, ax=None, index: int | None = None):
     """The picture of one ``cct-drake solve`` run: problem, tightening, tube and verdict.
 
-    The tightened sets are drawn when the tube has one radius for every step (the paper's
-    scores); a per-step tube is shown by its balls only.
+    The tightened sets are drawn at the tube's radius when it has one radius for every step
+    (the paper's scores); a per-step tube (a profile or a capsule) gets its obstacles
+    tightened by its largest radius, dashed. ``index`` is the test problem's number, for the
+    title.
     """
     fig, ax = _axes(ax)
     q = report.q if np.isfinite(report.q) else 0.0
     ev = report.evaluation
-    constant = ev is None or np.ptp(ev.certificate.radii) == 0
-    margin = (float(ev.certificate.radii[0]) if ev is not None else q) if constant else 0.0
+    radii = None if ev is None else ev.certificate.radii
+    constant = radii is None or np.ptp(radii) == 0
+    margin = (q if radii is None else float(radii[0])) if constant else 0.0
     plot_problem(report.problem, ax, margin=margin)
+    if not constant:
+        _plot_tightened(report.problem, ax, float(np.max(radii)),
+                        f"tightened by the largest radius {np.max(radii):.3g}")
     if ev is not None:
         cert = ev.certificate
         plot_tube(report.problem, cert.nominal_states, cert.radii, ax, true_states=ev.true_states,
                   segments=cert.segments)
         if not cert.certified and cert.failed_step is not None:
             p = report.problem.positions(cert.nominal_states[cert.failed_step])
-            ax.plot(*p, marker="x", color="red", ms=10, mew=2, label="certificate fails")
+            ax.plot(*p, marker="x", color="red", ms=10, mew=2, ls="none",
+                    label="certificate fails")
         verdict = "certified" if cert.certified else f"NOT certified: {cert.reason}"
         outcome = "task completed" if ev.task_completed else "task failed"
         title = f"{verdict}; {outcome}"
     else:
         title = f"no plan ({report.plan.status.value})"
-    ax.set_title(f"{report.plan.planner}, 1-α={1 - report.alpha:.2g}, q={q:.3g}\n{title}",
-                 fontsize=9)
-    ax.legend(loc="upper right", fontsize=7)
+    beta = report.system.beta
+    head = ", ".join(part for part in (
+        report.plan.planner, None if index is None else f"problem {index}",
+        None if beta is None else f"β={beta:g}",
+        f"1-α={1 - report.alpha:.2g}", f"q={report.q:.3g}") if part)
+    ax.set_title(f"{head}\n{title}", fontsize=9)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
     return fig
 
 
 METRICS = [
-    ("coverage", "empirical coverage"),
-    ("planner_success_rate", "planner success rate"),
-    ("task_completion_rate", "task-completion rate"),
+    ("coverage", "empirical coverage", "n_found"),
+    ("planner_success_rate", "planner success rate", "n_problems"),
+    ("task_completion_rate", "task-completion rate", "n_found"),
 ]
+"""(summary column, axis label, the column of its denominator n)."""
+
+
+def _rate_points(ax, level, rate, n, colour, label=None, **style):
+    """Rates with their 95 % Wilson intervals; filled markers, hollow below FEW_PLANS."""
+    level, rate, n = (np.asarray(v, dtype=float) for v in (level, rate, n))
+    low, high = wilson_interval(np.round(rate * n), n)
+    ok = np.isfinite(rate)
+    below, above = (np.clip(d, 0, None) for d in (rate - low, high - rate))  # rounding
+    ax.errorbar(level[ok], rate[ok], yerr=[below[ok], above[ok]],
+                color=colour, lw=style.pop("lw", 1.2), capsize=2, elinewidth=0.7,
+                marker="none", label=label, **style)
+    for few in (False, True):
+        pick = ok & ((n < FEW_PLANS) == few)
+        ax.plot(level[pick], rate[pick], "o", ms=4, color=colour, ls="none",
+                markerfacecolor="none" if few else colour, zorder=3)
+
+
+def _column(table, name: str) -> np.ndarray:
+    """A numeric column, or NaNs for a table written before it existed (no interval, no
+    mark)."""
+    if name in table:
+        return table[name].to_numpy(dtype=float)
+    return np.full(len(table), np.nan)
 
 
 def plot_summary_column(summary, axes, title: str | None = None):
     """The paper's figure column for one system: coverage, success and task completion.
 
-    One colour per true system (beta); the ``1 - α`` diagonal in grey; the nominal baseline's
-    task completion dashed in the same colour.
+    One colour per true system (beta), each point with its 95 % Wilson interval from its n
+    (hollow when n < 10: too few plans to read much into); the ``1 - α`` diagonal in grey;
+    the nominal baseline's task completion dashed in the same colour. A level whose
+    radius q is infinite (too few calibration problems for it) is marked with a cross on
+    the success panel instead of a success of 0.
     """
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     groups = list(summary.groupby("beta", dropna=False, sort=True))
+    infinite_seen = False
     for i, (beta, group) in enumerate(groups):
         g = group.sort_values("level")
         colour = colours[i % len(colours)]
-        label = "" if beta is None or np.isnan(beta) else f"β={beta:g}"
-        for ax, (col, _) in zip(axes, METRICS, strict=True):
-            ax.plot(g.level, g[col], marker="o", ms=3, color=colour, label=label or None)
-        axes[2].plot(g.level, g.baseline_task_completion_rate, ls="--", color=colour, lw=1)
-    for ax, (_, name) in zip(axes, METRICS, strict=True):
-        lo, hi = summary.level.min(), summary.level.max()
+        label = None if beta is None or np.isnan(beta) else f"β={beta:g}"
+        infinite = np.isinf(_column(g, "q"))
+        for ax, (col, _, n_col) in zip(axes, METRICS, strict=True):
+            rate = g[col].to_numpy(dtype=float).copy()
+            if col == "planner_success_rate":
+                rate[infinite] = np.nan
+            _rate_points(ax, g.level, rate, _column(g, n_col), colour, label=label)
+        if infinite.any():
+            axes[1].plot(g.level[infinite], np.zeros(infinite.sum()), "x", color=colour, ms=7,
+                         mew=1.5, ls="none")
+            infinite_seen = True
+        _rate_points(axes[2], g.level, g.baseline_task_completion_rate,
+                     _column(g, "n_baseline"), colour, ls="--", lw=0.9)
+    lo, hi = summary.level.min(), summary.level.max()
+    for ax, (_, name, _) in zip(axes, METRICS, strict=True):
         if name != "planner success rate":
-            ax.plot([lo, hi], [lo, hi], color="0.6", ls="--", lw=1)
+            ax.plot([lo, hi], [lo, hi], color="0.6", ls=":", lw=1.2)
         ax.set_ylabel(name)
         ax.set_ylim(-0.03, 1.03)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("1 - α")
     if title:
         axes[0].set_title(title)
-    if any(label.get_label() and not label.get_label().startswith("_")
-           for label in axes[0].get_lines()):
-        axes[0].legend(fontsize=7)
+    handles, labels = axes[0].get_legend_handles_labels()
+    keys = [Line2D([], [], color="0.6", ls=":", lw=1.2),
+            Line2D([], [], color="0.3", marker="o", ms=4, markerfacecolor="none", ls="none")]
+    key_labels = ["1 - α (the guarantee)", f"fewer than {FEW_PLANS} plans"]
+    axes[0].legend(handles + keys, labels + key_labels, fontsize=7)
+    if infinite_seen:
+        axes[1].legend([Line2D([], [], color="0.3", marker="x", ls="none")],
+                       ["q infinite: no plan possible"], fontsize=7)
+    axes[2].legend([Line2D([], [], color="0.3", ls="-"), Line2D([], [], color="0.3", ls="--"),
+                    keys[0]], ["tightened (ours)", "nominal baseline", key_labels[0]],
+                   fontsize=7)
 
 
 def plot_summary(summary, systems: list[str] | None = None):
     """One column per system (the paper's Figure), from a ``summary.csv`` table.
 
     A summary with several scores gets one column per system and score, side by side, with
-    shared axes so that the scores compare at a glance.
+    shared axes so that the scores compare at a glance. Bars are 95 % Wilson intervals.
     """
     systems = systems or list(dict.fromkeys(summary.system))
     scores = list(dict.fromkeys(summary.score)) if "score" in summary else [None]
@@ -173,12 +261,13 @@ def plot_summary(summary, systems: list[str] | None = None):
 
 
 def animate_execution(problem: PlanningProblem, nominal_states, radii, true_states,
-                      interval_ms: int = 40, every: int = 2):
+                      interval_ms: int = 40, every: int = 2, dt: float | None = None):
     """An animation of a true execution moving against the nominal tube.
 
     Returns a ``matplotlib.animation.FuncAnimation``; save it with
     ``anim.save("run.gif", writer="pillow")`` (or an MP4 writer where ffmpeg exists).
-    ``every`` keeps one frame per that many time steps.
+    ``every`` keeps one frame per that many time steps; with the model's step ``dt`` (s) the
+    title gives the time in seconds, else the step.
     """
     from matplotlib.animation import FuncAnimation
 
@@ -187,56 +276,74 @@ def animate_execution(problem: PlanningProblem, nominal_states, radii, true_stat
     nominal = problem.positions(np.asarray(nominal_states))
     true = problem.positions(np.asarray(true_states))
     radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(nominal),))
-    ax.plot(nominal[:, 0], nominal[:, 1], color="tab:blue", lw=1, alpha=0.6)
-    ball = CirclePatch(nominal[0], radii[0], color="tab:blue", alpha=0.2)
+    ax.plot(nominal[:, 0], nominal[:, 1], color="tab:blue", lw=1, alpha=0.6, label="nominal")
+    ball = CirclePatch(nominal[0], radii[0], color="tab:blue", alpha=0.2, label="tube now")
     ax.add_patch(ball)
-    (trail,) = ax.plot([], [], color="tab:orange", lw=1.5)
-    (robot,) = ax.plot([], [], marker="o", color="tab:orange")
+    (trail,) = ax.plot([], [], color="tab:orange", lw=1.5, label="true so far")
+    (robot,) = ax.plot([], [], marker="o", color="tab:orange", ls="none", label="robot")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
     frames = [*range(0, len(nominal), every), len(nominal) - 1]
 
     def draw(t):
         ball.center, ball.radius = nominal[t], radii[t]
         trail.set_data(true[: t + 1, 0], true[: t + 1, 1])
         robot.set_data([true[t, 0]], [true[t, 1]])
-        ax.set_title(f"t = {t}", fontsize=9)
+        ax.set_title(f"t = {t * dt:.2f} s" if dt is not None else f"step {t}", fontsize=9)
         return ball, trail, robot
 
     return FuncAnimation(fig, draw, frames=frames, interval=interval_ms, blit=False)
 
 
-def plot_comparison(summary):
-    """Coverage, success, task completion and median planning time against ``1 - α``.
+COMPARE_PANELS = [
+    ("coverage", "empirical coverage"), ("planner_success_rate", "planner success"),
+    ("task_completion_rate", "task completion"), ("mean_control_effort", "mean control effort"),
+    ("median_planning_time_s", "median planning time [s]"),
+]
+LINE_STYLES = ["-", "--", ":", "-."]
+MARKERS = ["o", "s", "^", "D", "v"]
 
-    One colour per planner, one line style per true system (beta).
+
+def plot_comparison(summary):
+    """Coverage, success, task completion, control effort and planning time against ``1 - α``.
+
+    One colour and marker per planner, one line style per true system (beta); each planner's
+    points are shifted a little along ``1 - α`` so that equal values stay visible.
     """
-    panels = [("coverage", "empirical coverage"), ("planner_success_rate", "planner success"),
-              ("task_completion_rate", "task completion"),
-              ("median_planning_time_s", "median planning time [s]")]
-    fig, axes = plt.subplots(1, 4, figsize=(16, 3.8))
+    fig, axes = plt.subplots(1, len(COMPARE_PANELS), figsize=(20, 4.2))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    styles = ["-", "--", ":", "-."]
     betas = sorted(summary.beta.dropna().unique())
-    for p, (planner, by_planner) in enumerate(summary.groupby("planner", sort=False)):
+    planners = list(dict.fromkeys(summary.planner))
+    levels = np.sort((1 - summary.alpha).unique())
+    step = np.min(np.diff(levels)) if len(levels) > 1 else 0.1
+    for p, planner in enumerate(planners):
+        by_planner = summary[summary.planner == planner]
+        shift = (p - (len(planners) - 1) / 2) * 0.06 * step
         for beta, group in by_planner.groupby("beta", dropna=False):
             g = group.sort_values("alpha", ascending=False)
             known = beta in betas  # systems without a beta get the solid line
-            style = styles[betas.index(beta) % len(styles)] if known else "-"
-            label = planner if not known or beta == betas[0] else None
-            for ax, (col, _) in zip(axes, panels, strict=True):
-                ax.plot(1 - g.alpha, g[col], style, marker="o", ms=3, color=colours[p],
-                        label=label)
-    for ax, (col, name) in zip(axes, panels, strict=True):
+            style = LINE_STYLES[betas.index(beta) % len(LINE_STYLES)] if known else "-"
+            for ax, (col, _) in zip(axes, COMPARE_PANELS, strict=True):
+                ax.plot(1 - g.alpha + shift, g[col], style, marker=MARKERS[p % len(MARKERS)],
+                        ms=4, color=colours[p % len(colours)])
+    for ax, (col, name) in zip(axes, COMPARE_PANELS, strict=True):
         ax.set_xlabel("1 - α")
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
         if col == "median_planning_time_s":
             ax.set_yscale("log")
-        else:
+        elif col != "mean_control_effort":
             ax.set_ylim(-0.03, 1.03)
     lo, hi = 1 - summary.alpha.max(), 1 - summary.alpha.min()
-    axes[0].plot([lo, hi], [lo, hi], color="0.6", ls="--", lw=1)
-    axes[0].legend(fontsize=7)
+    axes[0].plot([lo, hi], [lo, hi], color="0.6", ls=":", lw=1.2)
+    handles = [Line2D([], [], color=colours[p % len(colours)], marker=MARKERS[p % len(MARKERS)],
+                      ms=4, ls="-") for p in range(len(planners))]
+    labels = list(planners)
     if len(betas) > 1:
-        axes[0].set_title("line style: β = " + ", ".join(f"{b:g}" for b in betas), fontsize=8)
+        handles += [Line2D([], [], color="0.3", ls=LINE_STYLES[b % len(LINE_STYLES)])
+                    for b in range(len(betas))]
+        labels += [f"β={beta:g}" for beta in betas]
+    handles.append(Line2D([], [], color="0.6", ls=":", lw=1.2))
+    labels.append("1 - α (the guarantee)")
+    axes[0].legend(handles, labels, fontsize=7)
     fig.tight_layout()
     return fig

@@ -42,6 +42,7 @@ def test_quick_experiment_writes_every_output(quick_run):
     summary = pd.read_csv(quick_run / "summary.csv")
     assert RESULT_COLUMNS <= set(results.columns)
     assert list(summary.columns[: len(SUMMARY_COLUMNS)]) == SUMMARY_COLUMNS
+    assert (summary.few_plans == (summary.n_found < 10)).all()
     config = yaml.safe_load((quick_run / "config.yaml").read_text())
     n_test, alphas = config["evaluation"]["n_problems"], config["evaluation"]["alphas"]
     betas = config["system"]["betas"]

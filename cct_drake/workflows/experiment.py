@@ -24,6 +24,7 @@ import pandas as pd
 from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration
 from cct_drake.planners import PlanResult
+from cct_drake.stats import FEW_PLANS
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate_scores, named_calibrations
 from cct_drake.workflows.evaluate import evaluate_plan, outcome_fields, plan_at_level
@@ -42,7 +43,7 @@ RESULT_COLUMNS = [
 SUMMARY_COLUMNS = [
     "system", "beta", "alpha", "n_problems", "q", "coverage", "planner_success_rate",
     "task_completion_rate", "baseline_task_completion_rate", "score", "level", "n_found",
-    "n_baseline",
+    "n_baseline", "few_plans",
 ]
 
 
@@ -146,6 +147,7 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
             "task_completion_rate": found.task_completed.mean() if len(found) else np.nan,
             "baseline_task_completion_rate": b.task_completed.mean() if len(b) else np.nan,
             "n_found": len(found), "n_baseline": len(b),
+            "few_plans": len(found) < FEW_PLANS,  # coverage and completion are noise there
         })
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
 

@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from cct_drake.stats import FEW_PLANS
+
 CASE_STUDIES = (("dubins", "dubins.yaml"), ("quadrotor", "quadrotor.yaml"))
 """(name, config file) of the paper's case studies, in the Figure's column order."""
 
@@ -30,6 +32,25 @@ class Claim:
     measured: str
     holds: bool | None
     """``None`` when the run has too little data to judge (e.g. no plan returned)."""
+    plans: int | None = None
+    """The fewest plans at one level that the claim rests on (``None``: it rests on problems,
+    not plans); below :data:`~cct_drake.stats.FEW_PLANS` the verdict is reported as n/a."""
+
+    def verdict(self) -> str:
+        """``yes``, ``**no**``, ``n/a``, or ``n/a (n plans)`` when too few plans back it."""
+        if self.holds is not None and self.plans is not None and self.plans < FEW_PLANS:
+            return f"n/a ({self.plans} plans)"
+        return {True: "yes", False: "**no**", None: "n/a"}[self.holds]
+
+
+def _fewest_plans(summary: pd.DataFrame, *columns: str) -> int | None:
+    """The fewest plans (``n_found``) over the levels where ``columns`` have a value."""
+    if "n_found" not in summary:
+        return None
+    rows = summary[columns[0]].notna()
+    for column in columns[1:]:
+        rows &= summary[column].notna()
+    return int(summary.n_found[rows].min()) if rows.any() else None
 
 
 def find_case_studies(configs: Path) -> tuple[list[tuple[str, Path]], list[tuple[str, Path]]]:
@@ -87,13 +108,13 @@ def dubins_claims(summary: pd.DataFrame) -> list[Claim]:
     holds, gap = _all_at_least(s.coverage, s.level)
     claims = [Claim("dubins", "Empirical coverage exceeds 1-α in all cases.",
                     f"min(coverage - (1-α)) = {_fmt(gap)} over {s.coverage.notna().sum()} "
-                    "(β, α) cells with plans", holds)]
+                    "(β, α) cells with plans", holds, _fewest_plans(s, "coverage"))]
     excess = _by_beta(s, lambda g: float((g.coverage - g.level).mean()))
     claims.append(Claim(
         "dubins", "The gap between empirical and prescribed coverage grows with β_v.",
         "mean(coverage - (1-α)) by β: "
         + ", ".join(f"{b:g}: {_fmt(v)}" for b, v in excess.items()),
-        _non_decreasing(list(excess.values())),
+        _non_decreasing(list(excess.values())), _fewest_plans(s, "coverage"),
     ))
     ends = _by_beta(s, lambda g: _ends(g, "planner_success_rate"))
     mean_success = _by_beta(s, lambda g: float(g.planner_success_rate.mean()))
@@ -107,7 +128,8 @@ def dubins_claims(summary: pd.DataFrame) -> list[Claim]:
     ))
     holds, gap = _all_at_least(s.task_completion_rate, s.level)
     claims.append(Claim("dubins", "Task completion consistently exceeds 1-α.",
-                        f"min(task completion - (1-α)) = {_fmt(gap)}", holds))
+                        f"min(task completion - (1-α)) = {_fmt(gap)}", holds,
+                        _fewest_plans(s, "task_completion_rate")))
     claims.append(_beats_baseline("dubins", s, "The method outperforms the nominal baseline, "
                                   "the gap growing with β_v and 1-α.", by_beta=True))
     return claims
@@ -125,7 +147,8 @@ def _beats_baseline(case: str, s: pd.DataFrame, text: str, by_beta: bool) -> Cla
         grows = (_non_decreasing(list(gaps.values())) is not False
                  and lo_hi.iloc[-1] >= lo_hi.iloc[0])
         holds = bool(holds and grows)
-    return Claim(case, text, measured, holds)
+    return Claim(case, text, measured, holds,
+                 _fewest_plans(s, "task_completion_rate", "baseline_task_completion_rate"))
 
 
 def quadrotor_claims(summary: pd.DataFrame) -> list[Claim]:
@@ -133,7 +156,7 @@ def quadrotor_claims(summary: pd.DataFrame) -> list[Claim]:
     s = summary.sort_values("level")
     holds, gap = _all_at_least(s.coverage, s.level)
     claims = [Claim("quadrotor", "Empirical coverage consistently exceeds 1-α.",
-                    f"min(coverage - (1-α)) = {_fmt(gap)}", holds)]
+                    f"min(coverage - (1-α)) = {_fmt(gap)}", holds, _fewest_plans(s, "coverage"))]
     lo, hi = _ends(s, "planner_success_rate")
     lowest = float(s.planner_success_rate.min())
     claims.append(Claim(
@@ -147,6 +170,7 @@ def quadrotor_claims(summary: pd.DataFrame) -> list[Claim]:
         "quadrotor", "Task completion increases with 1-α.",
         f"task completion {_fmt(lo)} -> {_fmt(hi)} from lowest to highest 1-α",
         None if math.isnan(lo) or math.isnan(hi) else hi >= lo,
+        _fewest_plans(s, "task_completion_rate"),
     ))
     claims.append(_beats_baseline("quadrotor", s, "It consistently outperforms the nominal "
                                   "baseline.", by_beta=False))
@@ -160,6 +184,7 @@ def quadrotor_claims(summary: pd.DataFrame) -> list[Claim]:
         "baseline achieves about 55%.",
         f"{_fmt(numbers[0])} at 0.3, {_fmt(numbers[1])} at 0.9; baseline mean "
         f"{_fmt(numbers[2])} (verdict: within 0.10 of each)", close,
+        _fewest_plans(s, "task_completion_rate"),
     ))
     return claims
 
@@ -201,13 +226,12 @@ def report_markdown(summaries: dict[str, pd.DataFrame], missing: list[tuple[str,
         lines.append(f"- **{name}**: not run, `{path}` does not exist")
     lines += ["", "![Figure](figure.png)", "", "## The paper's claims (Sec. V-B) and ours", "",
               "| case | paper | measured | holds |", "|---|---|---|---|"]
-    verdict = {True: "yes", False: "**no**", None: "n/a"}
     for name, summary in summaries.items():
         for claim in CLAIMS[name](paper_rows(summary)):
             lines.append(f"| {claim.case} | {claim.paper} | {claim.measured} | "
-                         f"{verdict[claim.holds]} |")
+                         f"{claim.verdict()} |")
     cols = ["system", "beta", "score", "level", "q", "coverage", "planner_success_rate",
-            "task_completion_rate", "baseline_task_completion_rate", "n_found"]
+            "task_completion_rate", "baseline_task_completion_rate", "n_found", "few_plans"]
     for name, summary in summaries.items():
         lines += ["", f"## {name}: summary", "",
                   markdown_table(summary[[c for c in cols if c in summary]])]
