@@ -1,14 +1,17 @@
-"""The ``cct-drake`` command line: calibrate, solve, run experiments, compare planners.
+"""The cct-drake command line: calibrate, solve, run experiments, compare planners.
 
-Bad input (a config error, an unknown option value, an unreadable calibration) ends with a
-one-line message on stderr and exit code 2. Result directories carry the resolved config, the
-seed and the package version, so every run can be replayed.
+Every failure ends with one line on stderr: bad input (a config error, an unknown option
+value, an unreadable calibration, an output path that cannot be written, a damaged store)
+with exit code 2, an interruption (Ctrl-C) with exit code 130 and what the run kept. Result
+directories carry the resolved config, the seed and the package version, so every run can be
+replayed.
 """
 
 from __future__ import annotations
 
 import json
 import platform
+import sqlite3
 import sys
 import time
 from contextlib import contextmanager
@@ -18,14 +21,53 @@ from typing import Annotated
 
 import typer
 import yaml
+from typer.core import TyperCommand, TyperGroup
 
 import cct_drake
 from cct_drake.config import ConfigError, ExperimentConfig, load_config
+from cct_drake.outputs import check_output_dir, check_output_file
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help=__doc__.splitlines()[0])
 
-ConfigArg = Annotated[Path, typer.Argument(help="YAML experiment config.")]
+class OneLineErrors(TyperGroup):
+    """The command group, with usage errors (a missing option, an unknown command) reported
+    in one line and exit code 2 instead of a framed box."""
+
+    def main(self, *args, standalone_mode: bool = True, **kwargs):
+        try:
+            code = super().main(*args, standalone_mode=False, **kwargs)
+        except typer.Abort:
+            typer.echo("interrupted", err=True)
+            code = 130
+        except typer.TyperException as err:  # click's usage and parameter errors
+            message, ctx = _one_line(err.format_message()), getattr(err, "ctx", None)
+            hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+            if message:  # empty when the help was shown for a call without arguments
+                typer.echo(f"error: {message}{hint}", err=True)
+            code = getattr(err, "exit_code", 2)
+        if not standalone_mode:
+            return code
+        sys.exit(code if isinstance(code, int) else 0)
+
+
+class PlainUsage(TyperCommand):
+    """A command whose usage line names its arguments as the help text does (``CONFIG``,
+    not typer's ``{CONFIG}``)."""
+
+    def collect_usage_pieces(self, ctx) -> list[str]:
+        return [piece.strip("{}") for piece in super().collect_usage_pieces(ctx)]
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+app = typer.Typer(cls=OneLineErrors, add_completion=False, no_args_is_help=True,
+                  pretty_exceptions_enable=False, rich_markup_mode="markdown",
+                  help=__doc__.split("\n\n")[0].replace("\n", " "))
+
+ConfigArg = Annotated[
+    Path, typer.Argument(metavar="CONFIG", help="YAML experiment config.", show_default=False)
+]
 WorkersOpt = Annotated[
     int | None, typer.Option("--workers", min=1, help="Processes to use (default: all cores).")
 ]
@@ -40,7 +82,7 @@ AddressOpt = Annotated[
 CacheOpt = Annotated[
     Path | None,
     typer.Option("--cache", help="SQLite calibration cache shared between runs "
-                 "(reused when seed/system/problems/planner/calibration are unchanged)."),
+                 "(reused when seed, system, problems, planner and calibration are unchanged)."),
 ]
 ResumeOpt = Annotated[
     bool, typer.Option("--resume", help="Continue the run stored in --out (same config).")
@@ -52,24 +94,71 @@ class UsageError(Exception):
     """Bad input from the command line: reported in one line, exit code 2."""
 
 
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
+class Interrupted(Exception):
+    """Ctrl-C during a run, with what the run kept; reported in one line, exit code 130."""
+
+
+def _fail(message: str, code: int = 2) -> None:
+    """One line on stderr (an ``error:`` unless it reports an interruption) and exit."""
+    typer.echo(_one_line(message) if code == 130 else f"error: {_one_line(message)}", err=True)
+    raise typer.Exit(code)
+
+
+def _is_interrupt(err: BaseException) -> bool:
+    """Ctrl-C, also when it surfaced inside compiled code as a SystemError around it."""
+    while err is not None:
+        if isinstance(err, KeyboardInterrupt):
+            return True
+        err = err.__cause__ or err.__context__
+    return False
+
+
+def _message(err: BaseException) -> str:
+    """An error's text for a user: no exception class, no errno."""
+    if isinstance(err, OSError) and err.strerror:
+        where = err.filename if err.filename is not None else ""
+        return f"{where}: {err.strerror.lower()}" if where else err.strerror.lower()
+    if isinstance(err, sqlite3.DatabaseError):
+        return (f"a result store is damaged ({err}); delete it (with its -wal and -shm files) "
+                "to start over")
+    return str(err)
 
 
 def reports_bad_input(fn):
-    """Turn config and input errors into a one-line message and exit code 2."""
+    """Turn config and input errors into one line and exit code 2, Ctrl-C into one line and
+    exit code 130."""
 
     @wraps(fn)
     def wrapper(*args, **kwargs):
         try:
             return fn(*args, **kwargs)
-        except (ConfigError, UsageError) as err:
-            _fail(str(err))
-        except (ValueError, OSError) as err:
-            _fail(f"{type(err).__name__}: {err}")
+        except Interrupted as err:
+            _fail(str(err), 130)
+        except (ConfigError, UsageError, ValueError, OSError, sqlite3.DatabaseError) as err:
+            _fail(_message(err))
+        except (KeyboardInterrupt, SystemError) as err:
+            if not _is_interrupt(err):
+                raise
+            _fail("interrupted", 130)
 
     return wrapper
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"cct-drake {cct_drake.__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool | None, typer.Option("--version", callback=_version, is_eager=True,
+                                  help="Print the version and exit.")
+    ] = None,
+):
+    """Conformal constraint tightening for motion planning: calibrate, solve, run experiments,
+    compare planners."""
 
 
 def _provenance(config: ExperimentConfig, command: str, started: float, **extra) -> dict:
@@ -116,46 +205,87 @@ def _executor(name: str, workers: int | None, address: str | None):
         raise UsageError(f"--address {address}: cannot connect ({err})") from None
 
 
-def _open_run_store(out: Path, config: ExperimentConfig, resume: bool):
-    """The result store of the run in ``out``, bound to ``config``."""
-    from cct_drake.workflows.store import ResultStore, StoreBusy, StoreMismatch
+def _check_sampleable(config: ExperimentConfig) -> None:
+    """Draw the first calibration and test problems, so that a distribution with no free
+    start or goal is refused before any work (and before a store exists)."""
+    from cct_drake.workflows import build
+
+    for role in ("calibration", "test"):
+        build.sample_problem(config, role, 0)
+
+
+def _open_store(path: Path, option: str):
+    """The store at ``path`` given by ``option`` (``--cache``, ``--store``)."""
+    from cct_drake.workflows.store import ResultStore, StoreDamaged
+
+    try:
+        return ResultStore(path)
+    except StoreDamaged as err:
+        raise UsageError(f"{option}: {err}") from None
+
+
+def _open_run_store(out: Path, config: ExperimentConfig, command: str, resume: bool):
+    """The result store of the ``command`` run in ``out``, bound to ``config``, and whether
+    it existed before."""
+    from cct_drake.workflows.store import StoreBusy, StoreMismatch
 
     path = out / STORE_NAME
-    if path.exists() and not resume:
-        raise UsageError(
-            f"--out {out} already holds a run ({STORE_NAME}); pass --resume to continue it "
-            "or choose another --out"
-        )
-    store = ResultStore(path)
+    existed = path.exists()
+    store = _open_store(path, "--out")
     try:
-        resumed = store.bind_run(config)
+        if existed and not resume:
+            holder = store.holder()
+            if holder is not None:
+                raise StoreBusy(f"{path} is in use by another running process (pid {holder})")
+            raise UsageError(
+                f"--out {out} already holds a run ({STORE_NAME}); pass --resume to continue it "
+                "or choose another --out"
+            )
+        resumed = store.bind_run(config, command)
     except StoreMismatch as err:
         store.close()
         raise UsageError(f"--resume: {err}") from None
     except StoreBusy as err:
         store.close()
         raise UsageError(f"--out {out}: {err}") from None
+    except BaseException:
+        store.close()
+        raise
     if resume:
         counts = store.counts()
         typer.echo(f"resuming {out}: {counts.get('calibration', 0)} calibration and "
-                   f"{counts.get('test', 0)} test problems already finished"
-                   if resumed else f"nothing to resume in {out}; starting", err=True)
-    return store
+                   f"{counts.get('test', 0) + counts.get('compare', 0)} test problems already "
+                   "finished" if resumed else f"nothing to resume in {out}; starting", err=True)
+    return store, existed
 
 
 @contextmanager
-def _run_in(out: Path, config: ExperimentConfig, resume: bool, executor: str, workers,
-            address):
-    """The executor and the bound result store of a run in ``out``, closed afterwards.
+def _run_in(out: Path, config: ExperimentConfig, command: str, resume: bool, executor: str,
+            workers, address):
+    """The executor and the bound result store of a ``command`` run in ``out``, closed
+    afterwards.
 
     The executor comes first: a bad ``--executor``/``--address`` must not leave a bound store
-    behind.
+    behind. A run that fails (or is interrupted) before its first task was stored leaves
+    nothing behind, so that the next try does not find a run to resume; one interrupted later
+    says how many tasks it kept.
     """
     with _executor(executor, workers, address) as ex:
+        created = not out.exists()
         out.mkdir(parents=True, exist_ok=True)
-        store = _open_run_store(out, config, resume)
+        store, existed = _open_run_store(out, config, command, resume)
         try:
             yield ex, store
+        except BaseException as err:
+            if not existed and store.is_empty():
+                store.discard()
+                if created and not any(out.iterdir()):
+                    out.rmdir()
+            elif _is_interrupt(err):
+                n = sum(store.counts().values())
+                raise Interrupted(f"interrupted; {n} tasks stored in {store.path}, rerun with "
+                                  "--resume") from None
+            raise
         finally:
             store.close()
 
@@ -180,7 +310,7 @@ def _load_calibration(path: Path | None, config: ExperimentConfig, label: str, w
     return cal
 
 
-@app.command()
+@app.command(cls=PlainUsage)
 @reports_bad_input
 def calibrate(
     config_path: ConfigArg,
@@ -197,20 +327,27 @@ def calibrate(
     """Build the calibration set of CONFIG and write its scores (one file per true system).
 
     With one true system and one score the scores go to OUT; otherwise OUT is used as a stem:
-    ``cal_beta=0.05.json`` (several betas), ``cal_beta=0.05_position.json`` (several scores),
-    and so on beside it. With ``--store`` every finished problem is kept there, so a killed
-    calibration resumes and a finished one is reused.
+    cal_beta=0.05.json (several betas), cal_beta=0.05_position.json (several scores), and so
+    on beside it. With --store every finished problem is kept there, so a killed calibration
+    resumes and a finished one is reused.
     """
     from cct_drake.workflows.calibrate import calibrate_scores, named_calibrations
-    from cct_drake.workflows.store import ResultStore
 
     config = load_config(config_path)
+    check_output_file(out, "--out", "cal.json")
+    _check_sampleable(config)
     started, start = time.time(), time.perf_counter()
-    store = None if store_path is None else ResultStore(store_path)
+    store = None if store_path is None else _open_store(store_path, "--store")
     try:
         with _executor(executor, workers, address) as ex:
             calibrations = calibrate_scores(config, workers, progress=not quiet, store=store,
                                             executor=ex)
+    except BaseException as err:
+        if store is not None and _is_interrupt(err):
+            n = sum(store.counts().values())
+            raise Interrupted(f"interrupted; {n} tasks stored in {store.path}, rerun with "
+                              "the same --store") from None
+        raise
     finally:
         if store is not None:
             store.close()
@@ -223,7 +360,7 @@ def calibrate(
     typer.echo(f"calibrated in {time.perf_counter() - start:.1f} s")
 
 
-@app.command()
+@app.command(cls=PlainUsage)
 @reports_bad_input
 def solve(
     config_path: ConfigArg,
@@ -231,8 +368,9 @@ def solve(
     alpha: Annotated[float, typer.Option("--alpha", help="Failure level in (0, 1).")],
     planner: Annotated[
         str | None,
-        typer.Option("--planner", help="rrt, trajopt or rrt+trajopt: options from the config's "
-                     "planners list or planner section, else defaults (default: the config's)."),
+        typer.Option("--planner", help="rrt, trajopt or rrt+trajopt, with its options from the "
+                     "config's planners list or planner section, else defaults (default: the "
+                     "config's planner)."),
     ] = None,
     calibration: Annotated[
         Path | None, typer.Option("--calibration", help="Calibration JSON (default: calibrate).")
@@ -241,7 +379,10 @@ def solve(
         float | None, typer.Option("--beta", help="Which true system (default: the first).")
     ] = None,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the report.")] = None,
-    plot: Annotated[Path | None, typer.Option("--plot", help="Write a picture.")] = None,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write a picture (PNG, PDF).")] = None,
+    animate: Annotated[
+        Path | None, typer.Option("--animate", help="Write the execution as an animated GIF.")
+    ] = None,
     workers: WorkersOpt = None,
     quiet: QuietOpt = False,
 ):
@@ -252,11 +393,15 @@ def solve(
     if not 0 < alpha < 1:
         raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
     config = load_config(config_path)
+    check_output_file(json_path, "--json", "solve.json")
+    check_output_file(plot, "--plot", "solve.png")
+    check_output_file(animate, "--animate", "solve.gif")
     try:
         planner_config = config.planner if planner is None else config.planner_named(planner)
     except ConfigError as err:
         raise UsageError(f"--planner: {err}") from None
     system = select_system(config, beta)
+    _check_sampleable(config)
     cal = _load_calibration(calibration, config, system.label, workers, quiet)
     report = solve_problem(config, seed, alpha, cal, system,
                            build.make_planner(planner_config, build.nominal_model(config.system)))
@@ -268,10 +413,26 @@ def solve(
         from cct_drake.viz import plot_solve
 
         plot.parent.mkdir(parents=True, exist_ok=True)
-        plot_solve(report).savefig(plot, dpi=150, bbox_inches="tight")
+        plot_solve(report, index=seed).savefig(plot, dpi=150, bbox_inches="tight")
+    if animate is not None:
+        _animate(report, animate)
 
 
-@app.command()
+def _animate(report, path: Path) -> None:
+    """Write the animation of ``report``'s execution, or say why there is none."""
+    from cct_drake.viz import animate_execution
+
+    ev = report.evaluation
+    if ev is None:
+        typer.echo(f"--animate: no plan was found, so {path} is not written", err=True)
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cert = ev.certificate
+    animate_execution(report.problem, cert.nominal_states, cert.radii, ev.true_states,
+                      dt=report.dt).save(path, writer="pillow")
+
+
+@app.command(cls=PlainUsage)
 @reports_bad_input
 def experiment(
     config_path: ConfigArg,
@@ -286,10 +447,12 @@ def experiment(
     """Run the paper's experiment for CONFIG: results.csv, summary.csv, figure, calibrations.
 
     Every finished calibration and test problem is kept in OUT/store.sqlite as it finishes;
-    after an interruption (even kill -9), ``--resume`` runs only the missing problems and
-    writes the same tables as an uninterrupted run.
+    after an interruption (even kill -9), --resume runs only the missing problems and writes
+    the same tables as an uninterrupted run.
     """
     config = load_config(config_path)
+    check_output_dir(out)
+    _check_sampleable(config)
     result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume,
                                          cache)
     cols = ["beta", "level", "q", "coverage", "planner_success_rate", "task_completion_rate",
@@ -305,17 +468,17 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     """Run (or resume) the experiment of ``config`` and write its result directory."""
     from cct_drake.viz import plot_summary
     from cct_drake.workflows.experiment import run_experiment
-    from cct_drake.workflows.store import ResultStore
 
     started, start = time.time(), time.perf_counter()
-    with _run_in(out, config, resume, executor, workers, address) as (ex, store):
-        cache_store = None if cache is None else ResultStore(cache)
-        try:
+    cache_store = None if cache is None else _open_store(cache, "--cache")
+    try:
+        with _run_in(out, config, "experiment", resume, executor, workers, address) as (ex,
+                                                                                       store):
             result = run_experiment(config, workers, progress=not quiet, store=store,
                                     executor=ex, calibration_store=cache_store)
-        finally:
-            if cache_store is not None:
-                cache_store.close()
+    finally:
+        if cache_store is not None:
+            cache_store.close()
     elapsed = time.perf_counter() - start
     result.results.to_csv(out / "results.csv", index=False)
     result.summary.to_csv(out / "summary.csv", index=False)
@@ -330,12 +493,13 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
 DEFAULT_CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
 
 
-@app.command()
+@app.command(cls=PlainUsage)
 @reports_bad_input
 def reproduce(
     out: Annotated[Path, typer.Option("--out", help="Result directory.")],
     configs: Annotated[
-        Path, typer.Option("--configs", help="Folder holding dubins.yaml and quadrotor.yaml.")
+        Path, typer.Option("--configs", help="Folder holding dubins.yaml and quadrotor.yaml.",
+                           show_default="the shipped experiments/configs")
     ] = DEFAULT_CONFIGS,
     workers: WorkersOpt = None,
     quiet: QuietOpt = False,
@@ -346,8 +510,8 @@ def reproduce(
 ):
     """Run the paper's case studies and write its Figure, summary.csv and report.md.
 
-    Each case study whose config exists in CONFIGS runs into OUT/<name>/ (resumable like
-    ``experiment``); a missing one is skipped with a message and marked in the outputs.
+    Each case study whose config exists in CONFIGS runs into OUT/NAME/ (resumable like
+    experiment); a missing one is skipped with a message and marked in the outputs.
     """
     import pandas as pd
 
@@ -360,9 +524,12 @@ def reproduce(
     found, missing = find_case_studies(configs)
     if not found:
         raise UsageError(f"--configs {configs}: none of the case-study configs exists")
+    check_output_dir(out)
     for name, path in missing:
         typer.echo(f"{name}: {path} not found, skipped", err=True)
     configs_loaded = [(name, path, load_config(path)) for name, path in found]
+    for _, _, config in configs_loaded:
+        _check_sampleable(config)
     out.mkdir(parents=True, exist_ok=True)
     summaries, runs = {}, {}
     for name, path, config in configs_loaded:
@@ -380,10 +547,11 @@ def reproduce(
     typer.echo(f"reproduced {', '.join(summaries)} in {total:.0f} s -> {out}/report.md")
 
 
-@app.command("train-nominal")
+@app.command("train-nominal", cls=PlainUsage)
 @reports_bad_input
 def train_nominal(
-    config_path: Annotated[Path, typer.Argument(help="YAML training config.")],
+    config_path: Annotated[Path, typer.Argument(metavar="CONFIG", help="YAML training config.",
+                                                show_default=False)],
     out: Annotated[Path, typer.Option("--out", help="Checkpoint to write (.pt).")],
     quiet: QuietOpt = False,
 ):
@@ -392,6 +560,7 @@ def train_nominal(
     from cct_drake.workflows.train_nominal import train_nominal as train
 
     config = load_config(config_path, TrainConfig)
+    check_output_file(out, "--out", "model.pt")
     started = time.time()
     network = train(config, progress=not quiet)
     network.metadata["provenance"] = _provenance(config, "train-nominal", started)
@@ -403,7 +572,7 @@ def train_nominal(
     typer.echo(f"trained in {network.metadata['training_time_s']:.1f} s -> {out}")
 
 
-@app.command()
+@app.command(cls=PlainUsage)
 @reports_bad_input
 def compare(
     config_path: ConfigArg,
@@ -416,15 +585,17 @@ def compare(
 ):
     """Compare the config's planners on the same problems: compare.csv, compare.png.
 
-    Like ``experiment``, every finished problem is kept in OUT/store.sqlite and ``--resume``
-    continues an interrupted comparison.
+    Like experiment, every finished problem is kept in OUT/store.sqlite and --resume continues
+    an interrupted comparison.
     """
     from cct_drake.viz import plot_comparison
     from cct_drake.workflows.compare import run_comparison
 
     config = load_config(config_path)
+    check_output_dir(out)
+    _check_sampleable(config)
     started, start = time.time(), time.perf_counter()
-    with _run_in(out, config, resume, executor, workers, address) as (ex, store):
+    with _run_in(out, config, "compare", resume, executor, workers, address) as (ex, store):
         result = run_comparison(config, workers, progress=not quiet, store=store, executor=ex)
     elapsed = time.perf_counter() - start
     result.results.to_csv(out / "results.csv", index=False)
@@ -443,13 +614,37 @@ def compare(
     typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 
+@app.command(cls=PlainUsage)
+@reports_bad_input
+def configs(
+    folder: Annotated[
+        Path, typer.Argument(help="Folder of YAML configs.",
+                             show_default="the shipped experiments/configs")
+    ] = DEFAULT_CONFIGS,
+):
+    """List the configs in FOLDER with their one-line description (the first comment line)."""
+    paths = sorted(folder.glob("*.yaml"))
+    if not paths:
+        raise UsageError(f"{folder}: no .yaml configs there")
+    width = max(len(path.name) for path in paths)
+    for path in paths:
+        typer.echo(f"{path.name:<{width}}  {_description(path)}")
+
+
+def _description(path: Path) -> str:
+    """The first comment line of a config, marked as continued when its sentence is."""
+    for line in path.read_text().splitlines():
+        if line.startswith("#"):
+            text = line.lstrip("#").strip()
+            return text if text.endswith((".", ")")) else f"{text.rstrip(',;:')} …"
+        if line.strip():
+            break
+    return "(no description)"
+
+
 def main() -> None:
     """Console-script entry point."""
-    try:
-        app()
-    except KeyboardInterrupt:
-        typer.echo("interrupted", err=True)
-        sys.exit(130)
+    app()
 
 
 if __name__ == "__main__":

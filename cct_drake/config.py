@@ -32,9 +32,33 @@ class ConfigError(ValueError):
 
 
 class Section(BaseModel):
-    """Base of every config section: unknown keys are errors, values are immutable."""
+    """Base of every config section: unknown keys are errors, values are immutable.
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    Numbers must be finite (YAML's ``.inf`` and ``.nan`` are refused) and a boolean is only
+    a value of a boolean key: pydantic would otherwise read ``n_obstacles: true`` as 1.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _booleans_only_for_flags(cls, data):
+        if not isinstance(data, dict):
+            return data
+        for key, value in data.items():
+            field = cls.model_fields.get(key)
+            if field is None or field.annotation in (bool, bool | None):
+                continue
+            if _holds_bool(value):
+                raise ValueError(f"{key}: expected a number or text, got a boolean")
+        return data
+
+
+def _holds_bool(value) -> bool:
+    """Whether ``value`` is a boolean or a list holding one (sections check their own)."""
+    if isinstance(value, bool):
+        return True
+    return isinstance(value, list | tuple) and any(_holds_bool(v) for v in value)
 
 
 Probability = Annotated[float, Field(gt=0.0, lt=1.0)]
@@ -460,13 +484,46 @@ def parse_config(data: dict, source: str = "config", model=ExperimentConfig):
         raise ConfigError(f"{source}: {_first_error(err, data)}") from None
 
 
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, except that a key given twice in one mapping is an error (PyYAML
+    keeps the last value silently, so a pasted override would hide the original)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r} (line {key_node.start_mark.line + 1})",
+                    key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+                                 _UniqueKeyLoader.construct_mapping)
+
+
 def load_config(path, model=ExperimentConfig):
     """Read and validate a YAML config file (an :class:`ExperimentConfig` by default)."""
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
+        data = yaml.load(path.read_text(), Loader=_UniqueKeyLoader)
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, not a config file") from None
     except OSError as err:
         raise ConfigError(f"{path}: cannot read config ({err.strerror})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a text file") from None
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML ({str(err).splitlines()[0]})") from None
+        raise ConfigError(f"{path}: not valid YAML ({_yaml_problem(err)})") from None
     return parse_config(data, str(path), model)
+
+
+def _yaml_problem(err: yaml.YAMLError) -> str:
+    """One line of a YAML error: its problem and where, without the quoted source."""
+    problem = getattr(err, "problem", None)
+    mark = getattr(err, "problem_mark", None)
+    if problem is None:
+        return str(err).splitlines()[0]
+    return problem if mark is None or "line" in problem else f"{problem}, line {mark.line + 1}"

@@ -323,6 +323,10 @@ class PlanningProblem:
         )
 
 
+class SamplingError(ValueError):
+    """The distribution's free space is (nearly) empty: no start or goal can be drawn."""
+
+
 @dataclass(frozen=True)
 class ProblemDistribution:
     """The paper's distribution of planning problems (Sec. V-A), every number configurable.
@@ -342,6 +346,12 @@ class ProblemDistribution:
     horizon: int
     max_rejections: int = 10_000
 
+    def _describe(self) -> str:
+        ws = self.workspace
+        lo, hi = self.obstacle_radius
+        return (f"{self.n_obstacles} obstacles of radius {lo:g}-{hi:g} in a "
+                f"{ws.width:g} x {ws.height:g} workspace")
+
     def sample(self, rng: np.random.Generator, initial_state, position_indices=(0, 1)):
         """Draw one problem.
 
@@ -349,6 +359,11 @@ class ProblemDistribution:
         ----------
         rng : numpy.random.Generator
         initial_state : callable ``(position (2,), rng) -> x_init (n,)``
+
+        Raises
+        ------
+        SamplingError
+            When no free start (or goal) is found in ``max_rejections`` uniform draws.
         """
         ws = self.workspace
         lo, hi = np.array([ws.xmin, ws.ymin]), np.array([ws.xmax, ws.ymax])
@@ -358,20 +373,22 @@ class ProblemDistribution:
         box = ws.as_array()
         circles = np.column_stack([centers, radii]) if self.n_obstacles else np.zeros((0, 3))
 
-        def free_point(condition=None):
+        def free_point(what, condition=None):
             for _ in range(self.max_rejections):
                 p = rng.uniform(lo, hi)
                 if geometry.free_clearance(p[None], box, circles)[0] > 0 and (
                     condition is None or condition(p)
                 ):
                     return p
-            raise RuntimeError(
-                "could not sample a free point satisfying the distribution's constraints "
-                f"in {self.max_rejections} tries; check the problem distribution"
+            raise SamplingError(
+                f"problems: cannot sample a free {what} after {self.max_rejections} tries "
+                f"({self._describe()}); use fewer or smaller obstacles or a shorter "
+                "min_goal_distance"
             )
 
-        start = free_point()
-        goal = free_point(lambda p: np.linalg.norm(p - start) >= self.min_goal_distance)
+        start = free_point("start")
+        goal = free_point(f"goal at least {self.min_goal_distance:g} from the start",
+                          lambda p: np.linalg.norm(p - start) >= self.min_goal_distance)
         return PlanningProblem(
             workspace=ws,
             obstacles=obstacles,

@@ -166,6 +166,8 @@ class Calibration:
 
     @classmethod
     def from_dict(cls, data: dict) -> Calibration:
+        if not isinstance(data, dict):
+            raise ValueError("not a calibration file: expected a JSON object at the top level")
         if data.get("format_version") != FORMAT_VERSION:
             raise ValueError(
                 f"unsupported calibration format {data.get('format_version')!r} "

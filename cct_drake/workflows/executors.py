@@ -21,6 +21,7 @@ from __future__ import annotations
 import abc
 import multiprocessing as mp
 import os
+import signal
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -71,6 +72,16 @@ def _exit_with_parent(parent: int, poll_s: float = 1.0) -> None:
     threading.Thread(target=watch, daemon=True, name="exit-with-parent").start()
 
 
+def _init_worker(parent: int) -> None:
+    """Pool initializer: leave Ctrl-C to the parent, and end with it.
+
+    A terminal's Ctrl-C reaches the whole process group; the parent stops the pool and
+    reports in one line, so a worker must not die printing its own traceback.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _exit_with_parent(parent)
+
+
 class LocalExecutor(Executor):
     """A pool of ``workers`` forked processes on this machine (in-process when 1).
 
@@ -93,7 +104,7 @@ class LocalExecutor(Executor):
             return
         pool = ProcessPoolExecutor(min(self.workers, len(items)),
                                    mp_context=mp.get_context("fork"),
-                                   initializer=_exit_with_parent, initargs=(os.getpid(),))
+                                   initializer=_init_worker, initargs=(os.getpid(),))
         try:
             pending = {pool.submit(fn, item): i for i, item in enumerate(items)}
             while pending:

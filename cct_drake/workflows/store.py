@@ -17,8 +17,12 @@ is never read back for a config it was not computed from. Calibration tasks depe
 ``seed, system, problems, planner, calibration`` (:func:`calibration_key`): the same
 calibration set is reused by every experiment sharing those sections (a cache), and recomputed
 as soon as one of them changes. A *run* (one ``--out`` directory) is bound to the hash of its
-whole resolved config (:meth:`ResultStore.bind_run`); resuming it with a different config is
-refused.
+whole resolved config and to the command that made it (:meth:`ResultStore.bind_run`);
+resuming it with a different config, or with another command, is refused.
+
+A file that is not a readable store (garbage, zeroed, truncated, or empty: a 0-byte file is
+what a process killed between creating the file and writing its header leaves, never a
+store) raises :class:`StoreDamaged` when opened, with the way to start over.
 """
 
 from __future__ import annotations
@@ -45,6 +49,10 @@ class StoreMismatch(ValueError):
 
 class StoreBusy(ValueError):
     """Another live process holds the run in this store."""
+
+
+class StoreDamaged(ValueError):
+    """The file is not a readable result store; the message says how to start over."""
 
 
 def config_hash(config: ExperimentConfig, sections: tuple[str, ...] | None = None) -> str:
@@ -110,9 +118,35 @@ class ResultStore:
 
     def __init__(self, path):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         self._lock = None
+        existed = self.path.exists()
+        if existed and not self.path.is_file():
+            raise StoreDamaged(f"{self.path} is not a file, so it cannot be a result store")
+        if existed and self.path.stat().st_size == 0:
+            self._damaged("the file is empty")
+        self.path.parent.mkdir(parents=True, exist_ok=True)
         self._conn = sqlite3.connect(self.path, timeout=30.0)
+        try:
+            self._open(existed)
+        except sqlite3.DatabaseError as err:
+            self._conn.close()
+            self._damaged(str(err))
+        except StoreMismatch:
+            self._conn.close()
+            raise
+
+    def _damaged(self, reason: str):
+        raise StoreDamaged(
+            f"{self.path} is damaged ({reason}); delete it (with its -wal and -shm files) to "
+            "start over"
+        )
+
+    def _open(self, existed: bool) -> None:
+        """Check an existing file, then create the tables of a new one."""
+        if existed:
+            (verdict,) = self._conn.execute("PRAGMA quick_check").fetchone()
+            if verdict != "ok":
+                raise sqlite3.DatabaseError(verdict)
         self._conn.execute("PRAGMA journal_mode=WAL")
         self._conn.execute("PRAGMA synchronous=FULL")
         with self._conn:
@@ -137,8 +171,12 @@ class ResultStore:
         row = self._conn.execute("SELECT value FROM meta WHERE name = ?", (name,)).fetchone()
         return None if row is None else row[0]
 
-    def bind_run(self, config: ExperimentConfig) -> bool:
-        """Tie this store to ``config`` and hold it; ``True`` if it was tied already (a resume).
+    def bind_run(self, config: ExperimentConfig, command: str | None = None) -> bool:
+        """Tie this store to ``config`` (and ``command``, e.g. ``experiment``) and hold it;
+        ``True`` if it was tied already (a resume).
+
+        Two commands write different tables into one directory, so a run of one is never
+        resumed by the other. Stores made before the command was recorded accept any.
 
         The run stays held by this process until :meth:`close` (or the process's death, even
         by kill -9: the lock is the kernel's ``flock`` on ``<path>.lock``), so two processes
@@ -147,7 +185,7 @@ class ResultStore:
         Raises
         ------
         StoreMismatch
-            When the store holds a run of a different config.
+            When the store holds a run of a different config or command.
         StoreBusy
             When another live process holds the run.
         """
@@ -161,7 +199,15 @@ class ResultStore:
                     "INSERT INTO meta VALUES ('run_config', ?)",
                     (json.dumps(config.model_dump(mode="json"), sort_keys=True),),
                 )
+                if command is not None:
+                    self._conn.execute("INSERT INTO meta VALUES ('run_command', ?)", (command,))
                 return False
+        made_by = self._meta("run_command")
+        if command is not None and made_by is not None and made_by != command:
+            raise StoreMismatch(
+                f"{self.path} holds a run of '{made_by}', not of '{command}': "
+                f"resume it with '{made_by}' or use a new --out"
+            )
         if bound != digest:
             raise StoreMismatch(
                 f"{self.path} holds a run of another config (hash {bound[:12]}, this config "
@@ -179,15 +225,50 @@ class ResultStore:
         return dict(self._conn.execute("SELECT phase, COUNT(*) FROM tasks GROUP BY phase"))
 
     def _hold(self) -> None:
+        """Take the run's lock and write this process's id into the lock file."""
         if self._lock is not None:
             return
-        fd = os.open(f"{self.path}.lock", os.O_RDWR | os.O_CREAT, 0o644)
+        fd, holder = self._try_lock()
+        if fd is None:
+            raise StoreBusy(f"{self.path} is in use by another running process (pid {holder})")
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        self._lock = fd
+
+    def holder(self) -> str | None:
+        """The process id of another live process holding the run, or ``None``."""
+        if self._lock is not None:
+            return None
+        fd, holder = self._try_lock()
+        if fd is not None:
+            os.close(fd)
+        return holder
+
+    def _try_lock(self) -> tuple[int | None, str | None]:
+        """``(locked file descriptor, None)``, or ``(None, holder's pid)`` when it is held."""
+        fd = os.open(self._lock_path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
+            holder = os.read(fd, 32).decode(errors="replace").strip() or "unknown"
             os.close(fd)
-            raise StoreBusy(f"{self.path} is in use by another running process") from None
-        self._lock = fd
+            return None, holder
+        return fd, None
+
+    @property
+    def _lock_path(self) -> str:
+        return f"{self.path}.lock"
+
+    def is_empty(self) -> bool:
+        """Whether no task has been stored (in any phase)."""
+        return not self.counts()
+
+    def discard(self) -> None:
+        """Close the store and delete its files: for a run that failed before its first task,
+        so that it does not block the next try."""
+        self.close()
+        for suffix in ("", "-wal", "-shm", ".lock"):
+            Path(f"{self.path}{suffix}").unlink(missing_ok=True)
 
     def close(self) -> None:
         self._conn.close()
