@@ -18,6 +18,7 @@ from cct_drake.stats import FEW_PLANS, wilson_interval
 
 TIGHT_STYLE = {"fill": False, "linestyle": "--", "linewidth": 1.0}
 TUBE_STYLE = {"color": "tab:blue", "alpha": 0.08, "lw": 0}
+WORKSPACE_GID = "workspace"
 
 
 def _axes(ax):
@@ -36,14 +37,14 @@ def plot_problem(problem: PlanningProblem, ax=None, margin: float | None = None)
     fig, ax = _axes(ax)
     ws = problem.workspace
     margin = float(problem.tube.offsets.max()) if margin is None else margin
-    box = Rectangle((ws.xmin, ws.ymin), ws.width, ws.height, fill=False, color="k")
-    ax.add_patch(box)
+    ax.add_patch(Rectangle((ws.xmin, ws.ymin), ws.width, ws.height, fill=False, color="k",
+                           gid=WORKSPACE_GID))
     for i, obs in enumerate(problem.obstacles):
         ax.add_patch(CirclePatch(obs.center, obs.radius, color="0.35", zorder=2,
                                  label="obstacle" if i == 0 else None))
     goal = problem.goal
-    ax.add_patch(CirclePatch(goal.center, goal.radius, color="tab:green", alpha=0.25,
-                             label="goal")).set_clip_path(box)
+    _clip_to_workspace(ax, CirclePatch(goal.center, goal.radius, color="tab:green", alpha=0.25,
+                                       label="goal"))
     if margin > 0:
         _plot_tightened(problem, ax, margin, f"tightened by {margin:.3g}")
     start = problem.positions(problem.x_init)
@@ -57,6 +58,13 @@ def plot_problem(problem: PlanningProblem, ax=None, margin: float | None = None)
     return fig
 
 
+def _clip_to_workspace(ax, patch) -> None:
+    """Add ``patch`` drawn only inside the workspace (the rectangle :func:`plot_problem`
+    drew)."""
+    box = next(p for p in ax.patches if p.get_gid() == WORKSPACE_GID)
+    ax.add_patch(patch).set_clip_path(box.get_path(), box.get_transform())
+
+
 def _plot_tightened(problem: PlanningProblem, ax, margin: float, label: str) -> None:
     """The free and goal sets shrunk by ``margin``: dashed red walls and obstacles, a dashed
     green goal."""
@@ -68,8 +76,8 @@ def _plot_tightened(problem: PlanningProblem, ax, margin: float, label: str) -> 
         ax.add_patch(CirclePatch(obs.center, obs.radius + margin, color="tab:red",
                                  label=label if i == 0 else None, **TIGHT_STYLE))
     if goal.radius > margin:
-        ax.add_patch(CirclePatch(goal.center, goal.radius - margin, color="tab:green",
-                                 label="tightened goal", **TIGHT_STYLE))
+        _clip_to_workspace(ax, CirclePatch(goal.center, goal.radius - margin, color="tab:green",
+                                           label="tightened goal", **TIGHT_STYLE))
 
 
 def _capsule(a, b, radius: float, n: int = 16) -> Polygon:

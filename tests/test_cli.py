@@ -43,6 +43,9 @@ def test_quick_experiment_writes_every_output(quick_run):
     assert RESULT_COLUMNS <= set(results.columns)
     assert list(summary.columns[: len(SUMMARY_COLUMNS)]) == SUMMARY_COLUMNS
     assert (summary.few_plans == (summary.n_found < 10)).all()
+    measured = summary.dropna(subset=["coverage"])
+    assert (measured.coverage_low <= measured.coverage).all()
+    assert (measured.coverage <= measured.coverage_high).all()
     config = yaml.safe_load((quick_run / "config.yaml").read_text())
     n_test, alphas = config["evaluation"]["n_problems"], config["evaluation"]["alphas"]
     betas = config["system"]["betas"]

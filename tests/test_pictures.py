@@ -13,7 +13,7 @@ from PIL import Image
 from cct_drake.config import load_config
 from cct_drake.conformal import Calibration
 from cct_drake.viz import animate_execution, plot_comparison, plot_solve, plot_summary
-from cct_drake.workflows.reproduce import Claim
+from cct_drake.workflows.reproduce import Claim, quadrotor_claims
 from cct_drake.workflows.solve import select_system, solve_problem
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -72,8 +72,9 @@ def test_solve_plot_found(found, tmp_path):
     assert ax.get_xlabel() == "x" and ax.get_ylabel() == "y"
     goal = next(p for p in ax.patches if p.get_label() == "goal")
     ws = found.problem.workspace  # the goal is clipped to the workspace
+    clip = goal.get_clip_path().get_fully_transformed_path().get_extents()
     corners = ax.transData.transform([[ws.xmin, ws.ymin], [ws.xmax, ws.ymax]])
-    assert np.allclose(goal.get_clip_box().get_points(), corners)
+    assert np.allclose(clip.get_points(), corners)
     fig.savefig(tmp_path / "found.png")
     plt.close(fig)
 
@@ -176,9 +177,36 @@ def test_animation_has_time_in_seconds_and_a_legend(found, tmp_path):
     plt.close("all")
 
 
+def test_report_says_na_when_every_level_has_few_plans():
+    s = pd.DataFrame({"level": [0.3, 0.9], "coverage": [1.0, np.nan],
+                      "planner_success_rate": [0.06, 0.0], "task_completion_rate": [1.0, np.nan],
+                      "baseline_task_completion_rate": [0.3, np.nan], "n_found": [3, 0]})
+    claims = quadrotor_claims(s)
+    assert claims[0].holds is True and claims[0].verdict() == "n/a (3 plans)"
+    assert claims[1].verdict() == "**no**"  # planner success rests on problems, not plans
+    many = s.assign(n_found=[30, 0])
+    assert quadrotor_claims(many)[0].verdict() == "yes"
+
+
 def test_report_verdict_is_na_on_few_plans():
     assert Claim("dubins", "p", "m", True, plans=3).verdict() == "n/a (3 plans)"
     assert Claim("dubins", "p", "m", False, plans=9).verdict() == "n/a (9 plans)"
     assert Claim("dubins", "p", "m", True, plans=10).verdict() == "yes"
     assert Claim("dubins", "p", "m", False).verdict() == "**no**"
     assert Claim("dubins", "p", "m", None, plans=2).verdict() == "n/a"
+
+
+def test_solve_writes_its_plot_and_animation(tmp_path):
+    from typer.testing import CliRunner
+
+    from cct_drake.cli import app
+
+    plot, gif = tmp_path / "solve.png", tmp_path / "run.gif"  # problem 0 has a plan at 0.5
+    result = CliRunner().invoke(app, [
+        "solve", str(ROOT / "experiments" / "configs" / "dubins_quick.yaml"), "--seed", "0",
+        "--alpha", "0.5", "--beta", "0.05", "--calibration",
+        str(ROOT / "experiments" / "calibrations" / "dubins_beta=0.05.json"),
+        "--plot", str(plot), "--animate", str(gif)])
+    assert result.exit_code == 0, result.output
+    assert plot.stat().st_size > 10_000
+    assert Image.open(gif).n_frames > 10

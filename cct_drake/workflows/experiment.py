@@ -24,7 +24,7 @@ import pandas as pd
 from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration
 from cct_drake.planners import PlanResult
-from cct_drake.stats import FEW_PLANS
+from cct_drake.stats import FEW_PLANS, wilson_interval
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate_scores, named_calibrations
 from cct_drake.workflows.evaluate import evaluate_plan, outcome_fields, plan_at_level
@@ -43,7 +43,7 @@ RESULT_COLUMNS = [
 SUMMARY_COLUMNS = [
     "system", "beta", "alpha", "n_problems", "q", "coverage", "planner_success_rate",
     "task_completion_rate", "baseline_task_completion_rate", "score", "level", "n_found",
-    "n_baseline", "few_plans",
+    "n_baseline", "few_plans", "coverage_low", "coverage_high",
 ]
 
 
@@ -120,7 +120,10 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
     ``planner_success_rate`` is a fraction of all test problems; the baseline's task completion
     is over the problems where the tightened planner returned a plan (and the baseline did).
     ``q`` is the conformal quantile: the tube radius for the constant scores, the factor of
-    the profile ``σ_t`` for the time-normalized one.
+    the profile ``σ_t`` for the time-normalized one. ``few_plans`` marks the cells with fewer
+    than :data:`~cct_drake.stats.FEW_PLANS` returned plans and ``coverage_low``/``_high``
+    give the coverage's 95 % Wilson interval, since a coverage on a few dozen plans can fall
+    below ``1 - α`` by chance alone.
     """
     rows = []
     keys = ["system", "beta", "score", "alpha"]
@@ -148,6 +151,9 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
             "baseline_task_completion_rate": b.task_completed.mean() if len(b) else np.nan,
             "n_found": len(found), "n_baseline": len(b),
             "few_plans": len(found) < FEW_PLANS,  # coverage and completion are noise there
+            **dict(zip(("coverage_low", "coverage_high"),
+                       map(float, wilson_interval(found.covered.sum(), len(found))),
+                       strict=True)),
         })
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
 

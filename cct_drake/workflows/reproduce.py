@@ -33,24 +33,25 @@ class Claim:
     holds: bool | None
     """``None`` when the run has too little data to judge (e.g. no plan returned)."""
     plans: int | None = None
-    """The fewest plans at one level that the claim rests on (``None``: it rests on problems,
-    not plans); below :data:`~cct_drake.stats.FEW_PLANS` the verdict is reported as n/a."""
+    """The most plans at any one level the claim rests on (``None``: it rests on problems, not
+    plans); below :data:`~cct_drake.stats.FEW_PLANS` no verdict is given."""
 
     def verdict(self) -> str:
-        """``yes``, ``**no**``, ``n/a``, or ``n/a (n plans)`` when too few plans back it."""
+        """``yes``, ``**no**``, ``n/a``, or ``n/a (n plans)`` when fewer than
+        :data:`~cct_drake.stats.FEW_PLANS` plans back it at every level."""
         if self.holds is not None and self.plans is not None and self.plans < FEW_PLANS:
             return f"n/a ({self.plans} plans)"
         return {True: "yes", False: "**no**", None: "n/a"}[self.holds]
 
 
-def _fewest_plans(summary: pd.DataFrame, *columns: str) -> int | None:
-    """The fewest plans (``n_found``) over the levels where ``columns`` have a value."""
+def _plans_per_level(summary: pd.DataFrame, *columns: str) -> int | None:
+    """The most plans (``n_found``) at one level among those where ``columns`` have a value."""
     if "n_found" not in summary:
         return None
     rows = summary[columns[0]].notna()
     for column in columns[1:]:
         rows &= summary[column].notna()
-    return int(summary.n_found[rows].min()) if rows.any() else None
+    return int(summary.n_found[rows].max()) if rows.any() else None
 
 
 def find_case_studies(configs: Path) -> tuple[list[tuple[str, Path]], list[tuple[str, Path]]]:
@@ -108,13 +109,13 @@ def dubins_claims(summary: pd.DataFrame) -> list[Claim]:
     holds, gap = _all_at_least(s.coverage, s.level)
     claims = [Claim("dubins", "Empirical coverage exceeds 1-α in all cases.",
                     f"min(coverage - (1-α)) = {_fmt(gap)} over {s.coverage.notna().sum()} "
-                    "(β, α) cells with plans", holds, _fewest_plans(s, "coverage"))]
+                    "(β, α) cells with plans", holds, _plans_per_level(s, "coverage"))]
     excess = _by_beta(s, lambda g: float((g.coverage - g.level).mean()))
     claims.append(Claim(
         "dubins", "The gap between empirical and prescribed coverage grows with β_v.",
         "mean(coverage - (1-α)) by β: "
         + ", ".join(f"{b:g}: {_fmt(v)}" for b, v in excess.items()),
-        _non_decreasing(list(excess.values())), _fewest_plans(s, "coverage"),
+        _non_decreasing(list(excess.values())), _plans_per_level(s, "coverage"),
     ))
     ends = _by_beta(s, lambda g: _ends(g, "planner_success_rate"))
     mean_success = _by_beta(s, lambda g: float(g.planner_success_rate.mean()))
@@ -129,7 +130,7 @@ def dubins_claims(summary: pd.DataFrame) -> list[Claim]:
     holds, gap = _all_at_least(s.task_completion_rate, s.level)
     claims.append(Claim("dubins", "Task completion consistently exceeds 1-α.",
                         f"min(task completion - (1-α)) = {_fmt(gap)}", holds,
-                        _fewest_plans(s, "task_completion_rate")))
+                        _plans_per_level(s, "task_completion_rate")))
     claims.append(_beats_baseline("dubins", s, "The method outperforms the nominal baseline, "
                                   "the gap growing with β_v and 1-α.", by_beta=True))
     return claims
@@ -148,7 +149,7 @@ def _beats_baseline(case: str, s: pd.DataFrame, text: str, by_beta: bool) -> Cla
                  and lo_hi.iloc[-1] >= lo_hi.iloc[0])
         holds = bool(holds and grows)
     return Claim(case, text, measured, holds,
-                 _fewest_plans(s, "task_completion_rate", "baseline_task_completion_rate"))
+                 _plans_per_level(s, "task_completion_rate", "baseline_task_completion_rate"))
 
 
 def quadrotor_claims(summary: pd.DataFrame) -> list[Claim]:
@@ -156,7 +157,7 @@ def quadrotor_claims(summary: pd.DataFrame) -> list[Claim]:
     s = summary.sort_values("level")
     holds, gap = _all_at_least(s.coverage, s.level)
     claims = [Claim("quadrotor", "Empirical coverage consistently exceeds 1-α.",
-                    f"min(coverage - (1-α)) = {_fmt(gap)}", holds, _fewest_plans(s, "coverage"))]
+                    f"min(coverage - (1-α)) = {_fmt(gap)}", holds, _plans_per_level(s, "coverage"))]
     lo, hi = _ends(s, "planner_success_rate")
     lowest = float(s.planner_success_rate.min())
     claims.append(Claim(
@@ -170,7 +171,7 @@ def quadrotor_claims(summary: pd.DataFrame) -> list[Claim]:
         "quadrotor", "Task completion increases with 1-α.",
         f"task completion {_fmt(lo)} -> {_fmt(hi)} from lowest to highest 1-α",
         None if math.isnan(lo) or math.isnan(hi) else hi >= lo,
-        _fewest_plans(s, "task_completion_rate"),
+        _plans_per_level(s, "task_completion_rate"),
     ))
     claims.append(_beats_baseline("quadrotor", s, "It consistently outperforms the nominal "
                                   "baseline.", by_beta=False))
@@ -184,7 +185,7 @@ def quadrotor_claims(summary: pd.DataFrame) -> list[Claim]:
         "baseline achieves about 55%.",
         f"{_fmt(numbers[0])} at 0.3, {_fmt(numbers[1])} at 0.9; baseline mean "
         f"{_fmt(numbers[2])} (verdict: within 0.10 of each)", close,
-        _fewest_plans(s, "task_completion_rate"),
+        _plans_per_level(s, "task_completion_rate"),
     ))
     return claims
 
