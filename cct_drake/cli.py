@@ -62,8 +62,7 @@ def _one_line(text: str) -> str:
 
 
 app = typer.Typer(cls=OneLineErrors, add_completion=False, no_args_is_help=True,
-                  pretty_exceptions_enable=False, rich_markup_mode="markdown",
-                  help=__doc__.split("\n\n")[0].replace("\n", " "))
+                  pretty_exceptions_enable=False, rich_markup_mode="markdown")
 
 ConfigArg = Annotated[
     Path, typer.Argument(metavar="CONFIG", help="YAML experiment config.", show_default=False)

@@ -185,7 +185,7 @@ def _rate_points(ax, level, rate, n, colour, label=None, **style):
     for few in (False, True):
         pick = ok & ((n < FEW_PLANS) == few)
         ax.plot(level[pick], rate[pick], "o", ms=4, color=colour, ls="none",
-                markerfacecolor="none" if few else colour, zorder=3)
+                markerfacecolor="none" if few else colour, zorder=3, alpha=style.get("alpha"))
 
 
 def _column(table, name: str) -> np.ndarray:
@@ -223,7 +223,7 @@ def plot_summary_column(summary, axes, title: str | None = None):
                          mew=1.5, ls="none")
             infinite_seen = True
         _rate_points(axes[2], g.level, g.baseline_task_completion_rate,
-                     _column(g, "n_baseline"), colour, ls="--", lw=0.9)
+                     _column(g, "n_baseline"), colour, ls="--", lw=0.9, alpha=0.6)
     lo, hi = summary.level.min(), summary.level.max()
     for ax, (_, name, _) in zip(axes, METRICS, strict=True):
         if name != "planner success rate":
