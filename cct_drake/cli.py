@@ -1,8 +1,10 @@
-"""The ``cct-drake`` command line: calibrate, solve, run experiments, compare planners.
+"""The cct-drake command line: calibrate, solve, run experiments, compare planners.
 
-Bad input (a config error, an unknown option value, an unreadable calibration) ends with a
-one-line message on stderr and exit code 2. Result directories carry the resolved config, the
-seed and the package version, so every run can be replayed.
+Every failure ends with one line on stderr: bad input (a config error, an unknown option
+value, an unreadable calibration, an output path that cannot be written, a damaged store)
+with exit code 2, an interruption (Ctrl-C) with exit code 130 and what the run kept. Result
+directories carry the resolved config, the seed and the package version, so every run can be
+replayed.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import json
 import logging
 import platform
+import sqlite3
 import sys
 import time
 from contextlib import contextmanager
@@ -19,16 +22,54 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 import yaml
+from typer.core import TyperCommand, TyperGroup
 
 import cct_drake
+from cct_drake.outputs import check_output_dir, check_output_file
 
 if TYPE_CHECKING:  # the commands import the config module: --help stays fast without it
     from cct_drake.config import ExperimentConfig
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
-                  help=__doc__.splitlines()[0])
 
-ConfigArg = Annotated[Path, typer.Argument(help="YAML experiment config.")]
+class OneLineErrors(TyperGroup):
+    """The command group, with usage errors (a missing option, an unknown command) reported
+    in one line and exit code 2 instead of a framed box."""
+
+    def main(self, *args, standalone_mode: bool = True, **kwargs):
+        try:
+            code = super().main(*args, standalone_mode=False, **kwargs)
+        except typer.Abort:
+            typer.echo("interrupted", err=True)
+            code = 130
+        except typer.TyperException as err:  # click's usage and parameter errors
+            message, ctx = _one_line(err.format_message()), getattr(err, "ctx", None)
+            hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+            if message:  # empty when the help was shown for a call without arguments
+                typer.echo(f"error: {message}{hint}", err=True)
+            code = getattr(err, "exit_code", 2)
+        if not standalone_mode:
+            return code
+        sys.exit(code if isinstance(code, int) else 0)
+
+
+class PlainUsage(TyperCommand):
+    """A command whose usage line names its arguments as the help text does (``CONFIG``,
+    not typer's ``{CONFIG}``)."""
+
+    def collect_usage_pieces(self, ctx) -> list[str]:
+        return [piece.strip("{}") for piece in super().collect_usage_pieces(ctx)]
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+app = typer.Typer(cls=OneLineErrors, add_completion=False, no_args_is_help=True,
+                  pretty_exceptions_enable=False, rich_markup_mode="markdown")
+
+ConfigArg = Annotated[
+    Path, typer.Argument(metavar="CONFIG", help="YAML experiment config.", show_default=False)
+]
 WorkersOpt = Annotated[
     int | None, typer.Option("--workers", min=1, help="Processes to use (default: all cores).")
 ]
@@ -43,7 +84,7 @@ AddressOpt = Annotated[
 CacheOpt = Annotated[
     Path | None,
     typer.Option("--cache", help="SQLite calibration cache shared between runs "
-                 "(reused when seed/system/problems/planner/calibration are unchanged)."),
+                 "(reused when seed, system, problems, planner and calibration are unchanged)."),
 ]
 PlannerOpt = Annotated[
     str | None,
@@ -60,13 +101,39 @@ class UsageError(Exception):
     """Bad input from the command line: reported in one line, exit code 2."""
 
 
-def _fail(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
-    raise typer.Exit(2)
+class Interrupted(Exception):
+    """Ctrl-C during a run, with what the run kept; reported in one line, exit code 130."""
+
+
+def _fail(message: str, code: int = 2) -> None:
+    """One line on stderr (an ``error:`` unless it reports an interruption) and exit."""
+    typer.echo(_one_line(message) if code == 130 else f"error: {_one_line(message)}", err=True)
+    raise typer.Exit(code)
+
+
+def _is_interrupt(err: BaseException) -> bool:
+    """Ctrl-C, also when it surfaced inside compiled code as a SystemError around it."""
+    while err is not None:
+        if isinstance(err, KeyboardInterrupt):
+            return True
+        err = err.__cause__ or err.__context__
+    return False
+
+
+def _message(err: BaseException) -> str:
+    """An error's text for a user: no exception class, no errno."""
+    if isinstance(err, OSError) and err.strerror:
+        where = err.filename if err.filename is not None else ""
+        return f"{where}: {err.strerror.lower()}" if where else err.strerror.lower()
+    if isinstance(err, sqlite3.DatabaseError):
+        return (f"a result store is damaged ({err}); delete it (with its -wal and -shm files) "
+                "to start over")
+    return str(err)
 
 
 def reports_bad_input(fn):
-    """Turn config and input errors into a one-line message and exit code 2."""
+    """Turn config and input errors into one line and exit code 2, Ctrl-C into one line and
+    exit code 130."""
 
     @wraps(fn)
     def wrapper(*args, **kwargs):
@@ -74,12 +141,33 @@ def reports_bad_input(fn):
 
         try:
             return fn(*args, **kwargs)
-        except (ConfigError, UsageError) as err:
-            _fail(str(err))
-        except (ValueError, OSError) as err:
-            _fail(f"{type(err).__name__}: {err}")
+        except Interrupted as err:
+            _fail(str(err), 130)
+        except (ConfigError, UsageError, ValueError, OSError, sqlite3.DatabaseError) as err:
+            _fail(_message(err))
+        except (KeyboardInterrupt, SystemError) as err:
+            if not _is_interrupt(err):
+                raise
+            _fail("interrupted", 130)
 
     return wrapper
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"cct-drake {cct_drake.__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool | None, typer.Option("--version", callback=_version, is_eager=True,
+                                  help="Print the version and exit.")
+    ] = None,
+):
+    """Conformal constraint tightening for motion planning: calibrate, solve, run experiments,
+    compare planners."""
 
 
 def _provenance(config: ExperimentConfig, command: str, started: float, **extra) -> dict:
@@ -136,46 +224,87 @@ def _executor(name: str, workers: int | None, address: str | None):
         raise UsageError(f"--address {address}: cannot connect ({err})") from None
 
 
-def _open_run_store(out: Path, config: ExperimentConfig, resume: bool):
-    """The result store of the run in ``out``, bound to ``config``."""
-    from cct_drake.workflows.store import ResultStore, StoreBusy, StoreMismatch
+def _check_sampleable(config: ExperimentConfig) -> None:
+    """Draw the first calibration and test problems, so that a distribution with no free
+    start or goal is refused before any work (and before a store exists)."""
+    from cct_drake.workflows import build
+
+    for role in ("calibration", "test"):
+        build.sample_problem(config, role, 0)
+
+
+def _open_store(path: Path, option: str):
+    """The store at ``path`` given by ``option`` (``--cache``, ``--store``)."""
+    from cct_drake.workflows.store import ResultStore, StoreDamaged
+
+    try:
+        return ResultStore(path)
+    except StoreDamaged as err:
+        raise UsageError(f"{option}: {err}") from None
+
+
+def _open_run_store(out: Path, config: ExperimentConfig, command: str, resume: bool):
+    """The result store of the ``command`` run in ``out``, bound to ``config``, and whether
+    it existed before."""
+    from cct_drake.workflows.store import StoreBusy, StoreMismatch
 
     path = out / STORE_NAME
-    if path.exists() and not resume:
-        raise UsageError(
-            f"--out {out} already holds a run ({STORE_NAME}); pass --resume to continue it "
-            "or choose another --out"
-        )
-    store = ResultStore(path)
+    existed = path.exists()
+    store = _open_store(path, "--out")
     try:
-        resumed = store.bind_run(config)
+        if existed and not resume:
+            holder = store.holder()
+            if holder is not None:
+                raise StoreBusy(f"{path} is in use by another running process (pid {holder})")
+            raise UsageError(
+                f"--out {out} already holds a run ({STORE_NAME}); pass --resume to continue it "
+                "or choose another --out"
+            )
+        resumed = store.bind_run(config, command)
     except StoreMismatch as err:
         store.close()
         raise UsageError(f"--resume: {err}") from None
     except StoreBusy as err:
         store.close()
         raise UsageError(f"--out {out}: {err}") from None
+    except BaseException:
+        store.close()
+        raise
     if resume:
         counts = store.counts()
         typer.echo(f"resuming {out}: {counts.get('calibration', 0)} calibration and "
-                   f"{counts.get('test', 0)} test problems already finished"
-                   if resumed else f"nothing to resume in {out}; starting", err=True)
-    return store
+                   f"{counts.get('test', 0) + counts.get('compare', 0)} test problems already "
+                   "finished" if resumed else f"nothing to resume in {out}; starting", err=True)
+    return store, existed
 
 
 @contextmanager
-def _run_in(out: Path, config: ExperimentConfig, resume: bool, executor: str, workers,
-            address):
-    """The executor and the bound result store of a run in ``out``, closed afterwards.
+def _run_in(out: Path, config: ExperimentConfig, command: str, resume: bool, executor: str,
+            workers, address):
+    """The executor and the bound result store of a ``command`` run in ``out``, closed
+    afterwards.
 
     The executor comes first: a bad ``--executor``/``--address`` must not leave a bound store
-    behind.
+    behind. A run that fails (or is interrupted) before its first task was stored leaves
+    nothing behind, so that the next try does not find a run to resume; one interrupted later
+    says how many tasks it kept.
     """
     with _executor(executor, workers, address) as ex:
+        created = not out.exists()
         out.mkdir(parents=True, exist_ok=True)
-        store = _open_run_store(out, config, resume)
+        store, existed = _open_run_store(out, config, command, resume)
         try:
             yield ex, store
+        except BaseException as err:
+            if not existed and store.is_empty():
+                store.discard()
+                if created and not any(out.iterdir()):
+                    out.rmdir()
+            elif _is_interrupt(err):
+                n = sum(store.counts().values())
+                raise Interrupted(f"interrupted; {n} tasks stored in {store.path}, rerun with "
+                                  "--resume") from None
+            raise
         finally:
             store.close()
 
@@ -220,7 +349,7 @@ def _solve_calibration(path: Path | None, config: ExperimentConfig, planner_conf
     return cal, system
 
 
-@app.command()
+@app.command(cls=PlainUsage)
 @reports_bad_input
 def calibrate(
     config_path: ConfigArg,
@@ -238,26 +367,33 @@ def calibrate(
     """Build the calibration set of CONFIG and write it to OUT, one JSON file.
 
     The file holds one calibration per true system and score, each with the identity it is
-    bound to (true system, nominal model, problems, planner, score, method); ``solve
-    --calibration OUT`` reads it (``--beta`` chooses among several true systems). The plans
-    come from ``--planner`` (default: the config's planner): calibrate with the planner you
-    deploy. With ``--store`` every finished problem is kept there, so a killed calibration
-    resumes and a finished one is reused.
+    bound to (true system, nominal model, problems, planner, score, method); solve
+    --calibration OUT reads it (--beta chooses among several true systems). The plans come
+    from --planner (default: the config's planner): calibrate with the planner you deploy.
+    With --store every finished problem is kept there, so a killed calibration resumes and a
+    finished one is reused.
     """
     from cct_drake.config import load_config
     from cct_drake.conformal import save_calibrations, unplanned_warning
     from cct_drake.workflows.calibrate import calibrate_scores
-    from cct_drake.workflows.store import ResultStore
 
     config = load_config(config_path)
+    check_output_file(out, "--out", "cal.json")
+    _check_sampleable(config)
     if planner is not None:
         config = config.model_copy(update={"planner": _planner_config(config, planner)})
     started, start = time.time(), time.perf_counter()
-    store = None if store_path is None else ResultStore(store_path)
+    store = None if store_path is None else _open_store(store_path, "--store")
     try:
         with _executor(executor, workers, address) as ex:
             calibrations = calibrate_scores(config, workers, progress=not quiet, store=store,
                                             executor=ex)
+    except BaseException as err:
+        if store is not None and _is_interrupt(err):
+            n = sum(store.counts().values())
+            raise Interrupted(f"interrupted; {n} tasks stored in {store.path}, rerun with "
+                              "the same --store") from None
+        raise
     finally:
         if store is not None:
             store.close()
@@ -274,7 +410,7 @@ def calibrate(
     typer.echo(f"calibrated in {time.perf_counter() - start:.1f} s -> {out}")
 
 
-@app.command()
+@app.command(cls=PlainUsage)
 @reports_bad_input
 def solve(
     config_path: ConfigArg,
@@ -296,7 +432,10 @@ def solve(
                                  "(default: the config's first).")
     ] = None,
     json_path: Annotated[Path | None, typer.Option("--json", help="Write the report.")] = None,
-    plot: Annotated[Path | None, typer.Option("--plot", help="Write a picture.")] = None,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write a picture (PNG, PDF).")] = None,
+    animate: Annotated[
+        Path | None, typer.Option("--animate", help="Write the execution as an animated GIF.")
+    ] = None,
     workers: WorkersOpt = None,
     quiet: QuietOpt = False,
 ):
@@ -308,6 +447,10 @@ def solve(
     if not 0 < alpha < 1:
         raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
     config = load_config(config_path)
+    check_output_file(json_path, "--json", "solve.json")
+    check_output_file(plot, "--plot", "solve.png")
+    check_output_file(animate, "--animate", "solve.gif")
+    _check_sampleable(config)
     planner_config = config.planner if planner is None else _planner_config(config, planner)
     cal, system = _solve_calibration(calibration, config, planner_config, beta, score, workers,
                                      quiet)
@@ -321,10 +464,26 @@ def solve(
         from cct_drake.viz import plot_solve
 
         plot.parent.mkdir(parents=True, exist_ok=True)
-        plot_solve(report).savefig(plot, dpi=150, bbox_inches="tight")
+        plot_solve(report, index=seed).savefig(plot, dpi=150, bbox_inches="tight")
+    if animate is not None:
+        _animate(report, animate)
 
 
-@app.command()
+def _animate(report, path: Path) -> None:
+    """Write the animation of ``report``'s execution, or say why there is none."""
+    from cct_drake.viz import animate_execution
+
+    ev = report.evaluation
+    if ev is None:
+        typer.echo(f"--animate: no plan was found, so {path} is not written", err=True)
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    cert = ev.certificate
+    animate_execution(report.problem, cert.nominal_states, cert.radii, ev.true_states,
+                      dt=report.dt).save(path, writer="pillow")
+
+
+@app.command(cls=PlainUsage)
 @reports_bad_input
 def experiment(
     config_path: ConfigArg,
@@ -339,12 +498,14 @@ def experiment(
     """Run the paper's experiment for CONFIG: results.csv, summary.csv, figure, calibrations.
 
     Every finished calibration and test problem is kept in OUT/store.sqlite as it finishes;
-    after an interruption (even kill -9), ``--resume`` runs only the missing problems and
-    writes the same tables as an uninterrupted run.
+    after an interruption (even kill -9), --resume runs only the missing problems and writes
+    the same tables as an uninterrupted run.
     """
     from cct_drake.config import load_config
 
     config = load_config(config_path)
+    check_output_dir(out)
+    _check_sampleable(config)
     result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume,
                                          cache)
     cols = ["beta", "level", "q", "coverage", "planner_success_rate", "task_completion_rate",
@@ -360,17 +521,17 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     """Run (or resume) the experiment of ``config`` and write its result directory."""
     from cct_drake.viz import plot_summary
     from cct_drake.workflows.experiment import run_experiment
-    from cct_drake.workflows.store import ResultStore
 
     started, start = time.time(), time.perf_counter()
-    with _run_in(out, config, resume, executor, workers, address) as (ex, store):
-        cache_store = None if cache is None else ResultStore(cache)
-        try:
+    cache_store = None if cache is None else _open_store(cache, "--cache")
+    try:
+        with _run_in(out, config, "experiment", resume, executor, workers, address) as (ex,
+                                                                                       store):
             result = run_experiment(config, workers, progress=not quiet, store=store,
                                     executor=ex, calibration_store=cache_store)
-        finally:
-            if cache_store is not None:
-                cache_store.close()
+    finally:
+        if cache_store is not None:
+            cache_store.close()
     elapsed = time.perf_counter() - start
     _warn_unplanned(result.calibrations)
     result.results.to_csv(out / "results.csv", index=False)
@@ -386,12 +547,13 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
 DEFAULT_CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
 
 
-@app.command()
+@app.command(cls=PlainUsage)
 @reports_bad_input
 def reproduce(
     out: Annotated[Path, typer.Option("--out", help="Result directory.")],
     configs: Annotated[
-        Path, typer.Option("--configs", help="Folder holding dubins.yaml and quadrotor.yaml.")
+        Path, typer.Option("--configs", help="Folder holding dubins.yaml and quadrotor.yaml.",
+                           show_default="the shipped experiments/configs")
     ] = DEFAULT_CONFIGS,
     workers: WorkersOpt = None,
     quiet: QuietOpt = False,
@@ -402,8 +564,8 @@ def reproduce(
 ):
     """Run the paper's case studies and write its Figure, summary.csv and report.md.
 
-    Each case study whose config exists in CONFIGS runs into OUT/<name>/ (resumable like
-    ``experiment``); a missing one is skipped with a message and marked in the outputs.
+    Each case study whose config exists in CONFIGS runs into OUT/NAME/ (resumable like
+    experiment); a missing one is skipped with a message and marked in the outputs.
     """
     import pandas as pd
 
@@ -417,9 +579,12 @@ def reproduce(
     found, missing = find_case_studies(configs)
     if not found:
         raise UsageError(f"--configs {configs}: none of the case-study configs exists")
+    check_output_dir(out)
     for name, path in missing:
         typer.echo(f"{name}: {path} not found, skipped", err=True)
     configs_loaded = [(name, path, load_config(path)) for name, path in found]
+    for _, _, config in configs_loaded:
+        _check_sampleable(config)
     out.mkdir(parents=True, exist_ok=True)
     summaries, runs = {}, {}
     for name, path, config in configs_loaded:
@@ -437,10 +602,11 @@ def reproduce(
     typer.echo(f"reproduced {', '.join(summaries)} in {total:.0f} s -> {out}/report.md")
 
 
-@app.command("train-nominal")
+@app.command("train-nominal", cls=PlainUsage)
 @reports_bad_input
 def train_nominal(
-    config_path: Annotated[Path, typer.Argument(help="YAML training config.")],
+    config_path: Annotated[Path, typer.Argument(metavar="CONFIG", help="YAML training config.",
+                                                show_default=False)],
     out: Annotated[Path, typer.Option("--out", help="Checkpoint to write (.pt).")],
     quiet: QuietOpt = False,
 ):
@@ -449,6 +615,7 @@ def train_nominal(
     from cct_drake.workflows.train_nominal import train_nominal as train
 
     config = load_config(config_path, TrainConfig)
+    check_output_file(out, "--out", "model.pt")
     started = time.time()
     network = train(config, progress=not quiet)
     network.metadata["provenance"] = _provenance(config, "train-nominal", started)
@@ -460,7 +627,7 @@ def train_nominal(
     typer.echo(f"trained in {network.metadata['training_time_s']:.1f} s -> {out}")
 
 
-@app.command()
+@app.command(cls=PlainUsage)
 @reports_bad_input
 def compare(
     config_path: ConfigArg,
@@ -473,16 +640,18 @@ def compare(
 ):
     """Compare the config's planners on the same problems: compare.csv, compare.png.
 
-    Like ``experiment``, every finished problem is kept in OUT/store.sqlite and ``--resume``
-    continues an interrupted comparison.
+    Like experiment, every finished problem is kept in OUT/store.sqlite and --resume continues
+    an interrupted comparison.
     """
     from cct_drake.config import load_config
     from cct_drake.viz import plot_comparison
     from cct_drake.workflows.compare import run_comparison
 
     config = load_config(config_path)
+    check_output_dir(out)
+    _check_sampleable(config)
     started, start = time.time(), time.perf_counter()
-    with _run_in(out, config, resume, executor, workers, address) as (ex, store):
+    with _run_in(out, config, "compare", resume, executor, workers, address) as (ex, store):
         result = run_comparison(config, workers, progress=not quiet, store=store, executor=ex)
     elapsed = time.perf_counter() - start
     result.results.to_csv(out / "results.csv", index=False)
@@ -503,6 +672,34 @@ def compare(
     typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 
+@app.command(cls=PlainUsage)
+@reports_bad_input
+def configs(
+    folder: Annotated[
+        Path, typer.Argument(help="Folder of YAML configs.",
+                             show_default="the shipped experiments/configs")
+    ] = DEFAULT_CONFIGS,
+):
+    """List the configs in FOLDER with their one-line description (the first comment line)."""
+    paths = sorted(folder.glob("*.yaml"))
+    if not paths:
+        raise UsageError(f"{folder}: no .yaml configs there")
+    width = max(len(path.name) for path in paths)
+    for path in paths:
+        typer.echo(f"{path.name:<{width}}  {_description(path)}")
+
+
+def _description(path: Path) -> str:
+    """The first comment line of a config, marked as continued when its sentence is."""
+    for line in path.read_text().splitlines():
+        if line.startswith("#"):
+            text = line.lstrip("#").strip()
+            return text if text.endswith((".", ")")) else f"{text.rstrip(',;:')} …"
+        if line.strip():
+            break
+    return "(no description)"
+
+
 def _show_notices() -> None:
     """Print the package's notices (``logging``, INFO and up) on stderr as they happen.
 
@@ -519,11 +716,7 @@ def _show_notices() -> None:
 def main() -> None:
     """Console-script entry point."""
     _show_notices()
-    try:
-        app()
-    except KeyboardInterrupt:
-        typer.echo("interrupted", err=True)
-        sys.exit(130)
+    app()
 
 
 if __name__ == "__main__":

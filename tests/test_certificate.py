@@ -2,7 +2,7 @@ import numpy as np
 from shapely.geometry import Point, box
 
 from cct_drake.conformal import Calibration, certify
-from cct_drake.planners import RRTPlanner
+from cct_drake.planners import RRTOptions, RRTPlanner
 
 
 def _balls_inside(problem, states, radius):
@@ -44,8 +44,9 @@ def test_plan_for_the_original_problem_fails_with_the_reason(car, blocked_proble
 
 
 def test_terminal_condition_is_reported(car, open_problem):
-    result = RRTPlanner(car).plan(open_problem, np.random.default_rng(0))
-    # The RRT stops at the goal's edge, so any radius fails the goal condition but the free
+    result = RRTPlanner(car, RRTOptions(goal_check="every-step")).plan(
+        open_problem, np.random.default_rng(0))
+    # This RRT stops at the goal's edge, so any radius fails the goal condition but the free
     # space (wide open) does not.
     cert = certify(result.controls, open_problem, car, 0.3)
     assert not cert.certified and "terminal ball" in cert.reason

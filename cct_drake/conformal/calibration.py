@@ -361,12 +361,9 @@ def save_calibrations(path, calibrations) -> None:
 
 
 def load_calibrations(path) -> list:
-    """Every calibration of the file at ``path``."""
-    text = Path(path).read_text()
-    try:
-        return calibrations_from_json(text)
-    except ValueError as err:
-        raise ValueError(f"{path}: {err}") from None
+    """Every calibration of the file at ``path`` (a one-line ``ValueError`` if it is not a
+    calibration file, ``OSError`` if it cannot be read)."""
+    return calibrations_from_json(Path(path).read_text())
 
 
 def _single(calibrations: list, source):

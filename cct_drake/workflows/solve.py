@@ -101,6 +101,7 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
         One line naming what does not match (:class:`CalibrationMismatch` for the identity).
     """
     from cct_drake.conformal import CalibrationMismatch, load_calibrations
+    from cct_drake.conformal.calibration import identity_mismatch
 
     score_name = score_name or config.calibration.score[0].name
     entries = load_calibrations(path)
@@ -136,13 +137,17 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
     expected = build.calibration_identity(config, system, spec, [planner_config], nominal)
     planners = expected.pop("planner")
     cal.check(expected)
+    deployed = planners[0]
     recorded = cal.identity.get("planner", [])
-    if planners[0] not in recorded:
-        names = [p.get("name") for p in recorded]
-        raise CalibrationMismatch(
-            f"calibration mismatch: planner: the calibration plans came from {names} "
-            f"(with their options), the plan is made by {planners[0]['name']!r} as configured "
-            "here; calibrate with the planner you deploy")
+    if not any(identity_mismatch(p, deployed) is None and identity_mismatch(deployed, p) is None
+               for p in recorded):
+        same = [p for p in recorded if p.get("name") == deployed["name"]]
+        what = (identity_mismatch(same[0], deployed, "planner.") or
+                identity_mismatch(deployed, same[0], "planner.") if same else
+                f"planner: the calibration plans came from {[p.get('name') for p in recorded]}, "
+                f"the plan is made by {deployed['name']!r}")
+        raise CalibrationMismatch(f"calibration mismatch: {what}; calibrate with the planner "
+                                  "you deploy (cct-drake calibrate --planner)")
     return cal, system
 
 
