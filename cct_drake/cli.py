@@ -561,17 +561,27 @@ def reproduce(
     address: AddressOpt = None,
     resume: ResumeOpt = False,
     cache: CacheOpt = None,
+    draws: Annotated[
+        int, typer.Option("--draws", min=1, help="Independent calibration draws per case study "
+                          "(seeds seed, seed + 1, ...): report.md and summary_draws.csv give "
+                          "the mean and spread of every cell over them.")
+    ] = 1,
 ):
     """Run the paper's case studies and write its Figure, summary.csv and report.md.
 
     Each case study whose config exists in CONFIGS runs into OUT/NAME/ (resumable like
-    experiment); a missing one is skipped with a message and marked in the outputs.
+    experiment); a missing one is skipped with a message and marked in the outputs. With
+    --draws K each runs K times with seeds seed .. seed + K - 1 (new calibration and test
+    problems each time) into OUT/NAME/draw_K/; the Figure and the claims are then judged on
+    the mean over the draws, and summary_draws.csv holds each cell's mean and spread.
     """
     import pandas as pd
 
     from cct_drake.config import load_config
     from cct_drake.workflows.reproduce import (
+        draws_table,
         find_case_studies,
+        mean_over_draws,
         report_markdown,
         reproduction_figure,
     )
@@ -586,18 +596,31 @@ def reproduce(
     for _, _, config in configs_loaded:
         _check_sampleable(config)
     out.mkdir(parents=True, exist_ok=True)
-    summaries, runs = {}, {}
+    summaries, runs, spreads = {}, {}, {}
     for name, path, config in configs_loaded:
-        typer.echo(f"{name}: running {path}", err=True)
-        result, elapsed = _run_experiment_to(config, out / name, workers, quiet, executor,
-                                             address, resume, cache)
-        summaries[name] = result.summary
-        runs[name] = {"config": str(path), "elapsed_s": elapsed, "resumed": resume}
+        per_draw, elapsed = [], 0.0
+        for draw in range(draws):
+            typer.echo(f"{name}: running {path}" + (f", draw {draw + 1}/{draws}" if draws > 1
+                                                      else ""), err=True)
+            target = out / name if draws == 1 else out / name / f"draw_{draw}"
+            result, seconds = _run_experiment_to(
+                config.updated({"seed": config.seed + draw}), target, workers, quiet, executor,
+                address, resume, cache)
+            per_draw.append(result.summary.assign(draw=draw) if draws > 1 else result.summary)
+            elapsed += seconds
+        summaries[name] = per_draw[0] if draws == 1 else mean_over_draws(per_draw)
+        if draws > 1:
+            spreads[name] = pd.concat(per_draw, ignore_index=True)
+        runs[name] = {"config": str(path), "elapsed_s": elapsed, "resumed": resume,
+                      "draws": draws}
     pd.concat(summaries.values(), ignore_index=True).to_csv(out / "summary.csv", index=False)
+    if spreads:
+        draws_table(spreads).to_csv(out / "summary_draws.csv", index=False)
     fig = reproduction_figure(summaries)
     fig.savefig(out / "figure.png", dpi=150)
     fig.savefig(out / "figure.pdf")
-    (out / "report.md").write_text(report_markdown(summaries, missing, runs))
+    (out / "report.md").write_text(report_markdown(summaries, missing, runs,
+                                                   draws_table(spreads) if spreads else None))
     total = sum(r["elapsed_s"] for r in runs.values())
     typer.echo(f"reproduced {', '.join(summaries)} in {total:.0f} s -> {out}/report.md")
 

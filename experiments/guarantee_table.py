@@ -20,15 +20,7 @@ from pathlib import Path
 
 import pandas as pd
 
-
-def wilson(k: float, n: int, z: float = 1.96) -> tuple[float, float]:
-    """Wilson score interval of a binomial rate ``k / n`` (``(nan, nan)`` when ``n = 0``)."""
-    if n == 0:
-        return math.nan, math.nan
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return centre - half, centre + half
+from cct_drake.stats import wilson_interval
 
 
 def table(summary: pd.DataFrame) -> pd.DataFrame:
@@ -44,7 +36,7 @@ def table(summary: pd.DataFrame) -> pd.DataFrame:
                "q": row.get("q", math.nan)}
         for col, name in (("coverage", "coverage"), ("task_completion_rate", "completion")):
             value = row[col]
-            lo, hi = wilson(value * n, n) if n else (math.nan, math.nan)
+            lo, hi = wilson_interval(round(value * n), n) if n else (math.nan, math.nan)
             out[name] = value
             out[f"{name}_95"] = f"[{lo:.2f}, {hi:.2f}]" if n else "n/a"
             out[f"{name}_ok"] = bool(value >= 1 - alpha - 2 * se) if n else None

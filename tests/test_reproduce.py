@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -94,3 +95,29 @@ def test_reproduce_runs_the_configs_present_and_skips_the_rest(tmp_path):
     empty.mkdir()
     refused = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--configs", str(empty)])
     assert refused.exit_code == 2
+
+
+@pytest.mark.slow
+def test_reproduce_with_draws_reports_the_mean_and_spread_over_calibration_draws(tmp_path):
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    (configs / "dubins.yaml").write_text(yaml.safe_dump({
+        "seed": 4,
+        "system": {"name": "dubins", "betas": [0.1]},
+        "problems": {"horizon": 400},
+        "calibration": {"n_problems": 6, "plans_per_problem": 1},
+        "evaluation": {"n_problems": 4, "alphas": [0.5]},
+    }))
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--configs", str(configs),
+                                      "--quiet", "--workers", "1", "--draws", "3"])
+    assert result.exit_code == 0, result.output
+    per_draw = [pd.read_csv(out / "dubins" / f"draw_{k}" / "summary.csv") for k in range(3)]
+    assert len({frame.q.iloc[0] for frame in per_draw}) > 1  # independent calibrations
+    mean = pd.read_csv(out / "summary.csv")
+    assert mean.q.iloc[0] == pytest.approx(np.mean([f.q.iloc[0] for f in per_draw]))
+    assert mean.n_found.iloc[0] == sum(f.n_found.iloc[0] for f in per_draw)
+    spread = pd.read_csv(out / "summary_draws.csv")
+    assert spread.draws.iloc[0] == 3
+    assert spread.q_std.iloc[0] == pytest.approx(np.std([f.q.iloc[0] for f in per_draw], ddof=1))
+    assert "Across calibration draws" in (out / "report.md").read_text()

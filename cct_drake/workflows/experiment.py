@@ -50,7 +50,8 @@ SUMMARY_COLUMNS = [
     "system", "beta", "alpha", "n_problems", "q", "coverage", "planner_success_rate",
     "task_completion_rate", "baseline_task_completion_rate", "score", "level", "n_found",
     "n_baseline", "certified_failure_rate", "true_system", "q_tightened", "n_certified",
-    "few_plans", "coverage_low", "coverage_high",
+    "few_plans", "coverage_low", "coverage_high", "success_low", "success_high",
+    "completion_low", "completion_high",
 ]
 """Summary columns; ``certified_failure_rate`` is P(found, certified and task failed) over all
 test problems, the quantity the guarantee bounds by ``alpha``; ``true_system`` is the true
@@ -131,9 +132,10 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
     is over the problems where the tightened planner returned a plan (and the baseline did).
     ``q`` is the conformal quantile: the tube radius for the constant scores, the factor of
     the profile ``σ_t`` for the time-normalized one. ``few_plans`` marks the cells with fewer
-    than :data:`~cct_drake.stats.FEW_PLANS` returned plans and ``coverage_low``/``_high``
-    give the coverage's 95 % Wilson interval, since a coverage on a few dozen plans can fall
-    below ``1 - α`` by chance alone.
+    than :data:`~cct_drake.stats.FEW_PLANS` returned plans; ``coverage_low``/``_high``,
+    ``success_low``/``_high`` and ``completion_low``/``_high`` give the rates' 95 % Wilson
+    intervals (over the returned plans, the test problems, the returned plans), since a
+    coverage on a few dozen plans can fall below ``1 - α`` by chance alone.
     """
     rows = []
     keys = ["system", "true_system", "beta", "score", "alpha"]
@@ -163,11 +165,17 @@ def summarise(results: pd.DataFrame) -> pd.DataFrame:
             "certified_failure_rate": certified_failures(group) / len(group),
             "n_certified": int(group.certified.sum()),
             "few_plans": len(found) < FEW_PLANS,  # coverage and completion are noise there
-            **dict(zip(("coverage_low", "coverage_high"),
-                       map(float, wilson_interval(found.covered.sum(), len(found))),
-                       strict=True)),
+            **_interval("coverage", found.covered.sum(), len(found)),
+            **_interval("success", group.found.sum(), len(group)),
+            **_interval("completion", found.task_completed.sum(), len(found)),
         })
     return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
+
+
+def _interval(name: str, k: int, n: int) -> dict:
+    """``{name}_low`` and ``{name}_high``: the 95 % Wilson interval of ``k`` out of ``n``."""
+    low, high = wilson_interval(k, n)
+    return {f"{name}_low": float(low), f"{name}_high": float(high)}
 
 
 def run_experiment(
