@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import platform
 import sqlite3
 import sys
@@ -469,6 +470,9 @@ def solve(
         _animate(report, animate)
 
 
+ANIMATION_FRAMES = 60
+
+
 def _animate(report, path: Path) -> None:
     """Write the animation of ``report``'s execution, or say why there is none."""
     from cct_drake.viz import animate_execution
@@ -479,8 +483,11 @@ def _animate(report, path: Path) -> None:
         return
     path.parent.mkdir(parents=True, exist_ok=True)
     cert = ev.certificate
+    # At most ANIMATION_FRAMES frames: a long plan would otherwise take tens of seconds to
+    # render and megabytes to store, for no more to see.
+    every = max(1, math.ceil(len(cert.nominal_states) / ANIMATION_FRAMES))
     animate_execution(report.problem, cert.nominal_states, cert.radii, ev.true_states,
-                      dt=report.dt).save(path, writer="pillow")
+                      every=every, dt=report.dt).save(path, writer="pillow")
 
 
 @app.command(cls=PlainUsage)
