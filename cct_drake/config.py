@@ -277,11 +277,13 @@ class ScoreConfig(Section):
     ``displacement-normalized`` divides it by ``floor + ||p̂_t - p̂_0||``, the nominal
     trajectory's distance from the start; ``displacement-capsule`` measures the position
     deviation against a capsule along that displacement, its shape fitted on the first
-    ``fit_fraction`` of the calibration problems.
+    ``fit_fraction`` of the calibration problems. ``auto`` chooses one of those five on the
+    first ``fit_fraction`` of the calibration problems (:func:`auto_candidates`,
+    :mod:`cct_drake.workflows.auto_score`) and takes the chosen one's quantile on the others.
     """
 
     name: Literal["full-state", "position", "time-normalized", "displacement-normalized",
-                  "displacement-capsule"]
+                  "displacement-capsule", "auto"]
     norm: Literal["full-state", "position"] = "full-state"
     profile: Literal["power", "fitted"] = "fitted"
     power: PositiveFloat = 1.0
@@ -294,7 +296,7 @@ class ScoreConfig(Section):
                     "power" if self.profile == "power" else "fit_fraction"}
         if self.name == "displacement-normalized":
             return {"norm", "floor"}
-        if self.name == "displacement-capsule":
+        if self.name in ("displacement-capsule", "auto"):
             return {"floor", "fit_fraction"}
         return set()
 
@@ -308,7 +310,7 @@ class ScoreConfig(Section):
             else:
                 owner = {"norm": "a time- or displacement-normalized score",
                          "floor": "a time- or displacement-normalized or capsule score",
-                         "fit_fraction": "a fitted score (time-normalized or capsule)"}.get(
+                         "fit_fraction": "a fitted score (time-normalized, capsule or auto)"}.get(
                              key, "a time-normalized score")
             raise ValueError(f"{key}: only {owner} takes this option")
         return self
@@ -323,7 +325,7 @@ class ScoreConfig(Section):
     def fitted(self) -> bool:
         """Whether the score has a profile or shape fitted on calibration problems."""
         return ((self.name == "time-normalized" and self.profile == "fitted")
-                or self.name == "displacement-capsule")
+                or self.name in ("displacement-capsule", "auto"))
 
     def n_fit(self, n_problems: int) -> int:
         """How many of ``n_problems`` calibration problems fit the profile (0 if none)."""
@@ -332,6 +334,28 @@ class ScoreConfig(Section):
 
 CALIBRATION_METHODS = ("sup-over-plans", "deployment-matched")
 PILOT_OPTIONS = ("pilot_fraction", "pilot_iterations", "pilot_margin")
+
+
+def auto_candidates(spec: ScoreConfig) -> list[ScoreConfig]:
+    """The scores ``auto`` chooses from, in order of preference on a tie (the paper's first):
+    full-state, position, and the position-normed time-normalized (fitted),
+    displacement-normalized and displacement-capsule scores with ``spec``'s floor."""
+    return [ScoreConfig(name="full-state"), ScoreConfig(name="position"),
+            ScoreConfig(name="time-normalized", norm="position", floor=spec.floor),
+            ScoreConfig(name="displacement-normalized", norm="position", floor=spec.floor),
+            ScoreConfig(name="displacement-capsule", floor=spec.floor)]
+
+
+def measured_scores(scores: list[ScoreConfig]) -> dict[str, ScoreConfig]:
+    """The scores whose deviations a calibration problem records, by envelope key: each
+    listed score under its name, an ``auto`` score's candidates under ``auto/NAME``."""
+    out = {}
+    for spec in scores:
+        if spec.name == "auto":
+            out.update({f"auto/{c.name}": c for c in auto_candidates(spec)})
+        else:
+            out[spec.name] = spec
+    return out
 
 
 class CalibrationConfig(Section):
@@ -399,6 +423,9 @@ class CalibrationConfig(Section):
         names = [s.name for s in self.score]
         if len(set(names)) != len(names):
             raise ValueError(f"score: each score may appear once, got {names}")
+        if self.method == "deployment-matched" and any(s.name == "auto" for s in self.score):
+            raise ValueError("score: auto chooses on the fit split of the sup-over-plans "
+                             "method; the deployment-matched method does not take it yet")
         for spec in self.score:
             n_fit = spec.n_fit(self.n_problems)
             if spec.fitted and not 1 <= n_fit < self.n_problems:

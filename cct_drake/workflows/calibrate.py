@@ -32,7 +32,7 @@ from functools import partial
 import numpy as np
 
 import cct_drake
-from cct_drake.config import ExperimentConfig
+from cct_drake.config import ExperimentConfig, measured_scores
 from cct_drake.conformal import Calibration
 from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem
@@ -93,8 +93,8 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
     """Plan on calibration problem ``index`` and measure its deviations on every true system."""
     nominal = build.nominal_model(config.system)
     planner = build.make_planner(config.planner, nominal)
-    measures = {spec.name: build.deviation_score(spec, nominal)
-                for spec in config.calibration.score}
+    measures = {key: build.deviation_score(spec, nominal)
+                for key, spec in measured_scores(config.calibration.score).items()}
     problem = build.sample_problem(config, "calibration", index)
     cal = config.calibration
     plans = collect_plans(planner, problem, config.seed, index, cal.plans_per_problem,
@@ -175,11 +175,20 @@ def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label
     system = next(s for s in build.true_systems(config.system) if s.label == label)
     spec = next(s for s in config.calibration.score if s.name == score_name)
     n = len(results)
-    envelopes = np.stack([r.envelopes[label][score_name] for r in results])
     planned = np.array([r.n_plans > 0 for r in results])
     n_fit = spec.n_fit(n)
     fit = np.arange(n_fit)
-    score = build.make_score(spec, nominal, envelopes[fit] if spec.fitted else None, fit)
+    choice = {}
+    if spec.name == "auto":
+        from cct_drake.workflows.auto_score import choose_score
+
+        key, choice = choose_score(config, results, label, spec, nominal)
+        spec_used = choice["candidate_spec"]
+    else:
+        key, spec_used = score_name, spec
+    envelopes = np.stack([r.envelopes[label][key] for r in results])
+    score = build.make_score(spec_used, nominal, envelopes[fit] if spec_used.fitted else None,
+                             fit)
     quantile = np.arange(n_fit, n)
     if config.calibration.unplanned == "skip":
         quantile = quantile[planned[quantile]]
@@ -188,8 +197,10 @@ def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label
     return Calibration(
         scores, system=nominal.name, score=score, problem_indices=quantile,
         identity=build.calibration_identity(config, system, spec, [config.planner], nominal),
-        metadata=calibration_metadata(config, system, nominal, [r.n_plans for r in results],
-                                      n - n_fit),
+        metadata={**calibration_metadata(config, system, nominal, [r.n_plans for r in results],
+                                         n - n_fit),
+                  **({"auto": {k: v for k, v in choice.items() if k != "candidate_spec"}}
+                     if choice else {})},
     )
 
 

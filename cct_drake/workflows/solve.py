@@ -105,9 +105,12 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
 
     score_name = score_name or config.calibration.score[0].name
     entries = load_calibrations(path)
-    scored = [c for c in entries if c.score.name == score_name]
+    def named(c):  # the score as configured (auto's entry holds the score it chose)
+        return c.identity.get("score", {}).get("name", c.score.name)
+
+    scored = [c for c in entries if named(c) == score_name]
     if not scored:
-        have = sorted({c.score.name for c in entries})
+        have = sorted({named(c) for c in entries})
         raise CalibrationMismatch(f"calibration mismatch: score: the file holds {have}, "
                                   f"the config's score is {score_name!r}")
     if beta is not None:

@@ -4,7 +4,8 @@
 # unit): a 5 % slowdown (the paper's kind), a turn-rate gain error (the car turns 3 % less
 # than commanded), a heading drift of 0.003 rad/s (0.09 rad over a 30-s plan), and clipped
 # Gaussian process noise (std 0.02 units/s on x, y and heading, clipped at 3 std; each
-# calibration plan executed 3 times). Five scores on the same calibration plans. (A first
+# calibration plan executed 3 times). Five scores on the same calibration plans, and `auto`,
+# which chooses one of them on the 30 % fit split (cct_drake.workflows.auto_score). (A first
 # try with a 10 % gain error, 0.02 rad/s drift and 0.3 noise gave radii of 4-16 and no plan
 # at all for every score but the time-normalized one.)
 #   cct-drake experiment experiments/configs/dubins_mismatches.yaml --out runs/mismatches
@@ -42,6 +43,7 @@ calibration:
     - {name: time-normalized, norm: position, profile: fitted, fit_fraction: 0.3}
     - {name: displacement-normalized, norm: position}
     - {name: displacement-capsule, fit_fraction: 0.3}
+    - {name: auto, fit_fraction: 0.3}
 evaluation:
   n_problems: 100
   alphas: [0.7, 0.5, 0.3, 0.1]
