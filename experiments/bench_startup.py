@@ -24,14 +24,16 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent
 CLI = str(Path(sys.executable).with_name("cct-drake"))
-DUBINS = (ROOT / "configs" / "dubins_quick.yaml", ["--seed", "3", "--alpha", "0.2"])
+DUBINS = (ROOT / "configs" / "dubins_quick.yaml",
+          ["--seed", "3", "--alpha", "0.2", "--beta", "0.05"])
 # Seed 5: a problem where the RRT seed of rrt+trajopt (2,000 iterations, the default when the
 # config names no rrt+trajopt options) finds a plan, so the trajectory optimizer runs too. The
 # time-normalized score: at alpha = 0.2 the full-state radius leaves no free start.
 QUADROTOR = (ROOT / "configs" / "quadrotor_quick.yaml",
              ["--seed", "5", "--alpha", "0.2", "--score", "time-normalized"])
-CALIBRATION_PROBLEMS = 10
-"""Calibration problems of the files the solves read: a solve's time does not depend on it."""
+CALIBRATION_PROBLEMS = 20
+"""Calibration problems of the files the solves read (the quick configs' own number): the
+radius, hence the tightened problem a solve plans on, depends on it."""
 
 
 def calibration_file(folder: Path, case: tuple, planner: str) -> Path:
