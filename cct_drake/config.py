@@ -449,6 +449,11 @@ class EvaluationConfig(Section):
         default_factory=lambda: [0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1], min_length=1
     )
     baseline: bool = True
+    task_within_state_bounds: bool = False
+    """The stricter reading of task completion: the true trajectory must also stay within the
+    planner's state bounds (the quadrotor's speed and tilt limits). By default it need not:
+    the task is the paper's (free at every step, in the goal at the end); the bounds
+    constrain the nominal plan, not the task."""
 
 
 class ComparisonConfig(Section):

@@ -158,7 +158,8 @@ def compare_test_problem(
                 outcome = plan_at_level(
                     planner, problem, nominal, system.dynamics, cal, alpha,
                     task_rng(config.seed, "test", index, "plan", s, a),
-                    task_rng(config.seed, "test", index, "execute", s, a))
+                    task_rng(config.seed, "test", index, "execute", s, a),
+                    config.evaluation.task_within_state_bounds)
                 q, plan, evaluation = outcome.q, outcome.plan, outcome.evaluation
                 rows.append(_plan_row(planner_config.name, system, alpha, index, plan, q,
                                       problem, nominal, evaluation, outcome.q_tightened))

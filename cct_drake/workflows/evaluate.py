@@ -44,12 +44,15 @@ def evaluate_plan(
     alpha: float,
     rng: np.random.Generator | None = None,
     true_states: np.ndarray | None = None,
+    within_state_bounds: bool = False,
 ) -> PlanEvaluation:
     """Certify ``plan`` at level ``alpha``, execute it on ``true_system`` and judge it.
 
     The execution draws its disturbance from ``rng``; a caller judging one plan at several
     levels passes the execution it already has as ``true_states`` instead (it does not depend
-    on the level).
+    on the level). The task is the paper's: the true trajectory is free at every step and
+    ends in the goal; with ``within_state_bounds`` it must also stay within the state bounds
+    (``evaluation.task_within_state_bounds``).
     """
     if not plan.found:
         raise ValueError("only found plans can be evaluated")
@@ -62,7 +65,7 @@ def evaluate_plan(
         true_states=true_states,
         covered=calibration.covered(certificate.nominal_states, true_states, alpha),
         task_completed=original.solved_by(true_states)
-        and true_system.states_within_bounds(true_states),
+        and (not within_state_bounds or true_system.states_within_bounds(true_states)),
     )
 
 
@@ -87,6 +90,7 @@ def plan_at_level(
     alpha: float,
     plan_rng: np.random.Generator,
     execute_rng: np.random.Generator,
+    within_state_bounds: bool = False,
 ) -> LevelOutcome:
     """Tighten ``problem`` at level ``alpha``, plan on it, and judge a returned plan.
 
@@ -103,7 +107,7 @@ def plan_at_level(
     evaluation = None
     if plan.found:
         evaluation = evaluate_plan(plan, problem, nominal, true_system, calibration, alpha,
-                                   execute_rng)
+                                   execute_rng, within_state_bounds=within_state_bounds)
     return LevelOutcome(q, plan, evaluation, q_tightened)
 
 

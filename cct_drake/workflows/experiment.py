@@ -105,12 +105,13 @@ def run_test_problem(
                                                              "execute-baseline", s))
                          for s, system in enumerate(systems)}
     rows = []
+    bounds = config.evaluation.task_within_state_bounds
     for (s, system), spec in itertools.product(enumerate(systems), config.calibration.score):
         cal = calibrations[system.label, spec.name]
         for a, alpha in enumerate(config.evaluation.alphas):
             outcome = plan_at_level(planner, problem, nominal, system.dynamics, cal, alpha,
                                     task_rng(seed, "test", index, "plan", s, a),
-                                    task_rng(seed, "test", index, "execute", s, a))
+                                    task_rng(seed, "test", index, "execute", s, a), bounds)
             q, plan, evaluation = outcome.q, outcome.plan, outcome.evaluation
             rows.append(_row(nominal.name, system, spec.name, alpha, index, planner.name,
                              plan, q, evaluation, outcome.q_tightened))
@@ -118,7 +119,8 @@ def run_test_problem(
                 base_eval = None
                 if baseline.found:
                     base_eval = evaluate_plan(baseline, problem, nominal, system.dynamics, cal,
-                                              alpha, true_states=baseline_runs[s])
+                                              alpha, true_states=baseline_runs[s],
+                                              within_state_bounds=bounds)
                 rows.append(_row(nominal.name, system, spec.name, alpha, index,
                                  BASELINE_PREFIX + planner.name, baseline, q, base_eval, 0.0))
     return rows

@@ -185,7 +185,8 @@ def solve_problem(
     problem = build.sample_problem(config, "test", index)
     outcome = plan_at_level(planner, problem, nominal, system.dynamics, calibration, alpha,
                             task_rng(config.seed, "test", index, "plan"),
-                            task_rng(config.seed, "test", index, "execute"))
+                            task_rng(config.seed, "test", index, "execute"),
+                            config.evaluation.task_within_state_bounds)
     plan = outcome.plan
     level = None
     if plan.found:
