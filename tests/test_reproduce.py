@@ -65,17 +65,24 @@ def test_claims_read_the_first_score_of_a_multi_score_summary():
     assert dubins_claims(paper_rows(both))[0].holds is True
 
 
-@pytest.mark.slow
-def test_reproduce_runs_the_configs_present_and_skips_the_rest(tmp_path):
+def _dubins_only(tmp_path, seed, betas, n_calibration, n_test, alphas):
+    """A configs folder holding a tiny dubins.yaml and no quadrotor.yaml."""
     configs = tmp_path / "configs"
     configs.mkdir()
     (configs / "dubins.yaml").write_text(yaml.safe_dump({
-        "seed": 1,
-        "system": {"name": "dubins", "betas": [0.1, 0.2]},
+        "seed": seed,
+        "system": {"name": "dubins", "betas": betas},
         "problems": {"horizon": 400},
-        "calibration": {"n_problems": 4, "plans_per_problem": 1},
-        "evaluation": {"n_problems": 3, "alphas": [0.7, 0.5]},
+        "calibration": {"n_problems": n_calibration, "plans_per_problem": 1},
+        "evaluation": {"n_problems": n_test, "alphas": alphas},
     }))
+    return configs
+
+
+@pytest.mark.slow
+def test_reproduce_runs_the_configs_present_and_skips_the_rest(tmp_path):
+    configs = _dubins_only(tmp_path, seed=1, betas=[0.1, 0.2], n_calibration=4, n_test=3,
+                           alphas=[0.7, 0.5])
     out = tmp_path / "out"
     result = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--configs", str(configs),
                                       "--quiet", "--workers", "1"])
@@ -99,15 +106,8 @@ def test_reproduce_runs_the_configs_present_and_skips_the_rest(tmp_path):
 
 @pytest.mark.slow
 def test_reproduce_with_draws_reports_the_mean_and_spread_over_calibration_draws(tmp_path):
-    configs = tmp_path / "configs"
-    configs.mkdir()
-    (configs / "dubins.yaml").write_text(yaml.safe_dump({
-        "seed": 4,
-        "system": {"name": "dubins", "betas": [0.1]},
-        "problems": {"horizon": 400},
-        "calibration": {"n_problems": 6, "plans_per_problem": 1},
-        "evaluation": {"n_problems": 4, "alphas": [0.5]},
-    }))
+    configs = _dubins_only(tmp_path, seed=4, betas=[0.1], n_calibration=6, n_test=4,
+                           alphas=[0.5])
     out = tmp_path / "out"
     result = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--configs", str(configs),
                                       "--quiet", "--workers", "1", "--draws", "3"])
