@@ -18,12 +18,14 @@ Choice of the unspecified numbers (the paper gives none): ``Δt = 0.01`` s, ``|�
 over). The planners plan open loop, so what decides whether the case study is meaningful is how
 far the true system drifts from a plan. The disturbance is an acceleration: the angular rate is
 a random walk of standard deviation ``sqrt(Δt t)``, the tilt it integrates turns the thrust
-into lateral acceleration, and the position deviation grows roughly like ``sqrt(Δt) t^3`` (at
-``Δt = 0.01`` along RRT plans: median ~0.05 after 0.5 s, ~0.2 after 1 s, ~0.6 after 1.5 s, ~1.4
-after 2 s). A small ``Δt`` and fast dynamics keep the plans short: the total thrust ``g + δT``
-ranges over [-10, 30] (reversible rotors; the bound is symmetric), so the vehicle accelerates
-at up to ~3 g, and with controls held 5-50 steps (0.05-0.5 s) the kinodynamic RRT then reaches
-the goal of most sampled problems within 2.5 s and the paper's 75,000 iterations. The first
+into lateral acceleration: the deviation scales with ``sqrt(Δt)``, and by 2-2.5 s the velocity
+deviation grows like ``t^2.5`` and the position like ``t^3.4`` (``experiments/noise_scaling.py``;
+at ``Δt = 0.01`` along RRT plans the position deviation's median is ~0.05 after 0.5 s, ~0.2
+after 1 s, ~0.6 after 1.5 s, ~1.4 after 2 s). A small ``Δt`` and fast dynamics keep the plans
+short: the total thrust ``g + δT`` ranges over [-10, 30] (reversible rotors; the bound is
+symmetric), so the vehicle accelerates at up to ~3 g, and with controls held 5-50 steps
+(0.05-0.5 s) the kinodynamic RRT then reaches the goal of most sampled problems within 2.5 s
+and the paper's 75,000 iterations. The first
 choice (``Δt = 0.05``, ``|δT| <= 5``, ``|τ| <= 2``, ``|v| <= 5``, ``|ω| <= 5``, 10 s plans)
 gave calibrated radii of 200-370, i.e. every tightened problem empty;
 ``experiments/configs/quadrotor.yaml`` tabulates the measurements that led to this choice.
