@@ -84,6 +84,11 @@ def _plain(value):
     return json.loads(json.dumps(value))
 
 
+def same_identity(a, b) -> bool:
+    """Whether two identities (or parts of one) are equal as JSON would store them."""
+    return _plain(a) == _plain(b)
+
+
 def identity_mismatch(recorded: dict, expected: dict, prefix: str = "") -> str | None:
     """The first field where two identities differ, as ``"field: X in the calibration, Y
     expected"``, or None when every field ``expected`` names agrees.
@@ -113,8 +118,39 @@ def decode_scores(values) -> np.ndarray:
     return np.array([math.inf if v == "inf" else v for v in values], dtype=float)
 
 
+class BoundCalibration:
+    """What every calibration method shares: the identity it is bound to, its label, and
+    its file form. Subclasses are dataclasses with ``system``, ``metadata`` and ``identity``
+    fields and a ``to_dict``."""
+
+    def check(self, expected: dict) -> None:
+        """Raise :class:`CalibrationMismatch` unless the identity agrees with ``expected``
+        on every field it names (nothing is checked for a calibration without identity)."""
+        if not self.identity:
+            return
+        found = identity_mismatch(self.identity, expected)
+        if found:
+            raise CalibrationMismatch(f"calibration mismatch: {found}")
+
+    def check_nominal(self, nominal: Dynamics) -> None:
+        """Raise :class:`CalibrationMismatch` if ``nominal`` is not the calibration's model."""
+        self.check({"nominal_model": nominal.identity()})
+
+    @property
+    def label(self) -> str:
+        """The true system's label (``beta=0.05``), as its result rows carry it."""
+        return self.metadata.get("label", self.system)
+
+    def to_json(self) -> str:
+        return calibrations_to_json([self])
+
+    def save(self, path) -> None:
+        """Write a calibration file holding this calibration alone."""
+        save_calibrations(path, [self])
+
+
 @dataclass(eq=False)
-class Calibration:
+class Calibration(BoundCalibration):
     """Calibration scores with their provenance; gives ``q_α``, tubes and certificates.
 
     Parameters
@@ -193,24 +229,6 @@ class Calibration:
         """Rank of ``q_α`` among the sorted scores (may exceed ``n``)."""
         return conformal_rank(self.n, alpha)
 
-    def check(self, expected: dict) -> None:
-        """Raise :class:`CalibrationMismatch` unless the identity agrees with ``expected``
-        on every field it names (nothing is checked for a calibration without identity)."""
-        if not self.identity:
-            return
-        found = identity_mismatch(self.identity, expected)
-        if found:
-            raise CalibrationMismatch(f"calibration mismatch: {found}")
-
-    def check_nominal(self, nominal: Dynamics) -> None:
-        """Raise :class:`CalibrationMismatch` if ``nominal`` is not the calibration's model."""
-        self.check({"nominal_model": nominal.identity()})
-
-    @property
-    def label(self) -> str:
-        """The true system's label (``beta=0.05``), as its result rows carry it."""
-        return self.metadata.get("label", self.system)
-
     def tube(self, alpha: float, n_states: int) -> Tube:
         """The tube at level ``alpha`` over ``n_states`` steps (infinite when ``q_α`` is)."""
         q = self.q(alpha)
@@ -286,16 +304,9 @@ class Calibration:
             data.get("identity", {}),
         )
 
-    def to_json(self) -> str:
-        return calibrations_to_json([self])
-
     @classmethod
     def from_json(cls, text: str) -> Calibration:
         return _single(calibrations_from_json(text), "this text")
-
-    def save(self, path) -> None:
-        """Write a calibration file holding this calibration alone."""
-        save_calibrations(path, [self])
 
     @classmethod
     def load(cls, path) -> Calibration:

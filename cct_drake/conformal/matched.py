@@ -53,7 +53,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cct_drake.conformal.calibration import (
-    Calibration,
+    BoundCalibration,
     CalibrationMismatch,
     decode_scores,
     encode_scores,
@@ -115,7 +115,7 @@ class MatchedLevel:
 
 
 @dataclass(eq=False)
-class MatchedCalibration:
+class MatchedCalibration(BoundCalibration):
     """A deployment-matched calibration: per level, a pilot radius and the matched scores.
 
     It offers what :class:`~cct_drake.conformal.calibration.Calibration` offers, level by
@@ -142,11 +142,6 @@ class MatchedCalibration:
             raise ValueError(f"the {self.score.name} score was fitted on calibration problems "
                              f"{shared[:5].tolist()} whose matched scores give the quantile")
 
-    check = Calibration.check
-    check_nominal = Calibration.check_nominal
-    label = Calibration.label
-    save = Calibration.save
-    to_json = Calibration.to_json
 
     def level(self, alpha: float) -> MatchedLevel:
         """The calibrated level ``alpha``; a one-line error naming the calibrated ones."""

@@ -82,7 +82,7 @@ def deployed_scores(config: ExperimentConfig, scores: dict[Key, TrajectoryScore]
             if not plan.found:
                 row.append(None)
                 continue
-            nominal_states = nominal.rollout(problem.x_init, plan.controls)
+            nominal_states = plan.nominal_states  # the planner's own nominal re-rollout
             worst = 0.0
             for d in range(system.draws):
                 rng = task_rng(config.seed, "calibration", index, purpose, round_, s, c, a, 1 + d)

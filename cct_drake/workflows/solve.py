@@ -101,7 +101,7 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
         One line naming what does not match (:class:`CalibrationMismatch` for the identity).
     """
     from cct_drake.conformal import CalibrationMismatch, load_calibrations
-    from cct_drake.conformal.calibration import identity_mismatch
+    from cct_drake.conformal.calibration import identity_mismatch, same_identity
 
     score_name = score_name or config.calibration.score[0].name
     entries = load_calibrations(path)
@@ -142,8 +142,7 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
     cal.check(expected)
     deployed = planners[0]
     recorded = cal.identity.get("planner", [])
-    if not any(identity_mismatch(p, deployed) is None and identity_mismatch(deployed, p) is None
-               for p in recorded):
+    if not any(same_identity(p, deployed) for p in recorded):
         same = [p for p in recorded if p.get("name") == deployed["name"]]
         what = (identity_mismatch(same[0], deployed, "planner.") or
                 identity_mismatch(deployed, same[0], "planner.") if same else
