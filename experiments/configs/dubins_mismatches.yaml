@@ -1,13 +1,13 @@
 # Mismatches of other kinds than the paper's slowdown, so that no score or method is shown
 # only on the mismatch it was tuned on: the paper's Dubins distribution and nominal car, and
-# four true systems of comparable size (each moves the end of a 25-unit plan by about one
-# unit): a 5 % slowdown (the paper's kind), a turn-rate gain error (the car turns 3 % less
+# four true systems of comparable size (the full-state radius at 1 - alpha = 0.5 is 0.73-1.14
+# for all four, measured with dubins_mismatches.yaml): a 5 % slowdown (the paper's kind), a turn-rate gain error (the car turns 3 % less
 # than commanded), a heading drift of 0.003 rad/s (0.09 rad over a 30-s plan), and clipped
 # Gaussian process noise (std 0.02 units/s on x, y and heading, clipped at 3 std; each
 # calibration plan executed 3 times). Five scores on the same calibration plans, and `auto`,
 # which chooses one of them on the 30 % fit split (cct_drake.workflows.auto_score). (A first
-# try with a 10 % gain error, 0.02 rad/s drift and 0.3 noise gave radii of 4-16 and no plan
-# at all for every score but the time-normalized one.)
+# try with a 10 % gain error, 0.02 rad/s drift and 0.3 noise gave full-state radii of 4-16
+# and a planner success of at most 0.09 for every score on those three systems.)
 #   cct-drake experiment experiments/configs/dubins_mismatches.yaml --out runs/mismatches
 # dubins_mismatches_matched.yaml is the same with the deployment-matched calibration.
 seed: 0
