@@ -28,8 +28,9 @@ def test_mixed_calibration_takes_the_sup_over_both_planners():
     def scores(names):
         config = parse_config({**TINY, "comparison": {"calibration_planners": names}})
         calibrations = comparison_calibrations(config, workers=1, progress=False)
-        assert calibrations["rrt"] is calibrations["trajopt"]  # one shared set
-        return calibrations["rrt"]["beta=0.1"].scores
+        key = ("beta=0.1", "full-state")
+        assert calibrations["rrt", *key] is calibrations["trajopt", *key]  # one shared set
+        return calibrations["rrt", *key].scores
 
     rrt, opt, mixed = scores(["rrt"]), scores(["rrt+trajopt"]), scores(["rrt", "rrt+trajopt"])
     np.testing.assert_array_equal(mixed, np.maximum(rrt, opt))
@@ -38,7 +39,8 @@ def test_mixed_calibration_takes_the_sup_over_both_planners():
 def test_a_fitted_score_calibrates_on_its_quantile_split_from_one_planner_only():
     fitted = {**TINY["calibration"], "score": {"name": "time-normalized", "fit_fraction": 0.5}}
     config = parse_config({**TINY, "calibration": fitted})
-    cal = comparison_calibrations(config, workers=1, progress=False)["rrt"]["beta=0.1"]
+    calibrations = comparison_calibrations(config, workers=1, progress=False)
+    cal = calibrations["rrt", "beta=0.1", "time-normalized"]
     assert cal.problem_indices.tolist() == [3, 4, 5] and cal.score.fit_indices == (0, 1, 2)
     both = parse_config({**TINY, "calibration": fitted,
                          "comparison": {"calibration_planners": ["rrt", "rrt+trajopt"]}})

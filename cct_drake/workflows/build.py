@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import hashlib
 import logging
-from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -48,25 +47,12 @@ from cct_drake.dynamics import (
 from cct_drake.planners import Planner, RRTOptions, RRTPlanner
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
 from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.systems import TrueSystem, true_systems  # noqa: F401 (re-exported)
 
 if TYPE_CHECKING:  # Drake loads only when a trajopt planner is built
     from cct_drake.planners import TrajoptOptions
 
 logger = logging.getLogger(__name__)
-
-
-@dataclass(frozen=True, eq=False)
-class TrueSystem:
-    """One true system of a case study, with the label its results carry.
-
-    ``draws`` is how many times calibration executes each plan on it (more than one only for
-    stochastic systems).
-    """
-
-    label: str
-    beta: float | None
-    dynamics: Dynamics
-    draws: int = 1
 
 
 def nominal_model(system: SystemConfig) -> Dynamics:
@@ -137,27 +123,6 @@ def _check_trained_for(network: MLPNetwork, system: QuadrotorSystemConfig) -> No
                 f"system.{key}: the nominal model was trained with {trained[key]:g}, "
                 f"the config has {getattr(system, key):g}; retrain with cct-drake train-nominal"
             )
-
-
-def true_systems(system: SystemConfig) -> list[TrueSystem]:
-    """The true systems ``f`` the plans are executed on (one per ``beta`` for Dubins)."""
-    if isinstance(system, DubinsSystemConfig):
-        common = (system.dt, system.speed, system.max_turn_rate)
-        slowed = [TrueSystem(f"beta={beta:g}", beta, Dubins(DubinsParams(*common, beta=beta)))
-                  for beta in system.betas]
-        others = []
-        for spec in system.true_systems:
-            params = DubinsParams(*common, beta=spec.beta, turn_gain=spec.turn_gain,
-                                  heading_drift=spec.heading_drift, noise_std=spec.noise_std,
-                                  noise_clip=spec.noise_clip)
-            car = Dubins(params)
-            others.append(TrueSystem(spec.label or spec.default_label(), spec.beta, car,
-                                     system.noise_draws_per_plan if car.stochastic else 1))
-        return slowed + others
-    if isinstance(system, QuadrotorSystemConfig):
-        true = PlanarQuadrotor(quadrotor_params(system, stochastic=True))
-        return [TrueSystem("quadrotor", None, true, system.noise_draws_per_plan)]
-    raise TypeError(f"unsupported system config {type(system).__name__}")
 
 
 def dynamics_from_identity(identity: dict) -> Dynamics:

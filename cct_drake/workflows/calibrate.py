@@ -41,6 +41,7 @@ from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.store import ResultStore, calibration_key
+from cct_drake.workflows.systems import system_by_id, true_systems
 
 
 def collect_plans(
@@ -101,7 +102,7 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
                           cal.attempts)
     nominal_runs = [nominal.rollout(problem.x_init, controls) for controls in plans]
     envelopes = {}
-    for s, system in enumerate(build.true_systems(config.system)):
+    for s, system in enumerate(true_systems(config.system)):
         env = {name: measure.empty_envelope(problem.horizon + 1)
                for name, measure in measures.items()}
         for p, (controls, nominal_states) in enumerate(zip(plans, nominal_runs, strict=True)):
@@ -147,7 +148,7 @@ def calibrate_scores(
 
 def calibration_keys(config: ExperimentConfig) -> list[tuple[str, str]]:
     """``(true system label, score name)`` of every calibration a config makes."""
-    return [(system.label, spec.name) for system in build.true_systems(config.system)
+    return [(system.label, spec.name) for system in true_systems(config.system)
             for spec in config.calibration.score]
 
 
@@ -172,7 +173,7 @@ def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label
     others, less those without a plan under ``unplanned: skip``.
     """
     nominal = build.nominal_model(config.system)
-    system = next(s for s in build.true_systems(config.system) if s.label == label)
+    system = system_by_id(true_systems(config.system), label)
     spec = next(s for s in config.calibration.score if s.name == score_name)
     n = len(results)
     planned = np.array([r.n_plans > 0 for r in results])

@@ -14,6 +14,7 @@ from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
 from cct_drake.workflows.evaluate import PlanEvaluation, plan_at_level
 from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.systems import TrueSystem, select_by_beta, true_systems
 
 
 @dataclass(frozen=True, eq=False)
@@ -21,7 +22,7 @@ class SolveReport:
     """Everything ``cct-drake solve`` reports about one problem."""
 
     problem: PlanningProblem
-    system: build.TrueSystem
+    system: TrueSystem
     nominal_name: str
     dt: float
     alpha: float
@@ -130,7 +131,7 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
         raise CalibrationMismatch("calibration mismatch: the file records no true system")
     dynamics = build.dynamics_from_identity(cal.identity["true_system"])
     draws = cal.identity.get("method", {}).get("noise_draws_per_plan", 1)
-    system = build.TrueSystem(cal.label, getattr(dynamics.params, "beta", None), dynamics,
+    system = TrueSystem(cal.label, getattr(dynamics.params, "beta", None), dynamics,
                               draws)
     spec = next((s for s in config.calibration.score if s.name == score_name), None)
     if spec is None:
@@ -153,16 +154,10 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
     return cal, system
 
 
-def select_system(config: ExperimentConfig, beta: float | None) -> build.TrueSystem:
-    """The true system with the given ``beta`` (the first one when ``beta`` is None)."""
-    systems = build.true_systems(config.system)
-    if beta is None:
-        return systems[0]
-    for system in systems:
-        if system.beta is not None and np.isclose(system.beta, beta):
-            return system
-    known = [s.beta for s in systems]
-    raise ValueError(f"--beta {beta} is not one of the config's betas {known}")
+def select_system(config: ExperimentConfig, beta: float | None) -> TrueSystem:
+    """The config's true system with the given ``beta`` (``--beta``; the first one when
+    ``beta`` is None)."""
+    return select_by_beta(true_systems(config.system), beta)
 
 
 def solve_problem(
@@ -170,7 +165,7 @@ def solve_problem(
     index: int,
     alpha: float,
     calibration: Calibration,
-    system: build.TrueSystem,
+    system: TrueSystem,
     planner=None,
 ) -> SolveReport:
     """Test problem ``index`` of ``config`` through the pipeline at level ``alpha``.

@@ -1,0 +1,98 @@
+"""The true systems of a case study: what the plans are executed on, and how each is named.
+
+A true system is identified by its :class:`SystemId` (its label, ``beta=0.05`` or
+``gain=0.8``), never by its ``beta``: two systems may share a ``beta`` (a slowed car and one
+with a turn gain error), and the quadrotor has none. ``beta`` stays a field of the system and
+:func:`select_by_beta` is the command line's convenience (``--beta``) that finds one by it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cct_drake.config import DubinsSystemConfig, QuadrotorSystemConfig, SystemConfig
+from cct_drake.dynamics import Dubins, DubinsParams, Dynamics, PlanarQuadrotor
+
+
+@dataclass(frozen=True, order=True)
+class SystemId:
+    """The identity of a true system within a config: its label (``beta=0.05``).
+
+    Labels are what result tables (``true_system``), calibration files and file names carry,
+    so the id compares and hashes as its label does.
+    """
+
+    label: str
+
+    def __str__(self) -> str:
+        return self.label
+
+
+@dataclass(frozen=True, eq=False)
+class TrueSystem:
+    """One true system of a case study, with the label its results carry.
+
+    ``beta`` is the Dubins slow-down factor (None for a system without one); it describes the
+    system but does not identify it (see :attr:`id`). ``draws`` is how many times calibration
+    executes each plan on it (more than one only for stochastic systems).
+    """
+
+    label: str
+    beta: float | None
+    dynamics: Dynamics
+    draws: int = 1
+
+    @property
+    def id(self) -> SystemId:
+        """The system's identity (its label)."""
+        return SystemId(self.label)
+
+
+def true_systems(system: SystemConfig) -> list[TrueSystem]:
+    """The true systems ``f`` the plans are executed on (one per ``beta`` for Dubins, then
+    the ``true_systems`` list; the noisy quadrotor)."""
+    if isinstance(system, DubinsSystemConfig):
+        common = (system.dt, system.speed, system.max_turn_rate)
+        slowed = [TrueSystem(f"beta={beta:g}", beta, Dubins(DubinsParams(*common, beta=beta)))
+                  for beta in system.betas]
+        others = []
+        for spec in system.true_systems:
+            params = DubinsParams(*common, beta=spec.beta, turn_gain=spec.turn_gain,
+                                  heading_drift=spec.heading_drift, noise_std=spec.noise_std,
+                                  noise_clip=spec.noise_clip)
+            car = Dubins(params)
+            others.append(TrueSystem(spec.label or spec.default_label(), spec.beta, car,
+                                     system.noise_draws_per_plan if car.stochastic else 1))
+        return slowed + others
+    if isinstance(system, QuadrotorSystemConfig):
+        from cct_drake.workflows.build import quadrotor_params  # build re-exports this module
+
+        true = PlanarQuadrotor(quadrotor_params(system, stochastic=True))
+        return [TrueSystem("quadrotor", None, true, system.noise_draws_per_plan)]
+    raise TypeError(f"unsupported system config {type(system).__name__}")
+
+
+def system_by_id(systems: list[TrueSystem], system_id: SystemId | str) -> TrueSystem:
+    """The system of ``systems`` with the given id (or label); error naming the known ones."""
+    label = str(system_id)
+    for system in systems:
+        if system.label == label:
+            return system
+    raise ValueError(f"true system {label!r} is not one of {[s.label for s in systems]}")
+
+
+def select_by_beta(systems: list[TrueSystem], beta: float | None) -> TrueSystem:
+    """The first system whose ``beta`` is ``beta`` (the first system when ``beta`` is None).
+
+    This is ``--beta``'s convenience: a config's systems are identified by their ids, and a
+    ``beta`` shared by two of them selects the first.
+    """
+    if beta is None:
+        return systems[0]
+    for system in systems:
+        if system.beta is not None and np.isclose(system.beta, beta):
+            return system
+    known = [s.beta for s in systems]
+    raise ValueError(f"--beta {beta} is not one of the config's betas {known}")
