@@ -12,7 +12,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import platform
 import sqlite3
 import sys
 import time
@@ -22,7 +21,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-import yaml
 from typer.core import TyperCommand, TyperGroup
 
 import cct_drake
@@ -30,6 +28,7 @@ from cct_drake.outputs import check_output_dir, check_output_file
 
 if TYPE_CHECKING:  # the commands import the config module: --help stays fast without it
     from cct_drake.config import ExperimentConfig
+    from cct_drake.workflows.run_directory import RunDirectory
 
 
 class OneLineErrors(TyperGroup):
@@ -95,30 +94,16 @@ PlannerOpt = Annotated[
 ResumeOpt = Annotated[
     bool, typer.Option("--resume", help="Continue the run stored in --out (same config).")
 ]
-STORE_NAME = "store.sqlite"
 
 
 class UsageError(Exception):
     """Bad input from the command line: reported in one line, exit code 2."""
 
 
-class Interrupted(Exception):
-    """Ctrl-C during a run, with what the run kept; reported in one line, exit code 130."""
-
-
 def _fail(message: str, code: int = 2) -> None:
     """One line on stderr (an ``error:`` unless it reports an interruption) and exit."""
     typer.echo(_one_line(message) if code == 130 else f"error: {_one_line(message)}", err=True)
     raise typer.Exit(code)
-
-
-def _is_interrupt(err: BaseException) -> bool:
-    """Ctrl-C, also when it surfaced inside compiled code as a SystemError around it."""
-    while err is not None:
-        if isinstance(err, KeyboardInterrupt):
-            return True
-        err = err.__cause__ or err.__context__
-    return False
 
 
 def _message(err: BaseException) -> str:
@@ -139,15 +124,16 @@ def reports_bad_input(fn):
     @wraps(fn)
     def wrapper(*args, **kwargs):
         from cct_drake.config import ConfigError
+        from cct_drake.workflows.run_directory import RunInterrupted, is_interrupt
 
         try:
             return fn(*args, **kwargs)
-        except Interrupted as err:
+        except RunInterrupted as err:
             _fail(str(err), 130)
         except (ConfigError, UsageError, ValueError, OSError, sqlite3.DatabaseError) as err:
             _fail(_message(err))
         except (KeyboardInterrupt, SystemError) as err:
-            if not _is_interrupt(err):
+            if not is_interrupt(err):
                 raise
             _fail("interrupted", 130)
 
@@ -171,32 +157,19 @@ def _main(
     compare planners."""
 
 
-def _provenance(config: ExperimentConfig, command: str, started: float, **extra) -> dict:
-    """Who made a result and when (``started``: the ``time.time()`` the command began)."""
-    return {
-        "command": command,
-        "cct_drake_version": cct_drake.__version__,
-        "python": platform.python_version(),
-        "seed": config.seed,
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(started)),
-        **extra,
-    }
-
-
-def _write_run(out: Path, config: ExperimentConfig, command: str, calibrations: dict,
-               started: float, elapsed: float, executor: str, address: str | None,
-               workers: int | None, resume: bool) -> None:
-    """What a batch command leaves in OUT beside its tables: config.yaml, the calibrations
-    and run.json."""
+def _write_record(run_dir: RunDirectory, calibrations: dict, started: float, elapsed: float,
+                  executor: str, address: str | None, workers: int | None,
+                  resume: bool) -> None:
+    """What a batch command leaves in its run directory beside its tables: config.yaml, the
+    calibrations and run.json."""
     from cct_drake.workflows.executors import default_workers
+    from cct_drake.workflows.run_directory import provenance
 
-    _write_config(config, out)
-    for label, cal in calibrations.items():
-        cal.save(out / f"calibration_{label}.json")
-    run = _provenance(config, command, started, executor=executor, address=address,
-                      workers=(workers or default_workers()) if executor == "local" else None,
-                      resumed=resume, elapsed_s=round(elapsed, 2))
-    (out / "run.json").write_text(json.dumps(run, indent=1))
+    run = provenance(run_dir.config, run_dir.command, started, executor=executor,
+                     address=address,
+                     workers=(workers or default_workers()) if executor == "local" else None,
+                     resumed=resume, elapsed_s=round(elapsed, 2))
+    run_dir.write_record(calibrations, run)
 
 
 def _warn_unplanned(calibrations: dict) -> None:
@@ -207,11 +180,6 @@ def _warn_unplanned(calibrations: dict) -> None:
         warning = unplanned_warning(cal)
         if warning:
             typer.echo(f"calibration {label}: {warning}", err=True)
-
-
-def _write_config(config: ExperimentConfig, out: Path) -> None:
-    (out / "config.yaml").write_text(yaml.safe_dump(config.model_dump(mode="json"),
-                                                    sort_keys=False))
 
 
 def _executor(name: str, workers: int | None, address: str | None):
@@ -236,78 +204,21 @@ def _check_sampleable(config: ExperimentConfig) -> None:
 
 def _open_store(path: Path, option: str):
     """The store at ``path`` given by ``option`` (``--cache``, ``--store``)."""
-    from cct_drake.workflows.store import ResultStore, StoreDamaged
+    from cct_drake.workflows.run_directory import open_store
 
-    try:
-        return ResultStore(path)
-    except StoreDamaged as err:
-        raise UsageError(f"{option}: {err}") from None
-
-
-def _open_run_store(out: Path, config: ExperimentConfig, command: str, resume: bool):
-    """The result store of the ``command`` run in ``out``, bound to ``config``, and whether
-    it existed before."""
-    from cct_drake.workflows.store import StoreBusy, StoreMismatch
-
-    path = out / STORE_NAME
-    existed = path.exists()
-    store = _open_store(path, "--out")
-    try:
-        if existed and not resume:
-            holder = store.holder()
-            if holder is not None:
-                raise StoreBusy(f"{path} is in use by another running process (pid {holder})")
-            raise UsageError(
-                f"--out {out} already holds a run ({STORE_NAME}); pass --resume to continue it "
-                "or choose another --out"
-            )
-        resumed = store.bind_run(config, command)
-    except StoreMismatch as err:
-        store.close()
-        raise UsageError(f"--resume: {err}") from None
-    except StoreBusy as err:
-        store.close()
-        raise UsageError(f"--out {out}: {err}") from None
-    except BaseException:
-        store.close()
-        raise
-    if resume:
-        counts = store.counts()
-        typer.echo(f"resuming {out}: {counts.get('calibration', 0)} calibration and "
-                   f"{counts.get('test', 0) + counts.get('compare', 0)} test problems already "
-                   "finished" if resumed else f"nothing to resume in {out}; starting", err=True)
-    return store, existed
+    return open_store(path, option)
 
 
 @contextmanager
-def _run_in(out: Path, config: ExperimentConfig, command: str, resume: bool, executor: str,
-            workers, address):
-    """The executor and the bound result store of a ``command`` run in ``out``, closed
-    afterwards.
+def _run_in(run_dir: RunDirectory, resume: bool, executor: str, workers, address):
+    """The executor and the bound result store of a run in ``run_dir``, closed afterwards.
 
     The executor comes first: a bad ``--executor``/``--address`` must not leave a bound store
-    behind. A run that fails (or is interrupted) before its first task was stored leaves
-    nothing behind, so that the next try does not find a run to resume; one interrupted later
-    says how many tasks it kept.
+    behind.
     """
-    with _executor(executor, workers, address) as ex:
-        created = not out.exists()
-        out.mkdir(parents=True, exist_ok=True)
-        store, existed = _open_run_store(out, config, command, resume)
-        try:
-            yield ex, store
-        except BaseException as err:
-            if not existed and store.is_empty():
-                store.discard()
-                if created and not any(out.iterdir()):
-                    out.rmdir()
-            elif _is_interrupt(err):
-                n = sum(store.counts().values())
-                raise Interrupted(f"interrupted; {n} tasks stored in {store.path}, rerun with "
-                                  "--resume") from None
-            raise
-        finally:
-            store.close()
+    with (_executor(executor, workers, address) as ex,
+          run_dir.running(resume, say=lambda line: typer.echo(line, err=True)) as store):
+        yield ex, store
 
 
 def _planner_config(config: ExperimentConfig, name: str):
@@ -377,6 +288,7 @@ def calibrate(
     from cct_drake.config import load_config
     from cct_drake.conformal import save_calibrations, unplanned_warning
     from cct_drake.workflows.calibrate import calibrate_scores
+    from cct_drake.workflows.run_directory import interrupted, is_interrupt, provenance
 
     config = load_config(config_path)
     check_output_file(out, "--out", "cal.json")
@@ -390,17 +302,15 @@ def calibrate(
             calibrations = calibrate_scores(config, workers, progress=not quiet, store=store,
                                             executor=ex)
     except BaseException as err:
-        if store is not None and _is_interrupt(err):
-            n = sum(store.counts().values())
-            raise Interrupted(f"interrupted; {n} tasks stored in {store.path}, rerun with "
-                              "the same --store") from None
+        if store is not None and is_interrupt(err):
+            raise interrupted(store, "the same --store") from None
         raise
     finally:
         if store is not None:
             store.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     for (label, score), cal in calibrations.items():
-        cal.metadata["provenance"] = _provenance(config, "calibrate", started)
+        cal.metadata["provenance"] = provenance(config, "calibrate", started)
         alpha = config.evaluation.alphas[-1]
         typer.echo(f"{label} ({score}, {cal.method}): q at 1-alpha={1 - alpha:g} is "
                    f"{cal.q(alpha):.4g} (n={cal.n_scores(alpha)})")
@@ -415,7 +325,11 @@ def calibrate(
 @reports_bad_input
 def solve(
     config_path: ConfigArg,
-    seed: Annotated[int, typer.Option("--seed", min=0, help="Index of the test problem.")],
+    problem: Annotated[
+        int, typer.Option("--problem", "--seed", min=0, help="Index of the test problem "
+                          "(--seed is its former name, kept as an alias; the RNG seed is the "
+                          "config's seed).")
+    ],
     alpha: Annotated[float, typer.Option("--alpha", help="Failure level in (0, 1).")],
     planner: PlannerOpt = None,
     calibration: Annotated[
@@ -440,7 +354,7 @@ def solve(
     workers: WorkersOpt = None,
     quiet: QuietOpt = False,
 ):
-    """Solve test problem SEED of CONFIG at level ALPHA and report the outcome."""
+    """Solve test problem PROBLEM of CONFIG at level ALPHA and report the outcome."""
     from cct_drake.config import load_config
     from cct_drake.workflows import build
     from cct_drake.workflows.solve import solve_problem
@@ -455,7 +369,7 @@ def solve(
     planner_config = config.planner if planner is None else _planner_config(config, planner)
     cal, system = _solve_calibration(calibration, config, planner_config, beta, score, workers,
                                      quiet)
-    report = solve_problem(config, seed, alpha, cal, system,
+    report = solve_problem(config, problem, alpha, cal, system,
                            build.make_planner(planner_config, build.nominal_model(config.system)))
     typer.echo(report.summary())
     if json_path is not None:
@@ -465,7 +379,7 @@ def solve(
         from cct_drake.viz import plot_solve
 
         plot.parent.mkdir(parents=True, exist_ok=True)
-        plot_solve(report, index=seed).savefig(plot, dpi=150, bbox_inches="tight")
+        plot_solve(report, index=problem).savefig(plot, dpi=150, bbox_inches="tight")
     if animate is not None:
         _animate(report, animate)
 
@@ -528,12 +442,13 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     """Run (or resume) the experiment of ``config`` and write its result directory."""
     from cct_drake.viz import plot_summary
     from cct_drake.workflows.experiment import run_experiment
+    from cct_drake.workflows.run_directory import RunDirectory
 
+    run_dir = RunDirectory(out, config, "experiment")
     started, start = time.time(), time.perf_counter()
     cache_store = None if cache is None else _open_store(cache, "--cache")
     try:
-        with _run_in(out, config, "experiment", resume, executor, workers, address) as (ex,
-                                                                                       store):
+        with _run_in(run_dir, resume, executor, workers, address) as (ex, store):
             result = run_experiment(config, workers, progress=not quiet, store=store,
                                     executor=ex, calibration_store=cache_store)
     finally:
@@ -541,13 +456,11 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
             cache_store.close()
     elapsed = time.perf_counter() - start
     _warn_unplanned(result.calibrations)
-    result.results.to_csv(out / "results.csv", index=False)
-    result.summary.to_csv(out / "summary.csv", index=False)
-    fig = plot_summary(result.summary)
-    fig.savefig(out / "figure.png", dpi=150)
-    fig.savefig(out / "figure.pdf")
-    _write_run(out, config, "experiment", result.calibrations, started, elapsed, executor,
-               address, workers, resume)
+    run_dir.write_table(result.results, "results.csv")
+    run_dir.write_table(result.summary, "summary.csv")
+    run_dir.write_figure(plot_summary(result.summary), "figure", ("png", "pdf"))
+    _write_record(run_dir, result.calibrations, started, elapsed, executor, address, workers,
+                  resume)
     return result, elapsed
 
 
@@ -648,7 +561,9 @@ def train_nominal(
     check_output_file(out, "--out", "model.pt")
     started = time.time()
     network = train(config, progress=not quiet)
-    network.metadata["provenance"] = _provenance(config, "train-nominal", started)
+    from cct_drake.workflows.run_directory import provenance
+
+    network.metadata["provenance"] = provenance(config, "train-nominal", started)
     out.parent.mkdir(parents=True, exist_ok=True)
     network.save(out)
     val = network.metadata["validation"]
@@ -676,20 +591,22 @@ def compare(
     from cct_drake.config import load_config
     from cct_drake.viz import plot_comparison
     from cct_drake.workflows.compare import run_comparison
+    from cct_drake.workflows.run_directory import RunDirectory
 
     config = load_config(config_path)
     check_output_dir(out)
     _check_sampleable(config)
+    run_dir = RunDirectory(out, config, "compare")
     started, start = time.time(), time.perf_counter()
-    with _run_in(out, config, "compare", resume, executor, workers, address) as (ex, store):
+    with _run_in(run_dir, resume, executor, workers, address) as (ex, store):
         result = run_comparison(config, workers, progress=not quiet, store=store, executor=ex)
     elapsed = time.perf_counter() - start
-    result.results.to_csv(out / "results.csv", index=False)
-    result.summary.to_csv(out / "compare.csv", index=False)
-    result.coverage.to_csv(out / "coverage_check.csv", index=False)
-    plot_comparison(result.summary).savefig(out / "compare.png", dpi=150)
-    _write_run(out, config, "compare", result.calibrations, started, elapsed, executor,
-               address, workers, resume)
+    run_dir.write_table(result.results, "results.csv")
+    run_dir.write_table(result.summary, "compare.csv")
+    run_dir.write_table(result.coverage, "coverage_check.csv")
+    run_dir.write_figure(plot_comparison(result.summary), "compare")
+    _write_record(run_dir, result.calibrations, started, elapsed, executor, address, workers,
+                  resume)
     cols = ["planner", "beta", "alpha", "planner_success_rate", "task_completion_rate",
             "coverage", "median_planning_time_s", "mean_control_effort", "fallback_count"]
     typer.echo(result.summary[cols].round(3).to_string(index=False))

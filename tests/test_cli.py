@@ -12,6 +12,8 @@ import yaml
 from typer.testing import CliRunner
 
 from cct_drake.cli import app
+from cct_drake.config import load_config
+from cct_drake.dynamics import Dubins, DubinsParams
 
 CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
 SOLVE_KEYS = {
@@ -78,12 +80,27 @@ def test_quick_experiment_keeps_the_guarantee(quick_run):
     assert (high.task_completion_rate > high.baseline_task_completion_rate).all()
 
 
+def _clearances(positions: np.ndarray, problem: dict) -> tuple[np.ndarray, float]:
+    """Per-step clearance of ``positions`` (T + 1, 2) to the walls and obstacles, and the
+    final position's clearance inside the goal, from a solve JSON's ``problem`` (numpy
+    only: an independent check of the package's geometry)."""
+    xmin, ymin, xmax, ymax = problem["workspace"]
+    walls = np.min([positions[:, 0] - xmin, xmax - positions[:, 0],
+                    positions[:, 1] - ymin, ymax - positions[:, 1]], axis=0)
+    obstacles = [np.hypot(*(positions - (cx, cy)).T) - r for cx, cy, r in problem["obstacles"]]
+    free = np.min([walls, *obstacles], axis=0)
+    goal = problem["goal"]["radius"] - np.hypot(*(positions[-1] - problem["goal"]["center"]))
+    return free, float(goal)
+
+
 @pytest.mark.slow
 def test_solve_reports_json_and_plot(quick_run, tmp_path):
+    """The written plan is re-checked from its controls with the package's dynamics and a
+    numpy geometry: rollouts, coverage, certificate and task."""
     cal = quick_run / "calibration_beta=0.1.json"
     out_json, out_png = tmp_path / "solve.json", tmp_path / "solve.png"
     result = CliRunner().invoke(app, [
-        "solve", str(CONFIGS / "dubins_quick.yaml"), "--seed", "2", "--alpha", "0.2",
+        "solve", str(CONFIGS / "dubins_quick.yaml"), "--problem", "6", "--alpha", "0.2",
         "--beta", "0.1", "--calibration", str(cal), "--json", str(out_json),
         "--plot", str(out_png),
     ])
@@ -92,11 +109,28 @@ def test_solve_reports_json_and_plot(quick_run, tmp_path):
     assert SOLVE_KEYS <= set(doc)
     assert doc["beta"] == 0.1 and doc["alpha"] == 0.2 and doc["system"] == "dubins"
     assert set(doc["problem"]) == {"workspace", "obstacles", "x_init", "goal", "horizon"}
-    if doc["found"]:
-        n = len(doc["controls"])
-        assert np.shape(doc["nominal_states"]) == (n + 1, 3)
-        assert np.shape(doc["true_states"]) == (n + 1, 3)
+    assert doc["found"], "test problem 6 is one the RRT solves at this level"
     assert out_png.stat().st_size > 10_000
+
+    system = load_config(CONFIGS / "dubins_quick.yaml").system
+    common = (system.dt, system.speed, system.max_turn_rate)
+    controls, x_init = np.array(doc["controls"]), np.array(doc["problem"]["x_init"])
+    nominal = Dubins(DubinsParams(*common, beta=0.0)).rollout(x_init, controls)
+    true = Dubins(DubinsParams(*common, beta=0.1)).rollout(x_init, controls)
+    np.testing.assert_allclose(doc["nominal_states"], nominal, atol=1e-12)
+    np.testing.assert_allclose(doc["true_states"], true, atol=1e-12)
+    # the full-state score of the execution against the tube radius q
+    deviation = np.linalg.norm(true - nominal, axis=1).max()
+    assert not np.isclose(deviation, doc["q"], rtol=1e-6)  # no tie to round either way
+    assert doc["covered"] == bool(deviation <= doc["q"])
+    assert not doc["covered"]  # problem 6's execution leaves its tube: the check can fail
+    # the certificate: balls of radius q around the nominal path free, the last in the goal
+    free, goal = _clearances(nominal[:, :2], doc["problem"])
+    in_bounds = np.all(np.abs(controls[:, 0]) <= system.max_turn_rate + 1e-12)
+    certified = in_bounds and free.min() >= doc["q"] and goal >= doc["q"]
+    assert doc["certified"] == bool(certified) and doc["certified"]
+    true_free, true_goal = _clearances(true[:, :2], doc["problem"])
+    assert doc["task_completed"] == bool(true_free.min() >= 0 and true_goal >= 0)
 
 
 @pytest.mark.parametrize("args, message", [
@@ -131,6 +165,7 @@ def test_calibrate_writes_one_file_holding_every_true_system(tmp_path):
 
 def test_solve_says_on_stderr_what_it_is_doing_before_the_result():
     calibration = CONFIGS.parent / "calibrations" / "dubins_beta=0.05.json"
+    # --seed, the problem index's former name, still works
     run = subprocess.run([sys.executable, "-m", "cct_drake.cli", "solve",
                           str(CONFIGS / "dubins_quick.yaml"), "--seed", "3", "--alpha", "0.2",
                           "--planner", "rrt", "--calibration", str(calibration), "--quiet"],

@@ -56,3 +56,9 @@ def test_help_renders_cleanly(command):
 def test_required_arguments_are_named_as_in_the_help():
     assert "Usage: cct-drake calibrate [OPTIONS] CONFIG" in _run("calibrate", "--help")
     assert "Usage: cct-drake solve [OPTIONS] CONFIG" in _run("solve", "--help")
+
+
+def test_solve_names_the_problem_index_problem_and_keeps_seed_as_its_alias():
+    text = re.sub(r"\s+", " ", _run("solve", "--help"))
+    assert "--problem" in text and "--seed" in text
+    assert "--seed is its former name, kept as an alias" in text

@@ -191,7 +191,7 @@ def test_configs_refuse_infinite_numbers_duplicate_keys_and_booleans_for_numbers
     (["calibrate"], "Missing argument 'CONFIG'."),
     (["bogus"], "No such command 'bogus'."),
     (["calibrate", QUICK, "--out", "x.json", "--bogus"], "No such option: --bogus"),
-    (["solve", QUICK, "--seed", "-1", "--alpha", "0.2"], "Invalid value for '--seed'"),
+    (["solve", QUICK, "--problem", "-1", "--alpha", "0.2"], "Invalid value for '--problem'"),
     (["experiment", QUICK, "--out", "d", "--executor", "ray"], "--executor must be one of"),
     (["solve", QUICK, "--seed", "0", "--alpha", "0.2", "--calibration", "missing.json"],
      "cannot read (No such file or directory)"),
