@@ -4,7 +4,12 @@ Every failure ends with one line on stderr: bad input (a config error, an unknow
 value, an unreadable calibration, an output path that cannot be written, a damaged store)
 with exit code 2, an interruption (Ctrl-C) with exit code 130 and what the run kept. Result
 directories carry the resolved config, the seed and the package version, so every run can be
-replayed.
+replayed (:mod:`cct_drake.workflows.run_directory`); how failures are reported is
+:mod:`cct_drake.cli_errors`.
+
+Why one module of about 600 lines: typer registers every command on the one ``app`` by
+decorator, and a command's signature is its options' help text; what the commands do lives
+in the workflows, so what is left here is the options, their checks and the printed output.
 """
 
 from __future__ import annotations
@@ -12,56 +17,22 @@ from __future__ import annotations
 import json
 import logging
 import math
-import sqlite3
 import sys
 import time
 from contextlib import contextmanager
-from functools import wraps
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-from typer.core import TyperCommand, TyperGroup
 
 import cct_drake
+from cct_drake.cli_errors import OneLineErrors, PlainUsage, UsageError, reports_bad_input
 from cct_drake.outputs import check_output_dir, check_output_file
 
 if TYPE_CHECKING:  # the commands import the config module: --help stays fast without it
     from cct_drake.config import ExperimentConfig
     from cct_drake.workflows.run_directory import RunDirectory
 
-
-class OneLineErrors(TyperGroup):
-    """The command group, with usage errors (a missing option, an unknown command) reported
-    in one line and exit code 2 instead of a framed box."""
-
-    def main(self, *args, standalone_mode: bool = True, **kwargs):
-        try:
-            code = super().main(*args, standalone_mode=False, **kwargs)
-        except typer.Abort:
-            typer.echo("interrupted", err=True)
-            code = 130
-        except typer.TyperException as err:  # click's usage and parameter errors
-            message, ctx = _one_line(err.format_message()), getattr(err, "ctx", None)
-            hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
-            if message:  # empty when the help was shown for a call without arguments
-                typer.echo(f"error: {message}{hint}", err=True)
-            code = getattr(err, "exit_code", 2)
-        if not standalone_mode:
-            return code
-        sys.exit(code if isinstance(code, int) else 0)
-
-
-class PlainUsage(TyperCommand):
-    """A command whose usage line names its arguments as the help text does (``CONFIG``,
-    not typer's ``{CONFIG}``)."""
-
-    def collect_usage_pieces(self, ctx) -> list[str]:
-        return [piece.strip("{}") for piece in super().collect_usage_pieces(ctx)]
-
-
-def _one_line(text: str) -> str:
-    return " ".join(str(text).split())
 
 
 app = typer.Typer(cls=OneLineErrors, add_completion=False, no_args_is_help=True,
@@ -95,49 +66,6 @@ ResumeOpt = Annotated[
     bool, typer.Option("--resume", help="Continue the run stored in --out (same config).")
 ]
 
-
-class UsageError(Exception):
-    """Bad input from the command line: reported in one line, exit code 2."""
-
-
-def _fail(message: str, code: int = 2) -> None:
-    """One line on stderr (an ``error:`` unless it reports an interruption) and exit."""
-    typer.echo(_one_line(message) if code == 130 else f"error: {_one_line(message)}", err=True)
-    raise typer.Exit(code)
-
-
-def _message(err: BaseException) -> str:
-    """An error's text for a user: no exception class, no errno."""
-    if isinstance(err, OSError) and err.strerror:
-        where = err.filename if err.filename is not None else ""
-        return f"{where}: {err.strerror.lower()}" if where else err.strerror.lower()
-    if isinstance(err, sqlite3.DatabaseError):
-        return (f"a result store is damaged ({err}); delete it (with its -wal and -shm files) "
-                "to start over")
-    return str(err)
-
-
-def reports_bad_input(fn):
-    """Turn config and input errors into one line and exit code 2, Ctrl-C into one line and
-    exit code 130."""
-
-    @wraps(fn)
-    def wrapper(*args, **kwargs):
-        from cct_drake.config import ConfigError
-        from cct_drake.workflows.run_directory import RunInterrupted, is_interrupt
-
-        try:
-            return fn(*args, **kwargs)
-        except RunInterrupted as err:
-            _fail(str(err), 130)
-        except (ConfigError, UsageError, ValueError, OSError, sqlite3.DatabaseError) as err:
-            _fail(_message(err))
-        except (KeyboardInterrupt, SystemError) as err:
-            if not is_interrupt(err):
-                raise
-            _fail("interrupted", 130)
-
-    return wrapper
 
 
 def _version(value: bool) -> None:
@@ -609,6 +537,8 @@ def compare(
                   resume)
     cols = ["planner", "beta", "alpha", "planner_success_rate", "task_completion_rate",
             "coverage", "median_planning_time_s", "mean_control_effort", "fallback_count"]
+    if result.summary.score.nunique() > 1:
+        cols.insert(1, "score")
     typer.echo(result.summary[cols].round(3).to_string(index=False))
     shared = config.comparison.calibration_planners
     for planner, group in result.coverage.groupby("planner", sort=False):

@@ -5,7 +5,7 @@ A view of the batch runner (:mod:`cct_drake.workflows.runner`) over the config's
 seeds), and each returned plan is certified, executed and judged exactly as in
 :mod:`cct_drake.workflows.experiment`. The summary has one row per planner, true system,
 score and ``alpha`` with the columns of :data:`COMPARE_COLUMNS`; rows are named after the
-config's planner entries (``trajopt`` even when it is seeded by the RRT).
+config's planner entries (``trajopt`` even when its initial guess comes from the RRT).
 
 Calibration plan source (``comparison.calibration_planners``): by default every planner is
 calibrated with its own plans (by the calibration section's method, the paper's

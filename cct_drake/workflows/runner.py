@@ -61,9 +61,9 @@ class GridPlanner:
     """One planner of a grid: its config, and the name its rows carry.
 
     ``label`` None names the rows after the planner built from ``config`` (``rrt+trajopt``
-    for trajopt seeded by the RRT); a comparison names them after the config entry instead,
-    since two entries may build planners of the same name. The calibrations of its cells are
-    keyed by :attr:`key`.
+    for trajopt whose initial guess comes from the RRT); a comparison names them after the
+    config entry instead, since two entries may build planners of the same name. The
+    calibrations of its cells are keyed by :attr:`key`.
     """
 
     config: PlannerConfig

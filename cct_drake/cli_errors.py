@@ -1,0 +1,92 @@
+"""How the command line fails: one line on stderr and an exit code, never a traceback.
+
+Bad input (a config error, an unknown option value, an unreadable calibration, an output path
+that cannot be written, a damaged store) ends with ``error: ...`` and exit code 2; an
+interruption (Ctrl-C) with one line saying what the run kept and exit code 130.
+"""
+
+from __future__ import annotations
+
+import sqlite3
+import sys
+from functools import wraps
+
+import typer
+from typer.core import TyperCommand, TyperGroup
+
+
+class OneLineErrors(TyperGroup):
+    """The command group, with usage errors (a missing option, an unknown command) reported
+    in one line and exit code 2 instead of a framed box."""
+
+    def main(self, *args, standalone_mode: bool = True, **kwargs):
+        try:
+            code = super().main(*args, standalone_mode=False, **kwargs)
+        except typer.Abort:
+            typer.echo("interrupted", err=True)
+            code = 130
+        except typer.TyperException as err:  # click's usage and parameter errors
+            message, ctx = _one_line(err.format_message()), getattr(err, "ctx", None)
+            hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+            if message:  # empty when the help was shown for a call without arguments
+                typer.echo(f"error: {message}{hint}", err=True)
+            code = getattr(err, "exit_code", 2)
+        if not standalone_mode:
+            return code
+        sys.exit(code if isinstance(code, int) else 0)
+
+
+class PlainUsage(TyperCommand):
+    """A command whose usage line names its arguments as the help text does (``CONFIG``,
+    not typer's ``{CONFIG}``)."""
+
+    def collect_usage_pieces(self, ctx) -> list[str]:
+        return [piece.strip("{}") for piece in super().collect_usage_pieces(ctx)]
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+class UsageError(Exception):
+    """Bad input from the command line: reported in one line, exit code 2."""
+
+
+def _fail(message: str, code: int = 2) -> None:
+    """One line on stderr (an ``error:`` unless it reports an interruption) and exit."""
+    typer.echo(_one_line(message) if code == 130 else f"error: {_one_line(message)}", err=True)
+    raise typer.Exit(code)
+
+
+def _message(err: BaseException) -> str:
+    """An error's text for a user: no exception class, no errno."""
+    if isinstance(err, OSError) and err.strerror:
+        where = err.filename if err.filename is not None else ""
+        return f"{where}: {err.strerror.lower()}" if where else err.strerror.lower()
+    if isinstance(err, sqlite3.DatabaseError):
+        return (f"a result store is damaged ({err}); delete it (with its -wal and -shm files) "
+                "to start over")
+    return str(err)
+
+
+def reports_bad_input(fn):
+    """Turn config and input errors into one line and exit code 2, Ctrl-C into one line and
+    exit code 130."""
+
+    @wraps(fn)
+    def wrapper(*args, **kwargs):
+        from cct_drake.config import ConfigError
+        from cct_drake.workflows.run_directory import RunInterrupted, is_interrupt
+
+        try:
+            return fn(*args, **kwargs)
+        except RunInterrupted as err:
+            _fail(str(err), 130)
+        except (ConfigError, UsageError, ValueError, OSError, sqlite3.DatabaseError) as err:
+            _fail(_message(err))
+        except (KeyboardInterrupt, SystemError) as err:
+            if not is_interrupt(err):
+                raise
+            _fail("interrupted", 130)
+
+    return wrapper
