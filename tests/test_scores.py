@@ -77,7 +77,7 @@ def calibration_for(kind, problems):
         used = range(10, len(problems))
     else:
         fit = range(10)
-        envelopes = [position.deviations(*problems[i]).max(axis=0) for i in fit]
+        envelopes = [position.normalized_deviations(*problems[i]).max(axis=0) for i in fit]
         score = TimeNormalizedScore(fit_profile(envelopes, list(fit)), position)
         used = range(10, len(problems))
     scores = [score.score(*problems[i]) for i in used]
@@ -107,7 +107,7 @@ def test_coverage_holds_over_fresh_calibration_draws(kind):
 def test_a_profile_fitted_on_the_quantile_problems_is_refused():
     position = PositionScore((0, 1))
     problems = draw(np.random.default_rng(0), 12)
-    envelopes = [position.deviations(*p).max(axis=0) for p in problems[:4]]
+    envelopes = [position.normalized_deviations(*p).max(axis=0) for p in problems[:4]]
     score = TimeNormalizedScore(fit_profile(envelopes, [0, 1, 2, 3]), position)
     scores = [score.score(*p) for p in problems]
     with pytest.raises(ValueError, match=r"fitted on calibration problems \[0, 1, 2, 3\]"):
@@ -142,6 +142,66 @@ def test_every_score_round_trips_through_json():
         assert back.score.to_dict() == score.to_dict()
         for got, want in zip(back.tube(0.5, 7), cal.tube(0.5, 7), strict=True):
             np.testing.assert_array_equal(got, want)
+
+
+def _inside(tube, nominal, true):
+    """Whether each true position lies in its step's tube, computed from the tube's definition
+    (balls of radius ``offsets + slopes·||δ||`` on the segment from ``p̂ - back·δ`` to
+    ``p̂ + front·δ``, ``δ`` the nominal displacement from the start), ``(T + 1,)``."""
+    p_nom, p = nominal[:, :2], true[:, :2]
+    delta = p_nom - p_nom[0]
+    n = len(p_nom)
+    off, slope, back, front = (np.broadcast_to(np.asarray(v, dtype=float), (n,))[:, None]
+                               for v in tube)
+    a, b = p_nom - back * delta, p_nom + front * delta
+    v = b - a
+    vv = np.sum(v * v, axis=-1)
+    t = np.clip(np.sum((p - a) * v, axis=-1) / np.where(vv > 0, vv, 1.0), 0.0, 1.0)
+    gap = np.linalg.norm(p - (a + t[:, None] * v), axis=-1)
+    return gap <= (off + slope * np.linalg.norm(delta, axis=-1, keepdims=True))[:, 0]
+
+
+def test_a_score_is_at_most_q_exactly_when_the_true_positions_are_in_its_tube():
+    # Measure and shape composed: R <= q iff every true position lies in the tube at q,
+    # checked against the tube's geometric definition on synthetic trajectories.
+    problems = draw(np.random.default_rng(3), 12, n_plans=1)
+    position = PositionScore((0, 1))
+    fitted = fit_profile([position.normalized_deviations(*problems[i])[0] for i in range(4)],
+                         [0, 1, 2, 3])
+    measure = CapsuleComponents(floor=0.1)
+    scores = [position, TimeNormalizedScore(PowerProfile(DT, 1.0, 1e-3), position),
+              TimeNormalizedScore(fitted, position),
+              DisplacementNormalizedScore(position, (0, 1), 0.1),
+              fit_capsule([measure.normalized_deviations(*problems[i])[0] for i in range(4)],
+                          [0, 1, 2, 3], floor=0.1)]
+    for score in scores:
+        for nominal, true in problems[4:]:
+            nominal, true = nominal[0], true[0]
+            r = score.score(nominal, true)
+            assert r > 0, score
+            n = len(nominal)
+            assert _inside(score.tube(r * (1 + 1e-9), n), nominal, true).all(), score
+            assert not _inside(score.tube(r * (1 - 1e-6), n), nominal, true).all(), score
+
+
+def test_scores_refuse_bases_they_cannot_compose_with():
+    capsule = DisplacementCapsuleScore(0.1, 0.0, 0.01, (0,))
+    power = TimeNormalizedScore(PowerProfile(DT))
+    for base in (capsule, power):
+        with pytest.raises(ValueError, match="base of a time-normalized score must be a plain"):
+            TimeNormalizedScore(PowerProfile(DT), base)
+    for base in (capsule, power, DisplacementNormalizedScore()):
+        with pytest.raises(ValueError, match="displacement-normalized score must be a plain"):
+            DisplacementNormalizedScore(base)
+    # a displacement-normalized base is a plain maximum: its profile divides the normalized
+    # deviation and its tube keeps the displacement slope
+    tn = TimeNormalizedScore(PowerProfile(DT), DisplacementNormalizedScore(floor=0.5))
+    tube = tn.tube(2.0, 3)
+    np.testing.assert_allclose(tube.offsets, [1e-3, 0.1, 0.2])
+    np.testing.assert_allclose(tube.slopes, [2e-3, 0.2, 0.4])
+    assert score_from_dict(tn.to_dict()).to_dict() == tn.to_dict()
+    with pytest.raises(ValueError, match="unknown score 'bogus'"):
+        score_from_dict({"name": "bogus"})
 
 
 def test_position_score_ignores_other_coordinates_and_profiles_scale_radii():
@@ -273,8 +333,8 @@ def test_make_score_builds_each_score():
         "full-state", "position", {"name": "time-normalized", "profile": "power"}]}})
     full, pos, power = (build.make_score(s, car) for s in cfg.calibration.score)
     assert isinstance(full, FullStateScore) and isinstance(pos, PositionScore)
-    assert pos.position_indices == car.position_indices
-    np.testing.assert_allclose(power.unit_radii(3), [1e-3, 0.1, 0.2])
+    assert pos.to_dict()["position_indices"] == list(car.position_indices)
+    np.testing.assert_allclose(power.tube(1.0, 3).offsets, [1e-3, 0.1, 0.2])
     fitted = parse_config({**BASE, "calibration": {"score": "time-normalized"}})
     fitted = fitted.calibration.score[0]
     with pytest.raises(ValueError, match="fit deviations are needed"):
@@ -302,7 +362,8 @@ def test_calibrate_scores_shares_plans_and_splits_the_fitted_profile():
     planned = [i for i, k in enumerate(cals["beta=0.1", "full-state"].metadata[
         "plans_per_problem"]) if k > 0]
     capsule = cals["beta=0.1", "displacement-capsule"]
-    assert capsule.score.back == pytest.approx(0.1, rel=1e-2) and capsule.score.front < 1e-9
+    assert capsule.score.shape.back == pytest.approx(0.1, rel=1e-2)
+    assert capsule.score.shape.front < 1e-9
     assert capsule.problem_indices.tolist() == [i for i in planned if i >= 2]
     assert capsule.score.fit_indices == (0, 1)
     full, pos, tn = (cals["beta=0.1", s] for s in ["full-state", "position", "time-normalized"])
@@ -311,7 +372,7 @@ def test_calibrate_scores_shares_plans_and_splits_the_fitted_profile():
     assert tn.score.fit_indices == (0, 1)
     # Same plans: the slowdown leaves the heading alone, so position and full state agree.
     np.testing.assert_allclose(pos.scores, full.scores)
-    assert tn.score.unit_radii(301)[0] == pytest.approx(1e-3)
+    assert tn.score.profile.values(301)[0] == pytest.approx(1e-3)
 
 
 def test_auto_chooses_on_the_fit_split_only_and_keeps_the_quantile_split():

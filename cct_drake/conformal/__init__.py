@@ -26,10 +26,14 @@ from cct_drake.conformal.scores import (
     FullStateScore,
     PositionScore,
     PowerProfile,
+    Score,
     TimeNormalizedScore,
     TrajectoryScore,
     fit_capsule,
     fit_profile,
+    register_score,
+    score_class,
+    score_from_dict,
 )
 
 __all__ = [
@@ -46,6 +50,7 @@ __all__ = [
     "MatchedLevel",
     "PositionScore",
     "PowerProfile",
+    "Score",
     "TimeNormalizedScore",
     "TrajectoryScore",
     "certify",
@@ -57,6 +62,9 @@ __all__ = [
     "load_calibrations",
     "max_certified_level",
     "min_calibration_size",
+    "register_score",
     "save_calibrations",
+    "score_class",
+    "score_from_dict",
     "unplanned_warning",
 ]

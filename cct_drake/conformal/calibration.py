@@ -4,7 +4,7 @@ The guarantee
 -------------
 Let ``R_1, ..., R_n`` be the scores of ``n`` calibration problems drawn i.i.d. from the problem
 distribution, and ``R`` the score of a fresh test problem computed the same way (the largest
-deviation, under the chosen :class:`~cct_drake.conformal.scores.TrajectoryScore`, between the
+deviation, under the chosen :class:`~cct_drake.conformal.scores.Score`, between the
 nominal and true trajectories of nominally feasible plans of that problem). Because the scores
 are exchangeable, ``q_α = conformal_quantile(R_1..R_n, α)`` satisfies ``P(R <= q_α) >= 1 - α``,
 the probability taken jointly over the calibration and the test problem (paper eq.
@@ -65,7 +65,7 @@ import numpy as np
 
 from cct_drake.conformal.certificate import Certificate, certify
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
-from cct_drake.conformal.scores import FullStateScore, TrajectoryScore, score_from_dict
+from cct_drake.conformal.scores import FullStateScore, Score, score_from_dict
 from cct_drake.dynamics import Dynamics
 from cct_drake.problems import PlanningProblem, Tube
 
@@ -159,7 +159,7 @@ class Calibration(BoundCalibration):
         One score per calibration problem.
     system : str
         Name of the true system the scores were measured on.
-    score : TrajectoryScore
+    score : Score
         The nonconformity score used (the paper's full-state score by default).
     metadata : dict
         Provenance: the resolved config, seeds, the true system's parameters, plans per problem.
@@ -179,7 +179,7 @@ class Calibration(BoundCalibration):
 
     scores: np.ndarray
     system: str
-    score: TrajectoryScore = field(default_factory=FullStateScore)
+    score: Score = field(default_factory=FullStateScore)
     metadata: dict = field(default_factory=dict)
     problem_indices: np.ndarray | None = None
     identity: dict = field(default_factory=dict)

@@ -60,7 +60,7 @@ from cct_drake.conformal.calibration import (
 )
 from cct_drake.conformal.certificate import Certificate, certify
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
-from cct_drake.conformal.scores import FullStateScore, TrajectoryScore, score_from_dict
+from cct_drake.conformal.scores import FullStateScore, Score, score_from_dict
 from cct_drake.dynamics import Dynamics
 from cct_drake.problems import PlanningProblem, Tube
 
@@ -126,7 +126,7 @@ class MatchedCalibration(BoundCalibration):
 
     levels: dict[float, MatchedLevel]
     system: str
-    score: TrajectoryScore = field(default_factory=FullStateScore)
+    score: Score = field(default_factory=FullStateScore)
     metadata: dict = field(default_factory=dict)
     identity: dict = field(default_factory=dict)
 

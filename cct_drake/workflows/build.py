@@ -24,18 +24,7 @@ from cct_drake.config import (
     TrajoptConfig,
     TrajoptOptionsConfig,
 )
-from cct_drake.conformal import (
-    CapsuleComponents,
-    DisplacementCapsuleScore,
-    DisplacementNormalizedScore,
-    FullStateScore,
-    PositionScore,
-    PowerProfile,
-    TimeNormalizedScore,
-    TrajectoryScore,
-    fit_capsule,
-    fit_profile,
-)
+from cct_drake.conformal import CapsuleComponents, TrajectoryScore, score_class
 from cct_drake.dynamics import (
     Dubins,
     DubinsParams,
@@ -213,19 +202,10 @@ def trajopt_options(options: TrajoptOptionsConfig) -> TrajoptOptions:
 
 def deviation_score(spec: ScoreConfig, dynamics: Dynamics
                     ) -> TrajectoryScore | CapsuleComponents:
-    """What a problem's envelope collects for ``spec`` (its ``normalized_deviations``): the
-    plain score of its norm, divided by the displacement for a displacement-normalized score;
-    the capsule's components for a capsule score. A fitted time profile or capsule shape is
-    applied to the envelopes later (:func:`make_score`)."""
-    if spec.name == DisplacementCapsuleScore.name:
-        return CapsuleComponents(dynamics.position_indices, spec.floor)
-    plain = spec.name in (FullStateScore.name, PositionScore.name)
-    norm = spec.name if plain else spec.norm
-    base = (PositionScore(dynamics.position_indices) if norm == PositionScore.name
-            else FullStateScore())
-    if spec.name == DisplacementNormalizedScore.name:
-        return DisplacementNormalizedScore(base, dynamics.position_indices, spec.floor)
-    return base
+    """What a problem's envelope collects for ``spec``, before a fitted time profile or capsule
+    shape is applied to the envelopes (:func:`make_score`): the registered score's measure
+    (:meth:`cct_drake.conformal.scores.Score.measure_for`)."""
+    return score_class(spec.name).measure_for(spec, dynamics)
 
 
 def make_score(
@@ -244,17 +224,10 @@ def make_score(
     fit_indices : sequence of int, length k
         The calibration problems of ``fit_deviations``.
     """
-    base = deviation_score(spec, dynamics)
     if spec.fitted != (fit_deviations is not None):
         raise ValueError(f"calibration.score {spec.name!r}: fit deviations are needed by a "
                          "fitted profile and only by it")
-    if spec.name == DisplacementCapsuleScore.name:
-        return fit_capsule(fit_deviations, fit_indices, dynamics.position_indices, spec.floor)
-    if spec.name != TimeNormalizedScore.name:
-        return base
-    if spec.fitted:
-        return TimeNormalizedScore(fit_profile(fit_deviations, fit_indices, spec.floor), base)
-    return TimeNormalizedScore(PowerProfile(dynamics.dt, spec.power, spec.floor), base)
+    return score_class(spec.name).from_spec(spec, dynamics, fit_deviations, fit_indices)
 
 
 def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: ScoreConfig,

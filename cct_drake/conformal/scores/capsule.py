@@ -1,0 +1,163 @@
+"""The capsule shape: the tube at step ``t`` is a capsule along the displacement ``δ_t``.
+
+With ``δ_t = p̂_t - p̂_0``, the tube at step ``t`` is the capsule of radius ``q·c·ρ_t`` around
+the segment from ``p̂_t - q·a·δ_t`` to ``p̂_t + q·b·δ_t`` (``ρ_t = floor + ||δ_t||``), and
+``R`` is the smallest ``q`` whose capsules hold the true positions at every step (the gauge of
+a convex set, so ``R <= q`` exactly when every ``p_t`` lies in its capsule). The shape
+``(a, b, c)`` is fitted on a split of the calibration problems, like a fitted profile: a model
+error that drags the robot back towards its start (the Dubins slowdown: ``p_t - p̂_t =
+-β·δ_t``) gives a thin capsule that reaches back along ``δ_t`` instead of a ball as wide as it
+is long. Guarantee: ``P(p_t ∈ capsule_t(q_α) for all t) >= 1 - α``, by the argument of
+:mod:`cct_drake.conformal.scores.time_profile`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cct_drake.conformal.scores.base import Score
+from cct_drake.conformal.scores.capsule_components import CapsuleComponents
+from cct_drake.conformal.scores.registry import register_score
+from cct_drake.problems import Tube
+
+
+def _capsule_gauge(reach, perp, w, extent, width, iterations: int = 60):
+    """Least ``q`` with ``max(reach - q·extent·w, 0)² + perp² <= (q·width)²`` (bisection)."""
+    reach, perp, w = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (reach, perp, w)))
+    lo = np.zeros(reach.shape)
+    hi = np.hypot(reach, perp) / width  # the ball alone holds the point at this q
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        inside = np.maximum(reach - mid * extent * w, 0.0) ** 2 + perp**2 <= (mid * width) ** 2
+        hi = np.where(inside, mid, hi)
+        lo = np.where(inside, lo, mid)
+    return hi
+
+
+class Capsule:
+    """The capsule's shape at ``q = 1``, over :class:`CapsuleComponents` envelopes.
+
+    Parameters
+    ----------
+    back, front, width : float
+        It reaches ``back·δ_t`` towards the start and ``front·δ_t`` away from it, with radius
+        ``width·ρ_t``; ``back, front >= 0`` and ``width > 0``.
+    fit_indices : tuple of int
+        The calibration problems the shape was fitted on (:meth:`fit`).
+    """
+
+    def __init__(self, back: float, front: float, width: float, fit_indices=()):
+        self.back, self.front, self.width = float(back), float(front), float(width)
+        if not (self.back >= 0 and self.front >= 0 and self.width > 0):
+            raise ValueError("a capsule needs back, front >= 0 and width > 0, got "
+                             f"{(back, front, width)}")
+        self.fit_indices = tuple(int(i) for i in fit_indices)
+
+    @classmethod
+    def fit(cls, fit_components, fit_indices, min_width: float = 0.01) -> Capsule:
+        """The capsule that just holds the fit split's deviations: ``back``, ``front`` and
+        ``width`` are the largest back, front and across components over its problems and steps
+        (the width at least ``min_width`` times the longer reach, so the tube is never flat).
+
+        Parameters
+        ----------
+        fit_components : array_like, shape (k, 4, H + 1)
+            Component envelopes (:class:`CapsuleComponents`, maxima over each problem's plans)
+            of the fit-split problems.
+        fit_indices : sequence of int, length k
+        """
+        comp = np.asarray(fit_components, dtype=float)
+        if comp.ndim != 3 or comp.shape[1] != 4 or len(fit_indices) != comp.shape[0]:
+            raise ValueError(f"need ({len(fit_indices)}, 4, H + 1) capsule components, got "
+                             f"{comp.shape}")
+        back, front, perp = (float(comp[:, i].max()) for i in range(3))
+        return cls(back, front, max(perp, min_width * max(back, front), 1e-12), fit_indices)
+
+    def from_envelope(self, envelope) -> float:
+        """The largest gauge over the steps of component envelopes ``(..., 4, T + 1)``."""
+        comp = np.asarray(envelope, dtype=float)
+        back, front, perp = comp[..., 0, :], comp[..., 1, :], comp[..., 2, :]
+        w = 1.0 - comp[..., 3, :]
+        gauge = np.maximum(_capsule_gauge(back, perp, w, self.back, self.width),
+                           _capsule_gauge(front, perp, w, self.front, self.width))
+        return float(np.max(gauge))
+
+    def tube(self, q: float, n_states: int, scale_terms: tuple[float, float]) -> Tube:
+        """Capsules of radius ``q·width·(a + b·||δ||)`` reaching ``q·back·δ`` back and
+        ``q·front·δ`` forward, for the measure's ``scale_terms`` ``(a, b)``."""
+        a, b = scale_terms
+        radius = float(q) * self.width
+        ones = np.ones(n_states)
+        return Tube(radius * a * ones, radius * b * ones, float(q) * self.back * ones,
+                    float(q) * self.front * ones)
+
+    def __repr__(self):
+        return f"Capsule(back={self.back:.4g}, front={self.front:.4g}, width={self.width:.4g})"
+
+
+@register_score
+class DisplacementCapsuleScore(Score):
+    """Deviation measured against a capsule along the displacement from the start.
+
+    Parameters
+    ----------
+    back, front, width : float
+        The capsule's shape at ``q = 1`` (:class:`Capsule`).
+    fit_indices : tuple of int
+        The calibration problems the shape was fitted on (:func:`fit_capsule`).
+    position_indices : tuple of int
+    floor : float
+        Added to the displacement in the capsule's radius (workspace units).
+
+    Example
+    -------
+    >>> import numpy as np
+    >>> score = DisplacementCapsuleScore(0.2, 0.0, 0.01, fit_indices=(0,))
+    >>> nominal = np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0]])
+    >>> # dragged back by 0.2 of the way: the reach and the radius share it, 0.2 / (0.2 + 0.01)
+    >>> round(score.score(nominal, 0.8 * nominal), 3)
+    0.952
+    >>> score.tube(1.0, 3).back.tolist()
+    [0.2, 0.2, 0.2]
+    """
+
+    name = "displacement-capsule"
+
+    def __init__(self, back: float, front: float, width: float, fit_indices=(),
+                 position_indices=(0, 1), floor: float = 1e-3):
+        shape = Capsule(back, front, width, fit_indices)
+        super().__init__(CapsuleComponents(position_indices, floor), shape)
+
+    def to_dict(self):
+        shape, measure = self.shape, self.measure
+        return {"name": self.name, "back": shape.back, "front": shape.front,
+                "width": shape.width, "fit_indices": list(shape.fit_indices),
+                "position_indices": list(measure.position_indices), "floor": measure.floor}
+
+    @classmethod
+    def from_dict(cls, data):
+        return cls(data["back"], data["front"], data["width"], tuple(data["fit_indices"]),
+                   tuple(data["position_indices"]), data["floor"])
+
+    @classmethod
+    def from_spec(cls, spec, dynamics, fit_envelopes=None, fit_indices=()):
+        """The capsule fitted on ``fit_envelopes`` (:func:`fit_capsule`)."""
+        return fit_capsule(fit_envelopes, fit_indices, dynamics.position_indices, spec.floor)
+
+    @classmethod
+    def measure_for(cls, spec, dynamics):
+        return CapsuleComponents(dynamics.position_indices, spec.floor)
+
+    def __repr__(self):
+        shape = self.shape
+        return (f"DisplacementCapsuleScore(back={shape.back:.4g}, front={shape.front:.4g}, "
+                f"width={shape.width:.4g})")
+
+
+def fit_capsule(fit_components, fit_indices, position_indices=(0, 1), floor: float = 1e-3,
+                min_width: float = 0.01) -> DisplacementCapsuleScore:
+    """The capsule score whose shape just holds the fit split's deviations
+    (:meth:`Capsule.fit`; ``fit_components`` ``(k, 4, H + 1)``, ``fit_indices`` length ``k``)."""
+    shape = Capsule.fit(fit_components, fit_indices, min_width)
+    return DisplacementCapsuleScore(shape.back, shape.front, shape.width, shape.fit_indices,
+                                    position_indices, floor)
