@@ -213,7 +213,7 @@ def test_stochastic_calibration_score_is_the_maximum_over_plans_and_draws():
     config = parse_config(quick_config(noise_draws_per_plan=3))
     nominal = build.nominal_model(config.system)
     (true,) = build.true_systems(config.system)
-    score = build.deviation_score(config.calibration.score[0], nominal)
+    score = build.make_score(config.calibration.score[0], nominal)
     index = next(i for i in range(10)
                  if score_problem(config, i).n_plans == config.calibration.plans_per_problem)
 
