@@ -66,9 +66,10 @@ class Score:
     """A nonconformity score: a :class:`Measure` composed with a :class:`Shape`.
 
     A new score subclasses this with a class attribute ``name`` and a constructor that builds
-    its measure and shape, and registers itself (:func:`~cct_drake.conformal.scores.registry.
-    register_score`). It overrides :meth:`to_dict` / :meth:`from_dict` when it has parameters,
-    and :meth:`from_spec` / :meth:`measure_for` when it is built from a config section.
+    its measure and shape, and registers itself
+    (:func:`~cct_drake.conformal.scores.registry.register_score`). It overrides
+    :meth:`to_dict` / :meth:`from_dict` when it has parameters, and :meth:`from_spec` /
+    :meth:`measure_for` when its config section has options.
 
     Parameters
     ----------
