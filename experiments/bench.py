@@ -1,25 +1,26 @@
-"""Benchmarks: RRT speed per system, OMPL's control RRT on the same problems, throughput.
+"""Benchmarks: RRT speed per system, OMPL's control planners on the same problems, throughput.
 
 Run from the repository root::
 
     python experiments/bench.py --out bench.json            # all systems whose config exists
     python experiments/bench.py --systems dubins --rrt-problems 50 --no-ompl
+    python experiments/bench.py --systems dubins quadrotor --no-throughput   # ours vs OMPL
 
 What it measures, per system (``SYSTEMS``; a config missing on this checkout is skipped):
 
 - ``rrt``: our kinodynamic RRT on the first ``--rrt-problems`` test problems of the config,
   untightened, one call each: solves/s (planner calls per second of planning), iterations/s,
   success rate and mean time-to-solution over the solved calls.
-- ``ompl`` (when the optional ``ompl`` package is installed, ``pip install ompl``): OMPL's
-  ``oc.RRT`` on the same problems with the same budget (a counting termination condition
-  stops it after ``max_iterations`` iterations), the same goal bias and control durations,
-  the model's own ``step`` as the Python propagator (called once per Δt step), the state
-  bounds and the package's clearance in the validity checker (OMPL does not enforce bounds).
-  A returned path counts as solved only if its controls, re-rolled through the nominal model,
-  solve the problem within the horizon (the same check as ours). Only the first
-  ``--ompl-problems`` problems (OMPL calls Python for every step); printed as ratios against
-  ours on those same problems: OMPL's mean time-to-solution over ours on the problems both
-  solved (speed-up), and our success rate over theirs.
+- ``ompl`` (when the optional ``ompl`` package is installed, ``pip install -e ".[ompl]"``):
+  each of the package's OMPL planners (:data:`cct_drake.planners.ompl.PLANNERS`: ``oc.RRT``,
+  ``oc.KPIECE1``, ``oc.EST``, through :func:`~cct_drake.planners.ompl.make_ompl_planner`, the
+  one OMPL wrapper) on the same problems with the same budget (``max_iterations``), control
+  durations (``hold_steps``) and, for ``oc.RRT``, goal bias as ours; each plan is verified on
+  the nominal numpy rollout as ours is. Only the first ``--ompl-problems`` problems (OMPL calls
+  Python for every step). Per planner: success rate and median time-to-solution, both against
+  ours on those same problems: OMPL's median time-to-solution over ours on the problems both
+  solved (``speedup_median_time_to_solution``; also the ratio of means) and our success rate
+  over theirs.
 - ``throughput``: end-to-end test problems/s (tighten, plan at every alpha and true system,
   certify, execute, judge; plus the baseline) with 1 and with ``--workers`` processes, and
   the speed-up (target >= 1.8x with 2 workers).
@@ -48,7 +49,6 @@ import numpy as np
 
 import cct_drake
 from cct_drake.config import load_config
-from cct_drake.geometry import point_free_clearance, point_goal_clearance
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate_scores
 from cct_drake.workflows.experiment import run_test_problem
@@ -104,118 +104,22 @@ def bench_rrt(config, n_problems: int) -> tuple[dict, list, list]:
     return _summary(*zip(*results, strict=True)), problems, results
 
 
-def ompl_plan(problem, nominal, options, verifier):
-    """OMPL's ``oc.RRT`` on ``problem``: ``(elapsed_s, iterations, solved)``.
+def bench_ompl(config, problems, name: str) -> tuple[dict, list]:
+    """OMPL planner ``name`` on ``problems``: summary and ``(time_s, iterations, found)`` each.
 
-    The state space is ``R^n`` with the workspace as position bounds and the RRT's sampling
-    bounds elsewhere; angles are wrapped into ``[-π, π)`` after each step, which changes no
-    clearance and lets OMPL's metric see headings as ours does.
+    The budget, control durations and (``oc.RRT`` only, the others cannot take it) goal bias
+    are those of the config's RRT; each problem gets the generator our RRT got on it.
     """
-    import ompl.base as ob
-    import ompl.control as oc
+    from cct_drake.planners.ompl import OMPL_DEFAULT_GOAL_BIAS, OMPLOptions, make_ompl_planner
 
-    if problem.is_tightened:
-        raise ValueError("the OMPL comparison runs on original (untightened) problems")
-
-    model = nominal.rrt_model()
-    n, m = nominal.state_dim, nominal.control_dim
-    i, j = problem.position_indices
-    lo, hi = model.sample_lower.copy(), model.sample_upper.copy()
-    lo[[i, j]] = problem.box[:2]
-    hi[[i, j]] = problem.box[2:]
-    space = ob.RealVectorStateSpace(n)
-    bounds = ob.RealVectorBounds(n)
-    for d in range(n):
-        bounds.setLow(d, float(lo[d]))
-        bounds.setHigh(d, float(hi[d]))
-    space.setBounds(bounds)
-    cspace = oc.RealVectorControlSpace(space, m)
-    cbounds = ob.RealVectorBounds(m)
-    for d in range(m):
-        cbounds.setLow(d, float(nominal.control_lower[d]))
-        cbounds.setHigh(d, float(nominal.control_upper[d]))
-    cspace.setBounds(cbounds)
-    setup = oc.SimpleSetup(cspace)
-    wrap = np.flatnonzero(model.wrap_angles)
-    x_lo, x_hi = nominal.state_lower, nominal.state_upper
-
-    # Lean callbacks: the model's compiled step and the compiled point clearance, called on
-    # small preallocated arrays, so OMPL is not charged for numpy's per-call overhead.
-    box, circles, goal = problem.box, problem.circles, problem.goal_array
-    x_buf, u_buf, nxt = np.empty(n), np.empty(m), np.empty(n)
-
-    def valid(state):
-        for d in range(n):
-            v = state[d]
-            if v < x_lo[d] or v > x_hi[d]:  # OMPL does not enforce state bounds
-                return False
-        return point_free_clearance(state[i], state[j], box, circles) >= 0.0
-
-    def propagate(start, control, duration, result):
-        # OMPL calls this once per propagation step (duration = dt).
-        for d in range(n):
-            x_buf[d] = start[d]
-        for d in range(m):
-            u_buf[d] = control[d]
-        model.step(x_buf, u_buf, model.params, nxt)
-        nxt[wrap] = np.remainder(nxt[wrap] + np.pi, 2 * np.pi) - np.pi
-        for d in range(n):
-            result[d] = float(nxt[d])
-
-    class GoalDisc(ob.GoalRegion):
-        def __init__(self, si):
-            super().__init__(si)
-            # OMPL tests distance < threshold (strict), and inside the disc the distance is 0.
-            self.setThreshold(1e-12)
-
-        def distanceGoal(self, state):  # OMPL virtual method, hence the camelCase
-            return max(0.0, -point_goal_clearance(state[i], state[j], goal))
-
-    setup.setStateValidityChecker(valid)
-    setup.setStatePropagator(propagate)
-    si = setup.getSpaceInformation()
-    si.setPropagationStepSize(nominal.dt)
-    si.setMinMaxControlDuration(*options.hold_steps)
-    start = space.allocState()
-    for d in range(n):
-        start[d] = float(problem.x_init[d])
-    setup.setStartState(start)
-    setup.setGoal(GoalDisc(si))
-    planner = oc.RRT(si)
-    planner.setGoalBias(options.goal_bias)
-    setup.setPlanner(planner)
-    count = [0]
-
-    def budget_spent():
-        count[0] += 1
-        return count[0] > options.max_iterations
-
-    t0 = time.perf_counter()
-    status = setup.solve(ob.PlannerTerminationCondition(budget_spent))
-    elapsed = time.perf_counter() - t0
-    solved = False
-    if str(status) == "Exact solution":
-        path = setup.getSolutionPath()
-        steps = [round(dur / nominal.dt) for dur in path.getControlDurations()]
-        controls = [np.repeat([[c[d] for d in range(m)]], k, axis=0)
-                    for c, k in zip(path.getControls(), steps, strict=True)]
-        solved = bool(controls) and verifier(problem, np.concatenate(controls)) is not None
-    return elapsed, min(count[0], options.max_iterations), solved
-
-
-def bench_ompl(config, problems) -> tuple[dict, list]:
-    """OMPL's control RRT on ``problems``: summary and ``(time_s, iterations, found)`` each."""
-    import ompl.util as ou
-
-    ou.setLogLevel(ou.LogLevel.LOG_WARN)
-    # OMPL seeds every planner's generator from one process-wide seed, which takes effect only
-    # before its first generator exists: set here, a run of the same systems in the same order
-    # repeats OMPL's draws (unseeded, its success on the quadrotor varied from 30 to 55 %).
-    # OMPL refuses a seed of 0, hence the +1.
-    ou.RNG.setSeed(config.seed + 1)
-    nominal = build.nominal_model(config.system)
-    planner = build.make_planner(config.planner, nominal)
-    results = [ompl_plan(p, nominal, planner.options, planner.verified) for p in problems]
+    rrt = config.planner
+    goal_bias = rrt.goal_bias if name == "ompl-rrt" else OMPL_DEFAULT_GOAL_BIAS
+    options = OMPLOptions(rrt.max_iterations, goal_bias, tuple(rrt.hold_steps))
+    planner = make_ompl_planner(name, build.nominal_model(config.system), options)
+    results = []
+    for i, problem in enumerate(problems):
+        r = planner.plan(problem, task_rng(config.seed, "test", i, "baseline"))
+        results.append((r.planning_time_s, r.iterations, r.found))
     return _summary(*zip(*results, strict=True)), results
 
 
@@ -224,15 +128,30 @@ def compare_with_ompl(ours: list, theirs: list) -> dict:
     t_ours, _, ok_ours = (np.asarray(x) for x in zip(*ours, strict=True))
     t_theirs, _, ok_theirs = (np.asarray(x) for x in zip(*theirs, strict=True))
     both = ok_ours & ok_theirs
+
+    def ratio(statistic):
+        return float(statistic(t_theirs[both]) / statistic(t_ours[both])) if both.any() \
+            else math.nan
+
     return {
         "n_problems": int(both.size),
         "n_solved_by_both": int(both.sum()),
-        "speedup_time_to_solution": (
-            float(t_theirs[both].mean() / t_ours[both].mean()) if both.any() else math.nan
-        ),
+        "speedup_median_time_to_solution": ratio(np.median),
+        "speedup_mean_time_to_solution": ratio(np.mean),
         "success_ratio": float(ok_ours.mean() / ok_theirs.mean()) if ok_theirs.any()
         else math.inf,
     }
+
+
+def bench_ompl_planners(config, problems: list, ours: list) -> dict:
+    """Every OMPL planner against ours on ``problems`` (our results on them: ``ours``)."""
+    from cct_drake.planners.ompl import PLANNERS
+
+    out = {"ours_on_the_same_problems": _summary(*zip(*ours, strict=True)), "planners": {}}
+    for name in PLANNERS:
+        summary, theirs = bench_ompl(config, problems, name)
+        out["planners"][name] = {**summary, **compare_with_ompl(ours, theirs)}
+    return out
 
 
 def _with_cpu_time(fn, item):
@@ -289,18 +208,21 @@ def _table(report: dict) -> str:
         ]
         ompl = r.get("ompl")
         if ompl and "skipped" not in ompl:
-            lines += [
-                f"{name:10} {'OMPL RRT success rate':34} {ompl['success_rate']:12.2f}  "
-                f"(ours {ompl['ours_on_the_same_problems']['success_rate']:.2f} on the same)",
-                f"{name:10} {'OMPL mean time-to-solution (ms)':34} "
-                f"{1e3 * ompl['mean_time_to_solution_s']:12.2f}",
-                f"{name:10} {'OMPL median time-to-solution (ms)':34} "
-                f"{1e3 * ompl['median_time_to_solution_s']:12.2f}",
-                f"{name:10} {'speed-up vs OMPL (time-to-sol.)':34} "
-                f"{ompl['speedup_time_to_solution']:12.1f}  "
-                f"(on {ompl['n_solved_by_both']}/{ompl['n_problems']} solved by both)",
-                f"{name:10} {'success rate ours / OMPL':34} {ompl['success_ratio']:12.2f}",
-            ]
+            same = ompl["ours_on_the_same_problems"]
+            lines.append(f"{name:10} {'RRT on the OMPL problems: success':34} "
+                         f"{same['success_rate']:12.2f}  (median "
+                         f"{1e3 * same['median_time_to_solution_s']:.2f} ms)")
+            for planner, o in ompl["planners"].items():
+                lines += [
+                    f"{name:10} {planner + ' success rate':34} {o['success_rate']:12.2f}",
+                    f"{name:10} {planner + ' median time-to-sol. (ms)':34} "
+                    f"{1e3 * o['median_time_to_solution_s']:12.2f}",
+                    f"{name:10} {'ours vs ' + planner + ', median':34} "
+                    f"{o['speedup_median_time_to_solution']:12.1f}x (mean "
+                    f"{o['speedup_mean_time_to_solution']:.1f}x; on {o['n_solved_by_both']}/"
+                    f"{o['n_problems']} solved by both; success ours / theirs "
+                    f"{o['success_ratio']:.2f})",
+                ]
         elif ompl:
             lines.append(f"{name:10} {'OMPL':34} {'skipped':>12}  ({ompl['skipped']})")
         tp = r.get("throughput")
@@ -353,13 +275,10 @@ def main(argv=None) -> int:
             try:
                 import ompl  # noqa: F401
             except ImportError:
-                entry["ompl"] = {"skipped": "ompl is not installed (pip install ompl)"}
+                entry["ompl"] = {"skipped": "ompl is not installed (pip install -e \".[ompl]\")"}
             else:
                 k = min(args.ompl_problems, len(problems))
-                ompl_r, theirs = bench_ompl(config, problems[:k])
-                ompl_r["ours_on_the_same_problems"] = _summary(*zip(*results[:k], strict=True))
-                ompl_r.update(compare_with_ompl(results[:k], theirs))
-                entry["ompl"] = ompl_r
+                entry["ompl"] = bench_ompl_planners(config, problems[:k], results[:k])
         if not args.no_throughput:
             entry["throughput"] = bench_throughput(config, args.throughput_problems
                                                    or THROUGHPUT_PROBLEMS[name],

@@ -1,0 +1,7 @@
+"""Collection rules for the whole tree: the OMPL planners' module (and its doctest) needs the
+optional ``ompl`` package; without it, it is not collected and tests/test_ompl.py reports the
+one skip."""
+
+import importlib.util
+
+collect_ignore = [] if importlib.util.find_spec("ompl") else ["cct_drake/planners/ompl.py"]
