@@ -142,3 +142,19 @@ def test_bad_input_is_a_one_line_error(car):
 def test_describe_mirrors_the_rrt_options(planners):
     assert planners["ompl-est"].describe() == {"name": "ompl-est", "max_iterations": 2000,
                                                "goal_bias": 0.05, "hold_steps": (1, 20)}
+
+
+def test_trajopt_refines_an_ompl_plan_by_composition(planners, car, blocked_problem):
+    """``ompl-kpiece+trajopt`` needs no new code: the seeded planner takes any planner."""
+    from cct_drake.planners import SeededPlanner, TrajoptPlanner
+
+    q = 0.3
+    tight = blocked_problem.tightened(q)
+    seed = planners["ompl-kpiece"].plan(tight, np.random.default_rng(0))
+    planner = SeededPlanner(planners["ompl-kpiece"], TrajoptPlanner(car))
+    result = planner.plan(tight, np.random.default_rng(0))
+    assert planner.name == "ompl-kpiece+trajopt" and result.found
+    assert not result.info["fell_back"]
+    assert certify(result.controls, blocked_problem, car, q).certified
+    # Measured: effort 0.40 against the KPIECE plan's 5.9 (random controls held).
+    assert np.sum(result.controls ** 2) < 0.5 * np.sum(seed.controls ** 2)

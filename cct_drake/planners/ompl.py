@@ -49,7 +49,11 @@ random generator it creates from one process-wide seed generator, so each call r
 (``ompl.util.RNG.setSeed``) from the passed ``numpy`` generator before it builds anything:
 the same generator state gives the same plan. The propagator and the validity checker call
 the model's compiled step (``dynamics.rrt_model().step``) and a compiled check on small
-preallocated arrays; what remains is OMPL's cost of calling Python once per step.
+preallocated arrays; what remains is OMPL's cost of calling Python once per step. Measured
+on Dubins at our RRT's budget (``python experiments/bench.py --systems dubins --no-throughput
+--ompl-problems 50``, 2 shared cores): median time to solution 0.51 ms for our RRT, 57 ms for
+``ompl-rrt``, 57 ms for ``ompl-kpiece``, 130 ms for ``ompl-est`` (112x, 111x, 256x), with
+success 96 / 96 / 92 / 94 % of 50 problems.
 """
 
 from __future__ import annotations
