@@ -8,9 +8,12 @@ membership and tightening for every consumer:
   its compiled loop;
 * the certificate and the evaluation call the batched :func:`tube_free_clearance` /
   :func:`tube_goal_clearance` (thin loops over the same point functions);
-* the trajectory optimizer constrains the per-shape terms of :func:`free_clearance_terms`.
+* the trajectory optimizer constrains the per-shape terms of :func:`clearance_terms` and the
+  segment ends' :func:`goal_terms`, both with the tube already applied (their least value is
+  the tube's clearance, so the optimizer bounds them below by its own small ``eps``).
 
-A tightened state's *tube* (:func:`point_tube_free_clearance`) is a ball whose radius may grow
+A tightened state's *tube* (:class:`cct_drake.tube.Tube`, :func:`point_tube_free_clearance`)
+is a ball whose radius may grow
 with the distance from the start, or a *capsule*: the balls around every point of a segment
 ``[a, b]``. A capsule's clearance is the least clearance of the segment's points
 (:func:`point_segment_free_clearance`):
@@ -297,3 +300,86 @@ def free_clearance_terms(points, box, circles) -> tuple[np.ndarray, np.ndarray]:
         safe = np.where(dist > 0.0, dist, 1.0)
         grads[:, 4:, :] = np.where((dist > 0.0)[..., None], diff / safe[..., None], 0.0)
     return values, grads
+
+
+def clearance_terms(points, start, tube, box, circles) -> tuple[np.ndarray, np.ndarray]:
+    """Per-shape terms of the free clearance of the tubes around positions, for optimisers.
+
+    The tube's free clearance (:func:`tube_free_clearance`) is ``min(values) - offset``: the
+    terms are those of the tube's segment (:func:`segment_clearance_terms`; for a ball the
+    point's, :func:`free_clearance_terms`) less the growing part ``slope·||δ||`` of the radius
+    (``δ = p - start``). A smooth optimiser constrains every term ``>= offset`` instead of the
+    non-smooth minimum; the constant ``offset`` stays in the bound because moving it into the
+    terms changes the solver's iterates in their last bits (and with them the results).
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 2)
+        Positions in workspace units.
+    start : array_like, shape (2,)
+        The start's position (the tube's displacements are measured from it).
+    tube : Tube
+        The tube of each point: parts of shape ``(N,)`` (``Tube.at`` of the points' steps).
+    box, circles
+        As for :func:`free_clearance`.
+
+    Returns
+    -------
+    values : numpy.ndarray, shape (N, 4 + k)
+        Four wall terms then one per obstacle, in workspace units.
+    gradients : numpy.ndarray, shape (N, 4 + k, 2)
+        Their gradients with respect to the position. A capsule's ends are affine in ``p``
+        with scalar factors, so its gradient is ``(1 - back)·∂/∂a + (1 + front)·∂/∂b``; the
+        slope adds ``-slope·δ/||δ||``.
+    """
+    pts, _ = _as_points(points)
+    start = np.asarray(start, dtype=np.float64)
+    _, slopes, back, front = (np.asarray(part, dtype=np.float64).reshape(-1, 1) for part in tube)
+    delta = pts - start
+    if np.any(back > 0) or np.any(front > 0):
+        values, grad_a, grad_b = segment_clearance_terms(pts - back * delta, pts + front * delta,
+                                                         box, circles)
+        grads = (1.0 - back)[..., None] * grad_a + (1.0 + front)[..., None] * grad_b
+    else:
+        values, grads = free_clearance_terms(pts, box, circles)
+    if np.any(slopes > 0):
+        dist = np.maximum(np.linalg.norm(delta, axis=1, keepdims=True), 1e-12)
+        values = values - slopes * dist
+        grads = grads - (slopes * delta / dist)[:, None, :]
+    return values, grads
+
+
+def goal_reach(point, start, tube, goal, end: int) -> tuple[float, np.ndarray]:
+    """How far from the goal's centre one end of a tube's segment reaches, less the offset.
+
+    The end ``a = start + λ·δ`` (``λ = 1 - back`` for ``end = 0``, ``1 + front`` for
+    ``end = 1``; ``δ = p - start``) has a ball of radius ``offset + slope·||δ||``, which lies
+    in the goal disc exactly when ``||a - g|| + slope·||δ|| <= r - offset``; the disc is
+    convex, so the whole tube lies in it when both ends do (for a ball they coincide). This
+    is the goal's counterpart of :func:`clearance_terms` for a single position.
+
+    Parameters
+    ----------
+    point, start : numpy.ndarray, shape (2,)
+        The position and the start's position.
+    tube : Tube
+        The tube at the position's step (scalar parts).
+    goal : array_like, shape (3,)
+        The goal disc ``[cx, cy, r]``.
+    end : {0, 1}
+
+    Returns
+    -------
+    reach : float
+        ``||a - g|| + slope·||δ||``, in workspace units.
+    gradient : numpy.ndarray, shape (2,)
+        With respect to the position (norms floored at 1e-12 where they vanish).
+    """
+    factor = 1.0 - float(tube.back) if end == 0 else 1.0 + float(tube.front)
+    slope = float(tube.slopes)
+    from_start = point - start
+    to_goal = start + factor * from_start - np.asarray(goal[:2], dtype=np.float64)
+    n_goal = max(float(np.linalg.norm(to_goal)), 1e-12)
+    n_start = max(float(np.linalg.norm(from_start)), 1e-12)
+    return (n_goal + slope * n_start,
+            factor * to_goal / n_goal + slope * from_start / n_start)

@@ -3,18 +3,12 @@
 A planning problem (paper Sec. II) is ``M = (X, X_free, x_init, X_goal, H)``. Here the free and
 goal sets are cylinders over planar sets of positions: a workspace rectangle minus circular
 obstacles, and a goal disc. Tightening (eq. ``tightened-sets``) keeps the geometry and attaches a
-*margin* to every state: at step ``t`` and position ``p`` it is
-
-    m_t + k_t·||p - p_init||        (``tube.offsets[t]``, ``tube.slopes[t]``)
-
-and the state is free in the tightened problem when the ball of that radius around ``p`` lies in
-the original free set, i.e. when its free clearance minus the margin is non-negative. With a
-constant margin ``q`` and no slope this is exactly the paper's inflated obstacles, eroded
-workspace and contracted goal. A tube may also reach along the displacement from the start
-(``tube.back[t]``, ``tube.front[t]``): the balls then sit on every point of the segment from
-``p - b_t·(p - p_init)`` to ``p + f_t·(p - p_init)`` (a capsule, see
-:mod:`cct_drake.geometry`). These are the tubes of the scores in
-:mod:`cct_drake.conformal.scores`, carried by a :class:`Tube`.
+*tube* (:class:`~cct_drake.tube.Tube`, defined in :mod:`cct_drake.tube`) to every state: a state
+is free in the tightened problem when its tube (per-step balls, optionally growing with the
+distance from the start or reaching along it as a capsule) lies in the original free set, i.e.
+when its tube clearance (:mod:`cct_drake.geometry`) is non-negative. With a constant margin
+``q`` this is exactly the paper's inflated obstacles, eroded workspace and contracted goal.
+``Tube`` is re-exported here for the modules that import it from this one.
 
 Example
 -------
@@ -31,11 +25,11 @@ Example
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import NamedTuple
 
 import numpy as np
 
 from cct_drake import geometry
+from cct_drake.tube import Tube
 
 
 @dataclass(frozen=True)
@@ -80,26 +74,6 @@ class Circle:
         return np.array([self.center[0], self.center[1], self.radius], dtype=float)
 
 
-class Tube(NamedTuple):
-    """The shape of a tightening, per time step (scalars or arrays of shape ``(H + 1,)``).
-
-    At step ``t`` and position ``p`` (displacement ``δ = p - p_init``) the tube is the set of
-    balls of radius ``offsets[t] + slopes[t]·||δ||`` centred on the segment from
-    ``p - back[t]·δ`` to ``p + front[t]·δ``; with ``back = front = 0`` a single ball, and a
-    plain margin (a scalar or one value per step) is ``Tube(margin)``.
-    """
-
-    offsets: np.ndarray | float
-    slopes: np.ndarray | float = 0.0
-    back: np.ndarray | float = 0.0
-    front: np.ndarray | float = 0.0
-
-    @property
-    def is_capsule(self) -> bool:
-        """Whether the tube reaches along the displacement at some step (not only balls)."""
-        return bool(np.any(np.asarray(self.back) > 0) or np.any(np.asarray(self.front) > 0))
-
-
 @dataclass(frozen=True, eq=False)
 class PlanningProblem:
     """A reach-avoid planning problem, optionally tightened by per-step margins.
@@ -135,8 +109,8 @@ class PlanningProblem:
         object.__setattr__(self, "horizon", int(self.horizon))
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         object.__setattr__(self, "x_init", np.asarray(self.x_init, dtype=float).copy())
-        object.__setattr__(self, "tube", self._per_step(Tube(0.0) if self.tube is None
-                                                        else self.tube))
+        object.__setattr__(self, "tube", Tube.of(0.0 if self.tube is None else self.tube)
+                           .per_step(self.horizon))
 
     # ------------------------------------------------------------------ arrays for kernels
     @property
@@ -162,7 +136,7 @@ class PlanningProblem:
 
     @property
     def is_tightened(self) -> bool:
-        return any(bool(np.any(part > 0)) for part in self.tube)
+        return not self.tube.is_zero
 
     def positions(self, states: np.ndarray) -> np.ndarray:
         """Planar positions ``(..., 2)`` of states ``(..., n)``."""
@@ -172,24 +146,7 @@ class PlanningProblem:
     def tightened(self, tube) -> PlanningProblem:
         """The problem whose sets are shrunk by ``tube``: a :class:`Tube`, or a margin (a
         scalar or one value per step, ``(H + 1,)``). It adds to the problem's own tube."""
-        extra = self._per_step(tube if isinstance(tube, Tube) else Tube(tube))
-        return replace(self, tube=Tube(*(a + b for a, b in zip(self.tube, extra, strict=True))))
-
-    def _per_step(self, tube: Tube) -> Tube:
-        """``tube`` as four read-only ``(H + 1,)`` arrays, checked finite and non-negative."""
-        parts = []
-        for name, value in zip(Tube._fields, tube, strict=True):
-            value = np.asarray(value, dtype=float)
-            if value.ndim and value.shape != (self.horizon + 1,):
-                raise ValueError(f"per-step tube {name} need shape ({self.horizon + 1},), "
-                                 f"got {value.shape}")
-            if np.any(~np.isfinite(value)) or np.any(value < 0):
-                raise ValueError(f"tube {name} must be finite and >= 0, got "
-                                 f"{value if value.ndim == 0 else 'a bad per-step value'}")
-            value = np.broadcast_to(value, (self.horizon + 1,)).copy()
-            value.flags.writeable = False
-            parts.append(value)
-        return Tube(*parts)
+        return replace(self, tube=self.tube.plus(Tube.of(tube).per_step(self.horizon)))
 
     def original(self) -> PlanningProblem:
         """The untightened problem."""
@@ -206,10 +163,7 @@ class PlanningProblem:
     def tube_ends(self, points, steps=None) -> tuple[np.ndarray, np.ndarray]:
         """The ends ``p - b_t·δ`` and ``p + f_t·δ`` of the tube's segment at each position."""
         points = np.asarray(points, dtype=float)
-        steps = self._steps(points.shape[:-1], steps)
-        delta = points - self.start
-        return (points - self.tube.back[steps][..., None] * delta,
-                points + self.tube.front[steps][..., None] * delta)
+        return self.tube.ends(points, self.start, self._steps(points.shape[:-1], steps))
 
     def margin_at(self, points, steps=None) -> np.ndarray:
         """The tightening margin of positions ``(..., 2)`` at their time steps.
@@ -218,12 +172,7 @@ class PlanningProblem:
         states of one trajectory starting at ``t = 0`` (first axis).
         """
         points = np.asarray(points, dtype=float)
-        steps = self._steps(points.shape[:-1], steps)
-        margin = self.tube.offsets[steps]
-        if np.any(self.tube.slopes > 0):
-            margin = margin + self.tube.slopes[steps] * np.linalg.norm(points - self.start,
-                                                                       axis=-1)
-        return margin
+        return self.tube.radii(points, self.start, self._steps(points.shape[:-1], steps))
 
     def free_clearance(self, points, steps=None) -> np.ndarray:
         """Clearance of positions to the (tightened) free set's boundary; ``>= 0`` means free.
@@ -247,8 +196,7 @@ class PlanningProblem:
 
     def _tube_of(self, points: np.ndarray, steps) -> Tube:
         """The tube of each point at its time step (arrays of shape ``points.shape[:-1]``)."""
-        steps = self._steps(points.shape[:-1], steps)
-        return Tube(*(part[steps] for part in self.tube))
+        return self.tube.at(self._steps(points.shape[:-1], steps))
 
     def infeasibility_reason(self) -> str | None:
         """Why the tightened problem has no solution by construction, or ``None``.
@@ -263,17 +211,10 @@ class PlanningProblem:
         return None
 
     def goal_room(self) -> np.ndarray:
-        """Per step, the largest goal clearance any position has after tightening, ``(H + 1,)``.
-
-        For a ball tube the goal at step ``t`` is ``{p : ||p - g|| + k_t·||p - p_init|| <= r -
-        m_t}``; by the triangle inequality the left side is at least ``min(k_t, 1)·||g -
-        p_init||`` (attained at ``g`` or at ``p_init``), so the goal is non-empty exactly where
-        this is >= 0. A capsule's goal lies inside the ball's, so for it this is an upper bound
-        (a goal it calls empty is empty).
-        """
+        """Per step, the largest goal clearance any position has after tightening, ``(H + 1,)``
+        (:meth:`Tube.goal_room <cct_drake.tube.Tube.goal_room>`)."""
         distance = float(np.linalg.norm(np.asarray(self.goal.center) - self.start))
-        return (self.goal.radius - self.tube.offsets
-                - np.minimum(self.tube.slopes, 1.0) * distance)
+        return self.tube.goal_room(self.goal.radius, distance)
 
     # ------------------------------------------------------------------ trajectories
     def trajectory_is_free(self, states: np.ndarray) -> bool:

@@ -15,6 +15,7 @@ from matplotlib.patches import Polygon, Rectangle
 
 from cct_drake.problems import PlanningProblem
 from cct_drake.stats import FEW_PLANS, wilson_interval
+from cct_drake.tube import Tube
 
 TIGHT_STYLE = {"fill": False, "linestyle": "--", "linewidth": 1.0}
 TUBE_STYLE = {"color": "tab:blue", "alpha": 0.08, "lw": 0}
@@ -91,15 +92,47 @@ def _capsule(a, b, radius: float, n: int = 16) -> Polygon:
     return Polygon(np.vstack(ends), closed=True, **TUBE_STYLE)
 
 
-def plot_tube(problem: PlanningProblem, nominal_states, radii, ax=None, every: int = 5,
+def tube_outline(problem: PlanningProblem, positions, tube=None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """The balls' radii and the segments of a tube along positions, as :func:`plot_tube`
+    draws them.
+
+    Parameters
+    ----------
+    problem : PlanningProblem
+        Its start anchors the tube's displacements; its horizon the per-step arrays.
+    positions : numpy.ndarray, shape (T + 1, 2)
+        Consecutive positions from step 0.
+    tube : Tube, float or array_like of shape (H + 1,), optional
+        The tube (:mod:`cct_drake.tube`: per-step, sloped or capsule); by default the
+        problem's own.
+
+    Returns
+    -------
+    radii : numpy.ndarray, shape (T + 1,)
+    segments : numpy.ndarray, shape (T + 1, 2, 2)
+        The two ends of each step's segment (both the position for a ball).
+    """
+    tube = problem.tube if tube is None else Tube.of(tube).per_step(problem.horizon)
+    steps = np.minimum(np.arange(len(positions)), problem.horizon)
+    radii = np.broadcast_to(tube.radii(positions, problem.start, steps), (len(positions),))
+    return radii, np.stack(tube.ends(positions, problem.start, steps), axis=1)
+
+
+def plot_tube(problem: PlanningProblem, nominal_states, radii=None, ax=None, every: int = 5,
               true_states=None, segments=None):
     """A nominal trajectory with its tube (every ``every``-th step) and true executions.
 
-    ``segments`` (``(T + 1, 2, 2)``, a certificate's ``segments``) draws a capsule tube: each
-    step's capsule (its segment widened by the step's radius) and the segment inside it.
+    ``radii`` is one radius per step (``(T + 1,)`` or a scalar, a certificate's ``radii``),
+    with ``segments`` (``(T + 1, 2, 2)``, a certificate's ``segments``) for a capsule tube:
+    each step's capsule (its segment widened by the step's radius) and the segment inside it.
+    A :class:`~cct_drake.tube.Tube` or None (the problem's own tube) is drawn through
+    :func:`tube_outline` instead, per-step, sloped and capsule tubes alike.
     """
     fig, ax = _axes(ax)
     pos = problem.positions(np.asarray(nominal_states))
+    if radii is None or isinstance(radii, Tube):
+        radii, segments = tube_outline(problem, pos, radii)
     radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(pos),))
     ends = pos[:, None, :] if segments is None else np.asarray(segments, dtype=float)
     label = f"tube (every {every} steps)"

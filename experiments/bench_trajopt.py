@@ -57,6 +57,7 @@ def main() -> None:
                              active_distance=args.active_distance)
     rrt = RRTPlanner(nominal, RRTOptions(config.planner.max_iterations))
     trajopt = TrajoptPlanner(nominal, options)
+    trajopt.warm_up()  # the solver's one-off start-up, outside the timings
     planners = {"rrt": rrt, "rrt+trajopt": SeededPlanner(rrt, trajopt)}
     if not args.no_line:
         planners["trajopt"] = trajopt

@@ -20,7 +20,7 @@ from cct_drake.planners import (
     TrajoptOptions,
     TrajoptPlanner,
 )
-from cct_drake.planners._transcription import GoalConstraint, SegmentGroupConstraint
+from cct_drake.planners._transcription import SegmentGroupConstraint
 from cct_drake.planners.trajopt import straight_line_guess
 from cct_drake.problems import Circle, PlanningProblem, Tube, Workspace
 from cct_drake.workflows import build
@@ -138,16 +138,6 @@ def test_segment_constraint_jacobian_matches_finite_differences(tube):
     np.testing.assert_allclose(jac, numeric, atol=1e-4)
 
 
-def test_goal_constraint_gradient_matches_finite_differences():
-    problem = open_problem()
-    for factor, slope in [(1.0, 0.0), (0.7, 0.2), (1.1, 0.05)]:
-        con = GoalConstraint(problem, factor, slope)
-        p = np.array([17.0, 11.0])
-        value, grad = con.evaluate(p)
-        numeric = [(con.evaluate(p + 1e-7 * e)[0] - value) / 1e-7 for e in np.eye(2)]
-        np.testing.assert_allclose(grad.ravel(), np.ravel(numeric), atol=1e-5)
-
-
 def test_trajopt_config_section_is_strict():
     base = {"system": {"name": "dubins", "betas": [0.1]}}
     with pytest.raises(ConfigError, match=r"planner\.hold_step: unknown key"):
@@ -234,3 +224,4 @@ def test_another_model_plugs_in_through_step_with_jacobians():
     assert model.states_within_bounds(result.nominal_states)
     assert np.abs(result.nominal_states[:, 2:]).max() > 1.1  # the velocity bound binds
     assert problem.tightened(0.3).solved_by(result.nominal_states)
+

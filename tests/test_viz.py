@@ -76,3 +76,34 @@ def test_summary_figure_from_a_table():
     fig = plot_summary(pd.DataFrame(rows))
     assert len(fig.axes) == 3
     plt.close(fig)
+
+
+def test_plot_tube_draws_the_problems_per_step_tube(blocked_problem, plan):
+    """Per-step ball radii and capsule segments come from the tube, step by step."""
+    from matplotlib.patches import Circle as CirclePatch
+    from matplotlib.patches import Polygon
+
+    from cct_drake.problems import Tube
+    from cct_drake.viz import plot_tube
+
+    steps = blocked_problem.horizon + 1
+    offsets = np.linspace(0.1, 0.6, steps)
+    balls = blocked_problem.tightened(Tube(offsets))
+    fig = plot_tube(balls, plan.nominal_states, every=10)
+    drawn = [p.radius for p in fig.axes[0].patches if isinstance(p, CirclePatch)]
+    kept = [*range(0, len(plan.nominal_states), 10), len(plan.nominal_states) - 1]
+    np.testing.assert_allclose(drawn, offsets[kept])
+    plt.close(fig)
+
+    capsule = blocked_problem.tightened(Tube(offsets, 0.0, 0.0, np.full(steps, 0.2)))
+    fig = plot_tube(capsule, plan.nominal_states, every=10)
+    polygons = [p for p in fig.axes[0].patches if isinstance(p, Polygon)]
+    assert len(polygons) == len(kept) - 1  # at step 0 (no displacement) the capsule is a ball
+    pos = plan.nominal_states[kept[-1], :2]
+    front = pos + 0.2 * (pos - blocked_problem.start)
+    # every vertex of the last capsule lies its step's radius from the segment [p, p + f·δ]
+    xy, e = polygons[-1].get_xy(), front - pos
+    s = np.clip((xy - pos) @ e / (e @ e), 0.0, 1.0)
+    distance = np.linalg.norm(xy - (pos + s[:, None] * e), axis=1)
+    np.testing.assert_allclose(distance, offsets[kept[-1]], rtol=1e-9)
+    plt.close(fig)

@@ -11,10 +11,10 @@ One :class:`SegmentGroupConstraint` covers ``G`` consecutive segments: its varia
 ``[x_k0, u_k0, x_k0+1, u_k0+1, ..., x_k1]`` and its rows are
 
 * the ``G * n`` shooting defects ``F_h(x_k, u_k) - x_{k+1}`` (equal to zero),
-* the clearance terms of :func:`cct_drake.geometry.free_clearance_terms` of every rolled-out
-  state (four walls and one term per obstacle), less the margin's slope times the state's
-  distance from the start, each bounded below by the step's margin offset; for
-  the group's *active* shapes only: shapes far from the group's states are left out, which
+* the clearance terms of :func:`cct_drake.geometry.clearance_terms` of every rolled-out
+  state's tube (four walls and one term per obstacle: the tube's segment and slope already
+  applied), each bounded below by the tube's offset at that step plus ``eps``; for the
+  group's *active* shapes only: shapes far from the group's states are left out, which
   is what keeps the solver fast (see :func:`near_shapes`; the planner re-solves with more
   shapes when the re-rolled plan violates a left-out one),
 * finite state bounds of every rolled-out state.
@@ -77,13 +77,7 @@ class SegmentGroupConstraint:
         self.columns = np.concatenate([walls, 4 + np.arange(len(obstacles))])
         self.pos = list(problem.position_indices)
         self.start = problem.start
-        self.offsets = problem.tube.offsets[self.steps()]
-        steps = self.steps().ravel()
-        self.slopes = problem.tube.slopes[steps][:, None]
-        self.sloped = bool(np.any(self.slopes > 0))
-        self.back = problem.tube.back[steps][:, None]
-        self.front = problem.tube.front[steps][:, None]
-        self.capsule = bool(np.any(self.back > 0) or np.any(self.front > 0))
+        self.tube = problem.tube.at(self.steps().ravel())
         self.finite = np.flatnonzero(np.isfinite(dynamics.state_lower)
                                      | np.isfinite(dynamics.state_upper))
         n, m = dynamics.state_dim, dynamics.control_dim
@@ -109,7 +103,8 @@ class SegmentGroupConstraint:
         knots, satisfy the tightened problem.
         """
         g, n, h = self.g, self.n, self.h
-        clear_lb = np.repeat((self.offsets + self.eps)[..., None], self.n_terms, axis=2)
+        offsets = self.tube.offsets.reshape(g, h)
+        clear_lb = np.repeat((offsets + self.eps)[..., None], self.n_terms, axis=2)
         lo = self.dynamics.state_lower[self.finite] + self.eps
         hi = self.dynamics.state_upper[self.finite] - self.eps
         lower = np.concatenate([np.zeros(g * n), clear_lb.ravel(),
@@ -137,14 +132,9 @@ class SegmentGroupConstraint:
             d_states[:, j, :, :n] = dx
             d_states[:, j, :, n:] = du
         points = states[..., self.pos].reshape(-1, 2)
-        terms, grads = clearance_terms(points, self.start, self.back, self.front, self.box,
-                                       self.circles, self.capsule)
+        terms, grads = geometry.clearance_terms(points, self.start, self.tube, self.box,
+                                                self.circles)
         terms, grads = terms[:, self.columns], grads[:, self.columns]
-        if self.sloped:
-            offset = points - self.start
-            dist = np.maximum(np.linalg.norm(offset, axis=1, keepdims=True), 1e-12)
-            terms = terms - self.slopes * dist
-            grads = grads - (self.slopes * offset / dist)[:, None, :]
         # d term / d (x_k, u_k) = d term / d p  @  d p / d (x_k, u_k)
         d_pos = d_states[:, :, self.pos, :].reshape(g * h, 2, n + m)
         d_terms = (grads @ d_pos).reshape(g, h * self.n_terms, n + m)
@@ -175,7 +165,7 @@ def near_shapes(problem: PlanningProblem, states: np.ndarray, n_knots: int, hold
     """Which shapes each constraint group must constrain, judged on a trajectory.
 
     A shape is active for a group when, at some step of the group, its clearance term at
-    ``states`` is below ``distance`` plus the step's margin.
+    ``states`` is below ``distance`` plus the step's offset.
 
     Parameters
     ----------
@@ -194,54 +184,31 @@ def near_shapes(problem: PlanningProblem, states: np.ndarray, n_knots: int, hold
     n_steps = n_knots * hold_steps
     t = np.arange(1, n_steps + 1)
     points = problem.positions(states[np.minimum(t, len(states) - 1)])
-    terms, _ = clearance_terms(points, problem.start, problem.tube.back[t][:, None],
-                               problem.tube.front[t][:, None], problem.box, problem.circles,
-                               problem.tube.is_capsule)
-    near = terms < distance + problem.margin_at(points, t)[:, None]
+    terms, _ = geometry.clearance_terms(points, problem.start, problem.tube.at(t), problem.box,
+                                        problem.circles)
+    near = terms < distance + problem.tube.offsets[t][:, None]
     steps_per_group = group * hold_steps
     n_groups = -(-n_knots // group)
     return np.array([near[g * steps_per_group:(g + 1) * steps_per_group].any(axis=0)
                      for g in range(n_groups)])
 
 
-def clearance_terms(points, start, back, front, box, circles, capsule: bool):
-    """Per-shape clearance terms of the tube at positions ``(N, 2)`` and their gradients.
-
-    For a capsule the terms are those of the segment from ``a = p - back·δ`` to ``b = p +
-    front·δ`` (``δ = p - start``; ``back`` and ``front`` broadcast as ``(N, 1)``); both ends
-    are affine in ``p`` with scalar factors, so the gradient is ``(1 - back)·∂/∂a + (1 +
-    front)·∂/∂b``. Otherwise they are the point terms.
-    """
-    if not capsule:
-        return geometry.free_clearance_terms(points, box, circles)
-    delta = points - start
-    values, grad_a, grad_b = geometry.segment_clearance_terms(points - back * delta,
-                                                              points + front * delta, box,
-                                                              circles)
-    return values, (1.0 - back)[..., None] * grad_a + (1.0 + front)[..., None] * grad_b
-
-
 class GoalConstraint:
-    """``||s + λ(p - s) - g|| + k·||p - s||`` of the terminal position ``p`` (``s`` the start).
+    """How far one end of the terminal tube's segment reaches from the goal's centre.
 
-    A point ``s + λ(p - s)`` of the tube's segment (``λ = 1 - back`` or ``1 + front``, ``λ = 1``
-    for a ball) must lie ``r - m_T`` inside the goal disc, less the margin's slope ``k`` times
-    the distance from the start: bounded above by ``r - m_T``.
+    :func:`geometry.goal_reach` of the terminal position ``p``, bounded above by the tightened
+    goal's radius ``r - m_T``: the ball at that end of the tube lies in the goal.
     """
 
-    def __init__(self, problem: PlanningProblem, factor: float, slope: float):
-        self.goal = np.asarray(problem.goal.center, dtype=float)
+    def __init__(self, problem: PlanningProblem, step: int, end: int):
+        self.goal = problem.goal_array
         self.start = problem.start
-        self.factor, self.slope = float(factor), float(slope)
+        self.tube = problem.tube.at(step)
+        self.end = end
 
     def evaluate(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The value ``(1,)`` and its gradient ``(1, 2)`` at position ``p``."""
-        from_start = p - self.start
-        to_goal = self.start + self.factor * from_start - self.goal
-        n_goal = max(float(np.linalg.norm(to_goal)), 1e-12)
-        n_start = max(float(np.linalg.norm(from_start)), 1e-12)
-        value = n_goal + self.slope * n_start
-        grad = self.factor * to_goal / n_goal + self.slope * from_start / n_start
+        value, grad = geometry.goal_reach(p, self.start, self.tube, self.goal, self.end)
         return np.array([value]), grad[None, :]
 
     def __call__(self, z):

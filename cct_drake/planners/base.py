@@ -5,6 +5,10 @@ the planner sees the tightened sets (through ``problem.free_clearance`` and
 ``problem.goal_clearance``) and knows nothing of conformal prediction. Every planner checks its
 own output by rolling its controls out through the nominal model and testing the rollout
 against the problem it was given, so a result marked solved is a real solution of that problem.
+
+A planner that starts from a trajectory (an optimizer) takes an :class:`InitialGuess`; one that
+pays a one-off cost on its first call (loading a solver) does it in :meth:`Planner.warm_up`,
+which whoever builds the planner calls before timing it.
 """
 
 from __future__ import annotations
@@ -31,6 +35,20 @@ class PlanStatus(enum.StrEnum):
     """The (tightened) problem is empty by construction: nothing to plan."""
     FAILED = "failed"
     """The planner or its solver failed (see ``info``)."""
+
+
+@dataclass(frozen=True)
+class InitialGuess:
+    """A trajectory to start an optimizer from (need not be feasible).
+
+    Attributes
+    ----------
+    states : numpy.ndarray, shape (T + 1, n)
+    controls : numpy.ndarray, shape (T, m)
+    """
+
+    states: np.ndarray
+    controls: np.ndarray
 
 
 @dataclass
@@ -85,6 +103,11 @@ class Planner(abc.ABC):
 
     def __init__(self, dynamics: Dynamics):
         self.dynamics = dynamics
+
+    def warm_up(self) -> None:
+        """Pay the planner's one-off start-up cost now rather than in the first reported
+        planning time (by default there is none). Results do not depend on it."""
+        return None
 
     @abc.abstractmethod
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:

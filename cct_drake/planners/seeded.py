@@ -3,7 +3,8 @@
 ``SeededPlanner(RRTPlanner(...), TrajoptPlanner(...))`` is the planner ``rrt+trajopt``: the
 seed planner solves the (tightened) problem, the optimizer starts from its plan, and when the
 optimizer fails (no convergence, or its re-rolled controls fail verification) the seed plan,
-itself verified, is returned with ``info["fell_back"] = True``.
+itself verified, is returned with ``info["fell_back"] = True``. The optimizer's own ``info``
+is carried along as it is, whatever its keys.
 """
 
 from __future__ import annotations
@@ -13,8 +14,7 @@ from typing import Protocol
 
 import numpy as np
 
-from cct_drake.planners.base import Planner, PlanResult, PlanStatus
-from cct_drake.planners.trajopt import InitialGuess
+from cct_drake.planners.base import InitialGuess, Planner, PlanResult, PlanStatus
 from cct_drake.problems import PlanningProblem
 
 
@@ -29,12 +29,16 @@ class Optimizer(Protocol):
     def describe(self) -> dict:
         ...
 
+    def warm_up(self) -> None:
+        ...
+
 
 class SeededPlanner(Planner):
     """Run ``seed_planner``, then ``optimizer`` from its plan; fall back to the seed plan.
 
     The reported planning time is the total of both stages; ``info`` carries the seed's time
-    and iterations, the optimizer's status, ``fell_back`` and ``verification_failed``.
+    and iterations, the optimizer's status, time and ``info`` (its ``reason`` as
+    ``optimizer_reason`` when it failed), ``fell_back`` and ``verification_failed``.
     """
 
     def __init__(self, seed_planner: Planner, optimizer: Optimizer):
@@ -59,16 +63,20 @@ class SeededPlanner(Planner):
             "verification_failed": bool(optimized.info.get("verification_failed", False)),
             "fell_back": not optimized.found,
         })
-        for key in ("solver", "solution_result", "phase", "rejected_solutions", "rounds",
-                    "hold_steps", "n_knots"):
-            if key in optimized.info:
-                info[key] = optimized.info[key]
+        # the optimizer's details, except what this planner reports in its own words
+        info.update({key: value for key, value in optimized.info.items()
+                     if key not in ("reason", "verification_failed")})
         if not optimized.found:
             info["optimizer_reason"] = optimized.info.get("reason")
         best = optimized if optimized.found else seed
         return PlanResult(PlanStatus.SOLVED, self.name, best.controls, best.nominal_states,
                           time.perf_counter() - start, seed.iterations + optimized.iterations,
                           info)
+
+    def warm_up(self) -> None:
+        """Warm both stages (:meth:`Planner.warm_up`)."""
+        self.seed_planner.warm_up()
+        self.optimizer.warm_up()
 
     def describe(self) -> dict:
         return {"name": self.name, "seed": self.seed_planner.describe(),

@@ -7,17 +7,16 @@ are
 
 * ``x_0 = x_init``, control bounds and finite state bounds;
 * shooting defects ``x_{(k+1)h} = F_h(x_{kh}, u_k)`` (``h`` nominal steps);
-* for every ``dt`` state ``t`` and every shape, the signed distance ``>= m_t + k_t d_t + eps``:
-  each obstacle ``||p_t - c_i|| - r_i - k_t d_t >= m_t + eps`` and each eroded wall, with the
-  problem's per-step margins ``m_t`` and slopes ``k_t`` (``d_t = ||p_t - p_init||``). Only
-  shapes within ``active_distance`` of the initial guess (per group of segments) are
-  constrained; if the re-rolled solution violates a left-out shape,
-  the program is rebuilt with the shapes near the solution and solved again from it (at most
-  ``max_rounds`` programs);
-* terminal ``||p_T - g||^2 <= (r_g - m_T - eps)^2``, or ``||p_T - g|| + k_T d_T <= r_g - m_T -
-  eps`` when the margin has a slope there. A capsule tube (:class:`~cct_drake.problems.Tube`)
-  constrains its whole segment: the clearance terms are the segment's
-  (:func:`~cct_drake.geometry.segment_clearance_terms`) and both ends must lie in the goal.
+* for every ``dt`` state ``t`` and every shape, the shape's clearance term of the state's
+  tube (:func:`~cct_drake.geometry.clearance_terms`: the signed distance of the tube's ball or
+  capsule to each obstacle and each wall, less its radius) ``>= eps``. Only shapes within
+  ``active_distance`` of the initial guess (per group of segments) are constrained; if the
+  re-rolled solution violates a left-out shape, the program is rebuilt with the shapes near
+  the solution and solved again from it (at most ``max_rounds`` programs);
+* terminal: ``||p_T - g||^2 <= (r_g - m_T - eps)^2`` when the tube at ``T`` is one ball of
+  radius ``m_T`` (a convex quadratic constraint), else, for each end of the tube's segment,
+  its reach from the goal's centre (:func:`~cct_drake.geometry.goal_reach`) ``<= r_g - m_T -
+  eps``.
 
 ``eps`` (default 1e-3 workspace units) is a small extra margin over the problem's own: solvers
 return points that violate constraints by up to their feasibility tolerance (SNOPT ~1e-5), and
@@ -34,6 +33,9 @@ iteration count).
 the knot variables, so that costs and constraints can be added) and :meth:`TrajoptPlanner.solve`
 solves it; :meth:`TrajoptPlanner.plan` does both from a straight-line initial guess and
 :meth:`TrajoptPlanner.plan_from` from any guess (see :mod:`cct_drake.planners.seeded`).
+This module (about 420 lines) is the one job of building and solving a program; the
+constraints it adds live in :mod:`~cct_drake.planners._transcription` and its options in
+:mod:`~cct_drake.planners.trajopt_options`.
 
 Example
 -------
@@ -52,6 +54,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, SolverOptions
@@ -62,102 +65,12 @@ from cct_drake.planners._transcription import (
     SegmentGroupConstraint,
     near_shapes,
 )
-from cct_drake.planners.base import Planner, PlanResult, PlanStatus
+from cct_drake.planners.base import InitialGuess, Planner, PlanResult, PlanStatus
+from cct_drake.planners.trajopt_options import COSTS, SOLVERS, TrajoptOptions
 from cct_drake.problems import Circle, PlanningProblem, Workspace
 
-SOLVERS = ("snopt", "ipopt")
-COSTS = ("control-effort", "path-length")
-
-
-@dataclass(frozen=True)
-class TrajoptOptions:
-    """Options of the trajectory optimizer.
-
-    Attributes
-    ----------
-    solver : {"snopt", "ipopt"}
-    hold_steps : int
-        Steps of ``dt`` each control is held (knot spacing); every ``dt`` state is constrained.
-        On Dubins from RRT seeds 10 (1 s) was fastest; 5 and 20 were ~1.3x slower, and 20
-        fell back to the RRT plan more often.
-    segments_per_constraint : int
-        Segments grouped into one Python constraint (one vectorised model call per step).
-        Measured on Dubins with ``hold_steps=10``: 4-8 is fastest; 2 pays Python overhead, a
-        single constraint pays for its dense Jacobian (about 8x slower).
-    cost : {"control-effort", "path-length"}
-        ``sum_t dt |u_t|^2``, or the length of the polyline through the knot positions.
-    eps : float
-        Extra clearance margin in workspace units (see the module docstring).
-    feasibility_tolerance, optimality_tolerance : float
-        Solver tolerances (SNOPT major feasibility/optimality; IPOPT constr_viol_tol/tol).
-    max_iterations : int
-        SNOPT major iterations limit, or IPOPT max_iter. The solver is used as an anytime
-        method: a point returned at the limit (or the time limit, or any other stop) is kept
-        when its re-rolled controls pass verification (``info["converged"]`` is then
-        False). The default 15 was chosen by measurement on Dubins from RRT seeds: the
-        feasibility phase needs ~5 iterations, and a longer optimality phase more often ends
-        away from the feasible set (then the feasible plan is returned) while costing time.
-    time_limit_s : float or None
-        Time limit per solver call (SNOPT "Time limit" with "Timing level" 3, IPOPT
-        max_cpu_time); a point returned at the limit is kept if it verifies.
-    line_speed : float
-        Speed (workspace units per second) used to choose ``T`` for the straight-line seed.
-    active_distance : float
-        Shapes farther than this (workspace units, beyond the margin) from every state of a
-        group are not constrained in that group; ``inf`` constrains all.
-    max_rounds : int
-        Programs solved per call when left-out shapes turn out violated.
-    feasibility_first : bool
-        Find a feasible point without the cost first, then optimise from it (see
-        :meth:`TrajoptPlanner.solve`): on tight problems the cost otherwise keeps SNOPT from
-        reaching feasibility within ``max_iterations``.
-    """
-
-    solver: str = "snopt"
-    hold_steps: int = 10
-    segments_per_constraint: int = 4
-    cost: str = "control-effort"
-    eps: float = 1e-3
-    feasibility_tolerance: float = 1e-6
-    optimality_tolerance: float = 1e-4
-    max_iterations: int = 15
-    time_limit_s: float | None = None
-    line_speed: float = 1.0
-    active_distance: float = 3.0
-    max_rounds: int = 3
-    feasibility_first: bool = True
-
-    def __post_init__(self):
-        if self.solver not in SOLVERS:
-            raise ValueError(f"solver must be one of {SOLVERS}, got {self.solver!r}")
-        if self.cost not in COSTS:
-            raise ValueError(f"cost must be one of {COSTS}, got {self.cost!r}")
-        counts = (self.hold_steps, self.segments_per_constraint, self.max_iterations,
-                  self.max_rounds)
-        if min(counts) < 1:
-            raise ValueError(
-                "hold_steps, segments_per_constraint, max_iterations, max_rounds must be >= 1")
-        if not self.active_distance > 0:
-            raise ValueError("active_distance must be positive")
-        if self.eps < 0:
-            raise ValueError("eps must be non-negative")
-        if self.time_limit_s is not None and self.time_limit_s <= 0:
-            raise ValueError("time_limit_s must be positive")
-
-
-@dataclass(frozen=True)
-class InitialGuess:
-    """A trajectory to start the optimizer from (need not be feasible).
-
-    Attributes
-    ----------
-    states : numpy.ndarray, shape (T + 1, n)
-    controls : numpy.ndarray, shape (T, m)
-    """
-
-    states: np.ndarray
-    controls: np.ndarray
-
+__all__ = ["COSTS", "SOLVERS", "InitialGuess", "SolveOutcome", "TrajoptOptions", "TrajoptPlanner",
+           "TrajoptProgram", "straight_line_guess"]
 
 @dataclass(eq=False)
 class TrajoptProgram:
@@ -177,8 +90,6 @@ class TrajoptProgram:
     active : numpy.ndarray of bool, shape (n_groups, 4 + k)
         Constrained shapes per group (see :func:`near_shapes`).
     build_time_s : float
-    rollout : numpy.ndarray, shape (T + 1, n), or None
-        Nominal re-rollout of the last solution's controls (set by ``solve``).
     """
 
     prog: MathematicalProgram
@@ -189,13 +100,37 @@ class TrajoptProgram:
     constraints: list = field(default_factory=list)
     active: np.ndarray | None = None
     build_time_s: float = 0.0
-    rollout: np.ndarray | None = None
-    rollout_controls: np.ndarray | None = None
 
     @property
     def n_steps(self) -> int:
         """Number ``T`` of ``dt`` steps of the plan."""
         return len(self.knot_controls) * self.hold_steps
+
+
+@dataclass(frozen=True, eq=False)
+class SolveOutcome:
+    """What solving a built program gives (:meth:`TrajoptPlanner.solve_outcome`).
+
+    Attributes
+    ----------
+    result : PlanResult
+        The verified plan, or the failure with its reason.
+    last_solution : InitialGuess or None
+        The last solver solution's controls (clipped, held) and their nominal re-rollout,
+        verified or not; None when the solver raised every time. A next round is built from
+        it (:meth:`TrajoptPlanner.plan_from`).
+    """
+
+    result: PlanResult
+    last_solution: InitialGuess | None
+
+
+class _Attempt(NamedTuple):
+    """One solver call: the re-rolled solution, whether it verified, the solver's point."""
+
+    solution: InitialGuess
+    verified: bool
+    x: np.ndarray
 
 
 def straight_line_guess(problem: PlanningProblem, dynamics: Dynamics, speed: float
@@ -233,7 +168,6 @@ class TrajoptPlanner(Planner):
         super().__init__(dynamics)
         self.options = options or TrajoptOptions()
         self._solver, self._solver_options = self._make_solver()
-        _warm_up(self)
 
     # ------------------------------------------------------------------ building
     def build(self, problem: PlanningProblem, initial_guess: InitialGuess,
@@ -285,14 +219,12 @@ class TrajoptPlanner(Planner):
             prog.AddConstraint(con, lower, upper, variables,
                                description=f"segments {k0}-{k1 - 1}")
             constraints.append(con)
-        goal_radius = problem.goal.radius - problem.tube.offsets[n_steps] - o.eps
         p_end = x[n_knots, list(problem.position_indices)]
-        tube = problem.tube
-        slope, back, front = tube.slopes[n_steps], tube.back[n_steps], tube.front[n_steps]
-        if slope > 0 or back > 0 or front > 0:
-            # Both ends of the tube's segment (the same point for a ball).
-            for factor in sorted({1.0 - back, 1.0 + front}):
-                prog.AddConstraint(GoalConstraint(problem, factor, slope), [-np.inf],
+        goal_radius = problem.tube.goal_radius(problem.goal.radius, n_steps) - o.eps
+        ends = problem.tube.segment_ends(n_steps)
+        if ends:
+            for end in ends:
+                prog.AddConstraint(GoalConstraint(problem, n_steps, end), [-np.inf],
                                    [goal_radius], p_end, description="goal")
         else:
             # ||p_T - g||^2 <= r^2, as 0.5 p' (2I) p - 2 g'p <= r^2 - g'g
@@ -352,35 +284,43 @@ class TrajoptPlanner(Planner):
         does not give verified controls the feasible plan is returned
         (``info["phase"]`` says which).
         """
+        return self.solve_outcome(program).result
+
+    def solve_outcome(self, program: TrajoptProgram) -> SolveOutcome:
+        """:meth:`solve`, with the last solver solution kept for a next round."""
         start = time.perf_counter()
         info = {"solver": self.options.solver, "hold_steps": program.hold_steps,
                 "n_knots": len(program.knot_controls), "verification_failed": False}
-        guess = None
-        best = None
+        guess = best = last = None
         if self.options.feasibility_first:
             feasibility = program.prog.Clone()
             for cost in feasibility.GetAllCosts():
                 feasibility.RemoveCost(cost)
-            best = self._attempt(feasibility, program, None, info)
-            if best is None:
-                return self._result(PlanStatus.FAILED, program, start, info)
+            attempt = self._attempt(feasibility, program, None, info)
+            last = None if attempt is None else attempt.solution
+            if attempt is None or not attempt.verified:
+                return SolveOutcome(self._result(PlanStatus.FAILED, program, start, info), last)
             info["phase"] = "feasibility"
-            guess = best[2]
+            best, guess = attempt, attempt.x
         attempt = self._attempt(program.prog, program, guess, info)
         if attempt is not None:
-            best = attempt
-            info["phase"] = "optimality"
+            last = attempt.solution
+            if attempt.verified:
+                best = attempt
+                info["phase"] = "optimality"
         if best is None:
-            return self._result(PlanStatus.FAILED, program, start, info)
+            return SolveOutcome(self._result(PlanStatus.FAILED, program, start, info), last)
         info.pop("reason", None)
         info["verification_failed"] = False
-        return self._result(PlanStatus.SOLVED, program, start, info, best[0], best[1])
+        result = self._result(PlanStatus.SOLVED, program, start, info, best.solution.controls,
+                              best.solution.states)
+        return SolveOutcome(result, last)
 
-    def _attempt(self, prog, program: TrajoptProgram, guess, info: dict):
-        """One solve of ``prog``: (controls, verified states, solution vector) or None.
+    def _attempt(self, prog, program: TrajoptProgram, guess, info: dict) -> _Attempt | None:
+        """One solve of ``prog`` from ``guess``, re-rolled and verified; None if it raised.
 
-        On failure ``info`` gets the reason (and ``verification_failed``); the re-rollout
-        of the solution is kept on ``program`` for :meth:`plan_from`'s next round.
+        When the solution does not verify, ``info`` gets the reason (and
+        ``verification_failed`` when the solver claimed convergence).
         """
         try:
             result = self._solver.Solve(prog, guess, self._solver_options)
@@ -393,19 +333,15 @@ class TrajoptPlanner(Planner):
         knots = np.clip(knots.reshape(len(program.knot_controls), -1),
                         self.dynamics.control_lower, self.dynamics.control_upper)
         controls = np.repeat(knots, program.hold_steps, axis=0)
-        program.rollout_controls = controls
-        program.rollout = self.dynamics.rollout(program.problem.x_init, controls)
-        states = (program.rollout if self.solves(program.problem, controls, program.rollout)
-                  else None)
-        if states is None and not info["converged"]:
+        states = self.dynamics.rollout(program.problem.x_init, controls)
+        verified = self.solves(program.problem, controls, states)
+        if not verified and not info["converged"]:
             info["reason"] = f"solver stopped ({info['solution_result']}) at an infeasible point"
-            return None
-        if states is None:
+        elif not verified:
             info["verification_failed"] = True
             info["rejected_solutions"] = info.get("rejected_solutions", 0) + 1
             info["reason"] = "re-rolled controls violate the problem (solver tolerance)"
-            return None
-        return controls, states, result.get_x_val()
+        return _Attempt(InitialGuess(states, controls), verified, result.get_x_val())
 
     def _result(self, status, program, start, info, controls=None, states=None) -> PlanResult:
         # every group is evaluated once per solver evaluation
@@ -429,19 +365,20 @@ class TrajoptPlanner(Planner):
         o = self.options
         rejected = evaluations = 0
         for rounds in range(1, o.max_rounds + 1):
-            result = self.solve(program)
+            outcome = self.solve_outcome(program)
+            result = outcome.result
             rejected += result.info.get("rejected_solutions", 0)
             evaluations += result.iterations
             if not result.info["verification_failed"] or rounds == o.max_rounds:
                 break
+            last = outcome.last_solution
             n_knots = len(program.knot_controls)
-            more = program.active | near_shapes(problem, program.rollout, n_knots,
+            more = program.active | near_shapes(problem, last.states, n_knots,
                                                 program.hold_steps, o.segments_per_constraint,
                                                 o.active_distance)
             if not np.any(more & ~program.active):
                 break  # nothing left out: a genuine tolerance failure
-            program = self.build(problem, InitialGuess(program.rollout,
-                                                       program.rollout_controls), more)
+            program = self.build(problem, last, more)
         result.info["rounds"] = rounds
         # solver solutions whose re-rolled controls failed verification, and constraint
         # evaluations, over all rounds
@@ -458,6 +395,22 @@ class TrajoptPlanner(Planner):
     def describe(self) -> dict:
         return {"name": self.name, **asdict(self.options)}
 
+    def warm_up(self) -> None:
+        """Solve a tiny program: loading the solver and its compiled helpers (~1 s in a fresh
+        process, milliseconds after) is then kept out of every reported planning time, and
+        processes forked afterwards inherit it."""
+        d = self.dynamics
+        x_init = np.zeros(d.state_dim)
+        finite = np.isfinite(d.state_lower) & np.isfinite(d.state_upper)
+        x_init[finite] = 0.5 * (d.state_lower[finite] + d.state_upper[finite])
+        x_init[list(d.position_indices)] = 1.0
+        horizon = self.options.hold_steps
+        problem = PlanningProblem(Workspace(-50, -50, 50, 50), (Circle((40.0, 40.0), 1.0),),
+                                  x_init, Circle((1.0, 1.0), 10.0), horizon)
+        guess = InitialGuess(np.repeat(x_init[None], horizon + 1, axis=0),
+                             np.repeat(d.control_mid[None], horizon, axis=0))
+        self.plan_from(problem, guess)
+
 
 def _polyline_length(z):
     """Length of the polyline through knot positions ``z = [p_0, p_1, ...]`` (flattened).
@@ -468,29 +421,3 @@ def _polyline_length(z):
     p = z.reshape(-1, 2)
     diff = p[1:] - p[:-1]
     return np.sum([(a * a + b * b + 1e-9) ** 0.5 for a, b in diff])
-
-
-_WARM: set = set()
-
-
-def _warm_up(planner: TrajoptPlanner) -> None:
-    """Solve a tiny program once per process and solver.
-
-    The first solve pays for loading the solver and compiled helpers (~1 s); doing it here
-    keeps that out of every reported planning time, and forked workers inherit it.
-    """
-    key = (type(planner.dynamics), planner.options.solver)
-    if key in _WARM:
-        return
-    _WARM.add(key)
-    d = planner.dynamics
-    x_init = np.zeros(d.state_dim)
-    finite = np.isfinite(d.state_lower) & np.isfinite(d.state_upper)
-    x_init[finite] = 0.5 * (d.state_lower[finite] + d.state_upper[finite])
-    x_init[list(d.position_indices)] = 1.0
-    horizon = planner.options.hold_steps
-    problem = PlanningProblem(Workspace(-50, -50, 50, 50), (Circle((40.0, 40.0), 1.0),),
-                              x_init, Circle((1.0, 1.0), 10.0), horizon)
-    guess = InitialGuess(np.repeat(x_init[None], horizon + 1, axis=0),
-                         np.repeat(d.control_mid[None], horizon, axis=0))
-    planner.plan_from(problem, guess)

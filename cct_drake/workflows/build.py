@@ -185,22 +185,26 @@ def problem_distribution(problems: ProblemsConfig) -> ProblemDistribution:
 
 
 def make_planner(planner: PlannerConfig, dynamics: Dynamics) -> Planner:
-    """A planner on ``dynamics`` from its config section (Drake loads only for trajopt)."""
+    """A planner on ``dynamics`` from its config section (Drake loads only for trajopt),
+    warmed up (:meth:`Planner.warm_up`) so that its planning times leave out one-off costs."""
     if isinstance(planner, RRTConfig):
         options = RRTOptions(planner.max_iterations, planner.goal_bias, tuple(planner.hold_steps),
                              planner.goal_check)
-        return RRTPlanner(dynamics, options)
-    from cct_drake.planners import SeededPlanner, TrajoptPlanner
+        built = RRTPlanner(dynamics, options)
+    else:
+        from cct_drake.planners import SeededPlanner, TrajoptPlanner
 
-    if isinstance(planner, TrajoptConfig):
-        trajopt = TrajoptPlanner(dynamics, trajopt_options(planner))
-        if planner.seed == "rrt":
-            return SeededPlanner(make_planner(RRTConfig(), dynamics), trajopt)
-        return trajopt
-    if isinstance(planner, RRTTrajoptConfig):
-        return SeededPlanner(make_planner(planner.rrt, dynamics),
-                             TrajoptPlanner(dynamics, trajopt_options(planner.trajopt)))
-    raise TypeError(f"unsupported planner config {type(planner).__name__}")
+        if isinstance(planner, TrajoptConfig):
+            built = TrajoptPlanner(dynamics, trajopt_options(planner))
+            if planner.seed == "rrt":
+                built = SeededPlanner(make_planner(RRTConfig(), dynamics), built)
+        elif isinstance(planner, RRTTrajoptConfig):
+            built = SeededPlanner(make_planner(planner.rrt, dynamics),
+                                  TrajoptPlanner(dynamics, trajopt_options(planner.trajopt)))
+        else:
+            raise TypeError(f"unsupported planner config {type(planner).__name__}")
+    built.warm_up()
+    return built
 
 
 def trajopt_options(options: TrajoptOptionsConfig) -> TrajoptOptions:
