@@ -1,4 +1,7 @@
+import math
+
 import numpy as np
+import pytest
 from shapely.geometry import Point, box
 
 from cct_drake.conformal import Calibration, certify
@@ -53,16 +56,38 @@ def test_terminal_condition_is_reported(car, open_problem):
     assert cert.failed_step == result.n_steps
 
 
-def test_certificate_re_rolls_the_controls(car, open_problem):
-    """Lying state variables are irrelevant: only the controls are certified."""
-    planner = RRTPlanner(car)
-    result = planner.plan(open_problem.tightened(0.5), np.random.default_rng(2))
-    cert = certify(result.controls, open_problem, car, 0.5)
+def _dubins_by_hand(x0, controls, dt, speed):
+    """The Dubins car's Euler steps written out in plain Python, independently of the model."""
+    x, y, heading = x0
+    states = [(x, y, heading)]
+    for (turn,) in controls:
+        x, y, heading = (x + dt * speed * math.cos(heading), y + dt * speed * math.sin(heading),
+                         heading + dt * turn)
+        states.append((x, y, heading))
+    return np.array(states)
+
+
+def test_certificate_re_rolls_the_controls(car, blocked_problem):
+    """Lying state variables are irrelevant: only the controls are certified, against a
+    rollout and a clearance computed here independently."""
+    q = 0.5
+    result = RRTPlanner(car).plan(blocked_problem.tightened(q), np.random.default_rng(2))
+    assert result.found
+    cert = certify(result.controls, blocked_problem, car, q)
     assert cert.certified
-    np.testing.assert_array_equal(cert.nominal_states,
-                                  car.rollout(open_problem.x_init, result.controls))
+    by_hand = _dubins_by_hand(blocked_problem.x_init, result.controls, car.dt, car.params.speed)
+    np.testing.assert_allclose(cert.nominal_states, by_hand, atol=1e-9)
+    # the room the tube has: least distance to a wall or the obstacle's disc, less q
+    pos = by_hand[:, :2]
+    (cx, cy), r = blocked_problem.obstacles[0].center, blocked_problem.obstacles[0].radius
+    walls = np.minimum.reduce([pos[:, 0], pos[:, 1], 25.0 - pos[:, 0], 25.0 - pos[:, 1]])
+    obstacle = np.hypot(pos[:, 0] - cx, pos[:, 1] - cy) - r
+    assert cert.free_margin == pytest.approx(np.minimum(walls, obstacle).min() - q, abs=1e-9)
+    gx, gy = blocked_problem.goal.center
+    goal = blocked_problem.goal.radius - np.hypot(pos[-1, 0] - gx, pos[-1, 1] - gy)
+    assert cert.goal_margin == pytest.approx(goal - q, abs=1e-9)
     # Controls beyond the bounds are refused even if the geometry would pass.
-    assert not certify(result.controls * 2.0 + 0.5, open_problem, car, 0.5).certified
+    assert not certify(result.controls * 2.0 + 0.5, blocked_problem, car, q).certified
 
 
 def test_infinite_radius_is_reported(car, open_problem):

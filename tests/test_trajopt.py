@@ -225,3 +225,30 @@ def test_another_model_plugs_in_through_step_with_jacobians():
     assert np.abs(result.nominal_states[:, 2:]).max() > 1.1  # the velocity bound binds
     assert problem.tightened(0.3).solved_by(result.nominal_states)
 
+
+def test_minimum_effort_double_integrator_matches_its_closed_form():
+    """A known optimum (Drake-style): from rest, reach a goal disc straight ahead with least
+    effort ``sum_t dt |u_t|^2``, each control held ``h`` steps over ``T = K h`` steps.
+
+    From rest, ``p_T = p_0 + sum_k c_k u_k`` with ``c_k = dt^2 sum_{i in segment k} (T - 1 -
+    i)``, so the cheapest way to move ``d`` (to the disc's nearest point, ``eps`` inside) is
+    ``u_k = c_k d / sum c^2`` at cost ``h dt |d|^2 / sum c^2``; no bound binds here.
+    """
+    model = DoubleIntegrator()
+    start, goal = np.array([2.0, 12.5, 0.0, 0.0]), Circle((12.0, 12.5), 3.0)
+    problem = PlanningProblem(Workspace(0, 0, 25, 25), (), start, goal, horizon=400)
+    options = TrajoptOptions(max_iterations=200, optimality_tolerance=1e-8)
+    result = TrajoptPlanner(model, options).plan(problem, rng())
+    assert result.found and result.info["converged"]
+    h, dt = options.hold_steps, model.dt
+    n_steps = len(result.controls)
+    assert n_steps == 100  # the straight-line guess's travel time at line_speed 1
+    i = np.arange(n_steps).reshape(-1, h)
+    c = dt**2 * (n_steps - 1 - i).sum(axis=1)
+    d = 10.0 - (3.0 - options.eps)
+    expected = np.repeat(c * d / np.sum(c**2), h)
+    np.testing.assert_allclose(result.controls[:, 0], expected, atol=1e-5)
+    np.testing.assert_allclose(result.controls[:, 1], 0.0, atol=1e-5)
+    cost = dt * np.sum(result.controls**2)
+    assert cost == pytest.approx(h * dt * d**2 / np.sum(c**2), rel=1e-5)
+    assert np.abs(result.nominal_states[:, 2:]).max() < 1.1  # the velocity bound is slack
