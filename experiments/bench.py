@@ -49,6 +49,7 @@ import numpy as np
 import cct_drake
 from cct_drake.config import load_config
 from cct_drake.geometry import point_free_clearance, point_goal_clearance
+from cct_drake.planners.rrt import DistanceMetric, StateSampler, compiled_step_of
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate_scores
 from cct_drake.workflows.experiment import run_test_problem
@@ -117,10 +118,11 @@ def ompl_plan(problem, nominal, options, verifier):
     if problem.is_tightened:
         raise ValueError("the OMPL comparison runs on original (untightened) problems")
 
-    model = nominal.rrt_model()
+    step = compiled_step_of(nominal)
+    sampler, metric = StateSampler.default(nominal), DistanceMetric.default(nominal)
     n, m = nominal.state_dim, nominal.control_dim
     i, j = problem.position_indices
-    lo, hi = model.sample_lower.copy(), model.sample_upper.copy()
+    lo, hi = sampler.lower.copy(), sampler.upper.copy()
     lo[[i, j]] = problem.box[:2]
     hi[[i, j]] = problem.box[2:]
     space = ob.RealVectorStateSpace(n)
@@ -136,7 +138,7 @@ def ompl_plan(problem, nominal, options, verifier):
         cbounds.setHigh(d, float(nominal.control_upper[d]))
     cspace.setBounds(cbounds)
     setup = oc.SimpleSetup(cspace)
-    wrap = np.flatnonzero(model.wrap_angles)
+    wrap = np.flatnonzero(metric.wrap)
     x_lo, x_hi = nominal.state_lower, nominal.state_upper
 
     # Lean callbacks: the model's compiled step and the compiled point clearance, called on
@@ -157,7 +159,7 @@ def ompl_plan(problem, nominal, options, verifier):
             x_buf[d] = start[d]
         for d in range(m):
             u_buf[d] = control[d]
-        model.step(x_buf, u_buf, model.params, nxt)
+        step.function(x_buf, u_buf, step.params, nxt)
         nxt[wrap] = np.remainder(nxt[wrap] + np.pi, 2 * np.pi) - np.pi
         for d in range(n):
             result[d] = float(nxt[d])

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from cct_drake.dynamics import Dubins, DubinsParams
+from cct_drake.dynamics import Dubins, DubinsParams, PlanarQuadrotor, QuadrotorParams
 
 
 def test_straight_line_and_slowdown_by_hand():
@@ -58,14 +58,33 @@ def test_jacobians_match_finite_differences():
 
 def test_compiled_step_matches_numpy_step():
     rng = np.random.default_rng(2)
-    car = Dubins(DubinsParams(beta=0.1))
-    model = car.rrt_model()
+    car = Dubins(DubinsParams(beta=0.1, turn_gain=0.9, heading_drift=0.05))
+    compiled = car.compiled_step()
     x, u = rng.normal(size=(100, 3)), rng.uniform(-1, 1, (100, 1))
     out = np.empty(3)
     expected = car.step(x, u)
     for i in range(100):
-        model.step(x[i], u[i], model.params, out)
+        compiled.function(x[i], u[i], compiled.params, out)
         np.testing.assert_allclose(out, expected[i], rtol=1e-15, atol=1e-15)
+
+
+def test_numpy_step_is_the_hand_written_formula():
+    """The batch step runs the compiled function's source; check it against the module
+    docstring's equations written out here."""
+    rng = np.random.default_rng(4)
+    p = DubinsParams(dt=0.2, speed=1.5, beta=0.1, turn_gain=0.9, heading_drift=0.05)
+    x, u = rng.normal(size=(50, 3)), rng.uniform(-1, 1, (50, 1))
+    v = p.speed * (1 - p.beta)
+    expected = np.column_stack([x[:, 0] + p.dt * v * np.cos(x[:, 2]),
+                                x[:, 1] + p.dt * v * np.sin(x[:, 2]),
+                                x[:, 2] + p.dt * (p.turn_gain * u[:, 0] + p.heading_drift)])
+    np.testing.assert_allclose(Dubins(p).step(x, u), expected, rtol=1e-14, atol=1e-14)
+
+
+def test_only_deterministic_models_offer_a_compiled_step():
+    assert Dubins(DubinsParams(noise_std=0.1)).compiled_step() is None
+    assert PlanarQuadrotor(QuadrotorParams()).compiled_step() is None
+    assert PlanarQuadrotor(QuadrotorParams(stochastic=False)).compiled_step() is not None
 
 
 @pytest.mark.parametrize("kw", [dict(dt=0), dict(speed=-1), dict(beta=1.0), dict(beta=-0.1)])

@@ -10,7 +10,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from cct_drake.dynamics import Dynamics, RRTModel
+from cct_drake.dynamics import CompiledStep, Dynamics
 from cct_drake.planners import RRTPlanner
 from cct_drake.planners._kernel_cache import CACHE_ENV, _not_importable, rrt_kernel_for
 from cct_drake.problems import Circle, PlanningProblem, Workspace
@@ -39,9 +39,8 @@ class Point(Dynamics):
     def step(self, states, controls, rng=None):
         return np.asarray(states, dtype=float) + self.dt * np.asarray(controls, dtype=float)
 
-    def rrt_model(self) -> RRTModel:
-        return RRTModel(point_step, np.array([self.dt]), np.zeros(2), np.zeros(2), np.ones(2),
-                        np.zeros(2, dtype=bool))
+    def compiled_step(self) -> CompiledStep:
+        return CompiledStep(point_step, np.array([self.dt]))
 
 
 PROBLEM = PlanningProblem(Workspace(0, 0, 10, 10), (Circle((5.0, 5.0), 1.5),),

@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 from cct_drake.cli import app
 from cct_drake.config import ConfigError, TrainConfig, parse_config
 from cct_drake.dynamics import LearnedModel, MLPNetwork, PlanarQuadrotor, QuadrotorParams
-from cct_drake.dynamics.learned import mlp_step
+from cct_drake.dynamics._mlp_kernel import mlp_step
 from cct_drake.planners import _rrt_kernel
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import collect_plans, score_problem
@@ -105,11 +105,11 @@ def check_jacobians(model, x, u, eps=1e-6, tol=1e-6):
 
 def test_compiled_analytic_step_equals_numpy_step():
     x, u = uniform_inputs(np.random.default_rng(3), 100)
-    model = NOISELESS.rrt_model()
+    compiled = NOISELESS.compiled_step()
     out = np.empty(6)
     expected = NOISELESS.step(x, u)
     for i in range(len(x)):
-        model.step(x[i], u[i], model.params, out)
+        compiled.function(x[i], u[i], compiled.params, out)
         np.testing.assert_allclose(out, expected[i], rtol=1e-15, atol=1e-15)
 
 
@@ -135,10 +135,11 @@ def test_numpy_and_numba_forward_equal_torch(sizes, state_inputs):
     reference = x + net.torch_increment(x, u)
     scale = np.abs(reference) + 1e-3
     assert np.max(np.abs(model.step(x, u) - reference) / scale) < 1e-12
-    rrt = model.rrt_model()
+    compiled = model.compiled_step()
+    assert compiled.function is mlp_step
     out = np.empty(6)
     for i in range(len(x)):
-        mlp_step(x[i], u[i], rrt.params, out)
+        mlp_step(x[i], u[i], compiled.params, out)
         assert np.max(np.abs(out - reference[i]) / scale[i]) < 1e-12
 
 

@@ -1,18 +1,37 @@
+import math
+
 import numpy as np
 import pytest
 
+from cct_drake.dynamics import Dubins, DubinsParams, Dynamics, PlanarQuadrotor, QuadrotorParams
 from cct_drake.planners import PlanStatus, RRTOptions, RRTPlanner
-from cct_drake.problems import PlanningProblem
+from cct_drake.planners.rrt import DistanceMetric, StateSampler
+from cct_drake.problems import Circle, PlanningProblem, Workspace
+
+
+def dubins_by_hand(x0, controls, dt=0.1, speed=1.0):
+    """The nominal Dubins car, one step at a time with ``math`` (independent of the package)."""
+    x, y, heading = (float(v) for v in x0)
+    states = [(x, y, heading)]
+    for (turn,) in controls:
+        x, y = x + dt * speed * math.cos(heading), y + dt * speed * math.sin(heading)
+        heading += dt * turn
+        states.append((x, y, heading))
+    return np.array(states)
 
 
 def test_obstacle_free_problem_is_solved(car, open_problem):
     result = RRTPlanner(car).plan(open_problem, np.random.default_rng(0))
     assert result.status is PlanStatus.SOLVED
-    assert open_problem.solved_by(result.nominal_states)
-    np.testing.assert_array_equal(result.nominal_states,
-                                  car.rollout(open_problem.x_init, result.controls))
     assert np.all(np.abs(result.controls) <= 1.0)
     assert 0 < result.iterations <= 2000
+    # The plan, re-rolled by hand: it stays in the workspace and ends in the goal disc
+    # (centre (20, 12.5), radius 3), checked with plain distances.
+    states = dubins_by_hand(open_problem.x_init, result.controls)
+    np.testing.assert_allclose(result.nominal_states, states, rtol=0, atol=1e-9)
+    assert np.all((states[:, :2] >= 0) & (states[:, :2] <= 25))
+    assert math.dist(states[-1, :2], (20.0, 12.5)) <= 3.0
+    assert len(states) - 1 <= open_problem.horizon
 
 
 def test_plan_respects_the_physical_lower_bound_on_time(car, open_problem):
@@ -106,3 +125,87 @@ def test_goal_check_every_step_ends_on_the_rim_and_motion_end_inside(open_proble
         depth[rule] = np.mean(ends)
     # a Dubins step moves 0.1, so rim plans end within 0.1 of the edge
     assert depth["every-step"] < 0.1 < depth["motion-end"]
+
+
+class DoubleIntegrator(Dynamics):
+    """A planar double integrator with only a numpy step: a model that serves trajopt."""
+
+    name = "double-integrator"
+    state_dim, control_dim, dt = 4, 2, 0.1
+    control_lower, control_upper = np.full(2, -1.0), np.full(2, 1.0)
+    state_lower = np.array([-np.inf, -np.inf, -2.0, -2.0])
+    state_upper = np.array([np.inf, np.inf, 2.0, 2.0])
+
+    def step(self, states, controls, rng=None):
+        x, u = np.asarray(states, dtype=float), np.asarray(controls, dtype=float)
+        return np.column_stack([x[:, :2] + self.dt * x[:, 2:], x[:, 2:] + self.dt * u])
+
+    def step_with_jacobians(self, states, controls):
+        a = np.block([[np.eye(2), self.dt * np.eye(2)], [np.zeros((2, 2)), np.eye(2)]])
+        b = np.vstack([np.zeros((2, 2)), self.dt * np.eye(2)])
+        batch = len(states)
+        return (self.step(states, controls), np.broadcast_to(a, (batch, 4, 4)),
+                np.broadcast_to(b, (batch, 4, 2)))
+
+
+def test_a_model_without_a_compiled_step_is_refused_by_the_rrt_and_steps_in_batches():
+    model = DoubleIntegrator()
+    with pytest.raises(ValueError, match="^the RRT needs a compiled step: double-integrator "
+                                         r"\(DoubleIntegrator\) has none"):
+        RRTPlanner(model)
+    # What trajopt uses works: batched steps, their Jacobians, rollouts.
+    rng = np.random.default_rng(0)
+    x, u = rng.normal(size=(5, 4)), rng.uniform(-1, 1, (5, 2))
+    nxt, dx, du = model.step_with_jacobians(x, u)
+    np.testing.assert_allclose(nxt, np.einsum("bij,bj->bi", dx, x) + np.einsum("bij,bj->bi", du, u))
+    states = model.rollout(np.zeros(4), np.ones((10, 2)))
+    # Unit acceleration from rest (explicit Euler): after k steps v = k dt, p = dt^2 k(k-1)/2.
+    np.testing.assert_allclose(states[-1], [0.45, 0.45, 1.0, 1.0], atol=1e-12)
+
+
+def test_a_stochastic_model_is_refused_by_the_rrt_in_one_line():
+    with pytest.raises(ValueError, match="^the RRT plans on a deterministic model; quadrotor "
+                                         r"\(PlanarQuadrotor\) is stochastic$"):
+        RRTPlanner(PlanarQuadrotor(QuadrotorParams()))
+
+
+def test_default_sampler_and_metric_follow_the_models_state_space():
+    dubins = Dubins()
+    sampler, metric = StateSampler.default(dubins), DistanceMetric.default(dubins)
+    np.testing.assert_array_equal(sampler.lower, [0.0, 0.0, -np.pi])
+    np.testing.assert_array_equal(sampler.upper, [0.0, 0.0, np.pi])
+    np.testing.assert_array_equal(metric.weights, [1.0, 1.0, 1.0])
+    np.testing.assert_array_equal(metric.wrap, [False, False, True])  # an unbounded heading
+    quad = PlanarQuadrotor(QuadrotorParams(stochastic=False, max_speed=7.0))
+    sampler, metric = StateSampler.default(quad), DistanceMetric.default(quad)
+    np.testing.assert_array_equal(sampler.upper, [0.0, 0.0, np.pi / 2, 7.0, 7.0, 8.0])
+    np.testing.assert_array_equal(sampler.lower, -sampler.upper)
+    np.testing.assert_array_equal(metric.weights, [1.0, 1.0, 0.09, 0.01, 0.01, 0.01])
+    assert not metric.wrap.any()  # a tilt within ±π/2 never differs by more than π
+
+
+def test_an_unbounded_coordinate_needs_an_explicit_sampler():
+    with pytest.raises(ValueError, match=r"double-integrator: state coordinates \[2\] are "
+                                         "unbounded; give the RRT a StateSampler"):
+        model = DoubleIntegrator()
+        model.state_upper = np.array([np.inf, np.inf, np.inf, 2.0])
+        StateSampler.default(model)
+    with pytest.raises(ValueError, match="exceeds the upper one at coordinates \\[1\\]"):
+        StateSampler(np.zeros(2), np.array([1.0, -1.0]))
+    with pytest.raises(ValueError, match="must have 3 coordinates"):
+        RRTPlanner(Dubins(), metric=DistanceMetric(np.ones(2), np.zeros(2, dtype=bool)))
+
+
+def test_the_metric_decides_which_node_is_extended():
+    """A metric that ignores the heading versus one that weighs it heavily: on the same seed
+    the trees differ, and both plans are valid."""
+    problem = PlanningProblem(Workspace(0, 0, 25, 25), (Circle((12.0, 12.5), 2.5),),
+                              np.array([3.0, 12.5, 0.0]), Circle((21.0, 12.5), 3.0), horizon=400)
+    car = Dubins(DubinsParams())
+    plans = [RRTPlanner(car, metric=DistanceMetric(np.array([1.0, 1.0, w]),
+                                                   np.array([False, False, True])))
+             .plan(problem, np.random.default_rng(2)) for w in (0.0, 25.0)]
+    assert all(p.found and problem.solved_by(p.nominal_states) for p in plans)
+    assert plans[0].controls.shape != plans[1].controls.shape or not np.array_equal(
+        plans[0].controls, plans[1].controls)
+

@@ -1,11 +1,12 @@
 """Robot models: the interface, and the systems of the paper's case studies."""
 
-from cct_drake.dynamics.base import Dynamics, RRTModel
+from cct_drake.dynamics.base import CompiledStep, Dynamics, RRTModel
 from cct_drake.dynamics.dubins import Dubins, DubinsParams
 from cct_drake.dynamics.learned import LearnedModel, MLPNetwork
 from cct_drake.dynamics.quadrotor import PlanarQuadrotor, QuadrotorParams
 
 __all__ = [
+    "CompiledStep",
     "Dubins",
     "DubinsParams",
     "Dynamics",

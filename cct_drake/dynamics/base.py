@@ -5,10 +5,21 @@ A model is a discrete-time map ``x_{t+1} = f(x_t, u_t)`` (paper eq. ``true-dyn``
 
 * steps and rolls out *batches* in numpy (:meth:`Dynamics.step`, :meth:`Dynamics.rollout`),
   which is what calibration, certificates and evaluation use;
-* describes itself to the compiled RRT (:meth:`Dynamics.rrt_model`): a numba step function
-  with its parameter vector, and how to sample and compare states;
+* may offer its step compiled (:meth:`Dynamics.compiled_step`): a numba function of one state
+  with its parameter vector, which the compiled RRT calls; a model without one serves every
+  component but the RRT;
 * may provide values and Jacobians of many steps in one call
   (:meth:`Dynamics.step_with_jacobians`), which gradient-based planners need.
+
+A model whose step is a compiled function writes it once: :meth:`CompiledStep.batch` runs the
+same function's Python source on a whole batch with numpy, so the numpy and the compiled step
+are one text (they may still differ in the last bit where numpy's and the C library's ``sin``
+or ``exp`` do).
+
+Besides bounds, a model states two facts about its state space that planners comparing states
+use: which coordinates are angles (``angle_indices``) and how the squared coordinate
+differences weigh against each other (``distance_weights``, as OMPL's compound state spaces
+weigh their parts); how a planner samples and compares states is its own affair.
 
 Stochastic true systems draw their disturbance from the ``rng`` passed to ``step``/``rollout``;
 deterministic models ignore it.
@@ -40,37 +51,55 @@ def batched_identity(batch: int, n: int) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class RRTModel:
-    """What the compiled RRT needs to know about a model.
+class CompiledStep:
+    """A model's step as a numba function of one state, with its parameter vector.
 
     Attributes
     ----------
-    step : numba dispatcher
-        ``step(x (n,), u (m,), params (p,), out (n,))`` writes the next state into ``out``.
-        It must compute exactly what :meth:`Dynamics.step` computes.
+    function : numba dispatcher
+        ``function(x (n,), u (m,), params (p,), out (n,))`` writes the next state into ``out``.
+        Defined at the top of a module, the RRT's kernel cache can import it by name (else it
+        compiles the RRT in every process); for :meth:`batch` it indexes arrays only by their
+        first axis.
     params : numpy.ndarray, shape (p,)
-        Parameter vector passed to ``step``.
-    sample_lower, sample_upper : numpy.ndarray, shape (n,)
-        Bounds for sampling the non-position coordinates (position bounds are the workspace).
-    distance_weights : numpy.ndarray, shape (n,)
-        Weights of the squared coordinates in the nearest-neighbour metric.
-    wrap_angles : numpy.ndarray of bool, shape (n,)
-        Coordinates compared modulo 2π.
+        Parameter vector passed to ``function``.
     """
 
-    step: object
+    function: object
     params: np.ndarray
-    sample_lower: np.ndarray
-    sample_upper: np.ndarray
-    distance_weights: np.ndarray
-    wrap_angles: np.ndarray
+
+    def batch(self, states: np.ndarray, controls: np.ndarray) -> np.ndarray:
+        """The same step on a batch, by running ``function``'s Python source with numpy.
+
+        Parameters
+        ----------
+        states : numpy.ndarray, shape (B, n)
+        controls : numpy.ndarray, shape (B, m)
+
+        Returns
+        -------
+        numpy.ndarray, shape (B, n)
+            Next states. The function sees the transposed views, so its ``x[d]`` is the
+            column of coordinate ``d`` and each line of it is one vectorised numpy operation.
+        """
+        x = np.asarray(states, dtype=float)
+        out = np.empty_like(x)
+        self.function.py_func(x.T, np.asarray(controls, dtype=float).T, self.params, out.T)
+        return out
+
+
+RRTModel = CompiledStep
+"""Former name of :class:`CompiledStep`, kept importable; the RRT's sampling and metric moved
+to :mod:`cct_drake.planners.rrt_space`."""
 
 
 class Dynamics(abc.ABC):
     """A discrete-time model with batched numpy evaluation.
 
     Subclasses set ``name``, ``state_dim``, ``control_dim``, ``dt``, the bound arrays,
-    ``position_indices`` (and ``heading_index`` if they have one), and implement :meth:`step`.
+    ``position_indices`` (and ``heading_index``, ``angle_indices``, ``distance_weights`` where
+    they apply), and implement :meth:`step`; :meth:`compiled_step` (for the RRT) and
+    :meth:`step_with_jacobians` (for trajopt) are optional.
     """
 
     name: str
@@ -84,6 +113,10 @@ class Dynamics(abc.ABC):
     position_indices: tuple[int, int] = (0, 1)
     heading_index: int | None = None
     """The state coordinate that is the direction of travel, if the model has one."""
+    angle_indices: tuple[int, ...] = ()
+    """State coordinates that are angles (radians)."""
+    distance_weights: tuple[float, ...] | None = None
+    """Weights of the squared coordinate differences when states are compared (None: all 1)."""
     stochastic: bool = False
 
     @property
@@ -155,9 +188,13 @@ class Dynamics(abc.ABC):
         s = np.asarray(states)
         return bool(np.all(s >= self.state_lower - tol) and np.all(s <= self.state_upper + tol))
 
-    @abc.abstractmethod
-    def rrt_model(self) -> RRTModel:
-        """The description of this model that the compiled RRT consumes."""
+    def compiled_step(self) -> CompiledStep | None:
+        """The step as a compiled function of one state, or None if the model has none.
+
+        It must compute exactly what :meth:`step` computes, so a stochastic model returns None.
+        Only the compiled RRT needs it.
+        """
+        return None
 
     def describe(self) -> dict:
         """Parameters of the model, for result metadata."""

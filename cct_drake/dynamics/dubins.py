@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass
 import numba as nb
 import numpy as np
 
-from cct_drake.dynamics.base import Dynamics, RRTModel, batched_identity
+from cct_drake.dynamics.base import CompiledStep, Dynamics, batched_identity
 
 
 @dataclass(frozen=True)
@@ -72,8 +72,11 @@ class DubinsParams:
 
 @nb.njit(cache=True)
 def _dubins_step(x, u, params, out):
-    # params = [dt, effective speed, turn gain, heading drift]; same operation order as
-    # Dubins.step (with gain 1 and drift 0 the turn is exactly dt * u).
+    """The noiseless step of one state, or of a batch through :meth:`CompiledStep.batch`.
+
+    ``params = [dt, effective speed, turn gain, heading drift]``; with gain 1 and drift 0 the
+    turn is exactly ``dt * u``.
+    """
     dt, v = params[0], params[1]
     out[0] = x[0] + dt * (v * np.cos(x[2]))
     out[1] = x[1] + dt * (v * np.sin(x[2]))
@@ -105,38 +108,29 @@ class Dubins(Dynamics):
         self.state_upper = np.full(3, np.inf)
         self._v = p.speed * (1.0 - p.beta)
         self.heading_index = 2
+        self.angle_indices = (2,)
         self.stochastic = p.noise_std > 0
+        self._step = CompiledStep(
+            _dubins_step, np.array([p.dt, self._v, p.turn_gain, p.heading_drift]))
 
     def step(self, states, controls, rng=None):
-        x = np.asarray(states, dtype=float)
-        out = self._advance(x, np.asarray(controls, dtype=float), np.sin(x[:, 2]),
-                            np.cos(x[:, 2]))
+        out = self._step.batch(states, controls)
         if self.stochastic:
             if rng is None:
                 raise ValueError("the noisy Dubins car needs an rng to step")
             p = self.params
-            w = np.clip(p.noise_std * rng.standard_normal((x.shape[0], 3)), -p.noise_clip,
+            w = np.clip(p.noise_std * rng.standard_normal((out.shape[0], 3)), -p.noise_clip,
                         p.noise_clip)
             out += self.dt * w
         return out
 
-    def _advance(self, x, u, sin, cos):
-        """The noiseless step from states, controls and the sines and cosines of the headings."""
-        p = self.params
-        out = np.empty_like(x)
-        out[:, 0] = x[:, 0] + self.dt * (self._v * cos)
-        out[:, 1] = x[:, 1] + self.dt * (self._v * sin)
-        out[:, 2] = x[:, 2] + self.dt * (p.turn_gain * u[:, 0] + p.heading_drift)
-        return out
-
     def step_with_jacobians(self, states, controls):
         x = np.asarray(states, dtype=float)
-        sin, cos = np.sin(x[:, 2]), np.cos(x[:, 2])
-        nxt = self._advance(x, np.asarray(controls, dtype=float), sin, cos)
+        nxt = self._step.batch(x, controls)
         b = x.shape[0]
         dx = batched_identity(b, 3)
-        dx[:, 0, 2] = -self.dt * self._v * sin
-        dx[:, 1, 2] = self.dt * self._v * cos
+        dx[:, 0, 2] = -self.dt * self._v * np.sin(x[:, 2])
+        dx[:, 1, 2] = self.dt * self._v * np.cos(x[:, 2])
         du = np.zeros((b, 3, 1))
         du[:, 2, 0] = self.dt * self.params.turn_gain
         return nxt, dx, du
@@ -145,17 +139,8 @@ class Dubins(Dynamics):
         """Start at ``position`` with a heading uniform in ``[-π, π)``."""
         return np.array([position[0], position[1], rng.uniform(-np.pi, np.pi)])
 
-    def rrt_model(self) -> RRTModel:
-        if self.stochastic:
-            raise ValueError("the RRT plans on a deterministic model; use noise_std=0")
-        return RRTModel(
-            step=_dubins_step,
-            params=np.array([self.dt, self._v, self.params.turn_gain, self.params.heading_drift]),
-            sample_lower=np.array([0.0, 0.0, -np.pi]),
-            sample_upper=np.array([0.0, 0.0, np.pi]),
-            distance_weights=np.array([1.0, 1.0, 1.0]),
-            wrap_angles=np.array([False, False, True]),
-        )
+    def compiled_step(self) -> CompiledStep | None:
+        return None if self.stochastic else self._step
 
     def describe(self) -> dict:
         return {"name": self.name, **asdict(self.params)}

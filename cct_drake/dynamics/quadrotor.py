@@ -38,7 +38,7 @@ from dataclasses import asdict, dataclass
 import numba as nb
 import numpy as np
 
-from cct_drake.dynamics.base import Dynamics, RRTModel, batched_identity
+from cct_drake.dynamics.base import CompiledStep, Dynamics, batched_identity
 
 
 @dataclass(frozen=True)
@@ -88,7 +88,10 @@ class QuadrotorParams:
 
 @nb.njit(cache=True)
 def _quadrotor_step(x, u, params, out):
-    # params = [dt, g, 1/m, 1/I]; same operation order as PlanarQuadrotor._drift.
+    """The noiseless step of one state, or of a batch through :meth:`CompiledStep.batch`.
+
+    ``params = [dt, g, 1/m, 1/I]``.
+    """
     dt, g, inv_m, inv_i = params[0], params[1], params[2], params[3]
     force = g + u[0] * inv_m
     out[0] = x[0] + dt * x[3]
@@ -114,6 +117,11 @@ class PlanarQuadrotor(Dynamics):
     state_dim = 6
     control_dim = 2
     position_indices = (0, 1)
+    angle_indices = (2,)
+    distance_weights = (1.0, 1.0, 0.09, 0.01, 0.01, 0.01)
+    """A unit of speed counts as 0.1 unit of distance, a radian as 0.3, so that a tree grown
+    by this metric spreads through the workspace while still preferring nodes that move the
+    right way."""
 
     def __init__(self, params: QuadrotorParams | None = None):
         self.params = params or QuadrotorParams()
@@ -126,24 +134,8 @@ class PlanarQuadrotor(Dynamics):
             [np.inf, np.inf, p.max_tilt, p.max_speed, p.max_speed, p.max_angular_rate]
         )
         self.state_lower = -self.state_upper
-        self._params = np.array([p.dt, p.gravity, 1.0 / p.mass, 1.0 / p.inertia])
-
-    def _drift(self, x: np.ndarray, u: np.ndarray, sin: np.ndarray, cos: np.ndarray,
-               force: np.ndarray) -> np.ndarray:
-        """The noiseless step, from the sine and cosine of the tilts and the thrust force."""
-        dt, g, _, inv_i = self._params
-        out = np.empty_like(x)
-        out[:, 0] = x[:, 0] + dt * x[:, 3]
-        out[:, 1] = x[:, 1] + dt * x[:, 4]
-        out[:, 2] = x[:, 2] + dt * x[:, 5]
-        out[:, 3] = x[:, 3] + dt * (-force * sin)
-        out[:, 4] = x[:, 4] + dt * (force * cos - g)
-        out[:, 5] = x[:, 5] + dt * (u[:, 1] * inv_i)
-        return out
-
-    def _trig_and_force(self, x: np.ndarray, u: np.ndarray):
-        _, g, inv_m, _ = self._params
-        return np.sin(x[:, 2]), np.cos(x[:, 2]), g + u[:, 0] * inv_m
+        self._step = CompiledStep(
+            _quadrotor_step, np.array([p.dt, p.gravity, 1.0 / p.mass, 1.0 / p.inertia]))
 
     def disturbance(self, batch: int, rng: np.random.Generator) -> np.ndarray:
         """Clipped disturbance ``(batch, 3)``: ``[w_x, w_y, w_ω]`` per row."""
@@ -152,22 +144,20 @@ class PlanarQuadrotor(Dynamics):
         return np.clip(w, -p.noise_clip, p.noise_clip)
 
     def step(self, states, controls, rng=None):
-        x = np.asarray(states, dtype=float)
-        u = np.asarray(controls, dtype=float)
-        out = self._drift(x, u, *self._trig_and_force(x, u))
+        out = self._step.batch(states, controls)
         if self.stochastic:
             if rng is None:
                 raise ValueError("the stochastic quadrotor needs an rng to step")
-            out[:, 3:] += self.dt * self.disturbance(x.shape[0], rng)
+            out[:, 3:] += self.dt * self.disturbance(out.shape[0], rng)
         return out
 
     def step_with_jacobians(self, states, controls):
         """Noiseless next states and their Jacobians (the disturbance has mean zero)."""
         x = np.asarray(states, dtype=float)
         u = np.asarray(controls, dtype=float)
-        dt, _, inv_m, inv_i = self._params
-        s, c, force = self._trig_and_force(x, u)
-        nxt = self._drift(x, u, s, c, force)
+        nxt = self._step.batch(x, u)
+        dt, g, inv_m, inv_i = self._step.params
+        s, c, force = np.sin(x[:, 2]), np.cos(x[:, 2]), g + u[:, 0] * inv_m
         b = x.shape[0]
         dx = batched_identity(b, 6)
         dx[:, 0, 3] = dx[:, 1, 4] = dx[:, 2, 5] = dt
@@ -179,28 +169,9 @@ class PlanarQuadrotor(Dynamics):
         du[:, 5, 1] = dt * inv_i
         return nxt, dx, du
 
-    def rrt_model(self) -> RRTModel:
-        if self.stochastic:
-            raise ValueError("the RRT plans on a deterministic model; use stochastic=False")
-        return quadrotor_rrt_model(_quadrotor_step, self._params, self.params)
+    def compiled_step(self) -> CompiledStep | None:
+        return None if self.stochastic else self._step
 
     def describe(self) -> dict:
         return {"name": self.name, **asdict(self.params)}
 
-
-def quadrotor_rrt_model(step, params: np.ndarray, p: QuadrotorParams) -> RRTModel:
-    """The RRT description shared by the analytic and the learned quadrotor models.
-
-    Sampled velocities and tilt cover the state bounds; the metric weighs them less than the
-    position (a unit of speed is worth 0.1 unit of distance, a radian 0.3) so the tree spreads
-    through the workspace while still preferring nodes that move the right way.
-    """
-    upper = np.array([0.0, 0.0, p.max_tilt, p.max_speed, p.max_speed, p.max_angular_rate])
-    return RRTModel(
-        step=step,
-        params=params,
-        sample_lower=-upper,
-        sample_upper=upper,
-        distance_weights=np.array([1.0, 1.0, 0.09, 0.01, 0.01, 0.01]),
-        wrap_angles=np.zeros(6, dtype=bool),
-    )

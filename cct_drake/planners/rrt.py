@@ -1,11 +1,15 @@
 """Kinodynamic RRT on the nominal model (the planner of the paper's experiments).
 
 The search runs in a compiled kernel (:mod:`cct_drake.planners._rrt_kernel`) that calls the
-model's numba step function and the package's one clearance function with the problem's
-per-state margins; it is specialised per step function and cached on disk
-(:mod:`cct_drake.planners._kernel_cache`), so it compiles once per machine. The returned plan
-is re-rolled through the model's numpy ``rollout`` and checked against the problem, so the
-states a caller sees are those every other component (certificate, evaluation) computes.
+model's compiled step (:meth:`~cct_drake.dynamics.Dynamics.compiled_step`; a model without
+one cannot be planned on here) and the package's one clearance function with the problem's
+per-state margins, and samples and compares states by the planner's own
+:class:`~cct_drake.planners.rrt_space.StateSampler` and
+:class:`~cct_drake.planners.rrt_space.DistanceMetric`. The kernel is specialised per step
+function and cached on disk (:mod:`cct_drake.planners._kernel_cache`), so it compiles once
+per machine. The returned plan is re-rolled through the model's numpy ``rollout`` and checked
+against the problem, so the states a caller sees are those every other component
+(certificate, evaluation) computes.
 """
 
 from __future__ import annotations
@@ -15,10 +19,13 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from cct_drake.dynamics import Dynamics
+from cct_drake.dynamics import CompiledStep, Dynamics
 from cct_drake.planners._kernel_cache import compile_notice, rrt_kernel_for
 from cct_drake.planners.base import Planner, PlanResult, PlanStatus
+from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.problems import PlanningProblem
+
+__all__ = ["GOAL_CHECKS", "DistanceMetric", "RRTOptions", "RRTPlanner", "StateSampler"]
 
 GOAL_CHECKS = ("motion-end", "every-step")
 
@@ -63,28 +70,45 @@ class RRTOptions:
 _COMPILED: set = set()
 
 
-def _compile_for(model, dynamics: Dynamics) -> None:
-    """Load or compile the kernel for ``model``'s step function once per process.
+def _compile_for(compiled: CompiledStep, dynamics: Dynamics) -> None:
+    """Load or compile the kernel for ``compiled``'s step function once per process.
 
     Compilation takes seconds (once per machine: the kernel is cached on disk); doing it here
     keeps it out of every reported planning time, and a pool forked after a planner was built
     inherits the compiled code. The warm-up call passes arrays of the same types (all
     writable) as :meth:`RRTPlanner._search`, so no second specialisation is compiled later.
     """
-    if model.step in _COMPILED:
+    if compiled.function in _COMPILED:
         return
     n = dynamics.state_dim
     x0 = np.zeros(n)
-    kernel = rrt_kernel_for(model.step)
+    kernel = rrt_kernel_for(compiled.function)
     with compile_notice(kernel, dynamics.name):
         kernel(
-            model.params, x0, np.array([-1.0, -1.0, 1.0, 1.0]), np.zeros((0, 3)),
+            compiled.params, x0, np.array([-1.0, -1.0, 1.0, 1.0]), np.zeros((0, 3)),
             np.array([5.0, 5.0, 1.0]), *([np.zeros(2)] * 4), dynamics.control_lower,
-            dynamics.control_upper,
-            np.full(n, -np.inf), np.full(n, np.inf), model.sample_lower, model.sample_upper,
-            model.distance_weights, model.wrap_angles, 0, 1, 1, 0.0, 1, 1, False, 0,
+            dynamics.control_upper, np.full(n, -np.inf), np.full(n, np.inf), np.zeros(n),
+            np.zeros(n), np.ones(n), np.zeros(n, dtype=bool), 0, 1, 1, 0.0, 1, 1, False, 0,
         )
-    _COMPILED.add(model.step)
+    _COMPILED.add(compiled.function)
+
+
+def compiled_step_of(dynamics: Dynamics) -> CompiledStep:
+    """The compiled step the RRT plans with.
+
+    Raises
+    ------
+    ValueError
+        The model is stochastic or offers no compiled step (one line naming it).
+    """
+    if dynamics.stochastic:
+        raise ValueError(f"the RRT plans on a deterministic model; {dynamics.name} "
+                         f"({type(dynamics).__name__}) is stochastic")
+    compiled = dynamics.compiled_step()
+    if compiled is None:
+        raise ValueError(f"the RRT needs a compiled step: {dynamics.name} "
+                         f"({type(dynamics).__name__}) has none (Dynamics.compiled_step)")
+    return compiled
 
 
 class RRTPlanner(Planner):
@@ -104,11 +128,23 @@ class RRTPlanner(Planner):
 
     name = "rrt"
 
-    def __init__(self, dynamics: Dynamics, options: RRTOptions | None = None):
+    def __init__(self, dynamics: Dynamics, options: RRTOptions | None = None,
+                 sampler: StateSampler | None = None, metric: DistanceMetric | None = None):
+        """Plan on ``dynamics`` (deterministic, with a compiled step).
+
+        ``sampler`` and ``metric`` default to :meth:`StateSampler.default` and
+        :meth:`DistanceMetric.default` of the model.
+        """
         super().__init__(dynamics)
         self.options = options or RRTOptions()
-        self._model = dynamics.rrt_model()
-        _compile_for(self._model, dynamics)
+        self._compiled = compiled_step_of(dynamics)
+        self.sampler = sampler or StateSampler.default(dynamics)
+        self.metric = metric or DistanceMetric.default(dynamics)
+        n = dynamics.state_dim
+        if self.sampler.lower.shape != (n,) or self.metric.weights.shape != (n,):
+            raise ValueError(f"the RRT's sampler and metric must have {n} coordinates, "
+                             f"as {dynamics.name} has")
+        _compile_for(self._compiled, dynamics)
 
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
         start = time.perf_counter()
@@ -129,13 +165,14 @@ class RRTPlanner(Planner):
         return PlanResult(PlanStatus.SOLVED, self.name, controls, states, elapsed, iterations)
 
     def _search(self, problem: PlanningProblem, seed: int):
-        m, d, o = self._model, self.dynamics, self.options
+        c, d, o = self._compiled, self.dynamics, self.options
         i, j = problem.position_indices
-        solved, iterations, goal_node, parent, control, hold = rrt_kernel_for(m.step)(
-            m.params, problem.x_init, problem.box, problem.circles, problem.goal_array,
+        solved, iterations, goal_node, parent, control, hold = rrt_kernel_for(c.function)(
+            c.params, problem.x_init, problem.box, problem.circles, problem.goal_array,
             *(part.copy() for part in problem.tube), d.control_lower,
-            d.control_upper, d.state_lower, d.state_upper, m.sample_lower, m.sample_upper,
-            m.distance_weights, m.wrap_angles, i, j, o.max_iterations, o.goal_bias,
+            d.control_upper, d.state_lower, d.state_upper, self.sampler.lower,
+            self.sampler.upper, self.metric.weights, self.metric.wrap, i, j, o.max_iterations,
+            o.goal_bias,
             o.hold_steps[0], o.hold_steps[1], o.goal_check == "every-step", seed,
         )
         if not solved:
