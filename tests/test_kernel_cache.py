@@ -74,6 +74,7 @@ def test_a_model_in_a_test_file_compiles_once_and_later_processes_reuse_it(
     assert (second["compiled"], second["loaded"]) == (0, 1)
     assert "compiling" not in runs[1].stderr
     assert first["controls"] == second["controls"]
+    assert (tmp_path / ".gitignore").read_text().splitlines()[-1] == "*"
     monkeypatch.setenv(CACHE_ENV, str(tmp_path))
     result = RRTPlanner(Point()).plan(PROBLEM, np.random.default_rng(0))
     stats = rrt_kernel_for(point_step).stats

@@ -25,9 +25,11 @@ of this generator and of the step function's own module: any change of that code
 file and a fresh compile (stale files are harmless; the directory can be deleted at any time).
 
 The directory is ``$CCT_DRAKE_CACHE_DIR`` if set, else ``cct_drake`` in the user's cache
-directory (``$XDG_CACHE_HOME`` or ``~/.cache``). A step function that cannot be imported by
-name (defined in ``__main__``, a notebook or a function body), or a cache directory that
-cannot be written, falls back to the uncached template with a one-line warning.
+directory (``$XDG_CACHE_HOME`` or ``~/.cache``); with its first kernel it gets a ``.gitignore``
+of ``*``, as pytest's cache does, so a cache inside a checkout is no part of it (nor of what
+linters read). A step function that cannot be imported by name (defined in ``__main__``, a
+notebook or a function body), or a cache directory that cannot be written, falls back to the
+uncached template with a one-line warning.
 """
 
 from __future__ import annotations
@@ -140,6 +142,9 @@ def _generated_file(step) -> Path:
     path = cache_dir() / f"{stem}.py"
     if not path.exists():
         path.parent.mkdir(parents=True, exist_ok=True)
+        ignore = path.parent / ".gitignore"
+        if not ignore.exists():
+            ignore.write_text("# written by cct_drake: generated RRT kernels\n*\n")
         # Written aside, then linked into place only if still absent: a concurrent process
         # never imports half a file, nor sees the file change under numba's cache index
         # (which records the source's modification time).
