@@ -6,9 +6,9 @@ network is also evaluated here by a numba loop over a packed parameter vector
 same increments as :meth:`~cct_drake.dynamics.mlp.MLPNetwork.increment` to rounding (the
 tests bound the relative difference by 1e-12), not bit for bit: that one multiplies matrices
 with BLAS and uses numpy's ``tanh``, and making either path the other's would change every
-plan or every calibration made with the learned model. The module
-holds nothing else, so the RRT's kernel cache (keyed by this file's source) is not renewed by
-edits to the network class.
+plan or every calibration made with the learned model. The module holds only the kernel and
+its layout, so the RRT's kernel cache (keyed by this file's source) is not renewed by edits to
+the network class.
 """
 
 from __future__ import annotations
