@@ -211,9 +211,6 @@ class DoubleIntegrator(Dynamics):
         return (self.step(states, controls), np.broadcast_to(self._a, (batch, 4, 4)),
                 np.broadcast_to(self._b, (batch, 4, 2)))
 
-    def rrt_model(self):
-        raise NotImplementedError
-
 
 def test_another_model_plugs_in_through_step_with_jacobians():
     model = DoubleIntegrator()

@@ -34,8 +34,8 @@ each step twice. The validity checker also enforces what OMPL does not: the mode
 bounds and the horizon (a state past step ``H`` is invalid). The goal tests a motion's end
 state, as ``oc::RRT`` does and as our RRT's default ``goal_check: motion-end``.
 
-The model's state lies in OMPL's state as it is, except that coordinates the model marks as
-angles (``RRTModel.wrap_angles``) are wrapped into ``[-π, π)`` after each step, which changes
+The model's state lies in OMPL's state as it is, except that the angles the RRT's default
+metric wraps are wrapped into ``[-π, π)`` after each step, which changes
 no clearance and lets OMPL's Euclidean metric (unweighted, on the box of the workspace and the
 model's sampling bounds) see headings as ours does. KPIECE1 explores a projection: the
 planar position.
@@ -48,7 +48,7 @@ and the range of steps a control is held (``setMinMaxControlDuration``). OMPL se
 random generator it creates from one process-wide seed generator, so each call reseeds it
 (``ompl.util.RNG.setSeed``) from the passed ``numpy`` generator before it builds anything:
 the same generator state gives the same plan. The propagator and the validity checker call
-the model's compiled step (``dynamics.rrt_model().step``) and a compiled check on small
+the model's compiled step (``dynamics.compiled_step()``) and a compiled check on small
 preallocated arrays; what remains is OMPL's cost of calling Python once per step. Measured
 on Dubins at our RRT's budget (``python experiments/bench.py --systems dubins --no-throughput
 --ompl-problems 50``, 2 shared cores): median time to solution 0.51 ms for our RRT, 57 ms for
@@ -75,6 +75,8 @@ except ImportError as error:  # pragma: no cover - depends on the environment
 from cct_drake.dynamics import Dynamics
 from cct_drake.geometry import point_tube_free_clearance, point_tube_goal_clearance
 from cct_drake.planners.base import Planner, PlanResult, PlanStatus
+from cct_drake.planners.rrt import compiled_step_of
+from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.problems import PlanningProblem
 
 OMPL_DEFAULT_GOAL_BIAS = 0.05
@@ -144,9 +146,9 @@ class _Search:
     checker, goal and planner, built after the seed is set (they draw from it)."""
 
     def __init__(self, planner: OMPLPlanner, problem: PlanningProblem):
-        dynamics, model = planner.dynamics, planner.model
+        dynamics = planner.dynamics
         self.n, self.m, self.dt = dynamics.state_dim, dynamics.control_dim, dynamics.dt
-        self.model = model
+        self.step = planner.step
         i, j = problem.position_indices
         self.i, self.j = i, j
         self.tube = np.ascontiguousarray(np.stack(problem.tube))
@@ -154,9 +156,9 @@ class _Search:
         self.box, self.circles = problem.box, problem.circles
         self.goal = problem.goal_array
         self.x_bounds = np.stack([dynamics.state_lower, dynamics.state_upper])
-        self.wrap = [int(d) for d in np.flatnonzero(model.wrap_angles)]
+        self.wrap = [int(d) for d in np.flatnonzero(planner.metric.wrap)]
         self.x, self.u, self.nxt = np.empty(self.n), np.empty(self.m), np.empty(self.n)
-        self.space = self._state_space(problem)
+        self.space = self._state_space(problem, planner.sampler)
         self.si = oc.SpaceInformation(self.space, self._control_space(dynamics))
         self.si.setStateValidityChecker(self.valid)
         self.si.setStatePropagator(self.propagate)
@@ -172,9 +174,9 @@ class _Search:
         self.setup.setGoal(_Goal(self))
         self.setup.setPlanner(self._planner(planner.name, planner.options))
 
-    def _state_space(self, problem: PlanningProblem):
-        lo = self.model.sample_lower.copy()
-        hi = self.model.sample_upper.copy()
+    def _state_space(self, problem: PlanningProblem, sampler: StateSampler):
+        lo = sampler.lower.copy()
+        hi = sampler.upper.copy()
         lo[[self.i, self.j]] = problem.box[:2]
         hi[[self.i, self.j]] = problem.box[2:]
         state = ob.RealVectorStateSpace(self.n)
@@ -215,7 +217,7 @@ class _Search:
             u[d] = control[d]
         steps = round(duration / self.dt)  # OMPL propagates one step at a time
         for _ in range(steps):
-            self.model.step(x, u, self.model.params, nxt)
+            self.step.function(x, u, self.step.params, nxt)
             x[:] = nxt
         for d in self.wrap:
             x[d] = (x[d] + np.pi) % (2 * np.pi) - np.pi
@@ -316,19 +318,25 @@ class OMPLPlanner(Planner):
         super().__init__(dynamics)
         self.name = name
         self.options = options
-        self.model = dynamics.rrt_model()
-        self._warm_up()
+        self.step = compiled_step_of(dynamics)
+        self.sampler = StateSampler.default(dynamics)
+        self.metric = DistanceMetric.default(dynamics)
+        self._warm = False
 
-    def _warm_up(self) -> None:
-        """Compile (or load) the checks now, so no planning time pays for it."""
+    def warm_up(self) -> None:
+        """Compile (or load) the checks now, so no planning time pays for it; :meth:`plan`
+        does it first if nobody did."""
+        self._warm = True
         x = np.zeros(self.dynamics.state_dim)
         tube, box = np.zeros((4, 1)), np.array([-1.0, -1.0, 1.0, 1.0])
         _free(x, 0, np.stack([x - 1.0, x + 1.0]), tube, np.zeros(2), box, np.zeros((0, 3)),
               0, 1)
         _goal_gap(0.0, 0.0, 0, tube, np.zeros(2), np.array([0.0, 0.0, 1.0]))
-        self.model.step(x, np.zeros(self.dynamics.control_dim), self.model.params, x.copy())
+        self.step.function(x, np.zeros(self.dynamics.control_dim), self.step.params, x.copy())
 
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
+        if not self._warm:
+            self.warm_up()
         start = time.perf_counter()
         infeasible = self.infeasible(problem, start)
         if infeasible is not None:
