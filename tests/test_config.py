@@ -1,5 +1,6 @@
 """Every config error is one line naming the key, with exit code 2 on the CLI."""
 
+import json
 from pathlib import Path
 
 import pytest
@@ -7,7 +8,7 @@ import yaml
 from typer.testing import CliRunner
 
 from cct_drake.cli import app
-from cct_drake.config import ConfigError, load_config
+from cct_drake.config import ConfigError, ExperimentConfig, TrainConfig, load_config, parse_config
 
 CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
 
@@ -96,13 +97,74 @@ def test_missing_and_malformed_files(tmp_path):
     assert result.exit_code == 2 and "not valid YAML" in result.output
 
 
-def test_config_defaults_are_the_objects_defaults():
-    """Config sections repeat their objects' defaults; they must not drift apart."""
-    from cct_drake.config import QuadrotorDynamicsConfig, RRTConfig, TrajoptOptionsConfig
+DUMPS = json.loads((Path(__file__).parent / "data" / "config_dumps.json").read_text())
+"""Dumps computed on main before the configs became the objects' dataclasses."""
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in CONFIGS.glob("*.yaml")))
+def test_shipped_config_dumps_are_unchanged(name):
+    """Calibration identities and store hashes are built from these dumps."""
+    model = TrainConfig if name.startswith("train_") else ExperimentConfig
+    dump = load_config(CONFIGS / name, model).model_dump(mode="json")
+    assert name in DUMPS["shipped"], f"{name} is new: add its dump to tests/data"
+    assert json.loads(json.dumps(dump)) == DUMPS["shipped"][name]
+
+
+@pytest.mark.parametrize("case", sorted(DUMPS["sections"]["inputs"]))
+def test_section_dumps_are_unchanged_and_reload(case):
+    """Planner sections with and without ``name``, nested ones, every score and system."""
+    data = {"system": {"name": "dubins", "betas": [0.1]}, **DUMPS["sections"]["inputs"][case]}
+    config = parse_config(data)
+    dump = config.model_dump(mode="json")
+    assert json.loads(json.dumps(dump)) == DUMPS["sections"]["dumps"][case]
+    assert parse_config(dump) == config
+
+
+def test_sections_are_the_objects_options():
+    from cct_drake.config import QuadrotorDynamicsConfig, TrajoptConfig
     from cct_drake.dynamics import QuadrotorParams
     from cct_drake.planners import RRTOptions, TrajoptOptions
 
-    assert QuadrotorParams(**QuadrotorDynamicsConfig().model_dump()) == QuadrotorParams()
-    assert TrajoptOptions(**TrajoptOptionsConfig().model_dump()) == TrajoptOptions()
-    rrt = RRTConfig().model_dump(exclude={"name"})
-    assert RRTOptions(**{**rrt, "hold_steps": tuple(rrt["hold_steps"])}) == RRTOptions()
+    config = parse_config({"system": {"name": "dubins", "betas": [0.1]},
+                           "planner": {"hold_steps": [2, 4]},
+                           "planners": [{"name": "trajopt", "eps": 0.01},
+                                        {"name": "rrt+trajopt", "rrt": {"goal_bias": 0.1}}]})
+    assert config.planner == RRTOptions(hold_steps=(2, 4))
+    trajopt, seeded = config.planners
+    assert isinstance(trajopt, TrajoptConfig) and trajopt.options() == TrajoptOptions(eps=0.01)
+    assert seeded.rrt == RRTOptions(goal_bias=0.1) and seeded.trajopt == TrajoptOptions()
+    # the quadrotor's section has the parameters' fields and defaults, but ``stochastic``
+    params = QuadrotorDynamicsConfig().model_dump()
+    assert QuadrotorParams(**params, stochastic=True) == QuadrotorParams()
+
+
+@pytest.mark.parametrize("planner, expected", [
+    ({"name": "rrt", "goal_bias": 1.5}, "planner.goal_bias: Input should be less than or equal"),
+    ({"max_iterations": True}, "planner.max_iterations: expected a number or text, got a bool"),
+    ({"hold_steps": [5, 2]}, "planner.hold_steps: must be [min, max] with min <= max"),
+    ({"solver": "ipopt"}, "planner.solver: only a trajopt planner takes this option"),
+    ({"name": "teleport"}, "planner.name: unknown planner 'teleport'; known: ['rrt', "),
+    ({"name": "rrt+trajopt", "rrt": {"name": "trajopt"}}, "planner.rrt.name: must be 'rrt'"),
+    ({"name": "rrt+trajopt", "trajopt": {"seed": "rrt"}}, "planner.trajopt.seed: unknown key"),
+    ({"name": "trajopt", "eps": -1}, "planner.eps: Input should be greater than or equal to 0"),
+])
+def test_registered_sections_are_strict(planner, expected):
+    with pytest.raises(ConfigError) as err:
+        parse_config({"system": {"name": "dubins", "betas": [0.1]}, "planner": planner})
+    assert expected in str(err.value) and "\n" not in str(err.value)
+
+
+def test_unknown_system_and_missing_name_are_one_line():
+    with pytest.raises(ConfigError, match=r"system\.name: unknown system 'tank'; known: "
+                                          r"\['dubins', 'quadrotor'\]"):
+        parse_config({"system": {"name": "tank"}})
+    with pytest.raises(ConfigError, match=r"system: name missing: one of \['dubins', "):
+        parse_config({"system": {"betas": [0.1]}})
+
+
+def test_a_kind_is_registered_once():
+    from cct_drake.planners import RRTOptions
+    from cct_drake.registry import PLANNERS, Kind
+
+    with pytest.raises(ValueError, match="planner 'rrt' is already registered"):
+        PLANNERS.register(Kind(RRTOptions))

@@ -9,7 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from cct_drake.cli import app
-from cct_drake.config import ConfigError, TrajoptOptionsConfig, parse_config
+from cct_drake.config import ConfigError, parse_config
 from cct_drake.conformal import certify
 from cct_drake.dynamics import Dubins, Dynamics
 from cct_drake.planners import (
@@ -156,8 +156,8 @@ def test_trajopt_config_section_is_strict():
                                                "trajopt": {"solver": "ipopt"}}})
     planner = build.make_planner(config.planner, build.nominal_model(config.system))
     assert planner.name == "rrt+trajopt" and planner.optimizer.options.solver == "ipopt"
-    # the config section and the options dataclass name the same keys
-    assert set(TrajoptOptionsConfig.model_fields) == set(TrajoptOptions.__dataclass_fields__)
+    # the config section is the options dataclass
+    assert config.planner.trajopt == TrajoptOptions(solver="ipopt")
 
 
 def test_cli_solve_with_rrt_trajopt_writes_the_rrt_json_keys(tmp_path):

@@ -20,10 +20,12 @@ draws ``w`` from the generator passed to ``step``/``rollout``).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import ClassVar
 
 import numba as nb
 import numpy as np
 
+from cct_drake.bounds import STRICT, Fraction, NonNegativeFloat, PositiveFloat
 from cct_drake.dynamics.base import Dynamics, RRTModel, batched_identity
 
 
@@ -50,14 +52,16 @@ class DubinsParams:
         ``±noise_clip`` (units per second); ``noise_std = 0`` is deterministic.
     """
 
-    dt: float = 0.1
-    speed: float = 1.0
-    max_turn_rate: float = 1.0
-    beta: float = 0.0
-    turn_gain: float = 1.0
+    __pydantic_config__: ClassVar = STRICT
+
+    dt: PositiveFloat = 0.1
+    speed: PositiveFloat = 1.0
+    max_turn_rate: PositiveFloat = 1.0
+    beta: Fraction = 0.0
+    turn_gain: PositiveFloat = 1.0
     heading_drift: float = 0.0
-    noise_std: float = 0.0
-    noise_clip: float = 3.0
+    noise_std: NonNegativeFloat = 0.0
+    noise_clip: NonNegativeFloat = 3.0
 
     def __post_init__(self):
         if not (self.dt > 0 and self.speed > 0 and self.max_turn_rate > 0):

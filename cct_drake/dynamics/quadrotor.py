@@ -34,10 +34,13 @@ gave calibrated radii of 200-370, i.e. every tightened problem empty;
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from typing import Annotated, ClassVar
 
 import numba as nb
 import numpy as np
+from pydantic import Field
 
+from cct_drake.bounds import STRICT, NonNegativeFloat, PositiveFloat
 from cct_drake.dynamics.base import Dynamics, RRTModel, batched_identity
 
 
@@ -63,17 +66,19 @@ class QuadrotorParams:
         (the noiseless dynamics).
     """
 
-    dt: float = 0.01
-    mass: float = 1.0
-    gravity: float = 9.8
-    inertia: float = 0.25
-    max_thrust_delta: float = 20.0
-    max_torque: float = 4.0
-    max_speed: float = 20.0
-    max_angular_rate: float = 8.0
-    max_tilt: float = np.pi / 2
-    noise_std: float = 1.0
-    noise_clip: float = 3.0
+    __pydantic_config__: ClassVar = STRICT
+
+    dt: PositiveFloat = 0.01
+    mass: PositiveFloat = 1.0
+    gravity: PositiveFloat = 9.8
+    inertia: PositiveFloat = 0.25
+    max_thrust_delta: PositiveFloat = 20.0
+    max_torque: PositiveFloat = 4.0
+    max_speed: PositiveFloat = 20.0
+    max_angular_rate: PositiveFloat = 8.0
+    max_tilt: Annotated[float, Field(gt=0.0, le=np.pi / 2)] = np.pi / 2
+    noise_std: NonNegativeFloat = 1.0
+    noise_clip: NonNegativeFloat = 3.0
     stochastic: bool = True
 
     def __post_init__(self):

@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
+from typing import ClassVar, Literal
 
 import numpy as np
 
+from cct_drake.bounds import STRICT, PositiveInt, PositiveIntRange, UnitInterval
 from cct_drake.dynamics import Dynamics
 from cct_drake.planners._kernel_cache import compile_notice, rrt_kernel_for
 from cct_drake.planners.base import Planner, PlanResult, PlanStatus
@@ -43,10 +45,13 @@ class RRTOptions:
         plan, which then ends on the goal's rim (a slower true system stops short of it).
     """
 
-    max_iterations: int = 2000
-    goal_bias: float = 0.05
-    hold_steps: tuple[int, int] = (1, 20)
-    goal_check: str = "motion-end"
+    __pydantic_config__: ClassVar = STRICT
+    name: ClassVar[str] = "rrt"
+
+    max_iterations: PositiveInt = 2000
+    goal_bias: UnitInterval = 0.05
+    hold_steps: PositiveIntRange = (1, 20)
+    goal_check: Literal["motion-end", "every-step"] = "motion-end"
 
     def __post_init__(self):
         if self.max_iterations < 1:

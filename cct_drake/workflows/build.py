@@ -1,4 +1,9 @@
-"""From config sections to the package's objects, one function per section."""
+"""From config sections to the package's objects, one function per section.
+
+The built-in systems, planners and scores are registered here (:mod:`cct_drake.registry`),
+each with its config class and the function that builds it; :func:`nominal_model` and
+:func:`make_planner` look the section's kind up instead of testing its class.
+"""
 
 from __future__ import annotations
 
@@ -8,22 +13,26 @@ from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from cct_drake.config import (
+    AutoScoreConfig,
+    DisplacementCapsuleScoreConfig,
+    DisplacementNormalizedScoreConfig,
     DubinsSystemConfig,
     ExperimentConfig,
+    FullStateScoreConfig,
     PlannerConfig,
+    PositionScoreConfig,
     ProblemsConfig,
     QuadrotorDynamicsConfig,
     QuadrotorSystemConfig,
-    RRTConfig,
     RRTTrajoptConfig,
     ScoreConfig,
     SystemConfig,
+    TimeNormalizedScoreConfig,
     TrajoptConfig,
-    TrajoptOptionsConfig,
 )
+from cct_drake.config.base import dump_registered
 from cct_drake.conformal import (
     CapsuleComponents,
     DisplacementCapsuleScore,
@@ -47,10 +56,8 @@ from cct_drake.dynamics import (
 )
 from cct_drake.planners import Planner, RRTOptions, RRTPlanner
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
+from cct_drake.registry import PLANNERS, SCORES, SYSTEMS, Kind
 from cct_drake.workflows.seeds import task_rng
-
-if TYPE_CHECKING:  # Drake loads only when a trajopt planner is built
-    from cct_drake.planners import TrajoptOptions
 
 logger = logging.getLogger(__name__)
 
@@ -70,21 +77,25 @@ class TrueSystem:
 
 
 def nominal_model(system: SystemConfig) -> Dynamics:
-    """The nominal model ``f̂`` the planners use."""
-    if isinstance(system, DubinsSystemConfig):
-        return Dubins(DubinsParams(system.dt, system.speed, system.max_turn_rate, beta=0.0))
-    if isinstance(system, QuadrotorSystemConfig):
-        analytic = PlanarQuadrotor(quadrotor_params(system, stochastic=False))
-        if system.nominal_model == "analytic":
-            return analytic
-        path = system.nominal_model or str(SHIPPED_QUADROTOR_MODEL)
-        try:
-            network = load_network(path)
-        except OSError as err:
-            raise ValueError(f"system.nominal_model: cannot read {path} ({err.strerror})") from None
-        _check_trained_for(network, system)
-        return LearnedModel(network, analytic, source=path, checkpoint_sha256=file_sha256(path))
-    raise TypeError(f"unsupported system config {type(system).__name__}")
+    """The nominal model ``f̂`` the planners use (built by the system's registered kind)."""
+    return SYSTEMS.get(system.name).build(system)
+
+
+def _dubins_nominal(system: DubinsSystemConfig) -> Dubins:
+    return Dubins(DubinsParams(system.dt, system.speed, system.max_turn_rate, beta=0.0))
+
+
+def _quadrotor_nominal(system: QuadrotorSystemConfig) -> Dynamics:
+    analytic = PlanarQuadrotor(quadrotor_params(system, stochastic=False))
+    if system.nominal_model == "analytic":
+        return analytic
+    path = system.nominal_model or str(SHIPPED_QUADROTOR_MODEL)
+    try:
+        network = load_network(path)
+    except OSError as err:
+        raise ValueError(f"system.nominal_model: cannot read {path} ({err.strerror})") from None
+    _check_trained_for(network, system)
+    return LearnedModel(network, analytic, source=path, checkpoint_sha256=file_sha256(path))
 
 
 SHIPPED_QUADROTOR_MODEL = Path(str(resources.files("cct_drake") / "data" / "quadrotor_mlp.pt"))
@@ -185,30 +196,28 @@ def problem_distribution(problems: ProblemsConfig) -> ProblemDistribution:
 
 
 def make_planner(planner: PlannerConfig, dynamics: Dynamics) -> Planner:
-    """A planner on ``dynamics`` from its config section (Drake loads only for trajopt)."""
-    if isinstance(planner, RRTConfig):
-        options = RRTOptions(planner.max_iterations, planner.goal_bias, tuple(planner.hold_steps),
-                             planner.goal_check)
-        return RRTPlanner(dynamics, options)
+    """A planner on ``dynamics`` from its config section (built by the planner's registered
+    kind; Drake loads only for trajopt)."""
+    return PLANNERS.get(planner.name).build(planner, dynamics)
+
+
+def _rrt(options: RRTOptions, dynamics: Dynamics) -> RRTPlanner:
+    return RRTPlanner(dynamics, options)
+
+
+def _trajopt(config: TrajoptConfig, dynamics: Dynamics) -> Planner:
     from cct_drake.planners import SeededPlanner, TrajoptPlanner
 
-    if isinstance(planner, TrajoptConfig):
-        trajopt = TrajoptPlanner(dynamics, trajopt_options(planner))
-        if planner.seed == "rrt":
-            return SeededPlanner(make_planner(RRTConfig(), dynamics), trajopt)
-        return trajopt
-    if isinstance(planner, RRTTrajoptConfig):
-        return SeededPlanner(make_planner(planner.rrt, dynamics),
-                             TrajoptPlanner(dynamics, trajopt_options(planner.trajopt)))
-    raise TypeError(f"unsupported planner config {type(planner).__name__}")
+    trajopt = TrajoptPlanner(dynamics, config.options())
+    if config.seed == "rrt":
+        return SeededPlanner(_rrt(RRTOptions(), dynamics), trajopt)
+    return trajopt
 
 
-def trajopt_options(options: TrajoptOptionsConfig) -> TrajoptOptions:
-    """:class:`TrajoptOptions` from the trajopt section (the keys are the same)."""
-    from cct_drake.planners import TrajoptOptions
+def _rrt_trajopt(config: RRTTrajoptConfig, dynamics: Dynamics) -> Planner:
+    from cct_drake.planners import SeededPlanner, TrajoptPlanner
 
-    keys = TrajoptOptionsConfig.model_fields
-    return TrajoptOptions(**{k: getattr(options, k) for k in keys})
+    return SeededPlanner(_rrt(config.rrt, dynamics), TrajoptPlanner(dynamics, config.trajopt))
 
 
 def deviation_score(spec: ScoreConfig, dynamics: Dynamics
@@ -274,8 +283,8 @@ def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: Sco
         "true_system": system.dynamics.identity(),
         "nominal_model": nominal.identity(),
         "problems": config.problems.model_dump(mode="json"),
-        "planner": [p.model_dump(mode="json") for p in planners],
-        "score": spec.model_dump(mode="json"),
+        "planner": [dump_registered(p) for p in planners],
+        "score": dump_registered(spec),
         "method": method,
     }
 
@@ -287,3 +296,14 @@ def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningP
     return problem_distribution(config.problems).sample(
         rng, nominal.initial_state, nominal.position_indices
     )
+
+
+SYSTEMS.register(Kind(DubinsSystemConfig, _dubins_nominal))
+SYSTEMS.register(Kind(QuadrotorSystemConfig, _quadrotor_nominal))
+PLANNERS.register(Kind(RRTOptions, _rrt))
+PLANNERS.register(Kind(TrajoptConfig, _trajopt))
+PLANNERS.register(Kind(RRTTrajoptConfig, _rrt_trajopt))
+for _score in (FullStateScoreConfig, PositionScoreConfig, TimeNormalizedScoreConfig,
+               DisplacementNormalizedScoreConfig, DisplacementCapsuleScoreConfig,
+               AutoScoreConfig):
+    SCORES.register(Kind(_score))

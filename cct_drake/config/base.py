@@ -1,0 +1,255 @@
+"""What every config section shares: strictness, registered sections, one-line errors, loading.
+
+A config section is either a pydantic model (:class:`Section`) or an option dataclass of the
+package used as it is (its fields typed with :mod:`cct_drake.bounds`, ``__pydantic_config__``
+:data:`~cct_drake.bounds.STRICT`). A section chosen by its ``name`` key among registered kinds
+(a system, a planner, a score) is typed :func:`registered`: it is read into the config class
+registered under that name (:mod:`cct_drake.registry`), so a kind registered after this
+module was imported (a plug-in, a test) is accepted like a built-in one.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from functools import cache
+from pathlib import Path
+from typing import Annotated, Any
+
+import yaml
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    PlainValidator,
+    TypeAdapter,
+    ValidationError,
+    WrapSerializer,
+    model_validator,
+)
+from pydantic_core import InitErrorDetails, PydanticCustomError
+
+from cct_drake.registry import Registry
+
+
+class ConfigError(ValueError):
+    """A config that cannot be used; the message is one line naming the key."""
+
+
+def _holds_bool(value) -> bool:
+    """Whether ``value`` is a boolean or a list holding one (sections check their own)."""
+    if isinstance(value, bool):
+        return True
+    return isinstance(value, list | tuple) and any(_holds_bool(v) for v in value)
+
+
+BOOLEAN = "expected a number or text, got a boolean"
+
+
+def boolean_key(data: dict, flags: frozenset[str]) -> str | None:
+    """The first key of ``data`` that is not in ``flags`` but holds a boolean (pydantic would
+    read ``n_obstacles: true`` as 1), or None."""
+    return next((k for k, v in data.items() if k not in flags and _holds_bool(v)), None)
+
+
+class Section(BaseModel):
+    """Base of every pydantic config section: unknown keys are errors, values are immutable.
+
+    Numbers must be finite (YAML's ``.inf`` and ``.nan`` are refused) and a boolean is only
+    a value of a boolean key.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _booleans_only_for_flags(cls, data):
+        if isinstance(data, dict):
+            key = boolean_key({k: v for k, v in data.items() if k in cls.model_fields},
+                              _flags(cls))
+            if key is not None:
+                raise ValueError(f"{key}: {BOOLEAN}")
+        return data
+
+
+@cache
+def _fields(cls: type) -> frozenset[str]:
+    """The keys of a config class (a pydantic model or a dataclass)."""
+    if dataclasses.is_dataclass(cls):
+        return frozenset(f.name for f in dataclasses.fields(cls))
+    return frozenset(cls.model_fields)
+
+
+@cache
+def _flags(cls: type) -> frozenset[str]:
+    """The boolean keys of a config class."""
+    if dataclasses.is_dataclass(cls):
+        hints = typing.get_type_hints(cls)
+        return frozenset(k for k in _fields(cls) if hints[k] in (bool, bool | None))
+    return frozenset(k for k, f in cls.model_fields.items() if f.annotation in (bool, bool | None))
+
+
+@cache
+def _adapter(cls: type) -> TypeAdapter:
+    return TypeAdapter(cls)
+
+
+def _invalid(key: str | None, message: str, value) -> ValidationError:
+    """A validation error at ``key`` (the section itself when None) with ``message``."""
+    error = PydanticCustomError("config", message)
+    loc = () if key is None else (key,)
+    return ValidationError.from_exception_data(
+        "config", [InitErrorDetails(type=error, loc=loc, input=value)])
+
+
+def _article(word: str) -> str:
+    return "an" if word[0] in "aeiou" else "a"
+
+
+def _owners(registry: Registry, key: str) -> str | None:
+    """Which registered kinds take ``key``, as a phrase, or None if none does."""
+    names = [n for n in registry.names() if key in _fields(registry.get(n).config)]
+    if not names:
+        return None
+    listed = names[0] if len(names) == 1 else f"{', '.join(names[:-1])} or {names[-1]}"
+    return f"{_article(listed)} {listed} {registry.kind}"
+
+
+def validate_registered(value, registry: Registry, default: str | None = None,
+                        only: str | None = None):
+    """Read a section mapping into the config class registered under its ``name``.
+
+    Parameters
+    ----------
+    value : dict or config instance
+    registry : Registry
+    default : str, optional
+        The kind a section without ``name`` is (planners: ``rrt``, as configs written before
+        there were several planners).
+    only : str, optional
+        The one kind this section may be (``rrt+trajopt``'s ``rrt``).
+    """
+    if not isinstance(value, dict):
+        if any(isinstance(value, registry.get(n).config) for n in registry.names()):
+            return value
+        raise _invalid(None, f"expected a {registry.kind} section (a mapping)", value)
+    name = value.get("name", default)
+    if name is None:
+        # a missing key is not in the input, so the error names it in its message
+        raise _invalid(None, f"name missing: one of {registry.names()}", value)
+    if only is not None and name != only:
+        raise _invalid("name", f"must be {only!r}, got {name!r}", name)
+    if not isinstance(name, str) or name not in registry:
+        raise _invalid("name", f"unknown {registry.kind} {name!r}; known: {registry.names()}",
+                       name)
+    cls = registry.get(name).config
+    data = {k: v for k, v in value.items() if k != "name"}
+    for key in data:
+        if key not in _fields(cls):
+            owner = _owners(registry, key)
+            if owner is not None:
+                raise _invalid(key, f"only {owner} takes this option", data[key])
+    key = boolean_key({k: v for k, v in data.items() if k in _fields(cls)}, _flags(cls))
+    if key is not None:
+        raise _invalid(key, BOOLEAN, data[key])
+    return _adapter(cls).validate_python(data)
+
+
+def dump_registered(value, mode: str = "json") -> dict:
+    """A registered section as its mapping: ``name`` first, then its own keys."""
+    return {"name": value.name, **_adapter(type(value)).dump_python(value, mode=mode)}
+
+
+def registered(registry: Registry, default: str | None = None, only: str | None = None):
+    """The field type of a section chosen by ``name`` among ``registry``'s kinds."""
+    return Annotated[
+        Any,
+        PlainValidator(lambda v: validate_registered(v, registry, default, only)),
+        WrapSerializer(lambda v, handler, info: dump_registered(v, info.mode)),
+    ]
+
+
+def _key_path(loc: tuple, data) -> str:
+    """The config keys of an error location, without the tags pydantic adds for unions.
+
+    A tagged union inserts the member's tag into the location; it is dropped when the input
+    at that point has no such key.
+    """
+    keys, node = [], data
+    for part in loc:
+        if isinstance(node, dict) and part not in node and isinstance(part, str) and keys:
+            continue  # a union tag, not a key of the user's config
+        keys.append(str(part))
+        if isinstance(node, dict):
+            node = node.get(part)
+        elif isinstance(node, list) and isinstance(part, int) and part < len(node):
+            node = node[part]
+        else:
+            node = None
+    return ".".join(keys)
+
+
+def _first_error(err: ValidationError, data) -> str:
+    first = err.errors()[0]
+    loc = _key_path(first["loc"], data)
+    msg = first["msg"].removeprefix("Value error, ")
+    if first["type"] in ("extra_forbidden", "unexpected_keyword_argument"):
+        msg = "unknown key"
+    return f"{loc}: {msg}" if loc else msg
+
+
+def parse_config(data: dict, source: str = "config", model=None):
+    """Validate a config mapping as ``model`` (default :class:`ExperimentConfig`); raise
+    :class:`ConfigError` in one line."""
+    if model is None:
+        from cct_drake.config.experiment import ExperimentConfig as model
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: expected a mapping at the top level")
+    try:
+        return model.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError(f"{source}: {_first_error(err, data)}") from None
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, except that a key given twice in one mapping is an error (PyYAML
+    keeps the last value silently, so a pasted override would hide the original)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r} (line {key_node.start_mark.line + 1})",
+                    key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+                                 _UniqueKeyLoader.construct_mapping)
+
+
+def load_config(path, model=None):
+    """Read and validate a YAML config file (an :class:`ExperimentConfig` by default)."""
+    path = Path(path)
+    try:
+        data = yaml.load(path.read_text(), Loader=_UniqueKeyLoader)
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, not a config file") from None
+    except OSError as err:
+        raise ConfigError(f"{path}: cannot read config ({err.strerror})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a text file") from None
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML ({_yaml_problem(err)})") from None
+    return parse_config(data, str(path), model)
+
+
+def _yaml_problem(err: yaml.YAMLError) -> str:
+    """One line of a YAML error: its problem and where, without the quoted source."""
+    problem = getattr(err, "problem", None)
+    mark = getattr(err, "problem_mark", None)
+    if problem is None:
+        return str(err).splitlines()[0]
+    return problem if mark is None or "line" in problem else f"{problem}, line {mark.line + 1}"

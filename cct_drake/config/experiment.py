@@ -1,0 +1,281 @@
+"""The experiment config and its plain sections (problems, calibration, evaluation,
+comparison), and the training config of the learned model.
+
+The sections chosen by ``name`` (system, planner, score) are in :mod:`.systems`,
+:mod:`.planners` and :mod:`.scores`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+from pydantic import AfterValidator, Field, field_validator, model_serializer, model_validator
+
+from cct_drake.bounds import (
+    NonNegativeFloat,
+    NonNegativeInt,
+    PositiveFloat,
+    PositiveFloatRange,
+    PositiveInt,
+    PositiveIntRange,
+    Probability,
+)
+from cct_drake.config.base import ConfigError, Section, parse_config
+from cct_drake.config.planners import PlannerConfig
+from cct_drake.config.scores import AutoScoreConfig, FullStateScoreConfig, ScoreSection
+from cct_drake.config.systems import QuadrotorDynamicsConfig, SystemConfig
+from cct_drake.planners.rrt import RRTOptions
+from cct_drake.registry import PLANNERS
+
+
+def _registered_planner(name: str) -> str:
+    if name not in PLANNERS:
+        raise ValueError(f"unknown planner {name!r}; known: {PLANNERS.names()}")
+    return name
+
+
+PlannerName = Annotated[str, AfterValidator(_registered_planner)]
+"""The name of a registered planner."""
+
+
+class ProblemsConfig(Section):
+    """The distribution of planning problems (paper Sec. V-A)."""
+
+    workspace: tuple[float, float, float, float] = (0.0, 0.0, 25.0, 25.0)
+    n_obstacles: NonNegativeInt = 5
+    obstacle_radius: PositiveFloatRange = (1.0, 3.0)
+    goal_radius: PositiveFloat = 5.0
+    min_goal_distance: NonNegativeFloat = 15.0
+    horizon: PositiveInt = 500
+
+    @field_validator("workspace")
+    @classmethod
+    def _ordered_box(cls, box):
+        if not (box[2] > box[0] and box[3] > box[1]):
+            raise ValueError("must be [xmin, ymin, xmax, ymax] with xmax > xmin and ymax > ymin")
+        return box
+
+    @model_validator(mode="after")
+    def _goal_fits(self):
+        width = self.workspace[2] - self.workspace[0]
+        height = self.workspace[3] - self.workspace[1]
+        if 2 * self.goal_radius > min(width, height):
+            raise ValueError(
+                f"goal_radius: a goal of radius {self.goal_radius} does not fit in a "
+                f"{width:g} x {height:g} workspace"
+            )
+        if self.min_goal_distance >= math.hypot(width, height):
+            raise ValueError(
+                f"min_goal_distance: {self.min_goal_distance} is not below the workspace "
+                f"diagonal {math.hypot(width, height):.4g}, so no goal can be placed"
+            )
+        return self
+
+
+CALIBRATION_METHODS = ("sup-over-plans", "deployment-matched")
+PILOT_OPTIONS = ("pilot_fraction", "pilot_iterations", "pilot_margin")
+
+class CalibrationConfig(Section):
+    """How the calibration set is built (paper Sec. V-A, CP application).
+
+    ``score`` is one score (a name, or a mapping for a time-normalized one's options) or a list
+    of them; every score is measured on the same calibration plans and executions.
+
+    ``method`` is the paper's ``sup-over-plans`` (a problem's score is the largest deviation
+    over ``plans_per_problem`` plans of the original problem) or ``deployment-matched``
+    (:mod:`cct_drake.workflows.matched`: a pilot radius per level from the first
+    ``pilot_fraction`` of the problems, refined by ``pilot_iterations`` fixed-point rounds and
+    widened by ``pilot_margin``; the quantile from one deployed plan per remaining problem,
+    planned on the problem tightened by the pilot). ``unplanned`` says what a problem without
+    a plan scores: ``skip`` (left out of the quantile) or ``infinite``.
+    """
+
+    n_problems: PositiveInt = 100
+    plans_per_problem: PositiveInt = 10
+    max_attempts_per_problem: PositiveInt | None = None
+    """Planner calls allowed per problem to collect the plans (default: 3 x plans)."""
+    score: list[ScoreSection] = Field(
+        default_factory=lambda: [FullStateScoreConfig()], min_length=1
+    )
+    method: Literal["sup-over-plans", "deployment-matched"] = "sup-over-plans"
+    unplanned: Literal["skip", "infinite"] = "skip"
+    pilot_fraction: Probability = 0.4
+    pilot_iterations: NonNegativeInt = 3
+    pilot_margin: NonNegativeFloat = 0.1
+
+    @model_validator(mode="after")
+    def _pilot_options_belong(self):
+        if self.method != "deployment-matched":
+            foreign = sorted(self.model_fields_set & set(PILOT_OPTIONS))
+            if foreign:
+                raise ValueError(f"{foreign[0]}: only the deployment-matched method takes "
+                                 "this option")
+        elif not 1 <= round(self.pilot_fraction * self.n_problems) < self.n_problems:
+            raise ValueError(f"pilot_fraction: {self.pilot_fraction} of {self.n_problems} "
+                             "problems leaves no problem for the pilot or for the quantile")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _dump_own_options(self, handler):
+        # The pilot options are dumped only for the method that takes them, so that a dumped
+        # config validates again.
+        data = handler(self)
+        if self.method != "deployment-matched":
+            for key in PILOT_OPTIONS:
+                data.pop(key, None)
+        return data
+
+    def n_pilot(self) -> int:
+        """Problems of the pilot split (deployment-matched), the first of the calibration set."""
+        return round(self.pilot_fraction * self.n_problems)
+
+    @field_validator("score", mode="before")
+    @classmethod
+    def _one_or_many(cls, value):
+        items = value if isinstance(value, list) else [value]
+        return [{"name": v} if isinstance(v, str) else v for v in items]
+
+    @model_validator(mode="after")
+    def _scores_usable(self):
+        names = [s.name for s in self.score]
+        if len(set(names)) != len(names):
+            raise ValueError(f"score: each score may appear once, got {names}")
+        auto = any(s.name == AutoScoreConfig.name for s in self.score)
+        if self.method == "deployment-matched" and auto:
+            raise ValueError("score: auto chooses on the fit split of the sup-over-plans "
+                             "method; the deployment-matched method does not take it yet")
+        for spec in self.score:
+            n_fit = spec.n_fit(self.n_problems)
+            if spec.fitted and not 1 <= n_fit < self.n_problems:
+                raise ValueError(
+                    f"score: fit_fraction {spec.fit_fraction} of {self.n_problems} problems "
+                    f"leaves {n_fit} to fit the profile and {self.n_problems - n_fit} for the "
+                    "quantile; both need at least one"
+                )
+        return self
+
+    @property
+    def attempts(self) -> int:
+        return self.max_attempts_per_problem or 3 * self.plans_per_problem
+
+
+class EvaluationConfig(Section):
+    """The test set and the risk levels (paper Sec. V-A, evaluation metrics)."""
+
+    n_problems: PositiveInt = 100
+    alphas: list[Probability] = Field(
+        default_factory=lambda: [0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1], min_length=1
+    )
+    baseline: bool = True
+    task_within_state_bounds: bool = False
+    """The stricter reading of task completion: the true trajectory must also stay within the
+    planner's state bounds (the quadrotor's speed and tilt limits). By default it need not:
+    the task is the paper's (free at every step, in the goal at the end); the bounds
+    constrain the nominal plan, not the task."""
+
+
+class ComparisonConfig(Section):
+    """How ``cct-drake compare`` calibrates (paper Rem. ``practical-score``).
+
+    By default (``calibration_planners`` omitted) every compared planner is calibrated with
+    its own plans (with the calibration section's method), so that each one's certificate
+    covers the plans it deploys. ``calibration_planners`` instead names the planners whose
+    plans form one calibration set shared by every compared planner: with several names, each
+    problem's score is the largest over their plans (a mixed set; the paper approximates the
+    sup over feasible plans with RRT plans). Each name takes its options as
+    :meth:`ExperimentConfig.planner_named` finds them.
+    """
+
+    calibration_planners: list[PlannerName] | None = Field(default=None, min_length=1)
+
+
+class ExperimentConfig(Section):
+    """A whole experiment: system, problems, planner, calibration, evaluation."""
+
+    seed: NonNegativeInt = 0
+    system: SystemConfig
+    problems: ProblemsConfig = ProblemsConfig()
+    planner: PlannerConfig = RRTOptions()
+    calibration: CalibrationConfig = CalibrationConfig()
+    evaluation: EvaluationConfig = EvaluationConfig()
+    planners: list[PlannerConfig] = Field(default_factory=list)
+    """Planners compared by ``cct-drake compare`` and selectable by ``solve --planner``."""
+    comparison: ComparisonConfig = ComparisonConfig()
+
+    @model_validator(mode="after")
+    def _unique_planners(self):
+        names = [p.name for p in self.planners]
+        if len(set(names)) != len(names):
+            raise ValueError(f"planners: names must be unique, got {names}")
+        return self
+
+    def planner_named(self, name: str):
+        """The config of planner ``name``: from ``planners``, ``planner``, or the defaults."""
+        for p in (*self.planners, self.planner):
+            if p.name == name:
+                return p
+        try:
+            return PLANNERS.get(name).config()
+        except ValueError as err:
+            raise ConfigError(str(err)) from None
+
+    def updated(self, changes: dict) -> ExperimentConfig:
+        """A copy with ``changes`` merged in section by section, validated like a file.
+
+        Example
+        -------
+        >>> cfg = parse_config({"system": {"name": "dubins", "betas": [0.1]}})
+        >>> cfg.updated({"calibration": {"n_problems": 20}}).calibration.n_problems
+        20
+        """
+        return parse_config(_deep_merge(self.model_dump(mode="json"), changes), "updated config")
+
+
+def _deep_merge(base: dict, changes: dict) -> dict:
+    out = dict(base)
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _deep_merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+class TrainDataConfig(Section):
+    """Training data: trajectories of the noiseless dynamics under random held controls."""
+
+    n_trajectories: PositiveInt = 20000
+    steps_per_trajectory: PositiveInt = 40
+    hold_steps: PositiveIntRange = (1, 20)
+    validation_fraction: Probability = 0.2
+
+
+class TrainNetworkConfig(Section):
+    """The MLP ``h_φ``: hidden widths (tanh) and the state coordinates it sees."""
+
+    hidden: list[PositiveInt] = Field(default_factory=lambda: [32, 32], min_length=1)
+    state_inputs: list[NonNegativeInt] = Field(
+        default_factory=lambda: [2, 3, 4, 5], min_length=1
+    )
+
+
+class TrainOptimizerConfig(Section):
+    """Adam on the mean squared error of the standardised increments."""
+
+    epochs: PositiveInt = 60
+    batch_size: PositiveInt = 1024
+    learning_rate: PositiveFloat = 3e-3
+    final_learning_rate: PositiveFloat = 3e-5
+
+
+class TrainConfig(Section):
+    """``cct-drake train-nominal``: learn the quadrotor's nominal model from data."""
+
+    seed: NonNegativeInt = 0
+    system: QuadrotorDynamicsConfig = QuadrotorDynamicsConfig()
+    data: TrainDataConfig = TrainDataConfig()
+    network: TrainNetworkConfig = TrainNetworkConfig()
+    training: TrainOptimizerConfig = TrainOptimizerConfig()
+
+

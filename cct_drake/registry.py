@@ -1,0 +1,101 @@
+"""Registries of the package's swappable kinds: systems, planners, scores, executors.
+
+A kind is registered once, by name, and everything that chooses among kinds looks it up here:
+the config reads a section (``system``, ``planner``, a ``score``) into the registered config
+class of the section's ``name`` (:mod:`cct_drake.config`), and
+:mod:`cct_drake.workflows.build` builds the object with the registered ``build``. Adding a
+system, planner or score is therefore one file (its object and its config class) plus one
+registration line, e.g. ``PLANNERS.register(Kind(MyOptions, MyPlanner.from_options))``; see
+the README's "Extending".
+
+The built-in systems, planners and scores are registered by :mod:`cct_drake.workflows.build`
+(where their ``build`` functions live), imported on the first look-up; the executors by
+:mod:`cct_drake.workflows.executors`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass(frozen=True)
+class Kind:
+    """One registered kind: its config class and how to build its object.
+
+    Attributes
+    ----------
+    config : type
+        The config section's class (a frozen dataclass or a pydantic model) with a class
+        attribute ``name``, the section's ``name`` key and the registry key.
+    build : callable or None
+        Builds the object from a config instance (planners: ``build(config, dynamics)``;
+        systems: ``build(config)``, the nominal model); None where the builder is not looked
+        up here (scores).
+    """
+
+    config: type
+    build: Callable[..., Any] | None = None
+
+    @property
+    def name(self) -> str:
+        return self.config.name
+
+
+class Registry:
+    """Named entries of one kind; a look-up of an unknown name is a one-line error.
+
+    Parameters
+    ----------
+    kind : str
+        What the entries are, for messages (``planner``).
+    builtins : str, optional
+        A module that registers the built-in entries, imported on the first look-up (so that
+        this module imports nothing of the package).
+    """
+
+    def __init__(self, kind: str, builtins: str | None = None):
+        self.kind = kind
+        self._builtins = builtins
+        self._entries: dict[str, Any] = {}
+
+    def register(self, entry, name: str | None = None):
+        """Add ``entry`` under ``name`` (default: ``entry.name``); returns ``entry``.
+
+        A name registered twice is an error, so that a plug-in cannot silently replace a
+        built-in.
+        """
+        name = entry.name if name is None else name
+        if name in self._entries:
+            raise ValueError(f"{self.kind} {name!r} is already registered")
+        self._entries[name] = entry
+        return entry
+
+    def _load(self) -> None:
+        if self._builtins is not None:
+            module, self._builtins = self._builtins, None
+            importlib.import_module(module)
+
+    def get(self, name: str):
+        """The entry registered as ``name``."""
+        self._load()
+        if name not in self._entries:
+            raise ValueError(f"{self.kind} {name!r} is unknown; known: {self.names()}")
+        return self._entries[name]
+
+    def names(self) -> list[str]:
+        """The registered names, sorted."""
+        self._load()
+        return sorted(self._entries)
+
+    def __contains__(self, name) -> bool:
+        self._load()
+        return name in self._entries
+
+
+SYSTEMS = Registry("system", builtins="cct_drake.workflows.build")
+PLANNERS = Registry("planner", builtins="cct_drake.workflows.build")
+SCORES = Registry("score", builtins="cct_drake.workflows.build")
+EXECUTORS = Registry("executor", builtins="cct_drake.workflows.executors")
