@@ -44,6 +44,24 @@ class Kind:
         return self.config.name
 
 
+@dataclass(frozen=True)
+class SystemKind(Kind):
+    """A registered system: ``build(config)`` is its nominal model.
+
+    Attributes
+    ----------
+    true_systems : callable or None
+        ``true_systems(config)``: the true systems the plans are executed on (a list of
+        :class:`~cct_drake.workflows.build.TrueSystem`).
+    from_identity : callable or None
+        ``from_identity(params)``: the true system a calibration's identity describes, from
+        its parameters (the identity without ``name``), for ``solve --calibration``.
+    """
+
+    true_systems: Callable[..., list] | None = None
+    from_identity: Callable[[dict], Any] | None = None
+
+
 class Registry:
     """Named entries of one kind; a look-up of an unknown name is a one-line error.
 

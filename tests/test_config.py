@@ -156,7 +156,7 @@ def test_registered_sections_are_strict(planner, expected):
 
 def test_unknown_system_and_missing_name_are_one_line():
     with pytest.raises(ConfigError, match=r"system\.name: unknown system 'tank'; known: "
-                                          r"\['dubins', 'quadrotor'\]"):
+                                          r"\['dubins', 'quadrotor'"):
         parse_config({"system": {"name": "tank"}})
     with pytest.raises(ConfigError, match=r"system: name missing: one of \['dubins', "):
         parse_config({"system": {"betas": [0.1]}})

@@ -34,10 +34,11 @@ class TrajoptOptions:
     feasibility_tolerance, optimality_tolerance : float
         Solver tolerances (SNOPT major feasibility/optimality; IPOPT constr_viol_tol/tol).
     max_iterations : int
-        SNOPT major iterations limit, or IPOPT max_iter. The solver is used as an anytime
-        method: a point returned at the limit (or the time limit, or any other stop) is kept
-        when its re-rolled controls pass verification (``info["converged"]`` is then
-        False). The default 15 was chosen by measurement on Dubins from RRT seeds: the
+        SNOPT major iterations limit, or IPOPT max_iter: the solver's own iterations, not
+        its function evaluations (which a result's ``iterations`` count). The solver is used
+        as an anytime method: a point returned at the limit (or the time limit, or any other
+        stop) is kept when its re-rolled controls pass verification (``info["converged"]``
+        is then False). The default 15 was chosen by measurement on Dubins from RRT seeds: the
         feasibility phase needs ~5 iterations, and a longer optimality phase more often ends
         away from the feasible set (then the feasible plan is returned) while costing time.
     time_limit_s : float or None

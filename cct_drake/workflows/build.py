@@ -56,7 +56,7 @@ from cct_drake.dynamics import (
 )
 from cct_drake.planners import Planner, RRTOptions, RRTPlanner
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
-from cct_drake.registry import PLANNERS, SCORES, SYSTEMS, Kind
+from cct_drake.registry import PLANNERS, SCORES, SYSTEMS, Kind, SystemKind
 from cct_drake.workflows.seeds import task_rng
 
 logger = logging.getLogger(__name__)
@@ -168,18 +168,18 @@ def true_systems(system: SystemConfig) -> list[TrueSystem]:
     if isinstance(system, QuadrotorSystemConfig):
         true = PlanarQuadrotor(quadrotor_params(system, stochastic=True))
         return [TrueSystem("quadrotor", None, true, system.noise_draws_per_plan)]
-    raise TypeError(f"unsupported system config {type(system).__name__}")
+    return SYSTEMS.get(system.name).true_systems(system)  # a system registered elsewhere
 
 
 def dynamics_from_identity(identity: dict) -> Dynamics:
-    """The true system a calibration's identity describes (``{"name": ..., **params}``)."""
+    """The true system a calibration's identity describes (``{"name": ..., **params}``), by
+    its registered system's ``from_identity``."""
     params = {k: v for k, v in identity.items() if k != "name"}
-    kinds = {"dubins": (Dubins, DubinsParams), "quadrotor": (PlanarQuadrotor, QuadrotorParams)}
-    if identity.get("name") not in kinds:
-        raise ValueError(f"unknown true system {identity.get('name')!r} in the calibration")
-    model, parameters = kinds[identity["name"]]
+    name = identity.get("name")
+    if name not in SYSTEMS or SYSTEMS.get(name).from_identity is None:
+        raise ValueError(f"unknown true system {name!r} in the calibration")
     try:
-        return model(parameters(**params))
+        return SYSTEMS.get(name).from_identity(params)
     except TypeError as err:
         raise ValueError(f"the calibration's true system has unknown parameters ({err})") from None
 
@@ -298,8 +298,10 @@ def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningP
     )
 
 
-SYSTEMS.register(Kind(DubinsSystemConfig, _dubins_nominal))
-SYSTEMS.register(Kind(QuadrotorSystemConfig, _quadrotor_nominal))
+SYSTEMS.register(SystemKind(DubinsSystemConfig, _dubins_nominal, true_systems,
+                            lambda params: Dubins(DubinsParams(**params))))
+SYSTEMS.register(SystemKind(QuadrotorSystemConfig, _quadrotor_nominal, true_systems,
+                            lambda params: PlanarQuadrotor(QuadrotorParams(**params))))
 PLANNERS.register(Kind(RRTOptions, _rrt))
 PLANNERS.register(Kind(TrajoptConfig, _trajopt))
 PLANNERS.register(Kind(RRTTrajoptConfig, _rrt_trajopt))

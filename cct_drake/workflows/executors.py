@@ -27,7 +27,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-EXECUTORS = ("local", "dask")
+from cct_drake.registry import EXECUTORS
 
 
 def default_workers() -> int:
@@ -39,6 +39,11 @@ class Executor(abc.ABC):
     """Runs ``fn(item)`` for many items; subclasses choose where."""
 
     name: str
+
+    @classmethod
+    @abc.abstractmethod
+    def from_options(cls, workers: int | None, address: str | None) -> Executor:
+        """The executor from the command line's ``--workers`` and ``--address``."""
 
     @abc.abstractmethod
     def map_unordered(self, fn: Callable, items: Sequence) -> Iterator[tuple[int, object]]:
@@ -97,6 +102,12 @@ class LocalExecutor(Executor):
         if self.workers < 1:
             raise ValueError(f"workers must be at least 1, got {workers}")
 
+    @classmethod
+    def from_options(cls, workers, address):
+        if address is not None:
+            raise ValueError("--address is only used with --executor dask")
+        return cls(workers)
+
     def map_unordered(self, fn, items):
         if self.workers == 1 or len(items) <= 1:
             for i, item in enumerate(items):
@@ -142,6 +153,12 @@ class DaskExecutor(Executor):
         self._own = client is None
         self.client = Client(address, timeout="10s") if client is None else client
 
+    @classmethod
+    def from_options(cls, workers, address):
+        if address is None:
+            raise ValueError("--executor dask needs --address tcp://HOST:PORT")
+        return cls(address)
+
     def map_unordered(self, fn, items):
         from distributed import as_completed
 
@@ -161,13 +178,12 @@ class DaskExecutor(Executor):
 
 def make_executor(name: str = "local", workers: int | None = None,
                   address: str | None = None) -> Executor:
-    """The executor named on the command line (``--executor``, ``--workers``, ``--address``)."""
-    if name == "local":
-        if address is not None:
-            raise ValueError("--address is only used with --executor dask")
-        return LocalExecutor(workers)
-    if name == "dask":
-        if address is None:
-            raise ValueError("--executor dask needs --address tcp://HOST:PORT")
-        return DaskExecutor(address)
-    raise ValueError(f"--executor must be one of {list(EXECUTORS)}, got {name!r}")
+    """The executor named on the command line (``--executor``, ``--workers``, ``--address``),
+    looked up in :data:`cct_drake.registry.EXECUTORS`."""
+    if name not in EXECUTORS:
+        raise ValueError(f"--executor must be one of {EXECUTORS.names()}, got {name!r}")
+    return EXECUTORS.get(name).from_options(workers, address)
+
+
+EXECUTORS.register(LocalExecutor)
+EXECUTORS.register(DaskExecutor)
