@@ -11,38 +11,54 @@ from typing import ClassVar, get_type_hints
 
 from pydantic import Field, create_model, model_validator
 
-from cct_drake.bounds import Fraction, NonNegativeFloat, PositiveFloat, PositiveInt
+from cct_drake.bounds import Fraction, PositiveInt
 from cct_drake.config.base import Section, registered
+from cct_drake.dynamics.dubins import DubinsParams
 from cct_drake.dynamics.quadrotor import QuadrotorParams
 from cct_drake.registry import SYSTEMS
 
 
-class DubinsMismatchConfig(Section):
-    """One true Dubins car with a mismatch of any kind (:class:`~cct_drake.dynamics.DubinsParams`).
+def params_fields(params: type, names) -> dict:
+    """``{name: (type, default)}`` of the fields ``names`` of the dataclass ``params``, read
+    from it (types with their bounds), to define a config section by (``create_model``)."""
+    hints = get_type_hints(params, include_extras=True)
+    defaults = {f.name: f.default for f in fields(params)}
+    return {name: (hints[name], defaults[name]) for name in names}
+
+
+MISMATCHES = ("beta", "turn_gain", "heading_drift", "noise_std", "noise_clip")
+"""The parameters of :class:`~cct_drake.dynamics.DubinsParams` a true car may change."""
+
+_DubinsMismatch = create_model("_DubinsMismatch", __base__=Section,
+                               **params_fields(DubinsParams, MISMATCHES))
+
+
+class DubinsMismatchConfig(_DubinsMismatch):
+    """One true Dubins car with a mismatch of any kind: the fields :data:`MISMATCHES` of
+    :class:`~cct_drake.dynamics.DubinsParams` (read from it, nominal by default).
 
     ``label`` names its rows in the result tables (default: its non-nominal parameters, e.g.
     ``gain=0.8``).
     """
 
     label: str | None = None
-    beta: Fraction = 0.0
-    turn_gain: PositiveFloat = 1.0
-    heading_drift: float = 0.0
-    noise_std: NonNegativeFloat = 0.0
-    noise_clip: NonNegativeFloat = 3.0
 
     def default_label(self) -> str:
         nominal = DubinsMismatchConfig()
-        names = {"beta": "beta", "turn_gain": "gain", "heading_drift": "drift",
-                 "noise_std": "noise", "noise_clip": "clip"}
+        names = dict(zip(MISMATCHES, ("beta", "gain", "drift", "noise", "clip"), strict=True))
         parts = [f"{short}={getattr(self, key):g}" for key, short in names.items()
                  if getattr(self, key) != getattr(nominal, key)]
         return "_".join(parts) or "nominal"
 
 
-class DubinsSystemConfig(Section):
+_DubinsCar = create_model("_DubinsCar", __base__=Section,
+                          **params_fields(DubinsParams, ("dt", "speed", "max_turn_rate")))
+
+
+class DubinsSystemConfig(_DubinsCar):
     """The Dubins car (paper Sec. V-A (i)); one true system per ``betas`` entry (the paper's
-    slowdown), then one per ``true_systems`` entry (mismatches of other kinds).
+    slowdown), then one per ``true_systems`` entry (mismatches of other kinds). ``dt``,
+    ``speed`` and ``max_turn_rate`` are :class:`~cct_drake.dynamics.DubinsParams`' (read from it).
 
     Defaults: unit speed, ``dt = 0.1`` s and ``|u| <= 1`` rad/s. A 25-unit workspace is
     crossed in a few hundred steps, the turning radius (1 unit) is small next to the
@@ -52,9 +68,6 @@ class DubinsSystemConfig(Section):
     """
 
     name: ClassVar[str] = "dubins"
-    dt: PositiveFloat = 0.1
-    speed: PositiveFloat = 1.0
-    max_turn_rate: PositiveFloat = 1.0
     betas: list[Fraction] = Field(default_factory=list)
     true_systems: list[DubinsMismatchConfig] = Field(default_factory=list)
     noise_draws_per_plan: PositiveInt = 1
@@ -76,8 +89,8 @@ QuadrotorDynamicsConfig = create_model(
     __doc__="""Parameters of the planar quadrotor: the fields of
     :class:`cct_drake.dynamics.QuadrotorParams` (their types and defaults, read from it) but
     ``stochastic``, which the use decides (the true system is, the nominal model is not).""",
-    **{f.name: (get_type_hints(QuadrotorParams, include_extras=True)[f.name], f.default)
-       for f in fields(QuadrotorParams) if f.name != "stochastic"},
+    **params_fields(QuadrotorParams,
+                    [f.name for f in fields(QuadrotorParams) if f.name != "stochastic"]),
 )
 
 
