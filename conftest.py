@@ -1,6 +1,6 @@
-"""Collection rules for the whole tree: the OMPL planners' module (and its doctest) needs the
-optional ``ompl`` package; without it, it is not collected and tests/test_ompl.py reports the
-one skip."""
+"""Collection rules for the whole tree: the OMPL planners' doctest needs the optional ``ompl``
+package; without it, that module's doctest is not collected and tests/test_ompl.py reports
+the one skip."""
 
 import importlib.util
 

@@ -1,6 +1,6 @@
 """Robot models: the interface, and the systems of the paper's case studies."""
 
-from cct_drake.dynamics.base import CompiledStep, Dynamics, RRTModel
+from cct_drake.dynamics.base import CompiledStep, Dynamics
 from cct_drake.dynamics.dubins import Dubins, DubinsParams
 from cct_drake.dynamics.learned import LearnedModel, MLPNetwork
 from cct_drake.dynamics.quadrotor import PlanarQuadrotor, QuadrotorParams
@@ -14,5 +14,4 @@ __all__ = [
     "MLPNetwork",
     "PlanarQuadrotor",
     "QuadrotorParams",
-    "RRTModel",
 ]

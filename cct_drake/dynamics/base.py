@@ -88,11 +88,6 @@ class CompiledStep:
         return out
 
 
-RRTModel = CompiledStep
-"""Former name of :class:`CompiledStep`, kept importable; the RRT's sampling and metric moved
-to :mod:`cct_drake.planners.rrt_space`."""
-
-
 class Dynamics(abc.ABC):
     """A discrete-time model with batched numpy evaluation.
 

@@ -60,18 +60,13 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
+from functools import cache
+from typing import ClassVar
 
 import numba as nb
 import numpy as np
 
-try:
-    from ompl import base as ob
-    from ompl import control as oc
-    from ompl import util as ou
-except ImportError as error:  # pragma: no cover - depends on the environment
-    raise ImportError("the OMPL planners need the optional 'ompl' package: "
-                      "pip install -e \".[ompl]\"") from error
-
+from cct_drake.bounds import STRICT, PositiveInt, PositiveIntRange, UnitInterval
 from cct_drake.dynamics import Dynamics
 from cct_drake.geometry import point_tube_free_clearance, point_tube_goal_clearance
 from cct_drake.planners.base import Planner, PlanResult, PlanStatus
@@ -84,11 +79,28 @@ OMPL_DEFAULT_GOAL_BIAS = 0.05
 
 
 PLANNERS = {
-    "ompl-rrt": oc.RRT,
-    "ompl-kpiece": oc.KPIECE1,
-    "ompl-est": oc.EST,
+    "ompl-rrt": "RRT",
+    "ompl-kpiece": "KPIECE1",
+    "ompl-est": "EST",
 }
-"""Planner name -> OMPL control planner class."""
+"""Planner name -> OMPL control planner (its class in ``ompl.control``)."""
+
+ob = oc = ou = None
+"""OMPL's ``base``, ``control`` and ``util`` modules, bound by :func:`_load_ompl`: OMPL is an
+optional dependency, so this module (and a config naming its planners) loads without it."""
+
+
+def _load_ompl() -> None:
+    """Import OMPL on first use; without it, one line saying how to install it."""
+    global ob, oc, ou
+    if oc is not None:
+        return
+    try:
+        from ompl import base, control, util
+    except ImportError:
+        raise ImportError("the OMPL planners need the optional 'ompl' package: "
+                          "pip install -e \".[ompl]\"") from None
+    ob, oc, ou = base, control, util
 
 
 @dataclass(frozen=True)
@@ -105,9 +117,12 @@ class OMPLOptions:
         Inclusive range of the number of ``dt`` steps a control is held.
     """
 
-    max_iterations: int = 2000
-    goal_bias: float = OMPL_DEFAULT_GOAL_BIAS
-    hold_steps: tuple[int, int] = (1, 20)
+    __pydantic_config__: ClassVar = STRICT
+    name: ClassVar[str] = "ompl-rrt"
+
+    max_iterations: PositiveInt = 2000
+    goal_bias: UnitInterval = OMPL_DEFAULT_GOAL_BIAS
+    hold_steps: PositiveIntRange = (1, 20)
 
     def __post_init__(self):
         if self.max_iterations < 1:
@@ -117,6 +132,25 @@ class OMPLOptions:
         lo, hi = self.hold_steps
         if not 1 <= lo <= hi:
             raise ValueError("hold_steps must satisfy 1 <= min <= max")
+
+
+@dataclass(frozen=True)
+class OMPLKPIECEOptions(OMPLOptions):
+    """The ``ompl-kpiece`` planner section (the options of :class:`OMPLOptions`)."""
+
+    name: ClassVar[str] = "ompl-kpiece"
+
+
+@dataclass(frozen=True)
+class OMPLESTOptions(OMPLOptions):
+    """The ``ompl-est`` planner section (the options of :class:`OMPLOptions`)."""
+
+    name: ClassVar[str] = "ompl-est"
+
+
+CONFIGS = (OMPLOptions, OMPLKPIECEOptions, OMPLESTOptions)
+"""The planner sections, one per :data:`PLANNERS` entry (``OMPLOptions`` is ``ompl-rrt``'s);
+:mod:`cct_drake.workflows.build` registers them."""
 
 
 @nb.njit(cache=True)
@@ -171,7 +205,7 @@ class _Search:
             start[0][d] = float(problem.x_init[d])
         start[1][0] = 0.0
         self.setup.setStartState(start)
-        self.setup.setGoal(_Goal(self))
+        self.setup.setGoal(_goal_class()(self))
         self.setup.setPlanner(self._planner(planner.name, planner.options))
 
     def _state_space(self, problem: PlanningProblem, sampler: StateSampler):
@@ -196,7 +230,7 @@ class _Search:
         return controls
 
     def _planner(self, name: str, options: OMPLOptions):
-        planner = PLANNERS[name](self.si)
+        planner = getattr(oc, PLANNERS[name])(self.si)
         if name == "ompl-rrt":
             planner.setGoalBias(options.goal_bias)
         return planner
@@ -253,27 +287,33 @@ class _Search:
         return np.concatenate(controls), iterations
 
 
-class _Goal(ob.GoalSampleableRegion):
-    """The tightened goal disc at each state's step; samples put the position at its centre
-    and the rest uniform in the sampling bounds (the RRT's goal bias)."""
+@cache
+def _goal_class() -> type:
+    """The goal region class (defined once OMPL is loaded: it subclasses OMPL's)."""
 
-    def __init__(self, search: _Search):
-        super().__init__(search.si)
-        # OMPL tests distance < threshold (strict); inside the goal the distance is exactly 0.
-        self.setThreshold(1e-300)
-        self.search = search
-        self.sampler = search.space.allocDefaultStateSampler()
+    class Goal(ob.GoalSampleableRegion):
+        """The tightened goal disc at each state's step; samples put the position at its
+        centre and the rest uniform in the sampling bounds (the RRT's goal bias)."""
 
-    def distanceGoal(self, state) -> float:  # OMPL's virtual methods keep their names
-        return self.search.goal_gap(state)
+        def __init__(self, search: _Search):
+            super().__init__(search.si)
+            # OMPL tests distance < threshold (strict); inside the goal the distance is 0.
+            self.setThreshold(1e-300)
+            self.search = search
+            self.sampler = search.space.allocDefaultStateSampler()
 
-    def sampleGoal(self, state) -> None:
-        self.sampler.sampleUniform(state)
-        state[0][self.search.i] = float(self.search.goal[0])
-        state[0][self.search.j] = float(self.search.goal[1])
+        def distanceGoal(self, state) -> float:  # OMPL's virtual methods keep their names
+            return self.search.goal_gap(state)
 
-    def maxSampleCount(self) -> int:
-        return 1 << 30
+        def sampleGoal(self, state) -> None:
+            self.sampler.sampleUniform(state)
+            state[0][self.search.i] = float(self.search.goal[0])
+            state[0][self.search.j] = float(self.search.goal[1])
+
+        def maxSampleCount(self) -> int:
+            return 1 << 30
+
+    return Goal
 
 
 def _bounds(lower, upper):
@@ -315,6 +355,7 @@ class OMPLPlanner(Planner):
         if name != "ompl-rrt" and options.goal_bias != OMPL_DEFAULT_GOAL_BIAS:
             raise ValueError(f"{name}: goal_bias cannot be set through OMPL 2.0.1's Python "
                              f"bindings (it is {OMPL_DEFAULT_GOAL_BIAS}); omit it")
+        _load_ompl()
         super().__init__(dynamics)
         self.name = name
         self.options = options

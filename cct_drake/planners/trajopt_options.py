@@ -1,11 +1,15 @@
 """The options of the trajectory optimizer: what each means, why its default, and its checks.
 
 The optimizer itself is :mod:`cct_drake.planners.trajopt`, which re-exports these names.
+Read from a config without loading Drake (the optimizer module loads it at import).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar, Literal
+
+from cct_drake.bounds import STRICT, NonNegativeFloat, PositiveFloat, PositiveInt
 
 SOLVERS = ("snopt", "ipopt")
 COSTS = ("control-effort", "path-length")
@@ -33,10 +37,11 @@ class TrajoptOptions:
     feasibility_tolerance, optimality_tolerance : float
         Solver tolerances (SNOPT major feasibility/optimality; IPOPT constr_viol_tol/tol).
     max_iterations : int
-        SNOPT major iterations limit, or IPOPT max_iter. The solver is used as an anytime
-        method: a point returned at the limit (or the time limit, or any other stop) is kept
-        when its re-rolled controls pass verification (``info["converged"]`` is then
-        False). The default 15 was chosen by measurement on Dubins from RRT seeds: the
+        SNOPT major iterations limit, or IPOPT max_iter: the solver's own iterations, not
+        its function evaluations (which a result's ``iterations`` count). The solver is used
+        as an anytime method: a point returned at the limit (or the time limit, or any other
+        stop) is kept when its re-rolled controls pass verification (``info["converged"]``
+        is then False). The default 15 was chosen by measurement on Dubins from RRT seeds: the
         feasibility phase needs ~5 iterations, and a longer optimality phase more often ends
         away from the feasible set (then the feasible plan is returned) while costing time.
     time_limit_s : float or None
@@ -55,18 +60,20 @@ class TrajoptOptions:
         reaching feasibility within ``max_iterations``.
     """
 
-    solver: str = "snopt"
-    hold_steps: int = 10
-    segments_per_constraint: int = 4
-    cost: str = "control-effort"
-    eps: float = 1e-3
-    feasibility_tolerance: float = 1e-6
-    optimality_tolerance: float = 1e-4
-    max_iterations: int = 15
-    time_limit_s: float | None = None
-    line_speed: float = 1.0
-    active_distance: float = 3.0
-    max_rounds: int = 3
+    __pydantic_config__: ClassVar = STRICT
+
+    solver: Literal["snopt", "ipopt"] = "snopt"
+    hold_steps: PositiveInt = 10
+    segments_per_constraint: PositiveInt = 4
+    cost: Literal["control-effort", "path-length"] = "control-effort"
+    eps: NonNegativeFloat = 1e-3
+    feasibility_tolerance: PositiveFloat = 1e-6
+    optimality_tolerance: PositiveFloat = 1e-4
+    max_iterations: PositiveInt = 15
+    time_limit_s: PositiveFloat | None = None
+    line_speed: PositiveFloat = 1.0
+    active_distance: PositiveFloat = 3.0
+    max_rounds: PositiveInt = 3
     feasibility_first: bool = True
 
     def __post_init__(self):

@@ -1,4 +1,9 @@
-"""From config sections to the package's objects, one function per section."""
+"""From config sections to the package's objects, one function per section.
+
+The built-in systems, planners and scores are registered here (:mod:`cct_drake.registry`),
+each with its config class and the function that builds it; :func:`nominal_model` and
+:func:`make_planner` look the section's kind up instead of testing its class.
+"""
 
 from __future__ import annotations
 
@@ -7,22 +12,26 @@ import logging
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from cct_drake.config import (
+    AutoScoreConfig,
+    DisplacementCapsuleScoreConfig,
+    DisplacementNormalizedScoreConfig,
     DubinsSystemConfig,
     ExperimentConfig,
+    FullStateScoreConfig,
     PlannerConfig,
+    PositionScoreConfig,
     ProblemsConfig,
     QuadrotorDynamicsConfig,
     QuadrotorSystemConfig,
-    RRTConfig,
     RRTTrajoptConfig,
     ScoreConfig,
     SystemConfig,
+    TimeNormalizedScoreConfig,
     TrajoptConfig,
-    TrajoptOptionsConfig,
 )
+from cct_drake.config.base import dump_registered
 from cct_drake.conformal import CapsuleComponents, TrajectoryScore, score_class
 from cct_drake.dynamics import (
     Dubins,
@@ -34,32 +43,39 @@ from cct_drake.dynamics import (
     QuadrotorParams,
 )
 from cct_drake.planners import Planner, RRTOptions, RRTPlanner
+from cct_drake.planners import ompl as ompl_planners
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
+from cct_drake.registry import PLANNERS, SCORES, SYSTEMS, Kind, SystemKind
 from cct_drake.workflows.seeds import task_rng
-from cct_drake.workflows.systems import TrueSystem, true_systems  # noqa: F401 (re-exported)
-
-if TYPE_CHECKING:  # Drake loads only when a trajopt planner is built
-    from cct_drake.planners import TrajoptOptions
+from cct_drake.workflows.systems import (  # noqa: F401 (TrueSystem, true_systems re-exported)
+    TrueSystem,
+    builtin_true_systems,
+    true_systems,
+)
 
 logger = logging.getLogger(__name__)
 
 
 def nominal_model(system: SystemConfig) -> Dynamics:
-    """The nominal model ``f̂`` the planners use."""
-    if isinstance(system, DubinsSystemConfig):
-        return Dubins(DubinsParams(system.dt, system.speed, system.max_turn_rate, beta=0.0))
-    if isinstance(system, QuadrotorSystemConfig):
-        analytic = PlanarQuadrotor(quadrotor_params(system, stochastic=False))
-        if system.nominal_model == "analytic":
-            return analytic
-        path = system.nominal_model or str(SHIPPED_QUADROTOR_MODEL)
-        try:
-            network = load_network(path)
-        except OSError as err:
-            raise ValueError(f"system.nominal_model: cannot read {path} ({err.strerror})") from None
-        _check_trained_for(network, system)
-        return LearnedModel(network, analytic, source=path, checkpoint_sha256=file_sha256(path))
-    raise TypeError(f"unsupported system config {type(system).__name__}")
+    """The nominal model ``f̂`` the planners use (built by the system's registered kind)."""
+    return SYSTEMS.get(system.name).build(system)
+
+
+def _dubins_nominal(system: DubinsSystemConfig) -> Dubins:
+    return Dubins(DubinsParams(system.dt, system.speed, system.max_turn_rate, beta=0.0))
+
+
+def _quadrotor_nominal(system: QuadrotorSystemConfig) -> Dynamics:
+    analytic = PlanarQuadrotor(quadrotor_params(system, stochastic=False))
+    if system.nominal_model == "analytic":
+        return analytic
+    path = system.nominal_model or str(SHIPPED_QUADROTOR_MODEL)
+    try:
+        network = load_network(path)
+    except OSError as err:
+        raise ValueError(f"system.nominal_model: cannot read {path} ({err.strerror})") from None
+    _check_trained_for(network, system)
+    return LearnedModel(network, analytic, source=path, checkpoint_sha256=file_sha256(path))
 
 
 SHIPPED_QUADROTOR_MODEL = Path(str(resources.files("cct_drake") / "data" / "quadrotor_mlp.pt"))
@@ -115,14 +131,14 @@ def _check_trained_for(network: MLPNetwork, system: QuadrotorSystemConfig) -> No
 
 
 def dynamics_from_identity(identity: dict) -> Dynamics:
-    """The true system a calibration's identity describes (``{"name": ..., **params}``)."""
+    """The true system a calibration's identity describes (``{"name": ..., **params}``), by
+    its registered system's ``from_identity``."""
     params = {k: v for k, v in identity.items() if k != "name"}
-    kinds = {"dubins": (Dubins, DubinsParams), "quadrotor": (PlanarQuadrotor, QuadrotorParams)}
-    if identity.get("name") not in kinds:
-        raise ValueError(f"unknown true system {identity.get('name')!r} in the calibration")
-    model, parameters = kinds[identity["name"]]
+    name = identity.get("name")
+    if name not in SYSTEMS or SYSTEMS.get(name).from_identity is None:
+        raise ValueError(f"unknown true system {name!r} in the calibration")
     try:
-        return model(parameters(**params))
+        return SYSTEMS.get(name).from_identity(params)
     except TypeError as err:
         raise ValueError(f"the calibration's true system has unknown parameters ({err})") from None
 
@@ -139,34 +155,35 @@ def problem_distribution(problems: ProblemsConfig) -> ProblemDistribution:
 
 
 def make_planner(planner: PlannerConfig, dynamics: Dynamics) -> Planner:
-    """A planner on ``dynamics`` from its config section (Drake loads only for trajopt),
-    warmed up (:meth:`Planner.warm_up`) so that its planning times leave out one-off costs."""
-    if isinstance(planner, RRTConfig):
-        options = RRTOptions(planner.max_iterations, planner.goal_bias, tuple(planner.hold_steps),
-                             planner.goal_check)
-        built = RRTPlanner(dynamics, options)
-    else:
-        from cct_drake.planners import SeededPlanner, TrajoptPlanner
-
-        if isinstance(planner, TrajoptConfig):
-            built = TrajoptPlanner(dynamics, trajopt_options(planner))
-            if planner.seed == "rrt":
-                built = SeededPlanner(make_planner(RRTConfig(), dynamics), built)
-        elif isinstance(planner, RRTTrajoptConfig):
-            built = SeededPlanner(make_planner(planner.rrt, dynamics),
-                                  TrajoptPlanner(dynamics, trajopt_options(planner.trajopt)))
-        else:
-            raise TypeError(f"unsupported planner config {type(planner).__name__}")
+    """A planner on ``dynamics`` from its config section (built by the planner's registered
+    kind; Drake loads only for trajopt), warmed up (:meth:`Planner.warm_up`) so that its
+    planning times leave out one-off costs."""
+    built = PLANNERS.get(planner.name).build(planner, dynamics)
     built.warm_up()
     return built
 
 
-def trajopt_options(options: TrajoptOptionsConfig) -> TrajoptOptions:
-    """:class:`TrajoptOptions` from the trajopt section (the keys are the same)."""
-    from cct_drake.planners import TrajoptOptions
+def _rrt(options: RRTOptions, dynamics: Dynamics) -> RRTPlanner:
+    return RRTPlanner(dynamics, options)
 
-    keys = TrajoptOptionsConfig.model_fields
-    return TrajoptOptions(**{k: getattr(options, k) for k in keys})
+
+def _trajopt(config: TrajoptConfig, dynamics: Dynamics) -> Planner:
+    from cct_drake.planners import SeededPlanner, TrajoptPlanner
+
+    trajopt = TrajoptPlanner(dynamics, config.options())
+    if config.seed == "rrt":
+        return SeededPlanner(_rrt(RRTOptions(), dynamics), trajopt)
+    return trajopt
+
+
+def _ompl_planner(config: ompl_planners.OMPLOptions, dynamics: Dynamics) -> Planner:
+    return ompl_planners.OMPLPlanner(config.name, dynamics, config)
+
+
+def _rrt_trajopt(config: RRTTrajoptConfig, dynamics: Dynamics) -> Planner:
+    from cct_drake.planners import SeededPlanner, TrajoptPlanner
+
+    return SeededPlanner(_rrt(config.rrt, dynamics), TrajoptPlanner(dynamics, config.trajopt))
 
 
 def deviation_score(spec: ScoreConfig, dynamics: Dynamics
@@ -216,8 +233,8 @@ def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: Sco
         "true_system": system.dynamics.identity(),
         "nominal_model": nominal.identity(),
         "problems": config.problems.model_dump(mode="json"),
-        "planner": [p.model_dump(mode="json") for p in planners],
-        "score": spec.model_dump(mode="json"),
+        "planner": [dump_registered(p) for p in planners],
+        "score": dump_registered(spec),
         "method": method,
     }
 
@@ -229,3 +246,18 @@ def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningP
     return problem_distribution(config.problems).sample(
         rng, nominal.initial_state, nominal.position_indices
     )
+
+
+SYSTEMS.register(SystemKind(DubinsSystemConfig, _dubins_nominal, builtin_true_systems,
+                            lambda params: Dubins(DubinsParams(**params))))
+SYSTEMS.register(SystemKind(QuadrotorSystemConfig, _quadrotor_nominal, builtin_true_systems,
+                            lambda params: PlanarQuadrotor(QuadrotorParams(**params))))
+PLANNERS.register(Kind(RRTOptions, _rrt))
+PLANNERS.register(Kind(TrajoptConfig, _trajopt))
+PLANNERS.register(Kind(RRTTrajoptConfig, _rrt_trajopt))
+for _ompl in ompl_planners.CONFIGS:
+    PLANNERS.register(Kind(_ompl, _ompl_planner))
+for _score in (FullStateScoreConfig, PositionScoreConfig, TimeNormalizedScoreConfig,
+               DisplacementNormalizedScoreConfig, DisplacementCapsuleScoreConfig,
+               AutoScoreConfig):
+    SCORES.register(Kind(_score))

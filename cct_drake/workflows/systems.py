@@ -51,8 +51,16 @@ class TrueSystem:
 
 
 def true_systems(system: SystemConfig) -> list[TrueSystem]:
-    """The true systems ``f`` the plans are executed on (one per ``beta`` for Dubins, then
-    the ``true_systems`` list; the noisy quadrotor)."""
+    """The true systems ``f`` the plans are executed on, by the system's registered kind
+    (:data:`cct_drake.registry.SYSTEMS`)."""
+    from cct_drake.registry import SYSTEMS
+
+    return SYSTEMS.get(system.name).true_systems(system)
+
+
+def builtin_true_systems(system: SystemConfig) -> list[TrueSystem]:
+    """The built-in case studies' true systems: one per ``beta`` for Dubins, then its
+    ``true_systems`` list; the noisy quadrotor."""
     if isinstance(system, DubinsSystemConfig):
         common = (system.dt, system.speed, system.max_turn_rate)
         slowed = [TrueSystem(f"beta={beta:g}", beta, Dubins(DubinsParams(*common, beta=beta)))

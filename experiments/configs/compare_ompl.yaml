@@ -2,10 +2,8 @@
 # ompl-kpiece (oc.KPIECE1) and ompl-est (oc.EST) on the same tightened test problems with the
 # same calibration settings and alpha grid as compare_planners.yaml:
 #   cct-drake compare experiments/configs/compare_ompl.yaml --out DIR
-# Needs the optional OMPL package (pip install -e ".[ompl]") and the planner registration of
-# the ompl-* names (cct_drake.planners.ompl.make_ompl_planner, options OMPLOptions). Kept in
-# pending/ until then (the shipped-config tests load every experiments/configs/*.yaml); move
-# it up one folder when the names are registered.
+# Needs the optional OMPL package (pip install -e ".[ompl]"); the ompl-* planners are
+# cct_drake/planners/ompl.py, registered in cct_drake/workflows/build.py.
 #
 # Each planner is calibrated with its own plans, so each one's certificate covers the plans it
 # deploys. The OMPL entries take the rrt section's keys: the same budget, control durations

@@ -1,0 +1,113 @@
+"""System sections: a case study's nominal model and true systems, chosen by ``name``.
+
+Each class is registered in :data:`cct_drake.registry.SYSTEMS` with the function that builds
+its nominal model (:mod:`cct_drake.workflows.build`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields
+from typing import ClassVar, get_type_hints
+
+from pydantic import Field, create_model, model_validator
+
+from cct_drake.bounds import Fraction, PositiveInt
+from cct_drake.config.base import Section, registered
+from cct_drake.dynamics.dubins import DubinsParams
+from cct_drake.dynamics.quadrotor import QuadrotorParams
+from cct_drake.registry import SYSTEMS
+
+
+def params_fields(params: type, names) -> dict:
+    """``{name: (type, default)}`` of the fields ``names`` of the dataclass ``params``, read
+    from it (types with their bounds), to define a config section by (``create_model``)."""
+    hints = get_type_hints(params, include_extras=True)
+    defaults = {f.name: f.default for f in fields(params)}
+    return {name: (hints[name], defaults[name]) for name in names}
+
+
+MISMATCHES = ("beta", "turn_gain", "heading_drift", "noise_std", "noise_clip")
+"""The parameters of :class:`~cct_drake.dynamics.DubinsParams` a true car may change."""
+
+_DubinsMismatch = create_model("_DubinsMismatch", __base__=Section,
+                               **params_fields(DubinsParams, MISMATCHES))
+
+
+class DubinsMismatchConfig(_DubinsMismatch):
+    """One true Dubins car with a mismatch of any kind: the fields :data:`MISMATCHES` of
+    :class:`~cct_drake.dynamics.DubinsParams` (read from it, nominal by default).
+
+    ``label`` names its rows in the result tables (default: its non-nominal parameters, e.g.
+    ``gain=0.8``).
+    """
+
+    label: str | None = None
+
+    def default_label(self) -> str:
+        nominal = DubinsMismatchConfig()
+        names = dict(zip(MISMATCHES, ("beta", "gain", "drift", "noise", "clip"), strict=True))
+        parts = [f"{short}={getattr(self, key):g}" for key, short in names.items()
+                 if getattr(self, key) != getattr(nominal, key)]
+        return "_".join(parts) or "nominal"
+
+
+_DubinsCar = create_model("_DubinsCar", __base__=Section,
+                          **params_fields(DubinsParams, ("dt", "speed", "max_turn_rate")))
+
+
+class DubinsSystemConfig(_DubinsCar):
+    """The Dubins car (paper Sec. V-A (i)); one true system per ``betas`` entry (the paper's
+    slowdown), then one per ``true_systems`` entry (mismatches of other kinds). ``dt``,
+    ``speed`` and ``max_turn_rate`` are :class:`~cct_drake.dynamics.DubinsParams`' (read from it).
+
+    Defaults: unit speed, ``dt = 0.1`` s and ``|u| <= 1`` rad/s. A 25-unit workspace is
+    crossed in a few hundred steps, the turning radius (1 unit) is small next to the
+    obstacles (radius 1-3), and the RRT holding controls 1-20 steps solves most sampled
+    problems within the paper's 2,000 iterations. A noisy true system executes each
+    calibration plan ``noise_draws_per_plan`` times (Rem. stochastic-dynamics).
+    """
+
+    name: ClassVar[str] = "dubins"
+    betas: list[Fraction] = Field(default_factory=list)
+    true_systems: list[DubinsMismatchConfig] = Field(default_factory=list)
+    noise_draws_per_plan: PositiveInt = 1
+
+    @model_validator(mode="after")
+    def _some_true_system(self):
+        if not self.betas and not self.true_systems:
+            raise ValueError("betas: give at least one true system (betas or true_systems)")
+        labels = [f"beta={b:g}" for b in self.betas] + [
+            t.label or t.default_label() for t in self.true_systems]
+        if len(set(labels)) != len(labels):
+            raise ValueError(f"true_systems: labels must be unique, got {labels}")
+        return self
+
+
+QuadrotorDynamicsConfig = create_model(
+    "QuadrotorDynamicsConfig",
+    __base__=Section,
+    __doc__="""Parameters of the planar quadrotor: the fields of
+    :class:`cct_drake.dynamics.QuadrotorParams` (their types and defaults, read from it) but
+    ``stochastic``, which the use decides (the true system is, the nominal model is not).""",
+    **params_fields(QuadrotorParams,
+                    [f.name for f in fields(QuadrotorParams) if f.name != "stochastic"]),
+)
+
+
+class QuadrotorSystemConfig(QuadrotorDynamicsConfig):
+    """The planar quadrotor case study (paper Sec. V-A (ii)): one stochastic true system.
+
+    ``nominal_model`` is the planners' model: a checkpoint path written by
+    ``cct-drake train-nominal`` (relative paths are taken from the working directory), the
+    checkpoint shipped in ``cct_drake/data`` when omitted, or ``analytic`` for the noiseless
+    equations themselves. Each calibration plan is executed ``noise_draws_per_plan`` times on
+    the true system (Rem. stochastic-dynamics).
+    """
+
+    name: ClassVar[str] = "quadrotor"
+    nominal_model: str | None = None
+    noise_draws_per_plan: PositiveInt = 1
+
+
+SystemConfig = registered(SYSTEMS)
+"""A system section: the class registered under its ``name``."""
