@@ -1,6 +1,6 @@
-"""Extending the package from outside it: a new dynamics model and a new planner, each one
-class (with its config) plus one registration line, written here and run from a YAML config
-through calibration and the certificate (README, "Extending")."""
+"""Extending the package from outside it: a new dynamics model, a new planner and a new score,
+each written here (the object and its config class) with its registration lines, and run from
+a YAML config through calibration and the certificate (README, "Extending")."""
 
 from __future__ import annotations
 
@@ -15,10 +15,12 @@ from pydantic import Field
 
 from cct_drake.bounds import STRICT, PositiveFloat
 from cct_drake.config import ConfigError, Section, load_config
-from cct_drake.conformal import conformal_quantile
+from cct_drake.config.scores import ScoreConfig
+from cct_drake.conformal import Score, conformal_quantile, register_score
+from cct_drake.conformal.scores import PerStepMeasure, Sup
 from cct_drake.dynamics import CompiledStep, Dynamics
 from cct_drake.planners import Planner, PlanResult, PlanStatus
-from cct_drake.registry import PLANNERS, SYSTEMS, Kind, SystemKind
+from cct_drake.registry import PLANNERS, SCORES, SYSTEMS, Kind, SystemKind
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate
 from cct_drake.workflows.experiment import run_experiment
@@ -111,6 +113,41 @@ class StraightLinePlanner(Planner):
 
 PLANNERS.register(Kind(StraightLineOptions, lambda o, d: StraightLinePlanner(d, o)))
 
+# ------------------------------------------------------------------ a score
+
+
+class TaxicabDeviation(PerStepMeasure):
+    """``|Δx| + |Δy|`` of the position deviation at each step: at least its Euclidean norm,
+    so the plain tube's balls of radius ``q`` hold every true position scoring at most ``q``."""
+
+    def normalized_deviations(self, nominal_states, true_states):
+        diff = np.asarray(true_states)[..., :2] - np.asarray(nominal_states)[..., :2]
+        return np.sum(np.abs(diff), axis=-1)
+
+
+@register_score
+class ConfiguredTaxicabScore(Score):
+    name = "test-taxicab-config"
+
+    def __init__(self):
+        super().__init__(TaxicabDeviation(), Sup())
+
+    def to_dict(self):
+        return {"name": self.name}
+
+    @classmethod
+    def from_dict(cls, data):
+        return cls()
+
+
+class TaxicabScoreConfig(ScoreConfig):
+    """The ``score: test-taxicab-config`` section (no options)."""
+
+    name: ClassVar[str] = "test-taxicab-config"
+
+
+SCORES.register(Kind(TaxicabScoreConfig))
+
 # ------------------------------------------------------------------ the tests
 
 CONFIG = """
@@ -187,6 +224,23 @@ def test_run_experiment_with_a_registered_model_and_planner(tmp_path):
     assert sorted(set(summary["true_system"])) == ["gain=0.8", "gain=0.9"]
     assert len(summary) == 4 and set(result.results["planner"]) == {"straight-line"}
     assert (summary["n_problems"] == 10).all()
+
+
+def test_a_registered_score_calibrates_to_its_known_value(tmp_path):
+    """Straight to the centre along direction φ, the deviation is (1 - g) d (cos φ, sin φ) at
+    the end: the taxicab score is (1 - g) d (|cos φ| + |sin φ|)."""
+    config = _config(tmp_path, CONFIG.replace("plans_per_problem: 1",
+                                              "plans_per_problem: 1, score: test-taxicab-config"))
+    cal = calibrate(config, workers=1, progress=False)["gain=0.9"]
+    assert type(cal.score) is ConfiguredTaxicabScore
+    offsets = np.array([
+        np.subtract(p.goal.center, p.x_init[:2])
+        for p in (build.sample_problem(config, "calibration", i) for i in range(30))])
+    expected = 0.1 * np.sum(np.abs(offsets), axis=1)
+    np.testing.assert_allclose(cal.scores, expected[cal.problem_indices], rtol=1e-9)
+    with pytest.raises(ConfigError, match="power: only a time-normalized score takes"):
+        _config(tmp_path, CONFIG.replace("plans_per_problem: 1", "plans_per_problem: 1, "
+                                         "score: {name: test-taxicab-config, power: 2}"))
 
 
 @pytest.mark.slow

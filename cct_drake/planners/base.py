@@ -125,6 +125,24 @@ class Planner(abc.ABC):
         return (self.dynamics.controls_within_bounds(controls)
                 and self.dynamics.states_within_bounds(states) and problem.solved_by(states))
 
+    def searched(self, problem: PlanningProblem, controls: np.ndarray | None, iterations: int,
+                 started: float) -> PlanResult:
+        """The result of a search that returned ``controls`` (None: nothing found) after
+        ``iterations``, begun at ``time.perf_counter()`` ``started``: SOLVED only if the
+        controls' nominal rollout passes :meth:`verified` (a search's own states, compiled or
+        another library's, can disagree with the numpy rollout at a boundary; only the
+        rollout counts)."""
+        elapsed = time.perf_counter() - started
+        if controls is None:
+            return PlanResult(PlanStatus.NOT_FOUND, self.name, None, None, elapsed, iterations)
+        states = self.verified(problem, controls)
+        if states is None:
+            return PlanResult(
+                PlanStatus.FAILED, self.name, planning_time_s=elapsed, iterations=iterations,
+                info={"reason": "plan failed verification on the numpy rollout"},
+            )
+        return PlanResult(PlanStatus.SOLVED, self.name, controls, states, elapsed, iterations)
+
     def infeasible(self, problem: PlanningProblem, started: float) -> PlanResult | None:
         """The INFEASIBLE result when ``problem`` cannot be solved by construction, else None.
 

@@ -69,7 +69,7 @@ import numpy as np
 from cct_drake.bounds import STRICT, PositiveInt, PositiveIntRange, UnitInterval
 from cct_drake.dynamics import Dynamics
 from cct_drake.geometry import point_tube_free_clearance, point_tube_goal_clearance
-from cct_drake.planners.base import Planner, PlanResult, PlanStatus
+from cct_drake.planners.base import Planner, PlanResult
 from cct_drake.planners.rrt import compiled_step_of
 from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.problems import PlanningProblem
@@ -390,18 +390,8 @@ class OMPLPlanner(Planner):
             controls, iterations = _Search(self, problem).solve(self.options.max_iterations)
         finally:
             ou.setLogLevel(level)
-        elapsed = time.perf_counter() - start
-        if controls is None:
-            return PlanResult(PlanStatus.NOT_FOUND, self.name, None, None, elapsed, iterations)
-        states = self.verified(problem, controls)
-        if states is None:
-            # OMPL's states wrap angles and are not the numpy rollout: at a boundary they
-            # can disagree, and only the numpy rollout counts.
-            return PlanResult(
-                PlanStatus.FAILED, self.name, planning_time_s=elapsed, iterations=iterations,
-                info={"reason": "plan failed verification on the numpy rollout"},
-            )
-        return PlanResult(PlanStatus.SOLVED, self.name, controls, states, elapsed, iterations)
+        # OMPL's states wrap angles: only the numpy rollout of its controls counts.
+        return self.searched(problem, controls, iterations, start)
 
     def describe(self) -> dict:
         return {"name": self.name, **asdict(self.options)}

@@ -23,7 +23,7 @@ import numpy as np
 from cct_drake.bounds import STRICT, PositiveInt, PositiveIntRange, UnitInterval
 from cct_drake.dynamics import CompiledStep, Dynamics
 from cct_drake.planners._kernel_cache import compile_notice, rrt_kernel_for
-from cct_drake.planners.base import Planner, PlanResult, PlanStatus
+from cct_drake.planners.base import Planner, PlanResult
 from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.problems import PlanningProblem
 
@@ -162,17 +162,7 @@ class RRTPlanner(Planner):
         if infeasible is not None:
             return infeasible
         controls, iterations = self._search(problem, int(rng.integers(2**31 - 1)))
-        elapsed = time.perf_counter() - start
-        if controls is None:
-            return PlanResult(PlanStatus.NOT_FOUND, self.name, None, None, elapsed, iterations)
-        states = self.verified(problem, controls)
-        if states is None:
-            # Only reachable if the compiled and numpy rollouts disagree at a boundary.
-            return PlanResult(
-                PlanStatus.FAILED, self.name, planning_time_s=elapsed, iterations=iterations,
-                info={"reason": "plan failed verification on the numpy rollout"},
-            )
-        return PlanResult(PlanStatus.SOLVED, self.name, controls, states, elapsed, iterations)
+        return self.searched(problem, controls, iterations, start)
 
     def _search(self, problem: PlanningProblem, seed: int):
         c, d, o = self._compiled, self.dynamics, self.options
