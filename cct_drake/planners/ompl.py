@@ -265,6 +265,12 @@ class _Search:
         return _goal_gap(values[self.i], values[self.j], int(state[1][0]), self.tube,
                          self.start, self.goal)
 
+    def release(self) -> None:
+        """Drop the OMPL objects. They hold this search's callbacks (and the goal holds the
+        search) from C++, a cycle Python's collector cannot see; without this every search
+        would stay alive, and nanobind would list them as leaks at exit."""
+        self.setup = self.si = self.space = None
+
     def solve(self, max_iterations: int) -> tuple[np.ndarray | None, int]:
         """Controls ``(T, m)`` of an exact solution (or None) and the iterations used."""
         count = 0
@@ -386,10 +392,12 @@ class OMPLPlanner(Planner):
         _seed_ompl(int(rng.integers(1, 2**31 - 1)))
         level = ou.getLogLevel()
         ou.setLogLevel(ou.LogLevel.LOG_WARN)  # not OMPL's per-solve progress lines
+        search = _Search(self, problem)
         try:
-            controls, iterations = _Search(self, problem).solve(self.options.max_iterations)
+            controls, iterations = search.solve(self.options.max_iterations)
         finally:
             ou.setLogLevel(level)
+            search.release()
         # OMPL's states wrap angles: only the numpy rollout of its controls counts.
         return self.searched(problem, controls, iterations, start)
 
