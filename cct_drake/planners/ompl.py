@@ -51,9 +51,13 @@ the same generator state gives the same plan. The propagator and the validity ch
 the model's compiled step (``dynamics.compiled_step()``) and a compiled check on small
 preallocated arrays; what remains is OMPL's cost of calling Python once per step. Measured
 on Dubins at our RRT's budget (``python experiments/bench.py --systems dubins --no-throughput
---ompl-problems 50``, 2 shared cores): median time to solution 0.51 ms for our RRT, 57 ms for
-``ompl-rrt``, 57 ms for ``ompl-kpiece``, 130 ms for ``ompl-est`` (112x, 111x, 256x), with
-success 96 / 96 / 92 / 94 % of 50 problems.
+--ompl-problems 50``, 2 cores): median time to solution 0.56 ms for our RRT, 13.2 ms for
+``ompl-rrt``, 15.2 ms for ``ompl-kpiece``, 40.9 ms for ``ompl-est`` (ours 23.5x, 27.1x and
+74.5x faster on the problems both solved), with success 96 / 96 / 92 / 94 % of 50 problems.
+
+Why one module of about 410 lines: it is the proof that a planner is one file plus its
+registration (three lines in :mod:`cct_drake.workflows.build`); its parts (options, compiled
+checks, OMPL's spaces, propagator and goal, the planner) serve only each other.
 """
 
 from __future__ import annotations
