@@ -10,7 +10,9 @@ written before there were several planners). Further planners are registered in
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields
-from typing import ClassVar, Literal
+from typing import Annotated, ClassVar, Literal
+
+from pydantic import AliasChoices, Field
 
 from cct_drake.bounds import STRICT
 from cct_drake.config.base import registered
@@ -27,16 +29,20 @@ TrajoptOptionsConfig = TrajoptOptions
 
 @dataclass(frozen=True)
 class TrajoptConfig(TrajoptOptions):
-    """Trajectory optimization from a straight-line seed, or from an RRT plan (``seed: rrt``,
-    which is ``rrt+trajopt`` with the default RRT)."""
+    """Trajectory optimization from a straight-line initial guess, or from an RRT plan
+    (``initial_guess: rrt``, which is ``rrt+trajopt`` with the default RRT). ``seed`` is the
+    key's former spelling, still read (a config's ``seed`` is its random seed)."""
 
     __pydantic_config__: ClassVar = STRICT
     name: ClassVar[str] = "trajopt"
 
-    seed: Literal["straight-line", "rrt"] = "straight-line"
+    initial_guess: Annotated[
+        Literal["straight-line", "rrt"],
+        Field(validation_alias=AliasChoices("initial_guess", "seed")),
+    ] = "straight-line"
 
     def options(self) -> TrajoptOptions:
-        """The optimizer's options (everything but ``seed``)."""
+        """The optimizer's options (everything but ``initial_guess``)."""
         return TrajoptOptions(**{f.name: getattr(self, f.name) for f in fields(TrajoptOptions)})
 
 

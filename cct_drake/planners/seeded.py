@@ -1,9 +1,10 @@
 """Seeding an optimizer with another planner's plan: composition, not a special case.
 
 ``SeededPlanner(RRTPlanner(...), TrajoptPlanner(...))`` is the planner ``rrt+trajopt``: the
-seed planner solves the (tightened) problem, the optimizer starts from its plan, and when the
-optimizer fails (no convergence, or its re-rolled controls fail verification) the seed plan,
-itself verified, is returned with ``info["fell_back"] = True``. The optimizer's own ``info``
+*guess planner* solves the (tightened) problem, the optimizer starts from its plan (its
+initial guess), and when the optimizer fails (no convergence, or its re-rolled controls fail
+verification) the guess planner's plan, itself verified, is returned with
+``info["fell_back"] = True``. The optimizer's own ``info``
 is carried along as it is, whatever its keys.
 """
 
@@ -34,29 +35,31 @@ class Optimizer(Protocol):
 
 
 class SeededPlanner(Planner):
-    """Run ``seed_planner``, then ``optimizer`` from its plan; fall back to the seed plan.
+    """Run ``guess_planner``, then ``optimizer`` from its plan; fall back to that plan.
 
-    The reported planning time is the total of both stages; ``info`` carries the seed's time
-    and iterations, the optimizer's status, time and ``info`` (its ``reason`` as
-    ``optimizer_reason`` when it failed), ``fell_back`` and ``verification_failed``.
+    The reported planning time is the total of both stages; ``info`` carries the guess
+    planner's time and iterations (``guess_time_s``, ``guess_iterations``), the optimizer's
+    status, time and ``info`` (its ``reason`` as ``optimizer_reason`` when it failed),
+    ``fell_back`` and ``verification_failed``.
     """
 
-    def __init__(self, seed_planner: Planner, optimizer: Optimizer):
-        super().__init__(seed_planner.dynamics)
-        self.seed_planner = seed_planner
+    def __init__(self, guess_planner: Planner, optimizer: Optimizer):
+        super().__init__(guess_planner.dynamics)
+        self.guess_planner = guess_planner
         self.optimizer = optimizer
-        self.name = f"{seed_planner.name}+{optimizer.name}"
-        self.deterministic = seed_planner.deterministic
+        self.name = f"{guess_planner.name}+{optimizer.name}"
+        self.deterministic = guess_planner.deterministic
 
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
         start = time.perf_counter()
-        seed = self.seed_planner.plan(problem, rng)
-        info = {"seed_time_s": seed.planning_time_s, "seed_iterations": seed.iterations}
-        if not seed.found:
-            return PlanResult(seed.status, self.name, planning_time_s=time.perf_counter() - start,
-                              iterations=seed.iterations, info={**seed.info, **info})
+        guess = self.guess_planner.plan(problem, rng)
+        info = {"guess_time_s": guess.planning_time_s, "guess_iterations": guess.iterations}
+        if not guess.found:
+            return PlanResult(guess.status, self.name,
+                              planning_time_s=time.perf_counter() - start,
+                              iterations=guess.iterations, info={**guess.info, **info})
         optimized = self.optimizer.plan_from(
-            problem, InitialGuess(seed.nominal_states, seed.controls))
+            problem, InitialGuess(guess.nominal_states, guess.controls))
         info.update({
             "optimizer_status": optimized.status.value,
             "optimizer_time_s": optimized.planning_time_s,
@@ -68,16 +71,16 @@ class SeededPlanner(Planner):
                      if key not in ("reason", "verification_failed")})
         if not optimized.found:
             info["optimizer_reason"] = optimized.info.get("reason")
-        best = optimized if optimized.found else seed
+        best = optimized if optimized.found else guess
         return PlanResult(PlanStatus.SOLVED, self.name, best.controls, best.nominal_states,
-                          time.perf_counter() - start, seed.iterations + optimized.iterations,
+                          time.perf_counter() - start, guess.iterations + optimized.iterations,
                           info)
 
     def warm_up(self) -> None:
         """Warm both stages (:meth:`Planner.warm_up`)."""
-        self.seed_planner.warm_up()
+        self.guess_planner.warm_up()
         self.optimizer.warm_up()
 
     def describe(self) -> dict:
-        return {"name": self.name, "seed": self.seed_planner.describe(),
+        return {"name": self.name, "guess": self.guess_planner.describe(),
                 "optimizer": self.optimizer.describe()}

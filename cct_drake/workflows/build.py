@@ -171,7 +171,7 @@ def _trajopt(config: TrajoptConfig, dynamics: Dynamics) -> Planner:
     from cct_drake.planners import SeededPlanner, TrajoptPlanner
 
     trajopt = TrajoptPlanner(dynamics, config.options())
-    if config.seed == "rrt":
+    if config.initial_guess == "rrt":
         return SeededPlanner(_rrt(RRTOptions(), dynamics), trajopt)
     return trajopt
 

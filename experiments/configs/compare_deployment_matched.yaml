@@ -48,7 +48,7 @@ planners:
     goal_bias: 0.05
     hold_steps: [1, 20]
   - name: trajopt
-    seed: straight-line
+    initial_guess: straight-line
     solver: snopt
     hold_steps: 10
     max_iterations: 30
