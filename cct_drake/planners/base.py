@@ -65,7 +65,9 @@ class PlanResult:
     planning_time_s : float
         Wall-clock time of the call.
     iterations : int
-        Iterations used (RRT extensions, or solver iterations).
+        The planner's unit of work: RRT extensions, OMPL's planner iterations, trajopt's
+        function evaluations (also ``info["evaluations"]``; pydrake does not report SNOPT's
+        own iterations), the sum of both stages for a seeded planner.
     info : dict
         Planner-specific details (solver name, fallbacks, messages).
     """

@@ -74,7 +74,7 @@ from cct_drake.bounds import STRICT, PositiveInt, PositiveIntRange, UnitInterval
 from cct_drake.dynamics import Dynamics
 from cct_drake.geometry import point_tube_free_clearance, point_tube_goal_clearance
 from cct_drake.planners.base import Planner, PlanResult
-from cct_drake.planners.rrt import compiled_step_of
+from cct_drake.planners.rrt import check_search_options, compiled_step_of
 from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.problems import PlanningProblem
 
@@ -129,13 +129,7 @@ class OMPLOptions:
     hold_steps: PositiveIntRange = (1, 20)
 
     def __post_init__(self):
-        if self.max_iterations < 1:
-            raise ValueError("max_iterations must be at least 1")
-        if not 0 <= self.goal_bias <= 1:
-            raise ValueError("goal_bias must lie in [0, 1]")
-        lo, hi = self.hold_steps
-        if not 1 <= lo <= hi:
-            raise ValueError("hold_steps must satisfy 1 <= min <= max")
+        check_search_options(self.max_iterations, self.goal_bias, self.hold_steps)
 
 
 @dataclass(frozen=True)

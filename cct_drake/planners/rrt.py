@@ -32,6 +32,18 @@ __all__ = ["GOAL_CHECKS", "DistanceMetric", "RRTOptions", "RRTPlanner", "StateSa
 GOAL_CHECKS = ("motion-end", "every-step")
 
 
+def check_search_options(max_iterations: int, goal_bias: float, hold_steps) -> None:
+    """One-line errors for a sampling planner's budget, goal bias and held-steps range
+    (checked again here for options built in Python rather than read from a config)."""
+    if max_iterations < 1:
+        raise ValueError("max_iterations must be at least 1")
+    if not 0 <= goal_bias <= 1:
+        raise ValueError("goal_bias must lie in [0, 1]")
+    lo, hi = hold_steps
+    if not 1 <= lo <= hi:
+        raise ValueError("hold_steps must satisfy 1 <= min <= max")
+
+
 @dataclass(frozen=True)
 class RRTOptions:
     """Options of the kinodynamic RRT.
@@ -61,13 +73,7 @@ class RRTOptions:
     goal_check: Literal["motion-end", "every-step"] = "motion-end"
 
     def __post_init__(self):
-        if self.max_iterations < 1:
-            raise ValueError("max_iterations must be at least 1")
-        if not 0 <= self.goal_bias <= 1:
-            raise ValueError("goal_bias must lie in [0, 1]")
-        lo, hi = self.hold_steps
-        if not 1 <= lo <= hi:
-            raise ValueError("hold_steps must satisfy 1 <= min <= max")
+        check_search_options(self.max_iterations, self.goal_bias, self.hold_steps)
         if self.goal_check not in GOAL_CHECKS:
             raise ValueError(f"goal_check must be one of {GOAL_CHECKS}, got {self.goal_check!r}")
 
