@@ -106,10 +106,18 @@ class Planner(abc.ABC):
     def __init__(self, dynamics: Dynamics):
         self.dynamics = dynamics
 
+    _warmed: bool = False
+
     def warm_up(self) -> None:
-        """Pay the planner's one-off start-up cost now rather than in the first reported
-        planning time (by default there is none). Results do not depend on it."""
-        return None
+        """Pay the planner's one-off start-up cost (:meth:`_warm_up`) now rather than in the
+        first reported planning time; once per planner, so a later call costs nothing and a
+        :meth:`plan` may start with one. Results do not depend on it."""
+        if not self._warmed:
+            self._warm_up()
+            self._warmed = True
+
+    def _warm_up(self) -> None:  # noqa: B027 (a hook: most planners have nothing to warm)
+        """The one-off start-up work, for subclasses that have some (by default none)."""
 
     @abc.abstractmethod
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:

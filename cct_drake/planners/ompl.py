@@ -366,12 +366,9 @@ class OMPLPlanner(Planner):
         self.step = compiled_step_of(dynamics)
         self.sampler = StateSampler.default(dynamics)
         self.metric = DistanceMetric.default(dynamics)
-        self._warm = False
 
-    def warm_up(self) -> None:
-        """Compile (or load) the checks now, so no planning time pays for it; :meth:`plan`
-        does it first if nobody did."""
-        self._warm = True
+    def _warm_up(self) -> None:
+        """Compile (or load) the compiled checks and step."""
         x = np.zeros(self.dynamics.state_dim)
         tube, box = np.zeros((4, 1)), np.array([-1.0, -1.0, 1.0, 1.0])
         _free(x, 0, np.stack([x - 1.0, x + 1.0]), tube, np.zeros(2), box, np.zeros((0, 3)),
@@ -380,8 +377,7 @@ class OMPLPlanner(Planner):
         self.step.function(x, np.zeros(self.dynamics.control_dim), self.step.params, x.copy())
 
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
-        if not self._warm:
-            self.warm_up()
+        self.warm_up()  # if nobody did; free after the first call
         start = time.perf_counter()
         infeasible = self.infeasible(problem, start)
         if infeasible is not None:

@@ -152,17 +152,12 @@ class RRTPlanner(Planner):
             raise ValueError(f"the RRT's sampler and metric must have {n} coordinates, "
                              f"as {dynamics.name} has")
 
-        self._warm = False
-
-    def warm_up(self) -> None:
-        """Load or compile the search kernel for this model now, so that no reported planning
-        time pays for it (:func:`_compile_for`); :meth:`plan` does it first if nobody did."""
+    def _warm_up(self) -> None:
+        """Load or compile the search kernel for this model (:func:`_compile_for`)."""
         _compile_for(self._compiled, self.dynamics)
-        self._warm = True
 
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
-        if not self._warm:
-            self.warm_up()
+        self.warm_up()  # if nobody did; free after the first call
         start = time.perf_counter()
         infeasible = self.infeasible(problem, start)
         if infeasible is not None:

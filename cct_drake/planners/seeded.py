@@ -76,7 +76,7 @@ class SeededPlanner(Planner):
                           time.perf_counter() - start, guess.iterations + optimized.iterations,
                           info)
 
-    def warm_up(self) -> None:
+    def _warm_up(self) -> None:
         """Warm both stages (:meth:`Planner.warm_up`)."""
         self.guess_planner.warm_up()
         self.optimizer.warm_up()

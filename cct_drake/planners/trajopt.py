@@ -395,7 +395,7 @@ class TrajoptPlanner(Planner):
     def describe(self) -> dict:
         return {"name": self.name, **asdict(self.options)}
 
-    def warm_up(self) -> None:
+    def _warm_up(self) -> None:
         """Solve a tiny program: loading the solver and its compiled helpers (~1 s in a fresh
         process, milliseconds after) is then kept out of every reported planning time, and
         processes forked afterwards inherit it."""
