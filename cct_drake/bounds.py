@@ -3,17 +3,23 @@
 An option dataclass (:class:`~cct_drake.planners.RRTOptions`,
 :class:`~cct_drake.dynamics.DubinsParams`, ...) declares its fields with these types, so that a
 config section that *is* the dataclass refuses an out-of-range value with a message naming the
-key (pydantic reads the bounds from the annotation; constructing the dataclass directly in
-Python ignores them, and its own ``__post_init__`` checks what must always hold).
+key (pydantic reads the bounds from the annotation), and its ``__post_init__`` calls
+:func:`check_fields`, which checks the same annotations when the dataclass is built directly
+in Python: each bound is written once, on its field.
 :data:`STRICT` is the pydantic config of every such dataclass: unknown keys are errors,
 numbers are finite.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import typing
+import warnings
+from functools import cache
 from typing import Annotated
 
-from pydantic import AfterValidator, ConfigDict, Field
+from pydantic import AfterValidator, ConfigDict, Field, TypeAdapter, ValidationError
+from pydantic.warnings import UnsupportedFieldAttributeWarning
 
 STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 """``__pydantic_config__`` of an option dataclass used as a config section."""
@@ -35,3 +41,29 @@ def _ordered(pair):
 
 PositiveFloatRange = Annotated[tuple[PositiveFloat, PositiveFloat], AfterValidator(_ordered)]
 PositiveIntRange = Annotated[tuple[PositiveInt, PositiveInt], AfterValidator(_ordered)]
+
+
+@cache
+def _field_adapters(cls: type) -> tuple[tuple[str, TypeAdapter], ...]:
+    hints = typing.get_type_hints(cls, include_extras=True)
+    with warnings.catch_warnings():
+        # A field's key aliases (e.g. ``validation_alias``) mean nothing for its value alone.
+        warnings.simplefilter("ignore", UnsupportedFieldAttributeWarning)
+        return tuple((f.name, TypeAdapter(hints[f.name])) for f in dataclasses.fields(cls))
+
+
+def check_fields(obj) -> None:
+    """Check every field of the dataclass ``obj`` against its annotated type and bounds.
+
+    Raises
+    ------
+    ValueError
+        One line naming the class and the field, e.g. ``DubinsParams.beta: Input should be
+        less than 1``.
+    """
+    for name, adapter in _field_adapters(type(obj)):
+        try:
+            adapter.validate_python(getattr(obj, name))
+        except ValidationError as err:
+            message = err.errors()[0]["msg"]
+            raise ValueError(f"{type(obj).__name__}.{name}: {message}") from None

@@ -533,6 +533,7 @@ def compare(
     run_dir.write_table(result.summary, "compare.csv")
     run_dir.write_table(result.coverage, "coverage_check.csv")
     run_dir.write_figure(plot_comparison(result.summary), "compare")
+    _warn_unplanned(result.calibrations)
     _write_record(run_dir, result.calibrations, started, elapsed, executor, address, workers,
                   resume)
     cols = ["planner", "beta", "alpha", "planner_success_rate", "task_completion_rate",

@@ -77,17 +77,19 @@ def _summary(times, iterations, found) -> dict:
     }
 
 
-def _warm_planner(config):
-    """A planner of ``config`` that has solved one real problem in this process.
+def _planner(config):
+    """The config's planner on its nominal model, warmed up (``build.make_planner``)."""
+    return build.make_planner(config.planner, build.nominal_model(config.system))
 
-    Building the planner compiles its kernel, but the first real call can still compile a
-    variant (for read-only margin arrays), taking seconds; that belongs to neither the timing
-    nor the forked workers' work.
-    """
-    nominal = build.nominal_model(config.system)
-    planner = build.make_planner(config.planner, nominal)
-    planner.plan(build.sample_problem(config, "calibration", 0), np.random.default_rng(0))
-    return planner
+
+def _plan_all(planner, config, problems) -> list:
+    """``(time_s, iterations, found)`` per problem; problem ``i`` gets the generator of test
+    problem ``i``, whichever planner runs it."""
+    results = []
+    for i, problem in enumerate(problems):
+        r = planner.plan(problem, task_rng(config.seed, "test", i, "baseline"))
+        results.append((r.planning_time_s, r.iterations, r.found))
+    return results
 
 
 def bench_rrt(config, n_problems: int) -> tuple[dict, list, list]:
@@ -95,12 +97,9 @@ def bench_rrt(config, n_problems: int) -> tuple[dict, list, list]:
 
     Returns the summary, the problems, and ``(time_s, iterations, found)`` per problem.
     """
-    planner = _warm_planner(config)
+    planner = _planner(config)
     problems = [build.sample_problem(config, "test", i) for i in range(n_problems)]
-    results = []
-    for i, problem in enumerate(problems):
-        r = planner.plan(problem, task_rng(config.seed, "test", i, "baseline"))
-        results.append((r.planning_time_s, r.iterations, r.found))
+    results = _plan_all(planner, config, problems)
     return _summary(*zip(*results, strict=True)), problems, results
 
 
@@ -114,12 +113,11 @@ def bench_ompl(config, problems, name: str) -> tuple[dict, list]:
 
     rrt = config.planner
     goal_bias = rrt.goal_bias if name == "ompl-rrt" else OMPL_DEFAULT_GOAL_BIAS
-    options = OMPLOptions(rrt.max_iterations, goal_bias, tuple(rrt.hold_steps))
+    options = OMPLOptions(max_iterations=rrt.max_iterations, goal_bias=goal_bias,
+                          hold_steps=tuple(rrt.hold_steps))
     planner = make_ompl_planner(name, build.nominal_model(config.system), options)
-    results = []
-    for i, problem in enumerate(problems):
-        r = planner.plan(problem, task_rng(config.seed, "test", i, "baseline"))
-        results.append((r.planning_time_s, r.iterations, r.found))
+    planner.warm_up()
+    results = _plan_all(planner, config, problems)
     return _summary(*zip(*results, strict=True)), results
 
 
@@ -166,7 +164,7 @@ def bench_throughput(config, n_problems: int, n_calibration: int, workers: int) 
         "calibration": config.calibration.model_copy(update={"n_problems": n_calibration}),
         "evaluation": config.evaluation.model_copy(update={"n_problems": n_problems}),
     })
-    _warm_planner(config)  # before the pools fork
+    _planner(config)  # compiled before the pools fork
     t0 = time.perf_counter()
     calibrations = calibrate_scores(config, workers, progress=False)
     calibration_s = time.perf_counter() - t0

@@ -31,7 +31,6 @@ from cct_drake.config.planners import (
     RRTConfig,
     RRTTrajoptConfig,
     TrajoptConfig,
-    TrajoptOptionsConfig,
 )
 from cct_drake.config.scores import (
     AutoScoreConfig,
@@ -61,6 +60,6 @@ __all__ = [
     "PlannerName", "PositionScoreConfig", "ProblemsConfig", "QuadrotorDynamicsConfig",
     "QuadrotorSystemConfig", "RRTConfig", "RRTTrajoptConfig", "ScoreConfig", "ScoreSection",
     "Section", "SystemConfig", "TimeNormalizedScoreConfig", "TrainConfig", "TrainDataConfig",
-    "TrainNetworkConfig", "TrainOptimizerConfig", "TrajoptConfig", "TrajoptOptionsConfig",
+    "TrainNetworkConfig", "TrainOptimizerConfig", "TrajoptConfig",
     "auto_candidates", "load_config", "measured_scores", "parse_config",
 ]

@@ -23,8 +23,6 @@ from cct_drake.registry import PLANNERS
 RRTConfig = RRTOptions
 """The ``rrt`` section is the RRT's options (the name is kept for callers)."""
 
-TrajoptOptionsConfig = TrajoptOptions
-"""The ``trajopt`` options of ``rrt+trajopt`` are the optimizer's options."""
 
 
 @dataclass(frozen=True)

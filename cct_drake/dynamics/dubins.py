@@ -25,7 +25,7 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
-from cct_drake.bounds import STRICT, Fraction, NonNegativeFloat, PositiveFloat
+from cct_drake.bounds import STRICT, Fraction, NonNegativeFloat, PositiveFloat, check_fields
 from cct_drake.dynamics.base import CompiledStep, Dynamics, batched_identity
 
 
@@ -64,14 +64,7 @@ class DubinsParams:
     noise_clip: NonNegativeFloat = 3.0
 
     def __post_init__(self):
-        if not (self.dt > 0 and self.speed > 0 and self.max_turn_rate > 0):
-            raise ValueError("dt, speed and max_turn_rate must be positive")
-        if not 0 <= self.beta < 1:
-            raise ValueError(f"beta must lie in [0, 1), got {self.beta}")
-        if not self.turn_gain > 0:
-            raise ValueError(f"turn_gain must be positive, got {self.turn_gain}")
-        if self.noise_std < 0 or self.noise_clip < 0:
-            raise ValueError("noise_std and noise_clip must be non-negative")
+        check_fields(self)
 
 
 @nb.njit(cache=True)

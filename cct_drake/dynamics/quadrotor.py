@@ -40,7 +40,7 @@ import numba as nb
 import numpy as np
 from pydantic import Field
 
-from cct_drake.bounds import STRICT, NonNegativeFloat, PositiveFloat
+from cct_drake.bounds import STRICT, NonNegativeFloat, PositiveFloat, check_fields
 from cct_drake.dynamics.base import CompiledStep, Dynamics, batched_identity
 
 
@@ -82,13 +82,7 @@ class QuadrotorParams:
     stochastic: bool = True
 
     def __post_init__(self):
-        positive = ("dt", "mass", "gravity", "inertia", "max_thrust_delta", "max_torque",
-                    "max_speed", "max_angular_rate", "max_tilt")
-        for name in positive:
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
-        if self.noise_std < 0 or self.noise_clip < 0:
-            raise ValueError("noise_std and noise_clip must be non-negative")
+        check_fields(self)
 
 
 @nb.njit(cache=True)

@@ -70,11 +70,11 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
-from cct_drake.bounds import STRICT, PositiveInt, PositiveIntRange, UnitInterval
+from cct_drake.bounds import STRICT, PositiveInt, PositiveIntRange, UnitInterval, check_fields
 from cct_drake.dynamics import Dynamics
 from cct_drake.geometry import point_tube_free_clearance, point_tube_goal_clearance
 from cct_drake.planners.base import Planner, PlanResult
-from cct_drake.planners.rrt import check_search_options, compiled_step_of
+from cct_drake.planners.rrt import compiled_step_of
 from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.problems import PlanningProblem
 
@@ -129,7 +129,7 @@ class OMPLOptions:
     hold_steps: PositiveIntRange = (1, 20)
 
     def __post_init__(self):
-        check_search_options(self.max_iterations, self.goal_bias, self.hold_steps)
+        check_fields(self)
 
 
 @dataclass(frozen=True)

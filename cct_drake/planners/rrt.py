@@ -20,29 +20,14 @@ from typing import ClassVar, Literal
 
 import numpy as np
 
-from cct_drake.bounds import STRICT, PositiveInt, PositiveIntRange, UnitInterval
+from cct_drake.bounds import STRICT, PositiveInt, PositiveIntRange, UnitInterval, check_fields
 from cct_drake.dynamics import CompiledStep, Dynamics
 from cct_drake.planners._kernel_cache import compile_notice, rrt_kernel_for
 from cct_drake.planners.base import Planner, PlanResult
 from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.problems import PlanningProblem
 
-__all__ = ["GOAL_CHECKS", "DistanceMetric", "RRTOptions", "RRTPlanner", "StateSampler"]
-
-GOAL_CHECKS = ("motion-end", "every-step")
-
-
-def check_search_options(max_iterations: int, goal_bias: float, hold_steps) -> None:
-    """One-line errors for a sampling planner's budget, goal bias and held-steps range
-    (checked again here for options built in Python rather than read from a config)."""
-    if max_iterations < 1:
-        raise ValueError("max_iterations must be at least 1")
-    if not 0 <= goal_bias <= 1:
-        raise ValueError("goal_bias must lie in [0, 1]")
-    lo, hi = hold_steps
-    if not 1 <= lo <= hi:
-        raise ValueError("hold_steps must satisfy 1 <= min <= max")
-
+__all__ = ["DistanceMetric", "RRTOptions", "RRTPlanner", "StateSampler"]
 
 @dataclass(frozen=True)
 class RRTOptions:
@@ -73,9 +58,7 @@ class RRTOptions:
     goal_check: Literal["motion-end", "every-step"] = "motion-end"
 
     def __post_init__(self):
-        check_search_options(self.max_iterations, self.goal_bias, self.hold_steps)
-        if self.goal_check not in GOAL_CHECKS:
-            raise ValueError(f"goal_check must be one of {GOAL_CHECKS}, got {self.goal_check!r}")
+        check_fields(self)
 
 
 def _compile_for(compiled: CompiledStep, dynamics: Dynamics) -> None:

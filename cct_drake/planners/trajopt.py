@@ -66,10 +66,10 @@ from cct_drake.planners._transcription import (
     near_shapes,
 )
 from cct_drake.planners.base import InitialGuess, Planner, PlanResult, PlanStatus
-from cct_drake.planners.trajopt_options import COSTS, SOLVERS, TrajoptOptions
+from cct_drake.planners.trajopt_options import TrajoptOptions
 from cct_drake.problems import Circle, PlanningProblem, Workspace
 
-__all__ = ["COSTS", "SOLVERS", "InitialGuess", "SolveOutcome", "TrajoptOptions", "TrajoptPlanner",
+__all__ = ["InitialGuess", "SolveOutcome", "TrajoptOptions", "TrajoptPlanner",
            "TrajoptProgram", "straight_line_guess"]
 
 @dataclass(eq=False)

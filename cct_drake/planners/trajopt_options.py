@@ -9,10 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import ClassVar, Literal
 
-from cct_drake.bounds import STRICT, NonNegativeFloat, PositiveFloat, PositiveInt
-
-SOLVERS = ("snopt", "ipopt")
-COSTS = ("control-effort", "path-length")
+from cct_drake.bounds import STRICT, NonNegativeFloat, PositiveFloat, PositiveInt, check_fields
 
 
 @dataclass(frozen=True)
@@ -77,18 +74,4 @@ class TrajoptOptions:
     feasibility_first: bool = True
 
     def __post_init__(self):
-        if self.solver not in SOLVERS:
-            raise ValueError(f"solver must be one of {SOLVERS}, got {self.solver!r}")
-        if self.cost not in COSTS:
-            raise ValueError(f"cost must be one of {COSTS}, got {self.cost!r}")
-        counts = (self.hold_steps, self.segments_per_constraint, self.max_iterations,
-                  self.max_rounds)
-        if min(counts) < 1:
-            raise ValueError(
-                "hold_steps, segments_per_constraint, max_iterations, max_rounds must be >= 1")
-        if not self.active_distance > 0:
-            raise ValueError("active_distance must be positive")
-        if self.eps < 0:
-            raise ValueError("eps must be non-negative")
-        if self.time_limit_s is not None and self.time_limit_s <= 0:
-            raise ValueError("time_limit_s must be positive")
+        check_fields(self)

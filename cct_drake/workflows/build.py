@@ -32,7 +32,8 @@ from cct_drake.config import (
     TrajoptConfig,
 )
 from cct_drake.config.base import dump_registered
-from cct_drake.conformal import CapsuleComponents, TrajectoryScore, score_class
+from cct_drake.conformal import Score, score_class
+from cct_drake.conformal.scores import Measure
 from cct_drake.dynamics import (
     Dubins,
     DubinsParams,
@@ -49,7 +50,6 @@ from cct_drake.registry import PLANNERS, SCORES, SYSTEMS, Kind, SystemKind
 from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.systems import (  # noqa: F401 (TrueSystem, true_systems re-exported)
     TrueSystem,
-    builtin_true_systems,
     true_systems,
 )
 
@@ -63,6 +63,27 @@ def nominal_model(system: SystemConfig) -> Dynamics:
 
 def _dubins_nominal(system: DubinsSystemConfig) -> Dubins:
     return Dubins(DubinsParams(system.dt, system.speed, system.max_turn_rate, beta=0.0))
+
+
+def _dubins_true_systems(system: DubinsSystemConfig) -> list[TrueSystem]:
+    """One slowed car per ``betas`` entry, then one per ``true_systems`` entry."""
+    common = (system.dt, system.speed, system.max_turn_rate)
+    slowed = [TrueSystem(f"beta={beta:g}", beta, Dubins(DubinsParams(*common, beta=beta)))
+              for beta in system.betas]
+    others = []
+    for spec in system.true_systems:
+        car = Dubins(DubinsParams(*common, beta=spec.beta, turn_gain=spec.turn_gain,
+                                  heading_drift=spec.heading_drift, noise_std=spec.noise_std,
+                                  noise_clip=spec.noise_clip))
+        others.append(TrueSystem(spec.label or spec.default_label(), spec.beta, car,
+                                 system.noise_draws_per_plan if car.stochastic else 1))
+    return slowed + others
+
+
+def _quadrotor_true_systems(system: QuadrotorSystemConfig) -> list[TrueSystem]:
+    """The noisy quadrotor (paper Sec. V-A (ii))."""
+    true = PlanarQuadrotor(quadrotor_params(system, stochastic=True))
+    return [TrueSystem("quadrotor", None, true, system.noise_draws_per_plan)]
 
 
 def _quadrotor_nominal(system: QuadrotorSystemConfig) -> Dynamics:
@@ -187,7 +208,7 @@ def _rrt_trajopt(config: RRTTrajoptConfig, dynamics: Dynamics) -> Planner:
 
 
 def deviation_score(spec: ScoreConfig, dynamics: Dynamics
-                    ) -> TrajectoryScore | CapsuleComponents:
+                    ) -> Measure:
     """What a problem's envelope collects for ``spec``, before a fitted time profile or capsule
     shape is applied to the envelopes (:func:`make_score`): the registered score's measure
     (:meth:`cct_drake.conformal.scores.Score.measure_for`)."""
@@ -196,7 +217,7 @@ def deviation_score(spec: ScoreConfig, dynamics: Dynamics
 
 def make_score(
     spec: ScoreConfig, dynamics: Dynamics, fit_deviations=None, fit_indices=()
-) -> TrajectoryScore:
+) -> Score:
     """The score of ``spec``; a fitted profile is fitted on the given fit split.
 
     Parameters
@@ -248,9 +269,9 @@ def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningP
     )
 
 
-SYSTEMS.register(SystemKind(DubinsSystemConfig, _dubins_nominal, builtin_true_systems,
+SYSTEMS.register(SystemKind(DubinsSystemConfig, _dubins_nominal, _dubins_true_systems,
                             lambda params: Dubins(DubinsParams(**params))))
-SYSTEMS.register(SystemKind(QuadrotorSystemConfig, _quadrotor_nominal, builtin_true_systems,
+SYSTEMS.register(SystemKind(QuadrotorSystemConfig, _quadrotor_nominal, _quadrotor_true_systems,
                             lambda params: PlanarQuadrotor(QuadrotorParams(**params))))
 PLANNERS.register(Kind(RRTOptions, _rrt))
 PLANNERS.register(Kind(TrajoptConfig, _trajopt))

@@ -68,9 +68,9 @@ class ProblemScores:
 
     ``envelopes[label][score]`` is an array ``(H + 1,)``: the largest deviation at each step
     over the problem's plans (zero after they end), under the score's norm and divided by its
-    state scale (:meth:`TrajectoryScore.normalized_deviations`). A score of the
-    problem is a function of it (:meth:`TrajectoryScore.from_deviations`), so every score is
-    computed from the same plans and executions.
+    state scale (:meth:`~cct_drake.conformal.Score.normalized_deviations`). A score of the
+    problem is a function of it (:meth:`~cct_drake.conformal.Score.from_deviations`), so every
+    score is computed from the same plans and executions.
     """
 
     index: int

@@ -34,7 +34,7 @@ from functools import partial
 import numpy as np
 
 from cct_drake.config import ExperimentConfig
-from cct_drake.conformal import MatchedCalibration, MatchedLevel, TrajectoryScore
+from cct_drake.conformal import MatchedCalibration, MatchedLevel, Score
 from cct_drake.conformal.matched import level_key
 from cct_drake.conformal.quantile import conformal_quantile
 from cct_drake.workflows import build
@@ -52,7 +52,7 @@ def _code(key: Key) -> str:
     return f"{key[0]}|{key[1]}"
 
 
-def deployed_scores(config: ExperimentConfig, scores: dict[Key, TrajectoryScore],
+def deployed_scores(config: ExperimentConfig, scores: dict[Key, Score],
                     radii: dict[Key, list[float]], purpose: str, round_: int,
                     index: int) -> dict[str, list[float | None]]:
     """One deployed plan per true system, score and level on calibration problem ``index``.

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cct_drake.config import DubinsSystemConfig, QuadrotorSystemConfig, SystemConfig
-from cct_drake.dynamics import Dubins, DubinsParams, Dynamics, PlanarQuadrotor
+from cct_drake.config import SystemConfig
+from cct_drake.dynamics import Dynamics
 
 
 @dataclass(frozen=True, order=True)
@@ -56,30 +56,6 @@ def true_systems(system: SystemConfig) -> list[TrueSystem]:
     from cct_drake.registry import SYSTEMS
 
     return SYSTEMS.get(system.name).true_systems(system)
-
-
-def builtin_true_systems(system: SystemConfig) -> list[TrueSystem]:
-    """The built-in case studies' true systems: one per ``beta`` for Dubins, then its
-    ``true_systems`` list; the noisy quadrotor."""
-    if isinstance(system, DubinsSystemConfig):
-        common = (system.dt, system.speed, system.max_turn_rate)
-        slowed = [TrueSystem(f"beta={beta:g}", beta, Dubins(DubinsParams(*common, beta=beta)))
-                  for beta in system.betas]
-        others = []
-        for spec in system.true_systems:
-            params = DubinsParams(*common, beta=spec.beta, turn_gain=spec.turn_gain,
-                                  heading_drift=spec.heading_drift, noise_std=spec.noise_std,
-                                  noise_clip=spec.noise_clip)
-            car = Dubins(params)
-            others.append(TrueSystem(spec.label or spec.default_label(), spec.beta, car,
-                                     system.noise_draws_per_plan if car.stochastic else 1))
-        return slowed + others
-    if isinstance(system, QuadrotorSystemConfig):
-        from cct_drake.workflows.build import quadrotor_params  # build re-exports this module
-
-        true = PlanarQuadrotor(quadrotor_params(system, stochastic=True))
-        return [TrueSystem("quadrotor", None, true, system.noise_draws_per_plan)]
-    raise TypeError(f"unsupported system config {type(system).__name__}")
 
 
 def system_by_id(systems: list[TrueSystem], system_id: SystemId | str) -> TrueSystem:

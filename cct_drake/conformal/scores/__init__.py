@@ -68,9 +68,6 @@ from cct_drake.conformal.scores.time_profile import (
     profile_from_dict,
 )
 
-TrajectoryScore = Score
-"""The former name of :class:`Score`."""
-
 __all__ = [
     "SCORES",
     "Capsule",
@@ -91,7 +88,6 @@ __all__ = [
     "Shape",
     "Sup",
     "TimeNormalizedScore",
-    "TrajectoryScore",
     "fit_capsule",
     "fit_profile",
     "profile_from_dict",
