@@ -62,6 +62,7 @@ checks, OMPL's spaces, propagator and goal, the planner) serve only each other.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import asdict, dataclass
 from functools import cache
@@ -77,6 +78,8 @@ from cct_drake.planners.base import Planner, PlanResult
 from cct_drake.planners.rrt import compiled_step_of
 from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.problems import PlanningProblem
+
+TWO_PI = 2 * math.pi
 
 OMPL_DEFAULT_GOAL_BIAS = 0.05
 """The goal bias OMPL's planners use when it cannot be set from Python."""
@@ -188,7 +191,7 @@ class _Search:
         self.box, self.circles = problem.box, problem.circles
         self.goal = problem.goal_array
         self.x_bounds = np.stack([dynamics.state_lower, dynamics.state_upper])
-        self.wrap = [int(d) for d in np.flatnonzero(planner.metric.wrap)]
+        self.wrap = frozenset(int(d) for d in np.flatnonzero(planner.metric.wrap))
         self.x, self.u, self.nxt = np.empty(self.n), np.empty(self.m), np.empty(self.n)
         self.space = self._state_space(problem, planner.sampler)
         self.si = oc.SpaceInformation(self.space, self._control_space(dynamics))
@@ -242,21 +245,18 @@ class _Search:
                      self.circles, self.i, self.j)
 
     def propagate(self, start, control, duration, result) -> None:
+        # OMPL calls this once per propagation step (setPropagationStepSize(dt)), so
+        # ``duration`` is always one dt: one compiled step, angles wrapped on Python floats.
         values, x, u, nxt = start[0], self.x, self.u, self.nxt
         for d in range(self.n):
             x[d] = values[d]
         for d in range(self.m):
             u[d] = control[d]
-        steps = round(duration / self.dt)  # OMPL propagates one step at a time
-        for _ in range(steps):
-            self.step.function(x, u, self.step.params, nxt)
-            x[:] = nxt
-        for d in self.wrap:
-            x[d] = (x[d] + np.pi) % (2 * np.pi) - np.pi
-        out = result[0]
-        for d in range(self.n):
-            out[d] = float(x[d])
-        result[1][0] = start[1][0] + steps
+        self.step.function(x, u, self.step.params, nxt)
+        out, wrap = result[0], self.wrap
+        for d, value in enumerate(nxt.tolist()):
+            out[d] = (value + math.pi) % TWO_PI - math.pi if d in wrap else value
+        result[1][0] = start[1][0] + 1
 
     def goal_gap(self, state) -> float:
         values = state[0]
