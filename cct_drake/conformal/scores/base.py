@@ -159,5 +159,14 @@ def euclidean_norm(diff: np.ndarray) -> np.ndarray:
 def positive_floor(floor: float) -> float:
     """``floor`` as a float, or a one-line error when it is not positive."""
     if not floor > 0:
-        raise ValueError(f"the displacement floor must be positive, got {floor}")
+        raise ValueError(f"the floor must be positive, got {floor}")
     return float(floor)
+
+
+def nominal_displacement(nominal_states, position_indices) -> tuple[np.ndarray, np.ndarray,
+                                                                    np.ndarray]:
+    """The nominal positions ``p̂_t``, their displacements ``δ_t = p̂_t - p̂_0`` from the start
+    and ``||δ_t||``: shapes ``(..., T + 1, 2)``, ``(..., T + 1, 2)``, ``(..., T + 1)``."""
+    positions = np.asarray(nominal_states, dtype=float)[..., list(position_indices)]
+    delta = positions - positions[..., :1, :]
+    return positions, delta, euclidean_norm(delta)

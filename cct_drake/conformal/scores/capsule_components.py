@@ -6,7 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cct_drake.conformal.scores.base import euclidean_norm, positive_floor
+from cct_drake.conformal.scores.base import (
+    euclidean_norm,
+    nominal_displacement,
+    positive_floor,
+)
 
 
 @dataclass(frozen=True)
@@ -44,11 +48,8 @@ class CapsuleComponents:
         grows with the first three and with ``1 - w``, so the component-wise maximum over plans
         bounds every plan's gauge from above.
         """
-        idx = list(self.position_indices)
-        p_nom = np.asarray(nominal_states, dtype=float)[..., idx]
-        err = np.asarray(true_states, dtype=float)[..., idx] - p_nom
-        delta = p_nom - p_nom[..., :1, :]
-        d = euclidean_norm(delta)
+        p_nom, delta, d = nominal_displacement(nominal_states, self.position_indices)
+        err = np.asarray(true_states, dtype=float)[..., list(self.position_indices)] - p_nom
         rho = self.floor + d
         unit = np.where(d[..., None] > 0, delta / np.where(d > 0, d, 1.0)[..., None], 0.0)
         along = np.sum(err * unit, axis=-1)

@@ -16,7 +16,7 @@ from cct_drake.conformal.scores.base import (
     Measure,
     PerStepMeasure,
     Score,
-    euclidean_norm,
+    nominal_displacement,
     positive_floor,
 )
 from cct_drake.conformal.scores.full_state import FullStateScore
@@ -47,8 +47,7 @@ class DisplacementNormalized(PerStepMeasure):
         self.scale_terms = (self.floor, 1.0)
 
     def normalized_deviations(self, nominal_states, true_states) -> np.ndarray:
-        pos = np.asarray(nominal_states, dtype=float)[..., list(self.position_indices)]
-        scale = self.floor + euclidean_norm(pos - pos[..., :1, :])
+        scale = self.floor + nominal_displacement(nominal_states, self.position_indices)[2]
         return self.base.normalized_deviations(nominal_states, true_states) / scale
 
 

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cct_drake.conformal.scores.base import Score
+from cct_drake.conformal.scores.base import Score, positive_floor
 from cct_drake.conformal.scores.full_state import FullStateScore
 from cct_drake.conformal.scores.registry import register_score, score_class, score_from_dict
 from cct_drake.conformal.scores.sup import Sup
@@ -147,8 +147,7 @@ def fit_profile(fit_deviations, fit_indices, floor: float = 1e-3) -> FittedProfi
     dev = np.atleast_2d(np.asarray(fit_deviations, dtype=float))
     if len(fit_indices) != dev.shape[0]:
         raise ValueError(f"{len(fit_indices)} fit indices for {dev.shape[0]} deviation rows")
-    if not floor > 0:
-        raise ValueError(f"the profile floor must be positive, got {floor}")
+    floor = positive_floor(floor)
     return FittedProfile(np.maximum(np.maximum.accumulate(dev.max(axis=0)), floor),
                          tuple(fit_indices))
 
