@@ -15,12 +15,10 @@ from pydantic import Field
 
 from cct_drake.bounds import STRICT, PositiveFloat
 from cct_drake.config import ConfigError, Section, load_config
-from cct_drake.config.scores import ScoreConfig
-from cct_drake.conformal import Score, conformal_quantile, register_score
-from cct_drake.conformal.scores import PerStepMeasure, Sup
+from cct_drake.conformal import conformal_quantile
 from cct_drake.dynamics import CompiledStep, Dynamics
 from cct_drake.planners import Planner, PlanResult, PlanStatus
-from cct_drake.registry import PLANNERS, SCORES, SYSTEMS, Kind, SystemKind
+from cct_drake.registry import PLANNERS, SYSTEMS, Kind, SystemKind
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate
 from cct_drake.workflows.experiment import run_experiment
@@ -114,39 +112,9 @@ class StraightLinePlanner(Planner):
 PLANNERS.register(Kind(StraightLineOptions, lambda o, d: StraightLinePlanner(d, o)))
 
 # ------------------------------------------------------------------ a score
-
-
-class TaxicabDeviation(PerStepMeasure):
-    """``|Δx| + |Δy|`` of the position deviation at each step: at least its Euclidean norm,
-    so the plain tube's balls of radius ``q`` hold every true position scoring at most ``q``."""
-
-    def normalized_deviations(self, nominal_states, true_states):
-        diff = np.asarray(true_states)[..., :2] - np.asarray(nominal_states)[..., :2]
-        return np.sum(np.abs(diff), axis=-1)
-
-
-@register_score
-class ConfiguredTaxicabScore(Score):
-    name = "test-taxicab-config"
-
-    def __init__(self):
-        super().__init__(TaxicabDeviation(), Sup())
-
-    def to_dict(self):
-        return {"name": self.name}
-
-    @classmethod
-    def from_dict(cls, data):
-        return cls()
-
-
-class TaxicabScoreConfig(ScoreConfig):
-    """The ``score: test-taxicab-config`` section (no options)."""
-
-    name: ClassVar[str] = "test-taxicab-config"
-
-
-SCORES.register(Kind(TaxicabScoreConfig))
+# The taxicab score and its config section are tests/test_score_extension.py's (one file, its
+# two registration lines); here it is read from a YAML config.
+from test_score_extension import TaxicabScore  # noqa: E402
 
 # ------------------------------------------------------------------ the tests
 
@@ -230,9 +198,9 @@ def test_a_registered_score_calibrates_to_its_known_value(tmp_path):
     """Straight to the centre along direction φ, the deviation is (1 - g) d (cos φ, sin φ) at
     the end: the taxicab score is (1 - g) d (|cos φ| + |sin φ|)."""
     config = _config(tmp_path, CONFIG.replace("plans_per_problem: 1",
-                                              "plans_per_problem: 1, score: test-taxicab-config"))
+                                              "plans_per_problem: 1, score: test-taxicab"))
     cal = calibrate(config, workers=1, progress=False)["gain=0.9"]
-    assert type(cal.score) is ConfiguredTaxicabScore
+    assert type(cal.score) is TaxicabScore
     offsets = np.array([
         np.subtract(p.goal.center, p.x_init[:2])
         for p in (build.sample_problem(config, "calibration", i) for i in range(30))])
@@ -240,7 +208,7 @@ def test_a_registered_score_calibrates_to_its_known_value(tmp_path):
     np.testing.assert_allclose(cal.scores, expected[cal.problem_indices], rtol=1e-9)
     with pytest.raises(ConfigError, match="power: only a time-normalized score takes"):
         _config(tmp_path, CONFIG.replace("plans_per_problem: 1", "plans_per_problem: 1, "
-                                         "score: {name: test-taxicab-config, power: 2}"))
+                                         "score: {name: test-taxicab, power: 2}"))
 
 
 @pytest.mark.slow

@@ -1,13 +1,17 @@
-"""A score added from outside the package: one measure and one registration line.
+"""A score added from outside the package: one measure, the score and its config section,
+with their two registration lines (tests/test_extending.py reads it from a YAML config).
 
 The taxicab score below is the whole of what a new score needs; the test then runs it through
 the public calibration API (quantile, tube, tightening, planning, certificate, JSON) exactly
 as a shipped score.
 """
 
+from typing import ClassVar
+
 import numpy as np
 import pytest
 
+from cct_drake.config.scores import ScoreConfig
 from cct_drake.conformal import (
     Calibration,
     PositionScore,
@@ -19,6 +23,7 @@ from cct_drake.conformal import (
 from cct_drake.conformal.scores import PerStepMeasure, Sup
 from cct_drake.dynamics import Dubins, DubinsParams
 from cct_drake.planners import RRTOptions, RRTPlanner
+from cct_drake.registry import SCORES, Kind
 
 
 # ------------------------------------------------------------------ the new score, in full
@@ -48,6 +53,15 @@ class TaxicabScore(Score):
     @classmethod
     def from_dict(cls, data):
         return cls(data["position_indices"])
+
+
+class TaxicabScoreConfig(ScoreConfig):
+    """The ``score: test-taxicab`` config section (no options)."""
+
+    name: ClassVar[str] = "test-taxicab"
+
+
+SCORES.register(Kind(TaxicabScoreConfig))
 
 
 # ------------------------------------------------------------------ using it
