@@ -2,7 +2,8 @@
 
 from cct_drake.dynamics.base import CompiledStep, Dynamics
 from cct_drake.dynamics.dubins import Dubins, DubinsParams
-from cct_drake.dynamics.learned import LearnedModel, MLPNetwork
+from cct_drake.dynamics.learned import LearnedModel
+from cct_drake.dynamics.mlp import MLPNetwork
 from cct_drake.dynamics.quadrotor import PlanarQuadrotor, QuadrotorParams
 
 __all__ = [

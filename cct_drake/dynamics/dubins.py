@@ -92,6 +92,8 @@ class Dubins(Dynamics):
     """
 
     name = "dubins"
+    heading_index = 2
+    angle_indices = (2,)
     state_dim = 3
     control_dim = 1
 
@@ -103,12 +105,10 @@ class Dubins(Dynamics):
         self.control_upper = np.array([p.max_turn_rate])
         self.state_lower = np.full(3, -np.inf)
         self.state_upper = np.full(3, np.inf)
-        self._v = p.speed * (1.0 - p.beta)
-        self.heading_index = 2
-        self.angle_indices = (2,)
         self.stochastic = p.noise_std > 0
-        self._step = CompiledStep(
-            _dubins_step, np.array([p.dt, self._v, p.turn_gain, p.heading_drift]))
+        speed = p.speed * (1.0 - p.beta)
+        self._step = CompiledStep(_dubins_step, np.array([p.dt, speed, p.turn_gain,
+                                                          p.heading_drift]))
 
     def step(self, states, controls, rng=None):
         out = self._step.batch(states, controls)
@@ -126,8 +126,9 @@ class Dubins(Dynamics):
         nxt = self._step.batch(x, controls)
         b = x.shape[0]
         dx = batched_identity(b, 3)
-        dx[:, 0, 2] = -self.dt * self._v * np.sin(x[:, 2])
-        dx[:, 1, 2] = self.dt * self._v * np.cos(x[:, 2])
+        speed = self._step.params[1]
+        dx[:, 0, 2] = -self.dt * speed * np.sin(x[:, 2])
+        dx[:, 1, 2] = self.dt * speed * np.cos(x[:, 2])
         du = np.zeros((b, 3, 1))
         du[:, 2, 0] = self.dt * self.params.turn_gain
         return nxt, dx, du

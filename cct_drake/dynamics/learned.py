@@ -28,7 +28,7 @@ from cct_drake.dynamics._mlp_kernel import mlp_step, pack_network
 from cct_drake.dynamics.base import CompiledStep, Dynamics, batched_identity
 from cct_drake.dynamics.mlp import MLPNetwork
 
-__all__ = ["LearnedModel", "MLPNetwork", "mlp_step"]
+__all__ = ["LearnedModel"]
 
 
 class LearnedModel(Dynamics):
