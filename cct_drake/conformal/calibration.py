@@ -32,7 +32,14 @@ nominal model (for a learned model, a hash of the checkpoint's bytes), the probl
 distribution, the planner and options that made the calibration plans, the score with its
 fitted shape, and the method. :meth:`Calibration.check` compares it with what a caller is
 about to certify and raises :class:`CalibrationMismatch`, naming the first differing field;
-:meth:`Calibration.certify` checks the nominal model itself.
+:meth:`Calibration.check_planner` compares a planner with the recorded ones (in the form of
+:func:`planner_identity`, so that a built planner and its config section compare equal).
+:meth:`Calibration.certify` checks the nominal model itself, and the planner where the method
+needs it: the paper's guarantee is for any control sequence that solves the tightened problem,
+so a ``sup-over-plans`` calibration certifies the plans of any planner (``solve`` still refuses
+another planner, since the sup is approximated by the calibration planner's plans), while a
+``deployment-matched`` radius holds only for plans of its own planner
+(:mod:`cct_drake.conformal.matched`), which ``certify`` then requires.
 
 Problems without a plan
 -----------------------
@@ -56,6 +63,7 @@ Example
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass, field
@@ -89,11 +97,13 @@ def same_identity(a, b) -> bool:
     return _plain(a) == _plain(b)
 
 
-def identity_mismatch(recorded: dict, expected: dict, prefix: str = "") -> str | None:
+def identity_mismatch(recorded: dict, expected: dict, prefix: str = "",
+                      both_ways: bool = False) -> str | None:
     """The first field where two identities differ, as ``"field: X in the calibration, Y
     expected"``, or None when every field ``expected`` names agrees.
 
-    Fields that ``expected`` does not name are not compared (a caller checks what it knows).
+    Fields that ``expected`` does not name are not compared (a caller checks what it knows),
+    unless ``both_ways``: then a field recorded but not expected differs too.
     """
     for key, want in expected.items():
         field_name = f"{prefix}{key}"
@@ -101,12 +111,69 @@ def identity_mismatch(recorded: dict, expected: dict, prefix: str = "") -> str |
             return f"{field_name}: not recorded in the calibration, {want!r} expected"
         have = recorded[key]
         if isinstance(want, dict) and isinstance(have, dict):
-            found = identity_mismatch(have, want, f"{field_name}.")
+            found = identity_mismatch(have, want, f"{field_name}.", both_ways)
             if found:
                 return found
         elif _plain(have) != _plain(want):
             return f"{field_name}: {have!r} in the calibration, {want!r} expected"
+    extra = next((key for key in recorded if key not in expected), None) if both_ways else None
+    if extra is not None:
+        return f"{prefix}{extra}: {recorded[extra]!r} in the calibration, not expected"
     return None
+
+
+def planner_identity(planner) -> dict:
+    """A planner in the form in which two planners compare equal exactly when they are built
+    alike: its config section's mapping (``identity["planner"]`` entries), ``name`` first.
+
+    Parameters
+    ----------
+    planner : Planner, planner config section, or dict
+        A built planner (read through its ``describe()``), a config section
+        (``RRTOptions``, ``TrajoptConfig``, ``RRTTrajoptConfig``, ...), or the mapping of
+        either with every option given.
+
+    Notes
+    -----
+    A planner's ``describe()`` is its section's mapping but in two places, both mapped here:
+    a seeded planner names its stages ``guess`` and ``optimizer`` where the ``rrt+trajopt``
+    section names them ``rrt`` and ``trajopt`` (without the optimizer's ``name``); and a
+    trajectory optimizer does not describe ``initial_guess``, the section's key for where its
+    guess comes from (a bare optimizer starts from the straight line). ``trajopt`` with
+    ``initial_guess: rrt`` builds ``rrt+trajopt`` with the default RRT, and is mapped to it.
+    """
+    if callable(getattr(planner, "describe", None)):
+        data = planner.describe()
+    elif isinstance(planner, dict):
+        data = planner
+    elif dataclasses.is_dataclass(planner) and isinstance(getattr(planner, "name", None), str):
+        from cct_drake.config.base import dump_registered  # a section: config is loaded
+
+        data = dump_registered(planner)
+    else:
+        raise TypeError(f"planner: expected a planner, a planner config section or its "
+                        f"mapping, got {type(planner).__name__}")
+    if not isinstance(data.get("name"), str):
+        raise ValueError(f"planner: a planner's mapping needs its name, got {data!r}")
+    return _comparable(_plain(data))
+
+
+def _comparable(data: dict) -> dict:
+    """:func:`planner_identity` of a JSON-plain mapping of either form."""
+    if "guess" in data and "optimizer" in data:  # a seeded planner's describe()
+        optimizer = {k: v for k, v in data["optimizer"].items() if k != "name"}
+        return {"name": data["name"], "rrt": _comparable(data["guess"]), "trajopt": optimizer}
+    if data["name"] != "trajopt":
+        return data
+    options = {k: v for k, v in data.items() if k not in ("name", "initial_guess")}
+    guess = data.get("initial_guess", "straight-line")
+    if guess == "rrt":
+        from cct_drake.config import RRTConfig
+        from cct_drake.config.base import dump_registered
+
+        return {"name": "rrt+trajopt", "rrt": _plain(dump_registered(RRTConfig())),
+                "trajopt": options}
+    return {"name": "trajopt", **options, "initial_guess": guess}
 
 
 def encode_scores(scores: np.ndarray) -> list:
@@ -135,6 +202,71 @@ class BoundCalibration:
     def check_nominal(self, nominal: Dynamics) -> None:
         """Raise :class:`CalibrationMismatch` if ``nominal`` is not the calibration's model."""
         self.check({"nominal_model": nominal.identity()})
+
+    def check_planner(self, planner) -> None:
+        """Raise :class:`CalibrationMismatch` unless ``planner`` is one of the planners whose
+        plans the calibration was made of (nothing is checked without identity).
+
+        Parameters
+        ----------
+        planner : Planner, planner config section, or dict
+            Compared in the form of :func:`planner_identity`: a built planner and the config
+            section it was built from are the same planner.
+        """
+        if not self.identity:
+            return
+        deployed = planner_identity(planner)
+        if "planner" not in self.identity:
+            found = f"planner: not recorded in the calibration, {deployed['name']!r} expected"
+        else:
+            known = [planner_identity(p) for p in self.identity["planner"]]
+            same = [p for p in known if p["name"] == deployed["name"]]
+            if any(same_identity(p, deployed) for p in same):
+                return
+            found = (identity_mismatch(same[0], deployed, "planner.", both_ways=True) if same
+                     else f"planner: the calibration plans came from "
+                          f"{[p['name'] for p in known]}, the plan is made by "
+                          f"{deployed['name']!r}")
+        raise CalibrationMismatch(f"calibration mismatch: {found}; calibrate with the planner "
+                                  "you deploy (cct-drake calibrate --planner)")
+
+    plans_of_its_planner = False
+    """Whether the radius holds only for plans of the calibration's own planner, so that
+    :meth:`certify` needs the planner (the deployment-matched method)."""
+
+    def certify(self, controls, problem: PlanningProblem, nominal: Dynamics, alpha: float,
+                planner=None) -> Certificate:
+        """Certificate of ``controls`` at level ``alpha`` (re-rolled through ``nominal``).
+
+        Parameters
+        ----------
+        controls : array_like, shape (T, m)
+        problem : PlanningProblem
+            Its original sets are checked, whatever margins it carries.
+        nominal : Dynamics
+        alpha : float
+        planner : Planner, planner config section, or dict, optional
+            The planner that made the plan. Required by, and checked for, a method whose
+            radius holds only for its own planner's plans (:attr:`plans_of_its_planner`: a
+            deployment-matched calibration). The paper's ``sup-over-plans`` guarantee is
+            stated for any control sequence that solves the tightened problem, so there a
+            planner is accepted without comparison; :meth:`check_planner` checks it strictly
+            (as ``cct-drake solve --calibration`` does).
+
+        Raises
+        ------
+        CalibrationMismatch
+            When ``nominal`` is not the model the calibration was made with; for a
+            deployment-matched calibration, when ``planner`` is missing or not its planner.
+        """
+        self.check_nominal(nominal)
+        if self.plans_of_its_planner:
+            if planner is None:
+                raise CalibrationMismatch(
+                    f"a {self.method} calibration certifies only plans of its planner; pass "
+                    "planner= (the planner that made the plan, or its config section)")
+            self.check_planner(planner)
+        return certify(controls, problem, nominal, self.tube(alpha, problem.horizon + 1))
 
     @property
     def label(self) -> str:
@@ -258,19 +390,6 @@ class Calibration(BoundCalibration):
                f"({unplanned} of {self.n})")
         return (f"q is infinite at alpha={alpha:g}: not certifiable at this level ({why}); "
                 "use more calibration problems or a larger alpha")
-
-    def certify(
-        self, controls, problem: PlanningProblem, nominal: Dynamics, alpha: float
-    ) -> Certificate:
-        """Certificate of ``controls`` at level ``alpha`` (re-rolled through ``nominal``).
-
-        Raises
-        ------
-        CalibrationMismatch
-            When ``nominal`` is not the model the calibration was made with.
-        """
-        self.check_nominal(nominal)
-        return certify(controls, problem, nominal, self.tube(alpha, problem.horizon + 1))
 
     def covered(self, nominal_states, true_states, alpha: float) -> bool:
         """Whether a true trajectory stays inside the nominal tube at every step (its score is

@@ -40,7 +40,8 @@ shape fitted on ``A``.
 
 What it does not promise: anything for a plan made by another planner, or on a problem
 tightened by another radius, than the one calibrated (the plan is then not of the kind the
-scores were measured on); a per-problem guarantee; anything at a level that was not
+scores were measured on: :meth:`MatchedCalibration.certify` therefore needs the planner and
+refuses another one); a per-problem guarantee; anything at a level that was not
 calibrated (each level has its own pilot and scores). When ``q_α > r_α`` a returned plan may
 fail its certificate; the bound on certified failures still holds.
 """
@@ -58,10 +59,8 @@ from cct_drake.conformal.calibration import (
     decode_scores,
     encode_scores,
 )
-from cct_drake.conformal.certificate import Certificate, certify
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
 from cct_drake.conformal.scores import FullStateScore, Score, score_from_dict
-from cct_drake.dynamics import Dynamics
 from cct_drake.problems import PlanningProblem, Tube
 
 
@@ -131,6 +130,7 @@ class MatchedCalibration(BoundCalibration):
     identity: dict = field(default_factory=dict)
 
     method = "deployment-matched"
+    plans_of_its_planner = True  # certify needs the planner (see "does not promise" above)
 
     def __post_init__(self):
         self.levels = {level_key(lv.alpha): lv for lv in self.levels.values()}
@@ -191,12 +191,6 @@ class MatchedCalibration(BoundCalibration):
         if math.isinf(pilot) or math.isinf(self.q(alpha)):
             raise ValueError(self.infinite_reason(alpha))
         return problem.original().tightened(self.score.tube(pilot, problem.horizon + 1))
-
-    def certify(self, controls, problem: PlanningProblem, nominal: Dynamics,
-                alpha: float) -> Certificate:
-        """Certificate of ``controls`` at level ``alpha`` with radius ``q_α``."""
-        self.check_nominal(nominal)
-        return certify(controls, problem, nominal, self.tube(alpha, problem.horizon + 1))
 
     def covered(self, nominal_states, true_states, alpha: float) -> bool:
         return self.score.score(nominal_states, true_states) <= self.q(alpha) * (1 + 1e-9)

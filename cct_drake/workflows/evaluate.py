@@ -45,6 +45,7 @@ def evaluate_plan(
     rng: np.random.Generator | None = None,
     true_states: np.ndarray | None = None,
     within_state_bounds: bool = False,
+    planner: Planner | None = None,
 ) -> PlanEvaluation:
     """Certify ``plan`` at level ``alpha``, execute it on ``true_system`` and judge it.
 
@@ -52,12 +53,14 @@ def evaluate_plan(
     levels passes the execution it already has as ``true_states`` instead (it does not depend
     on the level). The task is the paper's: the true trajectory is free at every step and
     ends in the goal; with ``within_state_bounds`` it must also stay within the state bounds
-    (``evaluation.task_within_state_bounds``).
+    (``evaluation.task_within_state_bounds``). ``planner`` made the plan: a
+    deployment-matched calibration certifies only its own planner's plans and needs it
+    (:meth:`~cct_drake.conformal.calibration.BoundCalibration.certify`).
     """
     if not plan.found:
         raise ValueError("only found plans can be evaluated")
     original = problem.original()
-    certificate = calibration.certify(plan.controls, original, nominal, alpha)
+    certificate = calibration.certify(plan.controls, original, nominal, alpha, planner)
     if true_states is None:
         true_states = true_system.rollout(original.x_init, plan.controls, rng)
     return PlanEvaluation(
@@ -107,7 +110,8 @@ def plan_at_level(
     evaluation = None
     if plan.found:
         evaluation = evaluate_plan(plan, problem, nominal, true_system, calibration, alpha,
-                                   execute_rng, within_state_bounds=within_state_bounds)
+                                   execute_rng, within_state_bounds=within_state_bounds,
+                                   planner=planner)
     return LevelOutcome(q, plan, evaluation, q_tightened)
 
 

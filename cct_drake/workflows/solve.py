@@ -102,7 +102,6 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
         One line naming what does not match (:class:`CalibrationMismatch` for the identity).
     """
     from cct_drake.conformal import CalibrationMismatch, load_calibrations
-    from cct_drake.conformal.calibration import identity_mismatch, same_identity
 
     score_name = score_name or config.calibration.score[0].name
     entries = load_calibrations(path)
@@ -139,18 +138,9 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
                                   f"{score_name!r} score")
     nominal = build.nominal_model(config.system)
     expected = build.calibration_identity(config, system, spec, [planner_config], nominal)
-    planners = expected.pop("planner")
+    del expected["planner"]  # one of the recorded planners, not the list: check_planner
     cal.check(expected)
-    deployed = planners[0]
-    recorded = cal.identity.get("planner", [])
-    if not any(same_identity(p, deployed) for p in recorded):
-        same = [p for p in recorded if p.get("name") == deployed["name"]]
-        what = (identity_mismatch(same[0], deployed, "planner.") or
-                identity_mismatch(deployed, same[0], "planner.") if same else
-                f"planner: the calibration plans came from {[p.get('name') for p in recorded]}, "
-                f"the plan is made by {deployed['name']!r}")
-        raise CalibrationMismatch(f"calibration mismatch: {what}; calibrate with the planner "
-                                  "you deploy (cct-drake calibrate --planner)")
+    cal.check_planner(planner_config)  # strict for every method: the CLI deploys this planner
     return cal, system
 
 
