@@ -168,7 +168,7 @@ def _comparable(data: dict) -> dict:
     options = {k: v for k, v in data.items() if k not in ("name", "initial_guess")}
     guess = data.get("initial_guess", "straight-line")
     if guess == "rrt":
-        from cct_drake.config import RRTConfig
+        from cct_drake.config import RRTConfig  # the default RRT, from its options
         from cct_drake.config.base import dump_registered
 
         return {"name": "rrt+trajopt", "rrt": _plain(dump_registered(RRTConfig())),
@@ -186,9 +186,13 @@ def decode_scores(values) -> np.ndarray:
 
 
 class BoundCalibration:
-    """What every calibration method shares: the identity it is bound to, its label, and
-    its file form. Subclasses are dataclasses with ``system``, ``metadata`` and ``identity``
-    fields and a ``to_dict``."""
+    """What every calibration method shares: the identity it is bound to, its label, its
+    file form, the planner check and the certificate. Subclasses are dataclasses with
+    ``system``, ``metadata`` and ``identity`` fields, a ``tube`` and a ``to_dict``."""
+
+    plans_of_its_planner = False
+    """Whether the radius holds only for plans of the calibration's own planner, so that
+    :meth:`certify` needs the planner (the deployment-matched method)."""
 
     def check(self, expected: dict) -> None:
         """Raise :class:`CalibrationMismatch` unless the identity agrees with ``expected``
@@ -229,10 +233,6 @@ class BoundCalibration:
                           f"{deployed['name']!r}")
         raise CalibrationMismatch(f"calibration mismatch: {found}; calibrate with the planner "
                                   "you deploy (cct-drake calibrate --planner)")
-
-    plans_of_its_planner = False
-    """Whether the radius holds only for plans of the calibration's own planner, so that
-    :meth:`certify` needs the planner (the deployment-matched method)."""
 
     def certify(self, controls, problem: PlanningProblem, nominal: Dynamics, alpha: float,
                 planner=None) -> Certificate:
