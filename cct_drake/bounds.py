@@ -67,3 +67,18 @@ def check_fields(obj) -> None:
         except ValidationError as err:
             message = err.errors()[0]["msg"]
             raise ValueError(f"{type(obj).__name__}.{name}: {message}") from None
+
+
+def omit_defaults(options, data: dict | None = None) -> dict:
+    """``data`` (default: ``dataclasses.asdict(options)``) without the fields the option
+    dataclass lists in ``OMITTED_AT_DEFAULT`` whose value is their default.
+
+    An option added after calibrations and result stores were made is listed there, so that
+    a configuration that leaves it at its default dumps (and hashes) as it did before.
+    """
+    data = dataclasses.asdict(options) if data is None else dict(data)
+    defaults = {f.name: f.default for f in dataclasses.fields(options)}
+    for name in getattr(type(options), "OMITTED_AT_DEFAULT", ()):
+        if getattr(options, name) == defaults[name]:
+            data.pop(name, None)
+    return data

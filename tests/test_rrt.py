@@ -209,3 +209,76 @@ def test_the_metric_decides_which_node_is_extended():
     assert plans[0].controls.shape != plans[1].controls.shape or not np.array_equal(
         plans[0].controls, plans[1].controls)
 
+
+
+def test_time_weight_shortens_plans_and_zero_is_the_classical_rrt(car, paper_distribution):
+    """A time term in the nearest-node metric extends earlier nodes, so plans get shorter.
+
+    On 40 problems of the paper's distribution a weight of 0.3 per s² (measured: mean plan
+    185 vs 233 steps) must shorten the mean plan by at least 10 %; weight 0 must give the
+    classical RRT's plans bit for bit.
+    """
+    rng = np.random.default_rng(5)
+    problems = [paper_distribution.sample(rng, car.initial_state) for _ in range(40)]
+
+    def plans(planner):
+        return [planner.plan(p, np.random.default_rng(100 + i)) for i, p in enumerate(problems)]
+
+    classical, zero, timed = (plans(RRTPlanner(car, o)) for o in (
+        None, RRTOptions(time_weight=0.0), RRTOptions(time_weight=0.3)))
+    assert all(np.array_equal(a.controls, b.controls) for a, b in zip(classical, zero, strict=True))
+    both = [(a, b) for a, b in zip(classical, timed, strict=True) if a.found and b.found]
+    assert len(both) >= 30
+    assert all(p.found is False or problems[i].solved_by(p.nominal_states)
+               for i, p in enumerate(timed))
+    mean_classical = np.mean([len(a.controls) for a, _ in both])
+    mean_timed = np.mean([len(b.controls) for _, b in both])
+    assert mean_timed < 0.9 * mean_classical
+
+
+def test_time_weight_dumps_only_when_set():
+    """At its default the option is left out of dumps, so identities made before it match."""
+    from cct_drake.config.base import dump_registered
+
+    assert "time_weight" not in dump_registered(RRTOptions())
+    assert "time_weight" not in RRTPlanner(Dubins()).describe()
+    assert dump_registered(RRTOptions(time_weight=2.0))["time_weight"] == 2.0
+    assert RRTPlanner(Dubins(), RRTOptions(time_weight=2.0)).describe()["time_weight"] == 2.0
+    with pytest.raises(ValueError, match="time_weight"):
+        RRTOptions(time_weight=-1.0)
+    with pytest.raises(ValueError, match="differs from the given metric"):
+        RRTPlanner(Dubins(), RRTOptions(time_weight=2.0),
+                   metric=DistanceMetric(np.ones(3), np.zeros(3, dtype=bool), 1.0))
+
+
+@pytest.mark.parametrize("time_weight", [0.0, 0.02])
+def test_grid_search_returns_the_brute_force_nearest_node(time_weight):
+    """The kernel's grid search (with the time term) against a brute-force nearest node under
+    the same metric, lowest index among ties, on random trees."""
+    from cct_drake.planners._rrt_kernel import GRID, _cell, _nearest_grid
+
+    rng = np.random.default_rng(0)
+    box = np.array([0.0, 0.0, 25.0, 25.0])
+    weights, wrap = np.array([1.0, 1.0, 0.5, 0.1]), np.array([False, False, True, False])
+    horizon, n_nodes = 300, 3000
+    states = np.column_stack([rng.uniform(0, 25, (n_nodes, 2)), rng.uniform(-4, 4, n_nodes),
+                              rng.uniform(-3, 3, n_nodes)])
+    states[1:50] = states[0]  # ties: equal states at equal depths
+    depth = rng.integers(0, horizon + 1, n_nodes)
+    depth[1:50] = depth[0]
+    head = np.full(GRID * GRID, -1, np.int64)
+    next_in_cell = np.full(n_nodes, -1, np.int64)
+    for k in range(n_nodes):
+        cell = _cell(states[k, 0], states[k, 1], box)
+        next_in_cell[k], head[cell] = head[cell], k
+    for _ in range(300):
+        sample = np.concatenate([rng.uniform(0, 25, 2), rng.uniform(-4, 4, 1),
+                                 rng.uniform(-3, 3, 1)])
+        diff = np.abs(states - sample)
+        diff[:, wrap] = np.minimum(diff[:, wrap] % (2 * np.pi),
+                                   2 * np.pi - diff[:, wrap] % (2 * np.pi))
+        dist = time_weight * depth.astype(float) ** 2 + (weights * diff**2).sum(axis=1)
+        found = _nearest_grid(states, depth, sample, weights, wrap, time_weight, 0, 1, box, head,
+                              next_in_cell)
+        assert dist[found] == pytest.approx(dist.min(), rel=1e-12)
+        assert found == np.flatnonzero(dist <= dist.min() * (1 + 1e-12))[0]

@@ -28,6 +28,7 @@ from pydantic import (
 )
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
+from cct_drake.bounds import omit_defaults
 from cct_drake.registry import Registry
 
 
@@ -155,8 +156,12 @@ def validate_registered(value, registry: Registry, default: str | None = None,
 
 
 def dump_registered(value, mode: str = "json") -> dict:
-    """A registered section as its mapping: ``name`` first, then its own keys."""
-    return {"name": value.name, **_adapter(type(value)).dump_python(value, mode=mode)}
+    """A registered section as its mapping: ``name`` first, then its own keys (without the
+    options an option dataclass omits at their default, :func:`~cct_drake.bounds.omit_defaults`)."""
+    data = _adapter(type(value)).dump_python(value, mode=mode)
+    if dataclasses.is_dataclass(value):
+        data = omit_defaults(value, data)
+    return {"name": value.name, **data}
 
 
 def registered(registry: Registry, default: str | None = None, only: str | None = None):

@@ -43,13 +43,17 @@ def _cell(px, py, box):
 
 
 @nb.njit(cache=True)
-def _nearest_grid(states, sample, weights, wrap, pos_i, pos_j, box, head, next_in_cell):
+def _nearest_grid(states, depth, sample, weights, wrap, time_weight, pos_i, pos_j, box, head,
+                  next_in_cell):
     """The node the linear scan returns (the lowest index among the nearest), from the grid.
 
     Every node lies in the workspace (it passed the free-set check), so the weighted squared
     distance from the sample's position to a cell's rectangle bounds the distance of the cell's
     nodes from below: cells whose bound exceeds the best distance so far are skipped, and the
-    search stops at the first ring of cells that lies wholly beyond it. The distance loop is
+    search stops at the first ring of cells that lies wholly beyond it (the time term
+    ``time_weight · depth²`` only adds to a node's distance, so the bounds hold with it;
+    bucketing the nodes by depth as well, or bounding a cell by its shallowest node, measured
+    slower). The distance loop is
     written out here and in the kernel because a numba helper taking the arrays costs a
     reference-count update per call, which made the scans several times slower.
     """
@@ -77,7 +81,7 @@ def _nearest_grid(states, sample, weights, wrap, pos_i, pos_j, box, head, next_i
                         dy = max(box[1] + j * cy - py, 0.0, py - (box[1] + (j + 1) * cy))
                         if wx * dx * dx + wy * dy * dy <= best_d:
                             while k >= 0:
-                                dist = 0.0
+                                dist = time_weight * depth[k] * depth[k]
                                 for d in range(n):
                                     diff = abs(states[k, d] - sample[d])
                                     if wrap[d]:
@@ -119,6 +123,7 @@ def rrt_kernel(
     s_hi,
     weights,
     wrap,
+    time_weight,
     pos_i,
     pos_j,
     max_iterations,
@@ -167,14 +172,15 @@ def rrt_kernel(
             sample[pos_i] = box[0] + (box[2] - box[0]) * np.random.random()
             sample[pos_j] = box[1] + (box[3] - box[1]) * np.random.random()
 
-        # Nearest node under the weighted metric (angles compared modulo 2π). Both searches
+        # Nearest node under the weighted metric (angles compared modulo 2π) plus time_weight
+        # times the node's depth squared (its plan time in steps). Both searches
         # return the same node; the grid is faster once the tree is large (a linear scan
         # made the 75,000-iteration quadrotor searches quadratic).
         if n_nodes <= LINEAR_SCAN_NODES:
             best = 0
             best_d = np.inf
             for k in range(n_nodes):
-                dist = 0.0
+                dist = time_weight * depth[k] * depth[k]
                 for d in range(n):
                     diff = abs(states[k, d] - sample[d])
                     if wrap[d]:
@@ -188,8 +194,8 @@ def rrt_kernel(
                     best_d = dist
                     best = k
         else:
-            best = _nearest_grid(states, sample, weights, wrap, pos_i, pos_j, box, head,
-                                 next_in_cell)
+            best = _nearest_grid(states, depth, sample, weights, wrap, time_weight, pos_i,
+                                 pos_j, box, head, next_in_cell)
 
         # Random control held for a random number of steps, within the horizon.
         for d in range(m):

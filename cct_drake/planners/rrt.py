@@ -15,12 +15,20 @@ against the problem, so the states a caller sees are those every other component
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import ClassVar, Literal
 
 import numpy as np
 
-from cct_drake.bounds import STRICT, PositiveInt, PositiveIntRange, UnitInterval, check_fields
+from cct_drake.bounds import (
+    STRICT,
+    NonNegativeFloat,
+    PositiveInt,
+    PositiveIntRange,
+    UnitInterval,
+    check_fields,
+    omit_defaults,
+)
 from cct_drake.dynamics import CompiledStep, Dynamics
 from cct_drake.planners._kernel_cache import compile_notice, rrt_kernel_for
 from cct_drake.planners.base import Planner, PlanResult
@@ -47,6 +55,12 @@ class RRTOptions:
         RRT the paper cites) tests a motion, so a plan may end up to one motion inside the
         goal. ``every-step``: the first state that lies in the goal ends the extension and the
         plan, which then ends on the goal's rim (a slower true system stops short of it).
+    time_weight : float
+        Weight (per s²) of a node's squared plan time in the nearest-node metric
+        (:class:`~cct_drake.planners.rrt_space.DistanceMetric`); 0, the default, is the
+        classical RRT. A positive weight shortens the plans. A configuration at the default
+        dumps without the key (:data:`OMITTED_AT_DEFAULT`), so the identities of calibrations
+        made before the option existed still match.
     """
 
     __pydantic_config__: ClassVar = STRICT
@@ -56,6 +70,9 @@ class RRTOptions:
     goal_bias: UnitInterval = 0.05
     hold_steps: PositiveIntRange = (1, 20)
     goal_check: Literal["motion-end", "every-step"] = "motion-end"
+    time_weight: NonNegativeFloat = 0.0
+
+    OMITTED_AT_DEFAULT: ClassVar[tuple[str, ...]] = ("time_weight",)
 
     def __post_init__(self):
         check_fields(self)
@@ -79,7 +96,7 @@ def _compile_for(compiled: CompiledStep, dynamics: Dynamics) -> None:
             compiled.params, x0, np.array([-1.0, -1.0, 1.0, 1.0]), np.zeros((0, 3)),
             np.array([5.0, 5.0, 1.0]), *([np.zeros(2)] * 4), dynamics.control_lower,
             dynamics.control_upper, np.full(n, -np.inf), np.full(n, np.inf), np.zeros(n),
-            np.zeros(n), np.ones(n), np.zeros(n, dtype=bool), 0, 1, 1, 0.0, 1, 1, False, 0,
+            np.zeros(n), np.ones(n), np.zeros(n, dtype=bool), 0.0, 0, 1, 1, 0.0, 1, 1, False, 0,
         )
 
 
@@ -123,13 +140,17 @@ class RRTPlanner(Planner):
         """Plan on ``dynamics`` (deterministic, with a compiled step).
 
         ``sampler`` and ``metric`` default to :meth:`StateSampler.default` and
-        :meth:`DistanceMetric.default` of the model.
+        :meth:`DistanceMetric.default` of the model (with ``options.time_weight``; a given
+        metric carries its own, and ``options.time_weight`` must then be 0 or equal to it).
         """
         super().__init__(dynamics)
         self.options = options or RRTOptions()
         self._compiled = compiled_step_of(dynamics)
         self.sampler = sampler or StateSampler.default(dynamics)
-        self.metric = metric or DistanceMetric.default(dynamics)
+        self.metric = metric or DistanceMetric.default(dynamics, self.options.time_weight)
+        if self.options.time_weight not in (0.0, self.metric.time_weight):
+            raise ValueError(f"RRT time_weight {self.options.time_weight} differs from the "
+                             f"given metric's {self.metric.time_weight}")
         n = dynamics.state_dim
         if self.sampler.lower.shape != (n,) or self.metric.weights.shape != (n,):
             raise ValueError(f"the RRT's sampler and metric must have {n} coordinates, "
@@ -155,7 +176,8 @@ class RRTPlanner(Planner):
             c.params, problem.x_init, problem.box, problem.circles, problem.goal_array,
             *(part.copy() for part in problem.tube), d.control_lower,
             d.control_upper, d.state_lower, d.state_upper, self.sampler.lower,
-            self.sampler.upper, self.metric.weights, self.metric.wrap, i, j, o.max_iterations,
+            self.sampler.upper, self.metric.weights, self.metric.wrap,
+            self.metric.step_time_weight(d.dt), i, j, o.max_iterations,
             o.goal_bias,
             o.hold_steps[0], o.hold_steps[1], o.goal_check == "every-step", seed,
         )
@@ -170,4 +192,4 @@ class RRTPlanner(Planner):
         return np.concatenate(controls), int(iterations)
 
     def describe(self) -> dict:
-        return {"name": self.name, **asdict(self.options)}
+        return {"name": self.name, **omit_defaults(self.options)}

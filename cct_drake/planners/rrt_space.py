@@ -76,7 +76,12 @@ class StateSampler:
 
 @dataclass(frozen=True, eq=False)
 class DistanceMetric:
-    """The RRT's nearest-neighbour metric ``Σ_d weights[d] · diff_d²``.
+    """The RRT's nearest-neighbour metric ``Σ_d weights[d] · diff_d² + time_weight · t²``.
+
+    ``t`` is the node's plan time (its depth in the tree times ``dt``). With a positive
+    ``time_weight`` a sample is reached from an earlier node rather than a late one close
+    to it, which shortens the plans: where deviations grow along a plan (the quadrotor's
+    disturbance, a slowdown) shorter plans get smaller radii.
 
     Attributes
     ----------
@@ -84,10 +89,13 @@ class DistanceMetric:
         Non-negative weights of the squared coordinate differences.
     wrap : numpy.ndarray of bool, shape (n,)
         Coordinates whose difference is taken modulo 2π (the shorter way round).
+    time_weight : float
+        Weight of the squared plan time, in the metric's units per s² (0: the state alone).
     """
 
     weights: np.ndarray
     wrap: np.ndarray
+    time_weight: float = 0.0
 
     def __post_init__(self):
         weights = np.ascontiguousarray(self.weights, dtype=np.float64)
@@ -95,9 +103,12 @@ class DistanceMetric:
             raise ValueError("metric weights must be a vector of finite non-negative numbers")
         object.__setattr__(self, "weights", weights)
         object.__setattr__(self, "wrap", _vector(self.wrap, weights.size, "metric wrap", bool))
+        if not (np.isfinite(self.time_weight) and self.time_weight >= 0):
+            raise ValueError(f"metric time_weight must be finite and >= 0, "
+                             f"got {self.time_weight}")
 
     @classmethod
-    def default(cls, dynamics: Dynamics) -> DistanceMetric:
+    def default(cls, dynamics: Dynamics, time_weight: float = 0.0) -> DistanceMetric:
         """The model's distance weights (all 1 if it states none); its angles wrapped where
         their bounds let two values differ by more than π (elsewhere wrapping changes nothing).
         """
@@ -106,4 +117,10 @@ class DistanceMetric:
         wrap = np.zeros(n, dtype=bool)
         for d in dynamics.angle_indices:
             wrap[d] = not dynamics.state_upper[d] - dynamics.state_lower[d] <= np.pi
-        return cls(_vector(weights, n, f"{dynamics.name}'s distance_weights"), wrap)
+        return cls(_vector(weights, n, f"{dynamics.name}'s distance_weights"), wrap,
+                   float(time_weight))
+
+    def step_time_weight(self, dt: float) -> float:
+        """``time_weight`` per step² of a model with period ``dt`` (what the kernel adds to a
+        node's distance times its depth squared)."""
+        return self.time_weight * dt * dt
