@@ -215,8 +215,11 @@ def test_ctrl_c_is_one_line_exit_130_and_the_store_resumes(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "cct_drake.cli", "experiment", str(config), "--out", str(out),
            "--quiet", "--workers", "2"]
+    # Ctrl-C as a shell delivers it: a test runner's worker may ignore SIGINT, and an ignored
+    # signal stays ignored in its children (then Python installs no KeyboardInterrupt).
     run = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                           start_new_session=True)
+                           start_new_session=True,
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 120
     while _stored_tasks(out / "store.sqlite") < 3 and time.monotonic() < deadline:
         time.sleep(0.2)

@@ -287,9 +287,11 @@ def test_train_nominal_cli_writes_a_loadable_checkpoint(tmp_path):
 
 
 # ------------------------------------------------------------------ RRT nearest neighbour
-def test_grid_nearest_neighbour_equals_the_linear_scan():
-    # Random trees in a workspace with a wrapped angle and duplicated nodes (exact ties): the
-    # grid search must return the brute-force argmin with the lowest index among ties.
+@pytest.mark.parametrize("time_weight", [0.0, 0.02])
+def test_grid_nearest_neighbour_equals_the_linear_scan(time_weight):
+    # Random trees in a workspace with a wrapped angle and duplicated nodes (exact ties), with
+    # and without the metric's time term (time_weight per step² of a node's depth): the grid
+    # search must return the brute-force argmin with the lowest index among ties.
     rng = np.random.default_rng(12)
     box = np.array([0.0, 0.0, 25.0, 12.0])
     weights = np.array([1.0, 1.0, 0.5, 0.01])
@@ -298,6 +300,8 @@ def test_grid_nearest_neighbour_equals_the_linear_scan():
         states = np.column_stack([rng.uniform(0, 25, n_nodes), rng.uniform(0, 12, n_nodes),
                                   rng.uniform(-4, 4, n_nodes), rng.uniform(-5, 5, n_nodes)])
         states[n_nodes // 2:] = states[: n_nodes - n_nodes // 2]  # ties
+        depth = rng.integers(0, 300, n_nodes)
+        depth[n_nodes // 2:] = depth[: n_nodes - n_nodes // 2]
         head = np.full(_rrt_kernel.GRID**2, -1)
         next_in_cell = np.full(n_nodes, -1)
         for k in range(n_nodes):
@@ -308,9 +312,9 @@ def test_grid_nearest_neighbour_equals_the_linear_scan():
                                rng.uniform(-5, 5)])
             diff = np.abs(states - sample)
             diff[:, 2] = np.minimum(diff[:, 2] % (2 * np.pi), 2 * np.pi - diff[:, 2] % (2 * np.pi))
-            expected = int(np.argmin(diff**2 @ weights))
-            got = _rrt_kernel._nearest_grid(states, sample, weights, wrap, 0, 1, box, head,
-                                            next_in_cell)
+            expected = int(np.argmin(time_weight * depth.astype(float)**2 + diff**2 @ weights))
+            got = _rrt_kernel._nearest_grid(states, depth, sample, weights, wrap, time_weight,
+                                            0, 1, box, head, next_in_cell)
             assert got == expected
 
 

@@ -249,36 +249,3 @@ def test_time_weight_dumps_only_when_set():
     with pytest.raises(ValueError, match="differs from the given metric"):
         RRTPlanner(Dubins(), RRTOptions(time_weight=2.0),
                    metric=DistanceMetric(np.ones(3), np.zeros(3, dtype=bool), 1.0))
-
-
-@pytest.mark.parametrize("time_weight", [0.0, 0.02])
-def test_grid_search_returns_the_brute_force_nearest_node(time_weight):
-    """The kernel's grid search (with the time term) against a brute-force nearest node under
-    the same metric, lowest index among ties, on random trees."""
-    from cct_drake.planners._rrt_kernel import GRID, _cell, _nearest_grid
-
-    rng = np.random.default_rng(0)
-    box = np.array([0.0, 0.0, 25.0, 25.0])
-    weights, wrap = np.array([1.0, 1.0, 0.5, 0.1]), np.array([False, False, True, False])
-    horizon, n_nodes = 300, 3000
-    states = np.column_stack([rng.uniform(0, 25, (n_nodes, 2)), rng.uniform(-4, 4, n_nodes),
-                              rng.uniform(-3, 3, n_nodes)])
-    states[1:50] = states[0]  # ties: equal states at equal depths
-    depth = rng.integers(0, horizon + 1, n_nodes)
-    depth[1:50] = depth[0]
-    head = np.full(GRID * GRID, -1, np.int64)
-    next_in_cell = np.full(n_nodes, -1, np.int64)
-    for k in range(n_nodes):
-        cell = _cell(states[k, 0], states[k, 1], box)
-        next_in_cell[k], head[cell] = head[cell], k
-    for _ in range(300):
-        sample = np.concatenate([rng.uniform(0, 25, 2), rng.uniform(-4, 4, 1),
-                                 rng.uniform(-3, 3, 1)])
-        diff = np.abs(states - sample)
-        diff[:, wrap] = np.minimum(diff[:, wrap] % (2 * np.pi),
-                                   2 * np.pi - diff[:, wrap] % (2 * np.pi))
-        dist = time_weight * depth.astype(float) ** 2 + (weights * diff**2).sum(axis=1)
-        found = _nearest_grid(states, depth, sample, weights, wrap, time_weight, 0, 1, box, head,
-                              next_in_cell)
-        assert dist[found] == pytest.approx(dist.min(), rel=1e-12)
-        assert found == np.flatnonzero(dist <= dist.min() * (1 + 1e-12))[0]
