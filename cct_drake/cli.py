@@ -417,8 +417,9 @@ def reproduce(
 ):
     """Run the paper's case studies and write its Figure, summary.csv and report.md.
 
-    Each case study whose config exists in CONFIGS runs into OUT/NAME/ (resumable like
-    experiment); a missing one is skipped with a message and marked in the outputs. With
+    Each case study whose config exists in CONFIGS runs with its first score (the paper's)
+    into OUT/NAME/ (resumable like experiment); a missing one is skipped with a message and
+    marked in the outputs. With
     --draws K each runs K times with seeds seed .. seed + K - 1 (new calibration and test
     problems each time) into OUT/NAME/draw_K/; the Figure and the claims are then judged on
     the mean over the draws, and summary_draws.csv holds each cell's mean and spread.
@@ -430,6 +431,7 @@ def reproduce(
         draws_table,
         find_case_studies,
         mean_over_draws,
+        paper_setting,
         report_markdown,
         reproduction_figure,
     )
@@ -440,7 +442,7 @@ def reproduce(
     check_output_dir(out)
     for name, path in missing:
         typer.echo(f"{name}: {path} not found, skipped", err=True)
-    configs_loaded = [(name, path, load_config(path)) for name, path in found]
+    configs_loaded = [(name, path, paper_setting(load_config(path))) for name, path in found]
     for _, _, config in configs_loaded:
         _check_sampleable(config)
     out.mkdir(parents=True, exist_ok=True)

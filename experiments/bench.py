@@ -56,9 +56,10 @@ from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
 
 ROOT = Path(__file__).resolve().parent
-SYSTEMS = {"dubins": "dubins.yaml", "quadrotor": "quadrotor.yaml"}
+SYSTEMS = {"dubins": "dubins.yaml", "quadrotor": "quadrotor.yaml",
+           "quadrotor_dt001": "quadrotor_dt001.yaml"}
 """System name -> its config file under ``--configs``; a new system joins the benchmark here."""
-THROUGHPUT_PROBLEMS = {"dubins": 200, "quadrotor": 16}
+THROUGHPUT_PROBLEMS = {"dubins": 200, "quadrotor": 16, "quadrotor_dt001": 16}
 """Default test problems per throughput run: a few seconds of work per worker count or more
 (Dubins test problems take ~0.2 s each, quadrotor ones ~3 s)."""
 

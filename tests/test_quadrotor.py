@@ -38,6 +38,15 @@ def shipped():
     return LearnedModel(MLPNetwork.load(build.SHIPPED_QUADROTOR_MODEL), NOISELESS)
 
 
+@pytest.fixture(scope="module", params=build.SHIPPED_QUADROTOR_MODELS, ids=lambda p: p.name)
+def each_shipped(request):
+    """Each shipped learned model with the noiseless dynamics it was trained for."""
+    network = MLPNetwork.load(request.param)
+    trained = {k: v for k, v in network.metadata["system"].items()
+               if k in QuadrotorParams.__dataclass_fields__}
+    return LearnedModel(network, PlanarQuadrotor(QuadrotorParams(**trained, stochastic=False)))
+
+
 def random_network(rng, sizes, state_inputs):
     """An untrained network with non-trivial standardisation, to test evaluation paths."""
     return MLPNetwork(
@@ -114,13 +123,14 @@ def test_compiled_analytic_step_equals_numpy_step():
 
 
 # ------------------------------------------------------------------ learned model
-def test_shipped_network_matches_the_noiseless_dynamics_on_held_out_states(shipped):
+def test_shipped_network_matches_the_noiseless_dynamics_on_held_out_states(each_shipped):
     # Fresh uniform draws over the state/control box (the training data were trajectories).
     # Stated error: per coordinate, the RMSE of the one-step increment is below 3% of the
     # spread (std) of the true increment, and no error exceeds 0.1 (state units per step).
+    noiseless = each_shipped.base
     x, u = uniform_inputs(np.random.default_rng(4), 20000)
-    true_inc = NOISELESS.step(x, u) - x
-    err = shipped.step(x, u) - NOISELESS.step(x, u)
+    true_inc = noiseless.step(x, u) - x
+    err = each_shipped.step(x, u) - noiseless.step(x, u)
     rmse = np.sqrt(np.mean(err**2, axis=0))
     assert np.all(rmse < 0.03 * true_inc.std(axis=0)), rmse / true_inc.std(axis=0)
     assert np.abs(err).max() < 0.1
@@ -143,9 +153,9 @@ def test_numpy_and_numba_forward_equal_torch(sizes, state_inputs):
         assert np.max(np.abs(out - reference[i]) / scale[i]) < 1e-12
 
 
-def test_learned_jacobians_match_finite_differences(shipped):
+def test_learned_jacobians_match_finite_differences(each_shipped):
     x, u = uniform_inputs(np.random.default_rng(7), 50)
-    check_jacobians(shipped, x, u, eps=1e-6, tol=1e-7)
+    check_jacobians(each_shipped, x, u, eps=1e-6, tol=1e-7)
     net = random_network(np.random.default_rng(8), [8, 17, 5, 9, 6], (0, 1, 2, 3, 4, 5))
     check_jacobians(LearnedModel(net, NOISELESS), x, u, eps=1e-6, tol=1e-7)
 
@@ -208,6 +218,14 @@ def test_quadrotor_config_is_strict_and_checked_against_the_checkpoint():
     assert isinstance(build.nominal_model(config.system), LearnedModel)
     analytic = build.nominal_model(parse_config(quick_config(nominal_model="analytic")).system)
     assert isinstance(analytic, PlanarQuadrotor) and not analytic.stochastic
+
+
+def test_a_config_without_a_checkpoint_gets_the_shipped_one_trained_for_its_dynamics():
+    for dt, name in ((0.01, "quadrotor_mlp.pt"), (0.001, "quadrotor_mlp_dt0.001.pt")):
+        model = build.nominal_model(parse_config(quick_config(dt=dt)).system)
+        assert model.source.endswith(name) and model.dt == dt
+    with pytest.raises(ValueError, match=r"no shipped nominal model fits: system\.dt"):
+        build.nominal_model(parse_config(quick_config(dt=0.005)).system)
 
 
 def test_stochastic_calibration_score_is_the_maximum_over_plans_and_draws():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -9,8 +11,15 @@ import yaml
 from typer.testing import CliRunner
 
 from cct_drake.cli import app
-from cct_drake.workflows.reproduce import dubins_claims, paper_rows, quadrotor_claims
+from cct_drake.config import load_config
+from cct_drake.workflows.reproduce import (
+    dubins_claims,
+    paper_rows,
+    paper_setting,
+    quadrotor_claims,
+)
 
+CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
 LEVELS = [0.3, 0.6, 0.9]
 
 
@@ -24,6 +33,16 @@ def _summary(betas, coverage, success, completion, baseline):
                          "task_completion_rate": completion[b][k],
                          "baseline_task_completion_rate": baseline[b][k]})
     return pd.DataFrame(rows)
+
+
+def test_reproduce_runs_the_shipped_quadrotor_config_with_its_first_score_only():
+    config = load_config(CONFIGS / "quadrotor.yaml")
+    assert [s.name for s in config.calibration.score] == ["full-state", "time-normalized"]
+    paper = paper_setting(config)
+    assert [s.name for s in paper.calibration.score] == ["full-state"]
+    unchanged = paper.model_dump(mode="json")
+    unchanged["calibration"]["score"] = config.model_dump(mode="json")["calibration"]["score"]
+    assert unchanged == config.model_dump(mode="json")
 
 
 def test_dubins_claims_hold_on_a_summary_that_shows_them():

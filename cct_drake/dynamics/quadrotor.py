@@ -13,7 +13,9 @@ true system (``stochastic=True``) draws ``w`` from the generator passed to ``ste
 the noiseless model (``stochastic=False``, ``w = 0``) generates the learned model's training
 data and serves as an analytic nominal model for comparisons.
 
-Choice of the unspecified numbers (the paper gives none): ``Δt = 0.01`` s, ``|δT| <= 20``,
+Choice of the unspecified numbers (the paper gives none): the defaults ``Δt = 0.01`` s (the
+paper-faithful ``experiments/configs/quadrotor.yaml`` uses ``Δt = 0.001`` s with the same
+times and bounds; the deviation scales with ``sqrt(Δt)``, see below), ``|δT| <= 20``,
 ``|τ| <= 4``, ``|v_x|, |v_y| <= 20``, ``|ω| <= 8`` and ``|θ| <= π/2`` (the vehicle never turns
 over). The planners plan open loop, so what decides whether the case study is meaningful is how
 far the true system drifts from a plan. The disturbance is an acceleration: the angular rate is
@@ -28,7 +30,7 @@ symmetric), so the vehicle accelerates at up to ~3 g, and with controls held 5-5
 and the paper's 75,000 iterations. The first
 choice (``Δt = 0.05``, ``|δT| <= 5``, ``|τ| <= 2``, ``|v| <= 5``, ``|ω| <= 5``, 10 s plans)
 gave calibrated radii of 200-370, i.e. every tightened problem empty;
-``experiments/configs/quadrotor.yaml`` tabulates the measurements that led to this choice.
+``experiments/configs/quadrotor_dt001.yaml`` tabulates the measurements that led to this choice.
 """
 
 from __future__ import annotations

@@ -90,7 +90,7 @@ def _quadrotor_nominal(system: QuadrotorSystemConfig) -> Dynamics:
     analytic = PlanarQuadrotor(quadrotor_params(system, stochastic=False))
     if system.nominal_model == "analytic":
         return analytic
-    path = system.nominal_model or str(SHIPPED_QUADROTOR_MODEL)
+    path = system.nominal_model or str(shipped_quadrotor_model(system))
     try:
         network = load_network(path)
     except OSError as err:
@@ -100,7 +100,37 @@ def _quadrotor_nominal(system: QuadrotorSystemConfig) -> Dynamics:
 
 
 SHIPPED_QUADROTOR_MODEL = Path(str(resources.files("cct_drake") / "data" / "quadrotor_mlp.pt"))
-"""The learned quadrotor model trained by ``experiments/configs/train_quadrotor_nominal.yaml``."""
+"""The learned quadrotor model for Δt = 0.01 s, trained by
+``experiments/configs/train_quadrotor_nominal_dt001.yaml``."""
+
+SHIPPED_QUADROTOR_MODELS = (
+    SHIPPED_QUADROTOR_MODEL,
+    SHIPPED_QUADROTOR_MODEL.with_name("quadrotor_mlp_dt0.001.pt"),
+)
+"""Every shipped learned quadrotor model; a config that names none gets the one trained for
+its dynamics (:func:`shipped_quadrotor_model`). The Δt = 0.001 s model is trained by
+``experiments/configs/train_quadrotor_nominal.yaml`` (the paper-faithful setting)."""
+
+
+def shipped_quadrotor_model(system: QuadrotorDynamicsConfig) -> Path:
+    """The shipped checkpoint trained for the dynamics of ``system``.
+
+    Raises
+    ------
+    ValueError
+        No shipped model was trained for them (one line naming the first differing field of
+        the model for Δt = 0.01 s, and how to train one).
+    """
+    first_error = None
+    for path in SHIPPED_QUADROTOR_MODELS:
+        try:
+            _check_trained_for(load_network(str(path), announce=False), system)
+        except ValueError as err:
+            first_error = first_error or err
+            continue
+        return path
+    raise ValueError(f"no shipped nominal model fits: {first_error}; or set "
+                     "system.nominal_model") from None
 
 
 def quadrotor_params(system: QuadrotorDynamicsConfig, stochastic: bool) -> QuadrotorParams:
@@ -126,15 +156,22 @@ def _sha256(path: str, mtime_ns: int, size: int) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-def load_network(path: str) -> MLPNetwork:
+def load_network(path: str, announce: bool = True) -> MLPNetwork:
     """The network of a checkpoint, read once per process and version of the file (every task
-    builds the model)."""
-    return _load_network(*_file_key(path))
+    builds the model); ``announce`` logs its path once (the model a run plans with)."""
+    key = _file_key(path)
+    if announce:
+        _announce(*key)
+    return _load_network(*key)
+
+
+@lru_cache(maxsize=8)
+def _announce(path: str, mtime_ns: int, size: int) -> None:
+    logger.info("loading the learned nominal model %s", path)
 
 
 @lru_cache(maxsize=8)
 def _load_network(path: str, mtime_ns: int, size: int) -> MLPNetwork:
-    logger.info("loading the learned nominal model %s", path)
     return MLPNetwork.load(path)
 
 

@@ -63,6 +63,20 @@ def find_case_studies(configs: Path) -> tuple[list[tuple[str, Path]], list[tuple
     return found, missing
 
 
+def paper_setting(config):
+    """``config`` (an :class:`~cct_drake.config.ExperimentConfig`) with its first score only.
+
+    The paper's Figure and claims are about one score, the first of the shipped case-study
+    configs (the paper's full-state score); running the others too would plan every test
+    problem again per score (``cct-drake experiment`` on the config runs them all). The first
+    score's calibration and results do not depend on the others.
+    """
+    from cct_drake.config.base import dump_registered
+
+    first = dump_registered(config.calibration.score[0])
+    return config.updated({"calibration": {"score": [first]}})
+
+
 def paper_rows(summary: pd.DataFrame) -> pd.DataFrame:
     """The rows of the config's first score (the paper's full-state score in its configs).
 

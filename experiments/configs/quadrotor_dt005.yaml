@@ -1,6 +1,6 @@
 # NEGATIVE RESULT, kept for the record: the first quadrotor setting (dt = 0.05 s, |dT| <= 5,
 # |tau| <= 2, |v| <= 5, |omega| <= 5, H = 200 steps = 10 s, controls held 1-20 steps). It is
-# NOT the paper-size experiment any more; experiments/configs/quadrotor.yaml is (dt = 0.01).
+# NOT the paper-size experiment any more; experiments/configs/quadrotor.yaml is (dt = 0.001).
 # Measured outcome (with the learned checkpoint trained for this dt, commit 0576aca):
 # calibrated full-state q = 209 at 1 - alpha = 0.3 and 368 at 0.9, so every tightened problem
 # is empty (planner success 0 at every level); the nominal RRT finds plans for 90% of the test
@@ -18,7 +18,7 @@
 # cct_drake/dynamics/quadrotor.py): dt = 0.05 s, |dT| <= 5, |tau| <= 2, |v_x|, |v_y| <= 5,
 # |omega| <= 5, |theta| <= pi/2. Disturbance N(0, 1) per component, clipped to [-3, 3].
 # The nominal model is the checkpoint shipped in cct_drake/data (nominal_model omitted),
-# trained by experiments/configs/train_quadrotor_nominal.yaml on these dynamics.
+# trained by experiments/configs/train_quadrotor_nominal_dt001.yaml on these dynamics.
 #
 # Horizon: H = 200 steps (10 s). The workspace is crossed in 3-4 s at top speed, but the RRT's
 # random held controls (1-20 steps, 0.05-1 s) give slower paths: with N = 75,000 it solves

@@ -1,26 +1,28 @@
-# Training of the quadrotor's learned nominal model h_phi (paper Sec. V-A (ii)); this config
-# produced the checkpoint shipped as cct_drake/data/quadrotor_mlp.pt:
+# Training of the learned nominal model h_phi (paper Sec. V-A (ii)) for the paper-faithful
+# quadrotor setting, experiments/configs/quadrotor.yaml (dt = 0.001 s); this config produced
+# the checkpoint shipped as cct_drake/data/quadrotor_mlp_dt0.001.pt:
 #   cct-drake train-nominal experiments/configs/train_quadrotor_nominal.yaml \
-#       --out cct_drake/data/quadrotor_mlp.pt
-# (under a minute on one core; seeded and single-threaded: a rerun reproduces every tensor of
-# the shipped checkpoint bit for bit, measured).
+#       --out cct_drake/data/quadrotor_mlp_dt0.001.pt
+# (seeded and single-threaded: a rerun reproduces every tensor bit for bit). A config that
+# omits system.nominal_model gets the shipped checkpoint trained for its dynamics.
 #
-# Dynamics: the setting of experiments/configs/quadrotor.yaml (dt = 0.01 s, see the comments
-# there for why). Data: 20,000 trajectories of the noiseless dynamics, 100 steps (1 s) each,
-# from states uniform in the state bounds under random controls held 5-50 steps (as the RRT
-# does); a trajectory ends where it leaves the bounds (the planners never step from there),
-# 20% of the trajectories held out for validation.
-# Network: 2 hidden tanh layers of 32 on (theta, v_x, v_y, omega, dT, tau): the dynamics do not
-# depend on the position, and 32 units keep one compiled RRT step around a microsecond.
-# Measured: 42 s on one core; validation relative RMSE of the increments 0.29 / 0.29 / 0.31 /
-# 0.44 / 0.56 / 0.29 % (x, y, theta, v_x, v_y, omega) on 165k held-out transitions. The model
-# error matters little next to the disturbance: at an earlier candidate setting (|dT| <= 9.8,
-# |v| <= 15, 10,000 trajectories, 40 epochs) the constant position score's q moved from 1.81 to
-# 1.95 at 1 - alpha = 0.3 and from 3.89 to 4.1 at 0.9 against the analytic model.
+# A model must be retrained for each dt: its error per unit time does not shrink with dt (the
+# increments shrink with it). Data: 40,000 trajectories of the noiseless dynamics, 25 steps
+# each, from states uniform in the state bounds under random controls held 50-500 steps (as the
+# RRT does); a trajectory ends where it leaves the bounds, 20% held out for validation.
+# Network: 2 hidden tanh layers of 16 on (theta, v_x, v_y, omega, dT, tau). Why 16 and not the
+# 32 of the dt = 0.01 model (train_quadrotor_nominal_dt001.yaml): at dt = 0.001 a plan is
+# 2,500 steps and the RRT's time goes into the network's inference. Measured (seed 0, one
+# core, 80 epochs): width 32 reached 0.21-0.39% held-out relative RMSE per coordinate and
+# 0.83 us per compiled step; width 16 0.35-0.70% and 0.51 us, and 20 test problems of
+# quadrotor.yaml took 12.2 s vs 5.3 s of RRT time (time_weight 8). The model error stays far
+# below the disturbance's deviations either way (q at 1 - alpha = 0.3 is about 1).
+# This config (120 epochs), measured: 85 s on one core; held-out relative RMSE 0.33 / 0.31 /
+# 0.32 / 0.61 / 0.42 / 0.31 % (x, y, theta, v_x, v_y, omega) on 195k transitions.
 seed: 0
 system:
   # Must match the experiment configs' system section (checked when the model is loaded).
-  dt: 0.01
+  dt: 0.001
   mass: 1.0
   gravity: 9.8
   inertia: 0.25
@@ -30,15 +32,15 @@ system:
   max_angular_rate: 8.0
   max_tilt: 1.5707963267948966
 data:
-  n_trajectories: 20000
-  steps_per_trajectory: 100
-  hold_steps: [5, 50]
+  n_trajectories: 40000
+  steps_per_trajectory: 25
+  hold_steps: [50, 500]
   validation_fraction: 0.2
 network:
-  hidden: [32, 32]
+  hidden: [16, 16]
   state_inputs: [2, 3, 4, 5]
 training:
-  epochs: 60
+  epochs: 120
   batch_size: 1024
   learning_rate: 0.003
   final_learning_rate: 3.0e-5
