@@ -37,7 +37,7 @@ def deviations(dt: float, rng: np.random.Generator) -> np.ndarray:
 
 def main() -> None:
     rng = np.random.default_rng(0)
-    for dt in (0.01, 0.005, 0.0025):
+    for dt in (0.01, 0.005, 0.0025, 0.001):
         q = deviations(dt, rng)
         late = np.log(q[-1] / q[-2]) / np.log(HORIZONS[-1] / HORIZONS[-2])
         print(f"dt = {dt}: q0.9 full-state {np.round(q[:, 0], 3).tolist()}, position "
