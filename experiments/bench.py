@@ -2,9 +2,9 @@
 
 Run from the repository root::
 
-    python experiments/bench.py --out bench.json            # all systems whose config exists
+    python experiments/bench.py --out bench.json            # DEFAULT_SYSTEMS whose config exists
     python experiments/bench.py --systems dubins --rrt-problems 50 --no-ompl
-    python experiments/bench.py --systems dubins quadrotor --no-throughput   # ours vs OMPL
+    python experiments/bench.py --systems dubins quadrotor_dt0.01 --no-throughput   # ours vs OMPL
 
 What it measures, per system (``SYSTEMS``; a config missing on this checkout is skipped):
 
@@ -57,9 +57,12 @@ from cct_drake.workflows.seeds import task_rng
 
 ROOT = Path(__file__).resolve().parent
 SYSTEMS = {"dubins": "dubins.yaml", "quadrotor": "quadrotor.yaml",
-           "quadrotor_dt001": "quadrotor_dt001.yaml"}
+           "quadrotor_dt0.01": "quadrotor_dt0.01.yaml"}
 """System name -> its config file under ``--configs``; a new system joins the benchmark here."""
-THROUGHPUT_PROBLEMS = {"dubins": 200, "quadrotor": 16, "quadrotor_dt001": 16}
+DEFAULT_SYSTEMS = ("dubins", "quadrotor_dt0.01")
+"""Benchmarked without ``--systems``; the Δt = 0.001 s quadrotor (2,500-step plans) is asked for
+by name (``--systems quadrotor``), its OMPL comparison takes minutes."""
+THROUGHPUT_PROBLEMS = {"dubins": 200, "quadrotor": 16, "quadrotor_dt0.01": 16}
 """Default test problems per throughput run: a few seconds of work per worker count or more
 (Dubins test problems take ~0.2 s each, quadrotor ones ~3 s)."""
 
@@ -237,7 +240,8 @@ def _table(report: dict) -> str:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--systems", nargs="+", default=list(SYSTEMS), choices=list(SYSTEMS))
+    parser.add_argument("--systems", nargs="+", default=list(DEFAULT_SYSTEMS),
+                        choices=list(SYSTEMS))
     parser.add_argument("--rrt-problems", type=int, default=50)
     parser.add_argument("--configs", type=Path, default=ROOT / "configs",
                         help="folder of the systems' configs")

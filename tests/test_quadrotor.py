@@ -224,7 +224,8 @@ def test_a_config_without_a_checkpoint_gets_the_shipped_one_trained_for_its_dyna
     for dt, name in ((0.01, "quadrotor_mlp.pt"), (0.001, "quadrotor_mlp_dt0.001.pt")):
         model = build.nominal_model(parse_config(quick_config(dt=dt)).system)
         assert model.source.endswith(name) and model.dt == dt
-    with pytest.raises(ValueError, match=r"no shipped nominal model fits: system\.dt"):
+    with pytest.raises(ValueError, match=r"no shipped nominal model fits \(quadrotor_mlp\.pt: "
+                       r"system\.dt .*; quadrotor_mlp_dt0\.001\.pt: system\.dt"):
         build.nominal_model(parse_config(quick_config(dt=0.005)).system)
 
 

@@ -210,7 +210,6 @@ def test_the_metric_decides_which_node_is_extended():
         plans[0].controls, plans[1].controls)
 
 
-
 def test_time_weight_shortens_plans_and_zero_is_the_classical_rrt(car, paper_distribution):
     """A time term in the nearest-node metric extends earlier nodes, so plans get shorter.
 

@@ -30,7 +30,7 @@ symmetric), so the vehicle accelerates at up to ~3 g, and with controls held 5-5
 and the paper's 75,000 iterations. The first
 choice (``Δt = 0.05``, ``|δT| <= 5``, ``|τ| <= 2``, ``|v| <= 5``, ``|ω| <= 5``, 10 s plans)
 gave calibrated radii of 200-370, i.e. every tightened problem empty;
-``experiments/configs/quadrotor_dt001.yaml`` tabulates the measurements that led to this choice.
+``experiments/configs/quadrotor_dt0.01.yaml`` tabulates the measurements that led to this choice.
 """
 
 from __future__ import annotations

@@ -16,13 +16,13 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import ClassVar, Literal
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
 from cct_drake.bounds import (
     STRICT,
-    NonNegativeFloat,
     PositiveInt,
     PositiveIntRange,
     UnitInterval,
@@ -70,7 +70,7 @@ class RRTOptions:
     goal_bias: UnitInterval = 0.05
     hold_steps: PositiveIntRange = (1, 20)
     goal_check: Literal["motion-end", "every-step"] = "motion-end"
-    time_weight: NonNegativeFloat = 0.0
+    time_weight: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 0.0
 
     OMITTED_AT_DEFAULT: ClassVar[tuple[str, ...]] = ("time_weight",)
 
@@ -141,14 +141,15 @@ class RRTPlanner(Planner):
 
         ``sampler`` and ``metric`` default to :meth:`StateSampler.default` and
         :meth:`DistanceMetric.default` of the model (with ``options.time_weight``; a given
-        metric carries its own, and ``options.time_weight`` must then be 0 or equal to it).
+        metric carries its own, which must equal ``options.time_weight``, so that what the
+        planner describes, and calibrations record, is what it plans with).
         """
         super().__init__(dynamics)
         self.options = options or RRTOptions()
         self._compiled = compiled_step_of(dynamics)
         self.sampler = sampler or StateSampler.default(dynamics)
         self.metric = metric or DistanceMetric.default(dynamics, self.options.time_weight)
-        if self.options.time_weight not in (0.0, self.metric.time_weight):
+        if self.options.time_weight != self.metric.time_weight:
             raise ValueError(f"RRT time_weight {self.options.time_weight} differs from the "
                              f"given metric's {self.metric.time_weight}")
         n = dynamics.state_dim

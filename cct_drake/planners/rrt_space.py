@@ -103,9 +103,11 @@ class DistanceMetric:
             raise ValueError("metric weights must be a vector of finite non-negative numbers")
         object.__setattr__(self, "weights", weights)
         object.__setattr__(self, "wrap", _vector(self.wrap, weights.size, "metric wrap", bool))
-        if not (np.isfinite(self.time_weight) and self.time_weight >= 0):
-            raise ValueError(f"metric time_weight must be finite and >= 0, "
-                             f"got {self.time_weight}")
+        if isinstance(self.time_weight, bool) or not isinstance(self.time_weight, int | float) \
+                or not (np.isfinite(self.time_weight) and self.time_weight >= 0):
+            raise ValueError(f"metric time_weight must be a finite number >= 0, "
+                             f"got {self.time_weight!r}")
+        object.__setattr__(self, "time_weight", float(self.time_weight))
 
     @classmethod
     def default(cls, dynamics: Dynamics, time_weight: float = 0.0) -> DistanceMetric:

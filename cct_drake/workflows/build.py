@@ -101,7 +101,7 @@ def _quadrotor_nominal(system: QuadrotorSystemConfig) -> Dynamics:
 
 SHIPPED_QUADROTOR_MODEL = Path(str(resources.files("cct_drake") / "data" / "quadrotor_mlp.pt"))
 """The learned quadrotor model for Δt = 0.01 s, trained by
-``experiments/configs/train_quadrotor_nominal_dt001.yaml``."""
+``experiments/configs/train_quadrotor_nominal_dt0.01.yaml``."""
 
 SHIPPED_QUADROTOR_MODELS = (
     SHIPPED_QUADROTOR_MODEL,
@@ -118,19 +118,20 @@ def shipped_quadrotor_model(system: QuadrotorDynamicsConfig) -> Path:
     Raises
     ------
     ValueError
-        No shipped model was trained for them (one line naming the first differing field of
-        the model for Δt = 0.01 s, and how to train one).
+        No shipped model was trained for them: one line naming, per checkpoint, the first
+        field that differs (or why it cannot be read).
     """
-    first_error = None
+    reasons = []
     for path in SHIPPED_QUADROTOR_MODELS:
         try:
-            _check_trained_for(load_network(str(path), announce=False), system)
-        except ValueError as err:
-            first_error = first_error or err
-            continue
-        return path
-    raise ValueError(f"no shipped nominal model fits: {first_error}; or set "
-                     "system.nominal_model") from None
+            mismatch = _trained_mismatch(load_network(str(path), announce=False), system)
+        except OSError as err:
+            mismatch = f"cannot read it ({err.strerror})"
+        if mismatch is None:
+            return path
+        reasons.append(f"{path.name}: {mismatch}")
+    raise ValueError(f"no shipped nominal model fits ({'; '.join(reasons)}); set "
+                     "system.nominal_model or train one with cct-drake train-nominal")
 
 
 def quadrotor_params(system: QuadrotorDynamicsConfig, stochastic: bool) -> QuadrotorParams:
@@ -175,17 +176,26 @@ def _load_network(path: str, mtime_ns: int, size: int) -> MLPNetwork:
     return MLPNetwork.load(path)
 
 
-def _check_trained_for(network: MLPNetwork, system: QuadrotorSystemConfig) -> None:
-    # The noise does not enter the noiseless training data; everything else shapes it.
+def _trained_mismatch(network: MLPNetwork, system: QuadrotorDynamicsConfig) -> str | None:
+    """The first dynamics field the network was trained with another value of, or None.
+
+    The noise does not enter the noiseless training data; everything else shapes it.
+    """
     trained = network.metadata.get("system", {})
     for key in QuadrotorDynamicsConfig.model_fields:
         if key in ("noise_std", "noise_clip") or key not in trained:
             continue
         if abs(trained[key] - getattr(system, key)) > 1e-12:
-            raise ValueError(
-                f"system.{key}: the nominal model was trained with {trained[key]:g}, "
-                f"the config has {getattr(system, key):g}; retrain with cct-drake train-nominal"
-            )
+            return f"system.{key} trained with {trained[key]:g}, the config has " \
+                   f"{getattr(system, key):g}"
+    return None
+
+
+def _check_trained_for(network: MLPNetwork, system: QuadrotorDynamicsConfig) -> None:
+    mismatch = _trained_mismatch(network, system)
+    if mismatch is not None:
+        raise ValueError(f"{mismatch}: the nominal model does not fit; retrain with "
+                         "cct-drake train-nominal")
 
 
 def dynamics_from_identity(identity: dict) -> Dynamics:

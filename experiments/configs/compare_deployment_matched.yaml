@@ -5,14 +5,10 @@
 # problems), executed on the true system, one plan per problem (cct_drake.conformal.matched).
 #   cct-drake compare experiments/configs/compare_deployment_matched.yaml --out DIR
 #
-# The distribution and dynamics are those of dubins.yaml. Each planner is calibrated with its
-# own plans (the paper's sup over 10 plans of the original problem; trajopt from a straight
-# line is deterministic, so its "sup" is over its one plan), so that each one's certificate
-# covers the plans it deploys. Add `comparison: {calibration_planners: [rrt]}` to certify every
-# planner with RRT plans only (the paper's approximation of the sup over feasible plans), or
-# [rrt, rrt+trajopt] for a mixed set; compare_deployment_matched.yaml calibrates each planner
-# on the plans it deploys on tightened problems. The test set is what costs time (three
-# planners x two betas x three alphas per problem).
+# The distribution and dynamics are those of dubins.yaml. A deployment-matched calibration
+# certifies only its own planner's plans, so each planner is calibrated separately (mixing
+# planners' plans, comparison.calibration_planners, is refused with this method). The test set
+# is what costs time (three planners x two betas x three alphas per problem).
 seed: 0
 system:
   name: dubins

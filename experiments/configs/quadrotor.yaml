@@ -9,7 +9,7 @@
 # 10 plans per calibration problem.
 # Not given, and why each is what it is:
 #   dt = 0.001 s. Open loop, the disturbance's deviation scales with sqrt(dt) (the README's
-#     quadrotor section; experiments/noise_scaling.py). With dt = 0.01 (quadrotor_dt001.yaml)
+#     quadrotor section; experiments/noise_scaling.py). With dt = 0.01 (quadrotor_dt0.01.yaml)
 #     the full-state score gives q = 3.6-7.9 and planner success 0.03 -> 0; the paper's
 #     results (q small enough for a high success) need a much finer step.
 #   horizon 2,500 steps = 2.5 s, controls held 50-500 steps (0.05-0.5 s): the same times as
@@ -19,7 +19,7 @@
 #     why); the state bounds constrain the nominal plan, not the task (task completion is the
 #     paper's: free at every step, in the goal at the end).
 #   planner.time_weight = 8 (per s^2 of a node's plan time in the RRT's nearest-node metric):
-#     deviations grow like t^2.5 (velocity) and t^3.5 (position) along a plan, and the RRT's
+#     deviations grow like t^2.5 (velocity) and t^3.4 (position) along a plan, and the RRT's
 #     plans used almost the whole horizon. Measured on 20 untightened test problems (learned
 #     model): weight 0 solved 17/20 with median plan 2.42 s, 8 solved 20/20 with 1.92 s, 32
 #     solved 20/20 with 1.96 s but made the nearest-node search ~4x slower; on a 20 + 20-problem

@@ -1,8 +1,8 @@
-# A small version of quadrotor_dt001.yaml (the dt = 0.01 s setting; the paper-faithful
+# A small version of quadrotor_dt0.01.yaml (the dt = 0.01 s setting; the paper-faithful
 # quadrotor.yaml uses dt = 0.001 s) for the README quick start and CI (~75 s on one core):
 # 20 calibration problems x 10 plans, 20 test problems, four levels; the paper's N = 75,000.
 # Same dynamics (dt = 0.01 s, |dT| <= 20, |v| <= 20), learned nominal model, problem
-# distribution, horizon (2.5 s) and time-normalized position score as quadrotor_dt001.yaml (see the
+# distribution, horizon (2.5 s) and time-normalized position score as quadrotor_dt0.01.yaml (see the
 # comments there for why and for the measurements). Measured (seed 0):
 #   cct-drake experiment experiments/configs/quadrotor_quick.yaml --out runs/quad_quick
 #   1 - alpha          0.3   0.5   0.7   0.9

@@ -1,4 +1,4 @@
-# The three scores of issue 7 on the dt = 0.01 s quadrotor setting of quadrotor_dt001.yaml: the
+# The three scores of issue 7 on the dt = 0.01 s quadrotor setting of quadrotor_dt0.01.yaml: the
 # paper's full-state score, the position-only score and the time-normalized position score
 # (profile fitted on 30% of the calibration problems). Every score is measured on the same
 # calibration plans and executions and run on the same test problems with the same seeds.
@@ -23,13 +23,13 @@
 # 2 / 2.5 s: 0.08 / 0.46 / 1.13 / 2.42 / 3.71 at 1 - alpha = 0.3, 0.10 / 0.61 / 1.49 / 3.18 /
 # 4.87 at 0.9.
 # The nominal model is the checkpoint shipped in cct_drake/data (nominal_model omitted),
-# trained by experiments/configs/train_quadrotor_nominal_dt001.yaml on these dynamics.
+# trained by experiments/configs/train_quadrotor_nominal_dt0.01.yaml on these dynamics.
 #
 # Measurements that led here (quick sizes, seed 0, 2 shared cores). First the calibration only
 # (cct_drake.workflows.calibrate.calibrate_scores on quadrotor_quick.yaml with the system,
 # horizon and hold_steps overridden; 10-20 problems x 5-10 plans, analytic nominal model unless
 # stated): q of the constant position score at 1 - alpha = 0.3 / 0.5 / 0.9 (problems with plans)
-#   dt 0.05, |v|<=5,  dT 5,   tau 2, H 10 s   : 131 / 183 / 282     (10/10; quadrotor_dt005.yaml)
+#   dt 0.05, |v|<=5,  dT 5,   tau 2, H 10 s   : 131 / 183 / 282     (10/10; quadrotor_dt0.05.yaml)
 #   dt 0.02, |v|<=10, dT 10,  tau 2, H 3 s    : 2.8 / 3.4 / 7.4     (10/10)
 #   dt 0.02, |v|<=15, dT 15,  tau 4, H 2.5 s  : 1.6 / 2.2 / 5.1     (10/10)
 #   dt 0.01, |v|<=10, dT 10,  tau 2, H 2.5 s  : 0.7 / 1.5 / 5.1     (7/10)
@@ -53,8 +53,10 @@
 #   The chosen setting (quadrotor_quick.yaml, the 0.45 / 0.60 / ... row): q = 1.19 / 1.46 /
 #   1.53 / 1.60, coverage 0.89 / 1 / 1 / 1, task completion 0.89 / 0.83 / 1 / 0.83, nominal
 #   baseline 0.44 / 0.45 / 0.43 / 0.50 (on 9, 12, 7, 6 problems with a tightened plan).
-# This config, measured (seed 0, one worker, 510 s on a shared 2-core machine):
-#   cct-drake experiment experiments/configs/quadrotor_dt001.yaml --out runs/quadrotor --workers 1
+# This config with the time-normalized score alone, measured before the RRT tested the goal at
+# the end of each motion (the earlier goal_check: every-step rule; the README has this config's
+# results with the current rule) (seed 0, one worker, 510 s on a shared 2-core machine):
+#   cct-drake experiment experiments/configs/quadrotor_dt0.01.yaml --out runs/quadrotor --workers 1
 #   1 - alpha          0.3   0.4   0.5   0.6   0.7   0.8   0.9
 #   q                  0.84  0.88  0.93  0.96  1.02  1.04  1.10   (times the fitted profile)
 #   planner success    0.45  0.44  0.35  0.28  0.28  0.22  0.24
@@ -68,7 +70,7 @@
 # The remaining limit is the planner: the RRT's random held controls reach the goal in ~2 s,
 # where the radii are already 2-3, so 55-76% of the tightened problems are not solved within
 # N (the paper reports a high planner success).
-# RRT solve time (experiments/bench_quadrotor.py experiments/configs/quadrotor_dt001.yaml
+# RRT solve time (experiments/bench_quadrotor.py experiments/configs/quadrotor_dt0.01.yaml
 # --problems 20, untightened, shared machine): learned model 17/20 solved, median 0.033 s,
 # p90 0.39 s (median 3.6k iterations); analytic model median 0.018 s, p90 0.24 s;
 # rrt+trajopt on the learned model median 0.29 s, p90 0.47 s.

@@ -8,10 +8,11 @@
 #
 # A model must be retrained for each dt: its error per unit time does not shrink with dt (the
 # increments shrink with it). Data: 40,000 trajectories of the noiseless dynamics, 25 steps
-# each, from states uniform in the state bounds under random controls held 50-500 steps (as the
-# RRT does); a trajectory ends where it leaves the bounds, 20% held out for validation.
+# each, from states uniform in the state bounds, each under one random control (hold_steps
+# 50-500 exceeds the 25 steps: the RRT holds its controls at least that long); a trajectory
+# ends where it leaves the bounds, 20% held out for validation.
 # Network: 2 hidden tanh layers of 16 on (theta, v_x, v_y, omega, dT, tau). Why 16 and not the
-# 32 of the dt = 0.01 model (train_quadrotor_nominal_dt001.yaml): at dt = 0.001 a plan is
+# 32 of the dt = 0.01 model (train_quadrotor_nominal_dt0.01.yaml): at dt = 0.001 a plan is
 # 2,500 steps and the RRT's time goes into the network's inference. Measured (seed 0, one
 # core, 80 epochs): width 32 reached 0.21-0.39% held-out relative RMSE per coordinate and
 # 0.83 us per compiled step; width 16 0.35-0.70% and 0.51 us, and 20 test problems of

@@ -17,8 +17,8 @@
 # Dynamics (the paper gives m, g, I and the disturbance; the rest is chosen here, see
 # cct_drake/dynamics/quadrotor.py): dt = 0.05 s, |dT| <= 5, |tau| <= 2, |v_x|, |v_y| <= 5,
 # |omega| <= 5, |theta| <= pi/2. Disturbance N(0, 1) per component, clipped to [-3, 3].
-# The nominal model is the checkpoint shipped in cct_drake/data (nominal_model omitted),
-# trained by experiments/configs/train_quadrotor_nominal_dt001.yaml on these dynamics.
+# The nominal model is the analytic noiseless model (nominal_model: analytic below): no shipped
+# checkpoint is trained for dt = 0.05.
 #
 # Horizon: H = 200 steps (10 s). The workspace is crossed in 3-4 s at top speed, but the RRT's
 # random held controls (1-20 steps, 0.05-1 s) give slower paths: with N = 75,000 it solves

@@ -1,11 +1,11 @@
 # Training of the quadrotor's learned nominal model h_phi (paper Sec. V-A (ii)); this config
 # produced the checkpoint shipped as cct_drake/data/quadrotor_mlp.pt:
-#   cct-drake train-nominal experiments/configs/train_quadrotor_nominal_dt001.yaml \
+#   cct-drake train-nominal experiments/configs/train_quadrotor_nominal_dt0.01.yaml \
 #       --out cct_drake/data/quadrotor_mlp.pt
 # (under a minute on one core; seeded and single-threaded: a rerun reproduces every tensor of
 # the shipped checkpoint bit for bit, measured).
 #
-# Dynamics: the setting of experiments/configs/quadrotor_dt001.yaml (dt = 0.01 s, see the comments
+# Dynamics: the setting of experiments/configs/quadrotor_dt0.01.yaml (dt = 0.01 s, see the comments
 # there for why). Data: 20,000 trajectories of the noiseless dynamics, 100 steps (1 s) each,
 # from states uniform in the state bounds under random controls held 5-50 steps (as the RRT
 # does); a trajectory ends where it leaves the bounds (the planners never step from there),
