@@ -20,12 +20,11 @@
 #     paper's: free at every step, in the goal at the end).
 #   planner.time_weight = 8 (per s^2 of a node's plan time in the RRT's nearest-node metric):
 #     deviations grow like t^2.5 (velocity) and t^3.4 (position) along a plan, and the RRT's
-#     plans used almost the whole horizon. Measured on 20 untightened test problems (learned
-#     model): weight 0 solved 17/20 with median plan 2.42 s, 8 solved 20/20 with 1.92 s, 32
-#     solved 20/20 with 1.96 s but made the nearest-node search ~4x slower; on a 20 + 20-problem
-#     experiment 32 gave no higher success than 8 (full-state q 0.99 / 1.26 / 3.04 and success
-#     0.60 / 0.55 / 0.05 at 1 - alpha = 0.3 / 0.5 / 0.9, against 1.11 / 1.56 / 2.57 and 0.75 /
-#     0.55 / 0.15 with 8).
+#     plans used almost the whole horizon. Measured on the first 20 untightened test problems
+#     (python experiments/time_weight.py experiments/configs/quadrotor.yaml --weights 0 8 32):
+#     weight 0 solves 16/20 with median plan 2.32 s in 14.2 s of planning, 8 solves 20/20
+#     with 2.01 s in 7.9 s, 32 solves 19/20 with 1.90 s in 26.3 s (the time term weakens the
+#     grid's bound on the nearest-node search).
 # The nominal model is the shipped checkpoint trained for these dynamics
 # (cct_drake/data/quadrotor_mlp_dt0.001.pt, by train_quadrotor_nominal.yaml; chosen because
 # nominal_model is omitted).

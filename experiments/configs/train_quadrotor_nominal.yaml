@@ -13,11 +13,13 @@
 # ends where it leaves the bounds, 20% held out for validation.
 # Network: 2 hidden tanh layers of 16 on (theta, v_x, v_y, omega, dT, tau). Why 16 and not the
 # 32 of the dt = 0.01 model (train_quadrotor_nominal_dt0.01.yaml): at dt = 0.001 a plan is
-# 2,500 steps and the RRT's time goes into the network's inference. Measured (seed 0, one
-# core, 80 epochs): width 32 reached 0.21-0.39% held-out relative RMSE per coordinate and
-# 0.83 us per compiled step; width 16 0.35-0.70% and 0.51 us, and 20 test problems of
-# quadrotor.yaml took 12.2 s vs 5.3 s of RRT time (time_weight 8). The model error stays far
-# below the disturbance's deviations either way (q at 1 - alpha = 0.3 is about 1).
+# 2,500 steps and the RRT's time goes into the network's inference. Measured: this config
+# with hidden [32, 32] and 80 epochs reached 0.21-0.39% held-out relative RMSE per coordinate,
+# but its compiled step takes 1.05 us against this model's 0.79 us, and the RRT needed 11.8 s
+# against 7.9 s for the first 20 test problems of quadrotor.yaml (python
+# experiments/time_weight.py experiments/configs/quadrotor.yaml --weights 8
+# [--nominal-model FILE]). The model error stays far below the disturbance's deviations
+# either way (q at 1 - alpha = 0.3 is about 1).
 # This config (120 epochs), measured: 85 s on one core; held-out relative RMSE 0.33 / 0.31 /
 # 0.32 / 0.61 / 0.42 / 0.31 % (x, y, theta, v_x, v_y, omega) on 195k transitions.
 seed: 0
