@@ -181,7 +181,7 @@ def _solve_calibration(path: Path | None, config: ExperimentConfig, planner_conf
             raise UsageError(f"--calibration {path}: cannot read ({err.strerror})") from None
         except ValueError as err:
             raise UsageError(f"--calibration {path}: {err}") from None
-        typer.echo(f"loaded calibration {path} ({cal.label}, {cal.score.name}, {cal.method})",
+        typer.echo(f"loaded calibration {path} ({cal.label}, {cal.score_name}, {cal.method})",
                    err=True)
     warning = unplanned_warning(cal)
     if warning:

@@ -8,6 +8,7 @@ test problems each time) and prints each cell's mean over the draws, then its mi
         --draws 6 --betas 0.05 0.1 --alphas 0.5 0.3 0.1
 
 ``--betas`` and ``--alphas`` shrink the run (they replace the config's); the baseline is off.
+``--csv FILE`` keeps every draw's summary rows (with a ``seed`` column).
 ``cct-drake reproduce --draws K`` does the same for the paper's case studies.
 """
 
@@ -31,6 +32,7 @@ def main() -> None:
     parser.add_argument("--betas", type=float, nargs="+", help="Dubins true systems to keep.")
     parser.add_argument("--alphas", type=float, nargs="+", help="levels to evaluate")
     parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--csv", type=Path, help="also write every draw's summary rows here")
     args = parser.parse_args()
     changes = {"evaluation": {"baseline": False}}
     if args.alphas:
@@ -44,6 +46,8 @@ def main() -> None:
         summaries.append(summary.summary.assign(seed=seed))
         print(f"draw {seed}/{args.draws} done", flush=True)
     frame = pd.concat(summaries, ignore_index=True)
+    if args.csv:
+        frame.to_csv(args.csv, index=False)
     cell = ["true_system", "score", "level"]
     grouped = frame.groupby(cell, sort=False)[FIGURES]
     print("mean over the draws:")

@@ -1,7 +1,7 @@
 """Check a run's summary against the guarantee, cell by cell, with binomial error bars.
 
     python experiments/guarantee_table.py runs/compare/compare.csv
-    python experiments/guarantee_table.py runs/dubins_dm/summary.csv --markdown
+    python experiments/guarantee_table.py runs/dubins_dm --markdown   # the run's summary.csv
 
 For every (planner or score, true system, α) cell it prints the number of returned plans, the
 coverage and task completion with their Wilson 95 % intervals, and whether each is at least
@@ -51,10 +51,19 @@ def table(summary: pd.DataFrame) -> pd.DataFrame:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("summary", type=Path, help="summary.csv or compare.csv")
+    parser.add_argument("summary", type=Path,
+                        help="summary.csv or compare.csv, or a run directory holding one")
     parser.add_argument("--markdown", action="store_true", help="print a markdown table")
     args = parser.parse_args()
-    frame = table(pd.read_csv(args.summary))
+    path = args.summary
+    if path.is_dir():
+        path = next((path / name for name in ("summary.csv", "compare.csv")
+                     if (path / name).is_file()), None)
+        if path is None:
+            parser.error(f"{args.summary} holds neither summary.csv nor compare.csv")
+    elif not path.is_file():
+        parser.error(f"{path}: no such file")
+    frame = table(pd.read_csv(path))
     if args.markdown:
         print(frame.round(3).to_markdown(index=False))
     else:

@@ -373,30 +373,3 @@ def test_calibrate_scores_shares_plans_and_splits_the_fitted_profile():
     # Same plans: the slowdown leaves the heading alone, so position and full state agree.
     np.testing.assert_allclose(pos.scores, full.scores)
     assert tn.score.profile.values(301)[0] == pytest.approx(1e-3)
-
-
-def test_auto_chooses_on_the_fit_split_only_and_keeps_the_quantile_split():
-    """``auto`` picks the candidate with the most room on the fit split alone; its scores on
-    the quantile split are then exactly the chosen score's own there, on problems the choice
-    never saw."""
-    base = {**BASE, "planner": {"max_iterations": 500}, "problems": {"horizon": 300},
-            "calibration": {"n_problems": 24, "plans_per_problem": 2}}
-    alone = [{"name": "full-state"}, {"name": "position"},
-             {"name": "time-normalized", "norm": "position", "fit_fraction": 0.5},
-             {"name": "displacement-normalized", "norm": "position"},
-             {"name": "displacement-capsule", "fit_fraction": 0.5}]
-    cfg = parse_config({**base, "calibration": {**base["calibration"], "score": [
-        {"name": "auto", "fit_fraction": 0.5}, *alone]}})
-    cals = calibrate_scores(cfg, workers=1, progress=False)
-    auto = cals["beta=0.1", "auto"]
-    info = auto.metadata["auto"]
-    names = [spec["name"] for spec in alone]
-    assert list(info["room"]) == names and max(info["room"].values()) > 0
-    best = max(info["room"].values())
-    assert info["chosen"] == next(n for n in names if info["room"][n] == best)  # ties: first
-    assert auto.score.name == info["chosen"] and info["judge_split"] == [6, 12]
-    assert auto.problem_indices.min() >= 12 and set(auto.score.fit_indices) <= set(range(12))
-    own = cals["beta=0.1", info["chosen"]]
-    keep = np.isin(own.problem_indices, auto.problem_indices)
-    assert keep.sum() == auto.n
-    np.testing.assert_allclose(auto.scores, own.scores[keep])

@@ -7,9 +7,9 @@ calibration problems, whose scores then do not enter the quantile; ``displacemen
 divides it by ``floor + ||p̂_t - p̂_0||``, the nominal trajectory's distance from the start;
 ``displacement-capsule`` measures the position deviation against a capsule along that
 displacement, its shape fitted on the first ``fit_fraction`` of the calibration problems.
-``auto`` chooses one of those five on the first ``fit_fraction`` of the calibration problems
-(:func:`auto_candidates`, :mod:`cct_drake.workflows.auto_score`) and takes the chosen one's
-quantile on the others. Each class is registered in :data:`cct_drake.registry.SCORES`; a
+``auto`` chooses one of those five per level on the first ``fit_fraction`` of the calibration
+problems (:func:`auto_candidates`, :mod:`cct_drake.workflows.auto_score`) and takes the chosen
+one's quantile on the others. Each class is registered in :data:`cct_drake.registry.SCORES`; a
 section's ``name`` chooses it, and an option of another score is an error naming that score.
 """
 
@@ -19,7 +19,7 @@ from typing import ClassVar, Literal
 
 from pydantic import model_serializer, model_validator
 
-from cct_drake.bounds import PositiveFloat, Probability
+from cct_drake.bounds import PositiveFloat, PositiveInt, Probability
 from cct_drake.config.base import Section, registered
 from cct_drake.registry import SCORES
 
@@ -98,12 +98,22 @@ class DisplacementCapsuleScoreConfig(ScoreConfig):
 
 
 class AutoScoreConfig(ScoreConfig):
-    """The score :mod:`cct_drake.workflows.auto_score` chooses on the fit split."""
+    """The score :mod:`cct_drake.workflows.auto_score` chooses per level on the fit split.
+
+    A candidate's tube (its quantile on the fit split) is judged on ``judge_problems`` fresh
+    problems of the distribution, drawn for the choice alone. ``choose_by`` is what it is
+    judged by: ``success``, the fraction on which the config's planner solves the problem
+    tightened by the tube (what the choice is for); ``room``, the fraction left non-empty by
+    the tube (free start, non-empty goal: no planning, for a planner too slow to run once per
+    judge problem, candidate and level).
+    """
 
     name: ClassVar[str] = "auto"
     fitted: ClassVar[bool] = True
     fit_fraction: Probability = 0.3
     floor: PositiveFloat = 1e-3
+    choose_by: Literal["success", "room"] = "success"
+    judge_problems: PositiveInt = 50
 
 
 ScoreSection = registered(SCORES)

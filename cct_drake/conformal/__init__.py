@@ -17,6 +17,7 @@ from cct_drake.conformal.diagnostics import (
     unplanned_warning,
 )
 from cct_drake.conformal.matched import MatchedCalibration, MatchedLevel
+from cct_drake.conformal.per_level import LevelwiseCalibration
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank, min_calibration_size
 from cct_drake.conformal.scores import (
     CapsuleComponents,
@@ -45,6 +46,7 @@ __all__ = [
     "DisplacementNormalizedScore",
     "FittedProfile",
     "FullStateScore",
+    "LevelwiseCalibration",
     "MatchedCalibration",
     "MatchedLevel",
     "PositionScore",

@@ -269,6 +269,11 @@ class BoundCalibration:
         return certify(controls, problem, nominal, self.tube(alpha, problem.horizon + 1))
 
     @property
+    def score_name(self) -> str:
+        """The score's name, as the config names it."""
+        return self.score.name
+
+    @property
     def label(self) -> str:
         """The true system's label (``beta=0.05``), as its result rows carry it."""
         return self.metadata.get("label", self.system)
@@ -448,6 +453,10 @@ def calibration_from_dict(data: dict):
     if not isinstance(data, dict):
         raise ValueError("a calibration entry must be a JSON object")
     method = data.get("method", METHOD)
+    if method == METHOD and "levels" in data:
+        from cct_drake.conformal.per_level import LevelwiseCalibration
+
+        return LevelwiseCalibration.from_dict(data)
     if method == METHOD:
         return Calibration.from_dict(data)
     from cct_drake.conformal.matched import MatchedCalibration
@@ -498,7 +507,7 @@ def load_calibrations(path) -> list:
 
 def _single(calibrations: list, source):
     if len(calibrations) != 1:
-        labels = ", ".join(f"{c.label} ({c.score.name})" for c in calibrations)
+        labels = ", ".join(f"{c.label} ({c.score_name})" for c in calibrations)
         raise ValueError(f"{source} holds {len(calibrations)} calibrations ({labels}); read "
                          "it with load_calibrations and choose one")
     return calibrations[0]

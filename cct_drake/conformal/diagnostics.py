@@ -29,6 +29,7 @@ import numpy as np
 
 from cct_drake.conformal.calibration import Calibration
 from cct_drake.conformal.certificate import certify
+from cct_drake.conformal.per_level import LevelwiseCalibration
 from cct_drake.conformal.quantile import min_calibration_size
 from cct_drake.dynamics import Dynamics
 from cct_drake.problems import PlanningProblem
@@ -163,9 +164,17 @@ def max_certified_level(
     tube grows with ``k``, hence certification is monotone in ``k`` and a bisection over the
     sorted scores finds the largest certified ``k`` with :func:`certify` itself.
 
-    A deployment-matched calibration certifies at its calibrated levels only, each for plans
+    A levelwise calibration (``auto``'s score chosen per level) certifies at its calibrated
+    levels only, each with its own score: the highest of those whose tube certifies. A
+    deployment-matched calibration certifies at its calibrated levels only, each for plans
     made on that level's pilot-tightened problem, so there is no level to search: None.
     """
+    if isinstance(calibration, LevelwiseCalibration):
+        calibration.check_nominal(nominal)
+        certified = [alpha for alpha in calibration.alphas
+                     if certify(controls, problem, nominal,
+                                calibration.tube(alpha, problem.horizon + 1)).certified]
+        return round(1 - min(certified), 10) if certified else None
     if not isinstance(calibration, Calibration):
         return None
     calibration.check_nominal(nominal)

@@ -1,50 +1,86 @@
-"""The ``auto`` score: choose the nonconformity score from data, on the fit split only.
+"""The ``auto`` score: choose the nonconformity score per level from data, on the fit split.
 
-Which score leaves the most room depends on the mismatch: the displacement scores suit a
-slowdown and swallow the goal under a turn-rate gain error, the time-normalized one is the
-steadiest, the paper's full-state score erodes the start (``dubins_mismatches.yaml``). So
-``auto`` chooses among :func:`~cct_drake.config.auto_candidates`, looking only at the fit
-split ``F`` (the first ``fit_fraction`` of the calibration problems):
+Which score leaves the planner the most room depends on the mismatch and on the level: the
+displacement scores suit a slowdown, and under a turn-rate gain error they solve the most
+problems at ``1 - α = 0.5`` but swallow the goal at ``0.9``; the time-normalized score is the
+steadiest; the paper's full-state score erodes the start (``dubins_mismatches.yaml``). So at
+each level ``α`` of the config, ``auto`` chooses among :func:`~cct_drake.config.auto_candidates`,
+looking only at the fit split ``F`` (the first ``fit_fraction`` of the calibration problems):
 
 1. ``F`` is halved. On the first half each candidate's shape is fitted (a fitted profile or
-   capsule; nothing for the others); on the second half its scores give a quantile ``q_c`` at
-   the config's highest level ``1 - α``.
-2. A candidate's *room* is the fraction of the second half's problems whose problem tightened
-   by the candidate's tube at ``q_c`` is not empty by construction (the start is free and the
-   goal non-empty: :meth:`~cct_drake.problems.PlanningProblem.infeasibility_reason`). The
-   candidate with the most room is chosen (the first in the list on a tie: the paper's score).
+   capsule; nothing for the others); on the second half its scores give a quantile ``q_c``
+   at level ``α``.
+2. Each candidate's tube at ``q_c`` is judged on ``judge_problems`` *selection* problems:
+   fresh draws from the problem distribution, made for the choice alone (their own random
+   streams, apart from the calibration and test sets), so that the judgement is not left to
+   the few problems of ``F`` (15 of them, in a measured case, made the best candidate look
+   the worst). ``choose_by`` says how: ``success`` is the fraction on which the config's
+   planner returns a plan of the problem tightened by the tube that the tube certifies (one
+   planner seed per problem, the same for every candidate and level, so that candidates are
+   compared on the same draws); ``room`` is the fraction left non-empty by construction (the
+   start is free and the goal non-empty:
+   :meth:`~cct_drake.problems.PlanningProblem.infeasibility_reason`), which needs no
+   planning. The best candidate is chosen, the first in the list on a tie (the paper's score
+   first), so a candidate with an infinite ``q_c`` (too few scores in the second half for
+   ``α``) is never preferred.
 3. The chosen score's shape is fitted on all of ``F`` and its quantile taken on the other
-   problems, exactly as for that score alone.
+   problems, exactly as for that score alone; the levels are held by a
+   :class:`~cct_drake.conformal.LevelwiseCalibration`.
 
-Why the guarantee is unchanged: the choice and the shape are functions of ``F`` only. Given
-``F``, the problems of the quantile split and a test problem are still i.i.d., so the scores
-under the chosen (now fixed) score are exchangeable and the split-conformal argument gives
-``P(R <= q_α | F) >= 1 - α`` for the chosen score's tube; averaging over ``F`` gives the
+Why the guarantee is unchanged: at each level the choice and the shape are functions of ``F``
+and of the selection problems only, both independent of the quantile split and of the test
+problems. Given them, the problems of the quantile split and a test problem are still i.i.d., so
+the scores under the chosen (now fixed) score are exchangeable and the split-conformal argument
+gives ``P(R <= q_α | F) >= 1 - α`` for the chosen score's tube; averaging over ``F`` gives the
 marginal guarantee, as for a fitted profile (:mod:`cct_drake.conformal.scores`). Choosing on
 the quantile split itself would break this (the choice would favour the score that happened to
-be small there).
+be small there). Each level's statement is for its own chosen score.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from cct_drake.config import ExperimentConfig, ScoreConfig, auto_candidates
-from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
+from cct_drake.conformal import Score, certify
+from cct_drake.conformal.quantile import conformal_quantile
 from cct_drake.dynamics import Dynamics
+from cct_drake.planners import Planner
+from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
+from cct_drake.workflows.seeds import task_rng
 
 
-def reference_alpha(alphas, n: int) -> float:
-    """The level the candidates are compared at: the config's highest ``1 - α`` whose
-    quantile is finite with ``n`` scores (the lowest level when none is)."""
-    finite = [a for a in alphas if conformal_rank(n, a) <= n]
-    return min(finite) if finite else max(alphas)
+@dataclass(frozen=True)
+class LevelChoice:
+    """What ``auto`` chose at one level, and what it saw.
+
+    Attributes
+    ----------
+    alpha : float
+    chosen : ScoreConfig
+        The chosen candidate.
+    merit : dict of str to float
+        Per candidate, the fraction of selection problems its tube passes (``choose_by``).
+    q_fit : dict of str to float or None
+        Per candidate, its quantile on the second half of the fit split (None when infinite).
+    """
+
+    alpha: float
+    chosen: ScoreConfig
+    merit: dict[str, float]
+    q_fit: dict[str, float | None]
+
+    def to_dict(self) -> dict:
+        return {"alpha": self.alpha, "chosen": self.chosen.name, "merit": self.merit,
+                "q_fit": self.q_fit}
 
 
-def choose_score(config: ExperimentConfig, results: list, label: str, spec: ScoreConfig,
-                 nominal: Dynamics) -> tuple[str, dict]:
-    """The chosen candidate's envelope key and what the choice saw.
+def choose_scores(config: ExperimentConfig, results: list, label: str, spec: ScoreConfig,
+                  nominal: Dynamics) -> tuple[list[LevelChoice], dict]:
+    """The candidate chosen at each of the config's levels, and the splits the choice used.
 
     Parameters
     ----------
@@ -54,42 +90,69 @@ def choose_score(config: ExperimentConfig, results: list, label: str, spec: Scor
     label : str
         The true system.
     spec : ScoreConfig
-        The ``auto`` score (its ``fit_fraction`` and ``floor``).
+        The ``auto`` score (its ``fit_fraction``, ``floor`` and ``choose_by``).
 
     Returns
     -------
-    key : str
-    info : dict
-        ``candidate_spec`` (the chosen :class:`ScoreConfig`), ``chosen``, ``room`` and
-        ``q_fit`` per candidate, ``reference_alpha`` and the two halves of the fit split.
+    choices : list of LevelChoice
+        One per level of ``config.evaluation.alphas``, in that order.
+    splits : dict
+        ``choose_by``, ``judge_problems`` and the two halves of the fit split,
+        ``shape_split`` and ``quantile_split`` (``[start, stop)``).
     """
     n_fit = spec.n_fit(len(results))
     half = max(1, n_fit // 2)
     shape_split = np.arange(half)
-    judge_split = np.arange(half, n_fit) if n_fit > half else shape_split
-    problems = {int(i): build.sample_problem(config, "calibration", int(i)) for i in judge_split}
-    planned = [int(i) for i in judge_split if results[i].n_plans > 0]
-    alpha = reference_alpha(config.evaluation.alphas, len(planned))
-    rooms, quantiles = {}, {}
-    for candidate in auto_candidates(spec):
-        key = f"auto/{candidate.name}"
-        envelopes = np.stack([r.envelopes[label][key] for r in results])
+    quantile_split = np.arange(half, n_fit) if n_fit > half else shape_split
+    planned = [int(i) for i in quantile_split if results[i].n_plans > 0]
+    judge = _Judge(config, nominal, spec.choose_by, spec.judge_problems)
+    candidates = auto_candidates(spec)
+    scores = {}
+    for candidate in candidates:
+        envelopes = np.stack([r.envelopes[label][f"auto/{candidate.name}"] for r in results])
         score = build.make_score(candidate, nominal,
                                  envelopes[shape_split] if candidate.fitted else None,
                                  shape_split)
-        q = conformal_quantile([score.from_deviations(envelopes[i]) for i in planned], alpha)
-        quantiles[candidate.name] = q
-        if not np.isfinite(q):
-            rooms[candidate.name] = 0.0
-            continue
-        rooms[candidate.name] = float(np.mean([
-            p.tightened(score.tube(q, p.horizon + 1)).infeasibility_reason() is None
-            for p in problems.values()]))
-    chosen = max(rooms, key=lambda name: (rooms[name], -list(rooms).index(name)))
-    candidate = next(c for c in auto_candidates(spec) if c.name == chosen)
-    return f"auto/{chosen}", {
-        "candidate_spec": candidate, "chosen": chosen, "room": rooms,
-        "q_fit": {k: (None if not np.isfinite(v) else v) for k, v in quantiles.items()},
-        "reference_alpha": alpha, "shape_split": [0, half],
-        "judge_split": [int(judge_split[0]), int(judge_split[-1]) + 1],
-    }
+        scores[candidate.name] = (score, [score.from_deviations(envelopes[i]) for i in planned])
+    choices = []
+    for alpha in config.evaluation.alphas:
+        merit, q_fit = {}, {}
+        for candidate in candidates:
+            score, judged = scores[candidate.name]
+            q = conformal_quantile(judged, alpha)
+            q_fit[candidate.name] = float(q) if np.isfinite(q) else None
+            merit[candidate.name] = judge.merit(score, q) if np.isfinite(q) else 0.0
+        best = max(merit.values())
+        chosen = next(c for c in candidates if merit[c.name] == best)  # ties: the first
+        choices.append(LevelChoice(float(alpha), chosen, merit, q_fit))
+    return choices, {"choose_by": spec.choose_by, "judge_problems": spec.judge_problems,
+                     "shape_split": [0, half],
+                     "quantile_split": [int(quantile_split[0]), int(quantile_split[-1]) + 1]}
+
+
+class _Judge:
+    """Judges a candidate's tube on the selection problems (the module docstring, step 2)."""
+
+    def __init__(self, config: ExperimentConfig, nominal: Dynamics, choose_by: str,
+                 n_problems: int):
+        self.config, self.nominal, self.choose_by = config, nominal, choose_by
+        self.problems = {i: build.sample_problem(config, "selection", i)
+                         for i in range(n_problems)}
+        self.planner: Planner | None = (build.make_planner(config.planner, nominal)
+                                        if choose_by == "success" else None)
+
+    def merit(self, score: Score, q: float) -> float:
+        """The fraction of selection problems the candidate's tube at ``q`` passes."""
+        return float(np.mean([self._passes(index, problem, score, q)
+                              for index, problem in self.problems.items()]))
+
+    def _passes(self, index: int, problem: PlanningProblem, score: Score, q: float) -> bool:
+        tube = score.tube(q, problem.horizon + 1)
+        tightened = problem.tightened(tube)
+        if tightened.infeasibility_reason() is not None:
+            return False
+        if self.planner is None:
+            return True
+        plan = self.planner.plan(tightened, task_rng(self.config.seed, "selection", index,
+                                                     "plan"))
+        return plan.found and certify(plan.controls, problem, self.nominal, tube).certified

@@ -308,7 +308,7 @@ def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: Sco
 
 
 def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningProblem:
-    """Problem ``index`` of the calibration or test set of ``config``."""
+    """Problem ``index`` of the calibration, test or selection set of ``config`` (``role``)."""
     nominal = nominal_model(config.system)
     rng = task_rng(config.seed, role, index, "problem")
     return problem_distribution(config.problems).sample(

@@ -32,8 +32,8 @@ from functools import partial
 import numpy as np
 
 import cct_drake
-from cct_drake.config import ExperimentConfig, measured_scores
-from cct_drake.conformal import Calibration
+from cct_drake.config import ExperimentConfig, ScoreConfig, measured_scores
+from cct_drake.conformal import Calibration, LevelwiseCalibration
 from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
@@ -166,43 +166,54 @@ def score_problems(config: ExperimentConfig, indices, workers=None, progress=Tru
 
 
 def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label: str,
-                   score_name: str) -> Calibration:
+                   score_name: str) -> Calibration | LevelwiseCalibration:
     """The paper's calibration of one true system and score from every problem's scores.
 
     The fit split of a fitted score is the first ``n_fit`` problems; the quantile takes the
-    others, less those without a plan under ``unplanned: skip``.
+    others, less those without a plan under ``unplanned: skip``. ``auto`` gives a
+    :class:`~cct_drake.conformal.LevelwiseCalibration`: at each level, the calibration of the
+    candidate chosen there (:mod:`cct_drake.workflows.auto_score`).
     """
     nominal = build.nominal_model(config.system)
     system = system_by_id(true_systems(config.system), label)
     spec = next(s for s in config.calibration.score if s.name == score_name)
+    identity = build.calibration_identity(config, system, spec, [config.planner], nominal)
+    n_fit = spec.n_fit(len(results))
+    metadata = calibration_metadata(config, system, nominal, [r.n_plans for r in results],
+                                    len(results) - n_fit)
+    if spec.name != "auto":
+        return _one_score(config, results, label, spec, spec.name, n_fit, nominal, identity,
+                          metadata)
+    from cct_drake.workflows.auto_score import choose_scores
+
+    choices, splits = choose_scores(config, results, label, spec, nominal)
+    metadata = {**metadata, "auto": {**splits, "levels": [c.to_dict() for c in choices]}}
+    # The quantile split is auto's (not the candidate's own): the choice saw all of F.
+    by_candidate = {c.chosen.name: _one_score(config, results, label, c.chosen,
+                                              f"auto/{c.chosen.name}", n_fit, nominal,
+                                              identity, metadata)
+                    for c in choices}
+    return LevelwiseCalibration({c.alpha: by_candidate[c.chosen.name] for c in choices},
+                                nominal.name, spec.name, metadata, identity)
+
+
+def _one_score(config: ExperimentConfig, results: list[ProblemScores], label: str,
+               spec: ScoreConfig, key: str, n_fit: int, nominal, identity: dict,
+               metadata: dict) -> Calibration:
+    """The calibration of the score ``spec`` whose deviations are under envelope ``key``: a
+    fitted shape fitted on the first ``n_fit`` problems, the quantile on the others."""
     n = len(results)
     planned = np.array([r.n_plans > 0 for r in results])
-    n_fit = spec.n_fit(n)
     fit = np.arange(n_fit)
-    choice = {}
-    if spec.name == "auto":
-        from cct_drake.workflows.auto_score import choose_score
-
-        key, choice = choose_score(config, results, label, spec, nominal)
-        spec_used = choice["candidate_spec"]
-    else:
-        key, spec_used = score_name, spec
     envelopes = np.stack([r.envelopes[label][key] for r in results])
-    score = build.make_score(spec_used, nominal, envelopes[fit] if spec_used.fitted else None,
-                             fit)
+    score = build.make_score(spec, nominal, envelopes[fit] if spec.fitted else None, fit)
     quantile = np.arange(n_fit, n)
     if config.calibration.unplanned == "skip":
         quantile = quantile[planned[quantile]]
     scores = np.array([score.from_deviations(envelopes[i]) if planned[i] else np.inf
                        for i in quantile])
-    return Calibration(
-        scores, system=nominal.name, score=score, problem_indices=quantile,
-        identity=build.calibration_identity(config, system, spec, [config.planner], nominal),
-        metadata={**calibration_metadata(config, system, nominal, [r.n_plans for r in results],
-                                         n - n_fit),
-                  **({"auto": {k: v for k, v in choice.items() if k != "candidate_spec"}}
-                     if choice else {})},
-    )
+    return Calibration(scores, system=nominal.name, score=score, problem_indices=quantile,
+                       identity=identity, metadata=metadata)
 
 
 def calibration_metadata(config: ExperimentConfig, system, nominal, n_plans: list[int],

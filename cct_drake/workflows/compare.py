@@ -99,6 +99,10 @@ def _mixed(calibrations: list[Calibration], config: ExperimentConfig) -> Calibra
     for "no plan"); it is skipped, or scores ``+inf``, only when no planner found a plan.
     """
     first = calibrations[0]
+    if not isinstance(first, Calibration):
+        raise ValueError(f"comparison.calibration_planners: the {first.score_name} score is "
+                         "chosen per level on one planner's plans; leave calibration_planners "
+                         "unset")
     if len(calibrations) > 1 and first.score.fit_indices:
         # each planner's profile was fitted on its own plans: their scores do not mix
         raise ValueError(f"comparison.calibration_planners: the fitted {first.score.name} "

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-_ROLES = {"calibration": 0, "test": 1}
+_ROLES = {"calibration": 0, "test": 1, "selection": 2}
 _PURPOSES = {"problem": 0, "plan": 1, "execute": 2, "baseline": 3, "execute-baseline": 4,
              "pilot": 5, "matched": 6}
 
@@ -22,10 +22,14 @@ def task_rng(seed: int, role: str, index: int, purpose: str, *extra: int) -> np.
     ----------
     seed : int
         The config's seed.
-    role : {"calibration", "test"}
+    role : {"calibration", "test", "selection"}
+        ``selection``: problems drawn to judge the ``auto`` score's candidates, apart from
+        both sets.
     index : int
         Problem index within its role.
-    purpose : {"problem", "plan", "execute", "baseline", "execute-baseline", "pilot", "matched"}
+    purpose : str
+        One of ``problem``, ``plan``, ``execute``, ``baseline``, ``execute-baseline``,
+        ``pilot``, ``matched``.
         ``pilot`` and ``matched``: the deployment-matched calibration's plans and executions.
     *extra : int
         Further keys (attempt number, system index, alpha index).

@@ -106,7 +106,7 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
     score_name = score_name or config.calibration.score[0].name
     entries = load_calibrations(path)
     def named(c):  # the score as configured (auto's entry holds the score it chose)
-        return c.identity.get("score", {}).get("name", c.score.name)
+        return c.identity.get("score", {}).get("name", c.score_name)
 
     scored = [c for c in entries if named(c) == score_name]
     if not scored:

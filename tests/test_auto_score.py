@@ -1,0 +1,144 @@
+"""The ``auto`` score: a choice per level on the fit split, the quantile on the rest."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from cct_drake.cli import app
+from cct_drake.config import ConfigError, parse_config
+from cct_drake.conformal import (
+    Calibration,
+    CalibrationMismatch,
+    LevelwiseCalibration,
+    PositionScore,
+    load_calibrations,
+    max_certified_level,
+    save_calibrations,
+)
+from cct_drake.dynamics import Dubins
+from cct_drake.problems import Circle, PlanningProblem, Workspace
+from cct_drake.workflows.calibrate import calibrate_scores
+
+ALONE = [{"name": "full-state"}, {"name": "position"},
+         {"name": "time-normalized", "norm": "position", "fit_fraction": 0.5},
+         {"name": "displacement-normalized", "norm": "position"},
+         {"name": "displacement-capsule", "fit_fraction": 0.5}]
+NAMES = [spec["name"] for spec in ALONE]
+
+
+def _config(choose_by: str, alphas=(0.7, 0.5, 0.1)):
+    return parse_config({
+        "system": {"name": "dubins", "betas": [0.1]},
+        "planner": {"max_iterations": 500}, "problems": {"horizon": 300},
+        "calibration": {"n_problems": 24, "plans_per_problem": 2, "score": [
+            {"name": "auto", "fit_fraction": 0.5, "choose_by": choose_by}, *ALONE]},
+        "evaluation": {"alphas": list(alphas)}})
+
+
+@pytest.fixture(scope="module")
+def calibrations():
+    return {by: calibrate_scores(_config(by), workers=1, progress=False)
+            for by in ("success", "room")}
+
+
+@pytest.mark.parametrize("choose_by", ["success", "room"])
+def test_auto_chooses_per_level_on_the_fit_split_and_keeps_the_quantile_split(
+        calibrations, choose_by):
+    """At each level the choice is the best candidate on the selection problems (the first on a
+    tie); the level's scores are then exactly the chosen score's own on the quantile split,
+    problems the choice never saw."""
+    cals = calibrations[choose_by]
+    auto = cals["beta=0.1", "auto"]
+    assert isinstance(auto, LevelwiseCalibration) and auto.alphas == [0.1, 0.5, 0.7]
+    info = auto.metadata["auto"]
+    assert info["choose_by"] == choose_by and info["quantile_split"] == [6, 12]
+    for level in info["levels"]:
+        merit = level["merit"]
+        assert list(merit) == NAMES and all(0 <= m <= 1 for m in merit.values())
+        assert level["chosen"] == next(n for n in NAMES if merit[n] == max(merit.values()))
+        chosen = auto.level(level["alpha"])
+        assert chosen.score.name == level["chosen"] == auto.chosen(level["alpha"])
+        assert chosen.problem_indices.min() >= 12
+        assert set(chosen.score.fit_indices) <= set(range(12))
+        own = cals["beta=0.1", level["chosen"]]
+        keep = np.isin(own.problem_indices, chosen.problem_indices)
+        assert keep.sum() == chosen.n
+        np.testing.assert_allclose(chosen.scores, own.scores[keep])
+        assert auto.q(level["alpha"]) == chosen.q(level["alpha"])
+
+
+def test_a_solved_problem_is_one_left_non_empty(calibrations):
+    """``success`` counts plans the tube certifies, which needs a non-empty tightened
+    problem: per candidate and level it is at most ``room``'s fraction, and the planner
+    fails somewhere (else the two criteria would be the same)."""
+    judged = {by: calibrations[by]["beta=0.1", "auto"].metadata["auto"]["levels"]
+              for by in ("success", "room")}
+    gaps = []
+    for success, room in zip(judged["success"], judged["room"], strict=True):
+        assert success["q_fit"] == room["q_fit"]
+        for name in NAMES:
+            assert success["merit"][name] <= room["merit"][name]
+            gaps.append(room["merit"][name] - success["merit"][name])
+    assert max(gaps) > 0
+
+
+def test_choose_by_is_checked():
+    with pytest.raises(ConfigError, match="choose_by"):
+        _config("luck")
+
+
+def _levelwise():
+    low = Calibration(np.arange(1.0, 20.0), system="dubins")
+    position = Calibration(np.arange(1.0, 20.0) / 10, system="dubins", score=PositionScore())
+    return LevelwiseCalibration({0.5: position, 0.1: low}, system="dubins",
+                                metadata={"label": "beta=0.1"})
+
+
+def test_a_levelwise_calibration_round_trips_and_refuses_other_levels(tmp_path):
+    cal = _levelwise()
+    save_calibrations(tmp_path / "cal.json", [cal])
+    (back,) = load_calibrations(tmp_path / "cal.json")
+    assert isinstance(back, LevelwiseCalibration) and back.score_name == "auto"
+    assert back.chosen(0.5) == "position" and back.chosen(0.1) == "full-state"
+    for alpha in (0.5, 0.1):
+        assert back.q(alpha) == cal.q(alpha)
+        np.testing.assert_array_equal(back.level(alpha).scores, cal.level(alpha).scores)
+    with pytest.raises(CalibrationMismatch, match=r"alpha=0.3 was not calibrated.*0.1, 0.5"):
+        back.q(0.3)
+
+
+def test_the_highest_certified_level_is_searched_over_the_calibrated_levels():
+    """A straight plan with 3 units of clearance: the position tube at 1 - α = 0.5 (radius
+    1.0) certifies it, the full-state one at 0.9 (radius 18) does not."""
+    nominal = Dubins()
+    problem = PlanningProblem(Workspace(0, 0, 30, 10), (), np.array([2.0, 5.0, 0.0]),
+                              Circle((12.0, 5.0), 3.5), horizon=120)
+    controls = np.zeros((100, 1))
+    assert max_certified_level(_levelwise(), controls, problem, nominal) == 0.5
+    assert max_certified_level(_levelwise(), np.zeros((10, 1)), problem, nominal) is None
+
+
+def test_solve_reads_an_auto_calibration_file(tmp_path):
+    """``calibrate --out`` writes what ``solve --calibration`` reads; a level auto did not
+    choose at is refused in one line, exit 2."""
+    cfg = _config("success").model_dump(mode="json")
+    cfg["calibration"]["score"] = [cfg["calibration"]["score"][0]]
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "cal.json"
+    run = CliRunner().invoke(app, ["calibrate", str(path), "--out", str(out), "--quiet",
+                                   "--workers", "1"])
+    assert run.exit_code == 0, run.output
+    assert json.loads(out.read_text())["calibrations"][0]["score_name"] == "auto"
+    solved = CliRunner().invoke(app, ["solve", str(path), "--problem", "0", "--alpha", "0.5",
+                                      "--calibration", str(out)])
+    assert solved.exit_code == 0, solved.output
+    assert "(beta=0.1, auto, sup-over-plans)" in solved.output
+    refused = CliRunner().invoke(app, ["solve", str(path), "--problem", "0", "--alpha", "0.3",
+                                       "--calibration", str(out)])
+    assert refused.exit_code == 2
+    errors = [line for line in refused.output.splitlines() if line.startswith("error:")]
+    assert len(errors) == 1 and "alpha=0.3 was not calibrated" in errors[0]
