@@ -5,6 +5,13 @@
 ``rrt+trajopt`` holds one of each. A planner section without ``name`` is the RRT (configs
 written before there were several planners). Further planners are registered in
 :data:`cct_drake.registry.PLANNERS`.
+
+A section's *identity* (:func:`section_identity`) is the form in which calibrations record
+and compare planners: its mapping, except that ``trajopt`` seeded by an RRT is the
+``rrt+trajopt`` it builds (:meth:`TrajoptConfig.seeded`), so it equals the identity of the
+planner built from it (:meth:`cct_drake.planners.Planner.identity`). :func:`mapping_identity`
+reads a stored mapping of either form, a section's or a planner's ``describe()``, and
+:func:`with_omitted_defaults` writes out the options a mapping leaves out at their default.
 """
 
 from __future__ import annotations
@@ -15,14 +22,14 @@ from typing import Annotated, ClassVar, Literal
 from pydantic import AliasChoices, Field
 
 from cct_drake.bounds import STRICT
-from cct_drake.config.base import registered
+from cct_drake.config.base import dump_registered, registered
 from cct_drake.planners.rrt import RRTOptions
+from cct_drake.planners.seeded import seeded_identity
 from cct_drake.planners.trajopt_options import TrajoptOptions
 from cct_drake.registry import PLANNERS
 
 RRTConfig = RRTOptions
 """The ``rrt`` section is the RRT's options (the name is kept for callers)."""
-
 
 
 @dataclass(frozen=True)
@@ -43,6 +50,14 @@ class TrajoptConfig(TrajoptOptions):
         """The optimizer's options (everything but ``initial_guess``)."""
         return TrajoptOptions(**{f.name: getattr(self, f.name) for f in fields(TrajoptOptions)})
 
+    def seeded(self) -> RRTTrajoptConfig | None:
+        """The ``rrt+trajopt`` section this one is when its guess comes from an RRT (the
+        default RRT, then these options), else None: what is built for it and what it is
+        compared as (:func:`section_identity`)."""
+        if self.initial_guess != "rrt":
+            return None
+        return RRTTrajoptConfig(trajopt=self.options())
+
 
 RRTSection = registered(PLANNERS, default="rrt", only="rrt")
 """The ``rrt`` of ``rrt+trajopt``: an ``rrt`` planner section (``name`` may be omitted)."""
@@ -61,3 +76,34 @@ class RRTTrajoptConfig:
 
 PlannerConfig = registered(PLANNERS, default="rrt")
 """A planner section: the config class registered under its ``name`` (default ``rrt``)."""
+
+
+def section_identity(section) -> dict:
+    """The identity of a planner section: its JSON mapping, ``name`` first (without the options
+    it omits at their default), with ``trajopt`` seeded by an RRT as its ``rrt+trajopt``
+    (:meth:`TrajoptConfig.seeded`). It equals the identity of the planner built from it."""
+    seeded = section.seeded() if isinstance(section, TrajoptConfig) else None
+    return dump_registered(section if seeded is None else seeded)
+
+
+def mapping_identity(data: dict) -> dict:
+    """The identity of a JSON-plain planner mapping with its ``name``, in either form: a
+    section's (:func:`section_identity`, as calibrations record it; options read as they are,
+    so that an old record compares as it was written) or a planner's ``describe()``.
+
+    A planner's description is its section's mapping but in two places: a seeded planner
+    names its stages ``guess`` and ``optimizer``
+    (:func:`~cct_drake.planners.seeded.seeded_identity`), and a trajectory optimizer does not
+    describe ``initial_guess`` (on its own it starts from the section's default, the straight
+    line).
+    """
+    if "guess" in data and "optimizer" in data:  # a seeded planner's describe()
+        return seeded_identity(data["name"], mapping_identity(data["guess"]), data["optimizer"])
+    if data["name"] != TrajoptConfig.name:
+        return data
+    options = {k: v for k, v in data.items() if k not in ("name", "initial_guess")}
+    guess = data.get("initial_guess", TrajoptConfig.initial_guess)
+    if guess == "rrt":  # the section's rule (TrajoptConfig.seeded), with these options
+        return {**section_identity(TrajoptConfig(initial_guess="rrt")), "trajopt": options}
+    return {"name": data["name"], **options, "initial_guess": guess}
+

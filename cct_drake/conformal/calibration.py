@@ -129,51 +129,25 @@ def planner_identity(planner) -> dict:
     Parameters
     ----------
     planner : Planner, planner config section, or dict
-        A built planner (read through its ``describe()``), a config section
-        (``RRTOptions``, ``TrajoptConfig``, ``RRTTrajoptConfig``, ...), or the mapping of
-        either with every option given.
-
-    Notes
-    -----
-    A planner's ``describe()`` is its section's mapping but in two places, both mapped here:
-    a seeded planner names its stages ``guess`` and ``optimizer`` where the ``rrt+trajopt``
-    section names them ``rrt`` and ``trajopt`` (without the optimizer's ``name``); and a
-    trajectory optimizer does not describe ``initial_guess``, the section's key for where its
-    guess comes from (a bare optimizer starts from the straight line). ``trajopt`` with
-    ``initial_guess: rrt`` builds ``rrt+trajopt`` with the default RRT, and is mapped to it.
+        A built planner (its :meth:`~cct_drake.planners.Planner.identity`), a config section
+        (``RRTOptions``, ``TrajoptConfig``, ``RRTTrajoptConfig``, ...; its
+        :func:`~cct_drake.config.planners.section_identity`), or the mapping of either with
+        every option given (:func:`~cct_drake.config.planners.mapping_identity`).
     """
-    if callable(getattr(planner, "describe", None)):
-        data = planner.describe()
-    elif isinstance(planner, dict):
-        data = planner
-    elif dataclasses.is_dataclass(planner) and isinstance(getattr(planner, "name", None), str):
-        from cct_drake.config.base import dump_registered  # a section: config is loaded
+    if callable(getattr(planner, "identity", None)):
+        return planner.identity()
+    if isinstance(planner, dict):
+        if not isinstance(planner.get("name"), str):
+            raise ValueError(f"planner: a planner's mapping needs its name, got {planner!r}")
+        from cct_drake.config.planners import mapping_identity  # config loaded only here
 
-        data = dump_registered(planner)
-    else:
-        raise TypeError(f"planner: expected a planner, a planner config section or its "
-                        f"mapping, got {type(planner).__name__}")
-    if not isinstance(data.get("name"), str):
-        raise ValueError(f"planner: a planner's mapping needs its name, got {data!r}")
-    return _comparable(_plain(data))
+        return mapping_identity(_plain(planner))
+    if dataclasses.is_dataclass(planner) and isinstance(getattr(planner, "name", None), str):
+        from cct_drake.config.planners import section_identity  # a section: config is loaded
 
-
-def _comparable(data: dict) -> dict:
-    """:func:`planner_identity` of a JSON-plain mapping of either form."""
-    if "guess" in data and "optimizer" in data:  # a seeded planner's describe()
-        optimizer = {k: v for k, v in data["optimizer"].items() if k != "name"}
-        return {"name": data["name"], "rrt": _comparable(data["guess"]), "trajopt": optimizer}
-    if data["name"] != "trajopt":
-        return data
-    options = {k: v for k, v in data.items() if k not in ("name", "initial_guess")}
-    guess = data.get("initial_guess", "straight-line")
-    if guess == "rrt":
-        from cct_drake.config import RRTConfig  # the default RRT, from its options
-        from cct_drake.config.base import dump_registered
-
-        return {"name": "rrt+trajopt", "rrt": _plain(dump_registered(RRTConfig())),
-                "trajopt": options}
-    return {"name": "trajopt", **options, "initial_guess": guess}
+        return section_identity(planner)
+    raise TypeError(f"planner: expected a planner, a planner config section or its "
+                    f"mapping, got {type(planner).__name__}")
 
 
 def encode_scores(scores: np.ndarray) -> list:

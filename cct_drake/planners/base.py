@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import abc
 import enum
+import json
 import time
 from dataclasses import dataclass, field
 
@@ -122,6 +123,17 @@ class Planner(abc.ABC):
     @abc.abstractmethod
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
         """Solve ``problem`` on the nominal model; never raises for a planning failure."""
+
+    def identity(self) -> dict:
+        """The planner as its config section's mapping, ``name`` first, JSON-plain (tuples as
+        lists): two planners compare equal exactly when they are built alike, and a planner
+        equals the section it was built from, as calibrations record it (their
+        ``identity["planner"]`` entries).
+
+        By default its ``describe()`` (the name and options shown to users and stored with
+        results); a planner whose description is not its section's mapping overrides this.
+        """
+        return json.loads(json.dumps(self.describe()))
 
     def verified(self, problem: PlanningProblem, controls: np.ndarray) -> np.ndarray | None:
         """Nominal rollout of ``controls`` if it solves ``problem`` within all bounds, else None."""

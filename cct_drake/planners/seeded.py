@@ -84,3 +84,18 @@ class SeededPlanner(Planner):
     def describe(self) -> dict:
         return {"name": self.name, "guess": self.guess_planner.describe(),
                 "optimizer": self.optimizer.describe()}
+
+    def identity(self) -> dict:
+        """:meth:`Planner.identity`, its stages named as a section names them
+        (:func:`seeded_identity`)."""
+        return seeded_identity(self.name, self.guess_planner.identity(),
+                               super().identity()["optimizer"])
+
+
+def seeded_identity(name: str, guess: dict, optimizer: dict) -> dict:
+    """The identity (:meth:`Planner.identity`) of the seeded planner ``name`` from its guess
+    planner's identity and its optimizer's JSON-plain ``describe()``: the stages named as the
+    ``rrt+trajopt`` section names them, ``rrt`` and ``trajopt`` (the optimizer's options,
+    without its name; its guess always comes from the guess planner)."""
+    return {"name": name, "rrt": guess,
+            "trajopt": {k: v for k, v in optimizer.items() if k != "name"}}

@@ -395,6 +395,12 @@ class TrajoptPlanner(Planner):
     def describe(self) -> dict:
         return {"name": self.name, **asdict(self.options)}
 
+    def identity(self) -> dict:
+        """:meth:`Planner.identity`: the ``trajopt`` section's mapping, whose
+        ``initial_guess`` says where a guess comes from (on its own, the straight line of
+        :meth:`plan`)."""
+        return {**super().identity(), "initial_guess": "straight-line"}
+
     def _warm_up(self) -> None:
         """Solve a tiny program: loading the solver and its compiled helpers (~1 s in a fresh
         process, milliseconds after) is then kept out of every reported planning time, and

@@ -236,12 +236,14 @@ def _rrt(options: RRTOptions, dynamics: Dynamics) -> RRTPlanner:
 
 
 def _trajopt(config: TrajoptConfig, dynamics: Dynamics) -> Planner:
-    from cct_drake.planners import SeededPlanner, TrajoptPlanner
+    """The optimizer from the straight line, or the ``rrt+trajopt`` the section is when its
+    guess comes from an RRT (:meth:`TrajoptConfig.seeded`)."""
+    from cct_drake.planners import TrajoptPlanner
 
-    trajopt = TrajoptPlanner(dynamics, config.options())
-    if config.initial_guess == "rrt":
-        return SeededPlanner(_rrt(RRTOptions(), dynamics), trajopt)
-    return trajopt
+    seeded = config.seeded()
+    if seeded is not None:
+        return _rrt_trajopt(seeded, dynamics)
+    return TrajoptPlanner(dynamics, config.options())
 
 
 def _ompl_planner(config: ompl_planners.OMPLOptions, dynamics: Dynamics) -> Planner:
