@@ -163,6 +163,41 @@ def test_a_recorded_option_the_planner_lacks_is_named(config):
         Calibration([0.1], "dubins", identity=no_planner).check_planner(config.planner)
 
 
+LEGACY_RRT = {"name": "rrt", "max_iterations": 2000, "goal_bias": 0.05, "hold_steps": [1, 20],
+              "goal_check": "motion-end"}
+"""An RRT as calibrations recorded it before ``planner.time_weight`` existed (the shipped
+files' form): an option omitted at its default (``OMITTED_AT_DEFAULT``) has no key."""
+
+
+def _recorded(*planners) -> Calibration:
+    return Calibration([0.1], "dubins", identity={"planner": list(planners)})
+
+
+@pytest.mark.parametrize("recorded, deployed", [
+    (LEGACY_RRT, {**LEGACY_RRT, "time_weight": 0.0}),
+    (LEGACY_RRT, RRTOptions(time_weight=0)),
+    ({**LEGACY_RRT, "time_weight": 0.0}, RRTOptions()),
+    ({**dump_registered(RRTTrajoptConfig()), "rrt": LEGACY_RRT},
+     TrajoptConfig(initial_guess="rrt")),
+])
+def test_an_option_left_out_at_its_default_compares_as_its_default(recorded, deployed):
+    _recorded(recorded).check_planner(deployed)
+
+
+@pytest.mark.parametrize("recorded, deployed, field", [
+    (LEGACY_RRT, RRTOptions(time_weight=8.0), r"planner\.time_weight: 0\.0 in the calibration, "
+                                              r"8\.0 expected"),
+    ({**dump_registered(RRTTrajoptConfig()), "rrt": LEGACY_RRT},
+     RRTTrajoptConfig(rrt=RRTOptions(time_weight=2.0)),
+     r"planner\.rrt\.time_weight: 0\.0 in the calibration, 2\.0 expected"),
+    ({**LEGACY_RRT, "time_weight": 8.0}, RRTOptions(), r"planner\.time_weight: 8\.0 in the "
+                                                       r"calibration, 0\.0 expected"),
+])
+def test_a_mismatch_of_an_omitted_option_names_its_default(recorded, deployed, field):
+    with pytest.raises(CalibrationMismatch, match=rf"^calibration mismatch: {field}; "):
+        _recorded(recorded).check_planner(deployed)
+
+
 def test_bad_planner_arguments_are_one_line_errors(matched):
     with pytest.raises(TypeError, match=r"^planner: expected a planner, a planner config "
                                         r"section or its mapping, got int$"):

@@ -10,7 +10,7 @@ import pytest
 
 from cct_drake.config import RRTTrajoptConfig, TrajoptConfig, parse_config
 from cct_drake.config.base import dump_registered
-from cct_drake.config.planners import mapping_identity, section_identity
+from cct_drake.config.planners import mapping_identity, section_identity, with_omitted_defaults
 from cct_drake.conformal.calibration import planner_identity
 from cct_drake.planners import RRTOptions, RRTPlanner, SeededPlanner, TrajoptPlanner
 from cct_drake.planners import ompl as ompl_planners
@@ -90,3 +90,14 @@ def test_trajopt_seeded_by_an_rrt_is_rrt_plus_trajopt_with_the_default_rrt(nomin
     assert mapping_identity(stored) == {
         **section_identity(section),
         "trajopt": {**section_identity(section)["trajopt"], "legacy_option": 1}}
+
+
+def test_omitted_defaults_are_written_out_for_comparison_only():
+    legacy = {"name": "rrt", "max_iterations": 2000}
+    assert with_omitted_defaults(legacy) == {**legacy, "time_weight": 0.0}
+    assert legacy == {"name": "rrt", "max_iterations": 2000}  # not changed in place
+    assert "time_weight" not in planner_identity(RRTOptions())  # identities keep the omission
+    seeded = with_omitted_defaults({"name": "rrt+trajopt", "rrt": legacy, "trajopt": {}})
+    assert seeded["rrt"]["time_weight"] == 0.0 and seeded["trajopt"] == {}
+    unknown = {"name": "not-a-planner", "time_weight": None}
+    assert with_omitted_defaults(unknown) == unknown

@@ -16,7 +16,8 @@ reads a stored mapping of either form, a section's or a planner's ``describe()``
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+import json
+from dataclasses import MISSING, dataclass, field, fields, is_dataclass
 from typing import Annotated, ClassVar, Literal
 
 from pydantic import AliasChoices, Field
@@ -107,3 +108,30 @@ def mapping_identity(data: dict) -> dict:
         return {**section_identity(TrajoptConfig(initial_guess="rrt")), "trajopt": options}
     return {"name": data["name"], **options, "initial_guess": guess}
 
+
+def with_omitted_defaults(identity: dict) -> dict:
+    """``identity`` with each option that its section leaves out at its default
+    (``OMITTED_AT_DEFAULT``, :func:`~cct_drake.bounds.omit_defaults`) written out where it is
+    missing, in the section's stages too.
+
+    Two identities are the same planner exactly when these forms are equal: an option added
+    after a calibration was made is missing from its record and reads as its default. A
+    planner whose name is not registered is returned as it is.
+    """
+    name = identity.get("name")
+    return identity if name not in PLANNERS else _filled(identity, PLANNERS.get(name).config)
+
+
+def _filled(data: dict, section: type) -> dict:
+    """``data``, a mapping of the option dataclass ``section``, with its omitted defaults."""
+    if not is_dataclass(section):
+        return data
+    filled = dict(data)
+    omitted = getattr(section, "OMITTED_AT_DEFAULT", ())
+    for f in fields(section):
+        if f.name in omitted:
+            filled.setdefault(f.name, json.loads(json.dumps(f.default)))
+        elif isinstance(filled.get(f.name), dict) and f.default_factory is not MISSING:
+            stage = f.default_factory()  # a stage section (rrt+trajopt's rrt and trajopt)
+            filled[f.name] = _filled(filled[f.name], type(stage))
+    return filled

@@ -150,6 +150,16 @@ def planner_identity(planner) -> dict:
                     f"mapping, got {type(planner).__name__}")
 
 
+def _compared(planner) -> dict:
+    """:func:`planner_identity` with the options left out at their default written out
+    (:func:`~cct_drake.config.planners.with_omitted_defaults`): what :meth:`check_planner
+    <BoundCalibration.check_planner>` compares, so that a calibration recorded before an
+    option existed reads it at its default."""
+    from cct_drake.config.planners import with_omitted_defaults
+
+    return with_omitted_defaults(planner_identity(planner))
+
+
 def encode_scores(scores: np.ndarray) -> list:
     """Scores for JSON: ``+inf`` (an unplanned problem's score) as the string ``"inf"``."""
     return ["inf" if math.isinf(v) else float(v) for v in scores]
@@ -193,11 +203,11 @@ class BoundCalibration:
         """
         if not self.identity:
             return
-        deployed = planner_identity(planner)
+        deployed = _compared(planner)
         if "planner" not in self.identity:
             found = f"planner: not recorded in the calibration, {deployed['name']!r} expected"
         else:
-            known = [planner_identity(p) for p in self.identity["planner"]]
+            known = [_compared(p) for p in self.identity["planner"]]
             same = [p for p in known if p["name"] == deployed["name"]]
             if any(same_identity(p, deployed) for p in same):
                 return
