@@ -6,8 +6,8 @@
 written before there were several planners). Further planners are registered in
 :data:`cct_drake.registry.PLANNERS`.
 
-A section's *identity* (:func:`section_identity`) is the form in which calibrations record
-and compare planners: its mapping, except that ``trajopt`` seeded by an RRT is the
+A section's *identity* (:func:`section_identity`) is the form in which calibrations compare
+planners: its mapping (what they record), except that ``trajopt`` seeded by an RRT is the
 ``rrt+trajopt`` it builds (:meth:`TrajoptConfig.seeded`), so it equals the identity of the
 planner built from it (:meth:`cct_drake.planners.Planner.identity`). :func:`mapping_identity`
 reads a stored mapping of either form, a section's or a planner's ``describe()``, and
