@@ -186,6 +186,30 @@ def test_calibration_of_a_registered_model_and_planner_is_the_known_one(tmp_path
     assert certified == found >= 2
 
 
+def test_a_registered_planner_is_checked_against_a_calibration_of_its_own(tmp_path):
+    """The plug-in planner defines no ``describe()``: the base class's (its name and options
+    dataclass) makes it comparable with the calibration's record of its section."""
+    config = _config(tmp_path)
+    cal = calibrate(config, workers=1, progress=False)["gain=0.9"]
+    planner = build.make_planner(config.planner, build.nominal_model(config.system))
+    assert planner.describe() == {"name": "straight-line", "speed_fraction": 0.5}
+    cal.check_planner(planner)
+    slower = StraightLinePlanner(planner.dynamics, StraightLineOptions(speed_fraction=0.25))
+    with pytest.raises(ValueError, match=r"planner\.speed_fraction: 0\.5 in the calibration"):
+        cal.check_planner(slower)
+
+
+def test_a_planner_without_options_must_describe_itself():
+    class Bare(Planner):
+        name = "bare"
+
+        def plan(self, problem, rng):
+            raise AssertionError("not called")
+
+    with pytest.raises(TypeError, match="planner 'bare': it has no options dataclass"):
+        Bare(None).identity()
+
+
 def test_run_experiment_with_a_registered_model_and_planner(tmp_path):
     result = run_experiment(_config(tmp_path), workers=1, progress=False)
     summary = result.summary

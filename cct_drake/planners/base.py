@@ -17,7 +17,7 @@ import abc
 import enum
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, is_dataclass
 
 import numpy as np
 
@@ -123,6 +123,20 @@ class Planner(abc.ABC):
     @abc.abstractmethod
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
         """Solve ``problem`` on the nominal model; never raises for a planning failure."""
+
+    def describe(self) -> dict:
+        """The planner's name and options: shown to users, stored with results, and the
+        basis of :meth:`identity`.
+
+        By default ``name`` and the fields of the planner's ``options`` dataclass; a planner
+        without one must override this, or it cannot be compared with a calibration's.
+        """
+        options = getattr(self, "options", None)
+        if not is_dataclass(options):
+            raise TypeError(f"planner {self.name!r}: it has no options dataclass; define "
+                            "describe() (its name and options) so that calibrations can "
+                            "compare it")
+        return {"name": self.name, **asdict(options)}
 
     def identity(self) -> dict:
         """The planner as its config section's mapping, ``name`` first, JSON-plain (tuples as

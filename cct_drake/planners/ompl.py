@@ -64,7 +64,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from functools import cache
 from typing import ClassVar
 
@@ -394,9 +394,6 @@ class OMPLPlanner(Planner):
             search.release()
         # OMPL's states wrap angles: only the numpy rollout of its controls counts.
         return self.searched(problem, controls, iterations, start)
-
-    def describe(self) -> dict:
-        return {"name": self.name, **asdict(self.options)}
 
 
 def make_ompl_planner(name: str, dynamics: Dynamics,

@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -391,9 +391,6 @@ class TrajoptPlanner(Planner):
         """Optimise from :func:`straight_line_guess` (``rng`` is unused: deterministic)."""
         guess = straight_line_guess(problem, self.dynamics, self.options.line_speed)
         return self.plan_from(problem, guess)
-
-    def describe(self) -> dict:
-        return {"name": self.name, **asdict(self.options)}
 
     def identity(self) -> dict:
         """:meth:`Planner.identity`: the ``trajopt`` section's mapping, whose
