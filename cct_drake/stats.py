@@ -1,4 +1,5 @@
-"""Binomial intervals for the rates in the result tables, and when a rate is too noisy.
+"""Binomial intervals for the rates in the result tables, when a rate is too noisy, and the
+exact binomial and Beta CDFs behind the conformal coverage laws.
 
 A coverage or task-completion rate is a fraction ``k / n`` of the returned plans, and ``n``
 is often small at a strict level (few problems stay solvable once tightened), so every figure
@@ -7,6 +8,8 @@ shows the Wilson score interval of each point and the tables mark the cells with
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -33,3 +36,41 @@ def wilson_interval(k, n, z: float = 1.96) -> tuple[np.ndarray, np.ndarray]:
         centre = (p + z**2 / (2 * n)) / denominator
         half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / denominator
     return centre - half, centre + half
+
+
+def binomial_cdf(k: int, n: int, p: float) -> float:
+    """``P(Binomial(n, p) <= k)``, an exact sum of the terms (in logs, so large ``n`` is fine)."""
+    if not 0 <= p <= 1:
+        raise ValueError(f"p must lie in [0, 1], got {p}")
+    if k < 0:
+        return 0.0
+    if k >= n:
+        return 1.0
+    if p in (0.0, 1.0):
+        return 1.0 if p == 0.0 else 0.0
+    log_p, log_q = math.log(p), math.log1p(-p)
+    log_n = math.lgamma(n + 1)
+    terms = [
+        math.exp(log_n - math.lgamma(j + 1) - math.lgamma(n - j + 1) + j * log_p
+                 + (n - j) * log_q)
+        for j in range(k + 1)
+    ]
+    return min(1.0, math.fsum(terms))
+
+
+def beta_cdf(x: float, a: int, b: int) -> float:
+    """``P(Beta(a, b) <= x)`` for integer ``a, b >= 1`` (the regularised incomplete beta).
+
+    For integer parameters it is a binomial tail, ``P(Beta(k, n + 1 - k) <= c) =
+    P(Binomial(n, c) >= k)``, computed exactly (no scipy).
+
+    Example
+    -------
+    >>> round(beta_cdf(0.5, 2, 3), 6)  # P(Binomial(4, 1/2) >= 2) = 11/16
+    0.6875
+    """
+    if a < 1 or b < 1 or int(a) != a or int(b) != b:
+        raise ValueError(f"need integer a, b >= 1, got a={a}, b={b}")
+    x = min(max(float(x), 0.0), 1.0)
+    # The a-th smallest of a + b - 1 uniforms is below x iff at least a of them are.
+    return 1.0 - binomial_cdf(int(a) - 1, int(a + b - 1), x)

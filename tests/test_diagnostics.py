@@ -13,9 +13,9 @@ from cct_drake.conformal import (
     diagnose,
     max_certified_level,
 )
-from cct_drake.conformal.diagnostics import beta_cdf, binomial_cdf
 from cct_drake.dynamics import Dubins
 from cct_drake.problems import Circle, PlanningProblem, Workspace
+from cct_drake.stats import beta_cdf, binomial_cdf
 from cct_drake.workflows import build
 from cct_drake.workflows.solve import solve_problem
 

@@ -88,7 +88,10 @@ class CalibrationConfig(Section):
     ``pilot_fraction`` of the problems, refined by ``pilot_iterations`` fixed-point rounds and
     widened by ``pilot_margin``; the quantile from one deployed plan per remaining problem,
     planned on the problem tightened by the pilot). ``unplanned`` says what a problem without
-    a plan scores: ``skip`` (left out of the quantile) or ``infinite``.
+    a plan scores: ``skip`` (left out of the quantile) or ``infinite``. ``pac_delta`` takes
+    the PAC quantile instead of the paper's marginal one, for either method
+    (:mod:`cct_drake.conformal.quantile`): with probability at least ``1 - pac_delta`` over
+    the calibration set, the coverage given that set is at least ``1 - α``.
     """
 
     n_problems: PositiveInt = 100
@@ -103,6 +106,7 @@ class CalibrationConfig(Section):
     pilot_fraction: Probability = 0.4
     pilot_iterations: NonNegativeInt = 3
     pilot_margin: NonNegativeFloat = 0.1
+    pac_delta: Probability | None = None
 
     @model_validator(mode="after")
     def _pilot_options_belong(self):
@@ -124,6 +128,8 @@ class CalibrationConfig(Section):
         if self.method != "deployment-matched":
             for key in PILOT_OPTIONS:
                 data.pop(key, None)
+        if self.pac_delta is None:  # the paper's quantile: dumps and hashes as before
+            data.pop("pac_delta")
         return data
 
     def n_pilot(self) -> int:

@@ -4,17 +4,20 @@ The guarantee
 -------------
 Let ``R_1, ..., R_n`` be the scores of ``n`` calibration problems drawn i.i.d. from the problem
 distribution, and ``R`` the score of a fresh test problem computed the same way (the largest
-deviation, under the chosen :class:`~cct_drake.conformal.scores.Score`, between the
-nominal and true trajectories of nominally feasible plans of that problem). Because the scores
-are exchangeable, ``q_α = conformal_quantile(R_1..R_n, α)`` satisfies ``P(R <= q_α) >= 1 - α``,
-the probability taken jointly over the calibration and the test problem (paper eq.
-``tube-guarantee``). For the paper's full-state score this is: with probability at least
-``1 - α`` every nominally feasible plan's true trajectory stays within ``q_α`` of its nominal
-one at every step. Hence a plan whose nominal tube of radius ``q_α`` lies in the free set and
-ends in the goal set (:func:`~cct_drake.conformal.certificate.certify`) completes the task on
-the true system with probability at least ``1 - α`` (Props. ``cp-certification`` and
-``planner-certification``). The guarantee is marginal over problems, not per problem, and it
-covers the plans that the calibration's sup approximates (Rem. ``practical-score``).
+deviation, under the chosen :class:`~cct_drake.conformal.scores.Score`, between the nominal and
+true trajectories of nominally feasible plans of that problem). Because the scores are
+exchangeable, ``q_α = conformal_quantile(R_1..R_n, α)`` satisfies ``P(R <= q_α) >= 1 - α``, the
+probability taken jointly over the calibration and the test problem (paper eq.
+``tube-guarantee``); with ``pac_delta`` the quantile is the PAC one instead
+(:mod:`cct_drake.conformal.quantile`): with probability at least ``1 - δ`` over the calibration
+set, the coverage given that set is at least ``1 - α``. For the paper's full-state score this
+is: with probability at least ``1 - α`` every nominally feasible plan's true trajectory stays
+within ``q_α`` of its nominal one at every step. Hence a plan whose nominal tube of radius
+``q_α`` lies in the free set and ends in the goal set
+(:func:`~cct_drake.conformal.certificate.certify`) completes the task on the true system with
+probability at least ``1 - α`` (Props. ``cp-certification`` and ``planner-certification``). The
+guarantee is marginal over problems, not per problem, and it covers the plans that the
+calibration's sup approximates (Rem. ``practical-score``).
 
 For a score with a per-step profile (:class:`~cct_drake.conformal.scores.TimeNormalizedScore`)
 the tube is ``r_t = q_α·σ_t`` and the same holds with ``q_α`` replaced by ``r_t`` at step
@@ -160,6 +163,12 @@ def _compared(planner) -> dict:
     return with_omitted_defaults(planner_identity(planner))
 
 
+def pac_entry(delta: float | None) -> dict:
+    """A calibration file entry's ``pac_delta`` key: none for the paper's marginal quantile,
+    so that files without the option read and write as before."""
+    return {} if delta is None else {"pac_delta": delta}
+
+
 def encode_scores(scores: np.ndarray) -> list:
     """Scores for JSON: ``+inf`` (an unplanned problem's score) as the string ``"inf"``."""
     return ["inf" if math.isinf(v) else float(v) for v in scores]
@@ -180,10 +189,15 @@ class BoundCalibration:
 
     def check(self, expected: dict) -> None:
         """Raise :class:`CalibrationMismatch` unless the identity agrees with ``expected``
-        on every field it names (nothing is checked for a calibration without identity)."""
+        on every field it names, and on every option of the method both ways (nothing is
+        checked for a calibration without identity)."""
         if not self.identity:
             return
         found = identity_mismatch(self.identity, expected)
+        if not found and isinstance(expected.get("method"), dict):
+            # an option of the method recorded but not expected (a PAC quantile) differs too
+            found = identity_mismatch(self.identity.get("method", {}), expected["method"],
+                                      "method.", both_ways=True)
         if found:
             raise CalibrationMismatch(f"calibration mismatch: {found}")
 
@@ -291,6 +305,10 @@ class Calibration(BoundCalibration):
         What the scores depend on (see the module docstring): ``true_system``,
         ``nominal_model``, ``problems``, ``planner``, ``score``, ``method``. Empty for a
         calibration assembled by hand, which is then checked against nothing.
+    pac_delta : float, optional
+        Take the PAC quantile (:mod:`cct_drake.conformal.quantile`): with probability at
+        least ``1 - pac_delta`` over the calibration set, the coverage given the set is at
+        least ``1 - α``. By default the paper's marginal quantile.
 
     Raises
     ------
@@ -304,6 +322,7 @@ class Calibration(BoundCalibration):
     metadata: dict = field(default_factory=dict)
     problem_indices: np.ndarray | None = None
     identity: dict = field(default_factory=dict)
+    pac_delta: float | None = None
 
     method = METHOD
 
@@ -340,7 +359,7 @@ class Calibration(BoundCalibration):
     def q(self, alpha: float) -> float:
         """The conformal quantile ``q_α`` (``inf`` if ``n`` is too small for ``alpha``, or
         when the quantile falls on an unplanned problem's infinite score)."""
-        return conformal_quantile(self.scores, alpha)
+        return conformal_quantile(self.scores, alpha, self.pac_delta)
 
     def tightening_q(self, alpha: float) -> float:
         """The radius the problem is tightened by at level ``alpha``: ``q_α`` itself."""
@@ -348,7 +367,7 @@ class Calibration(BoundCalibration):
 
     def rank(self, alpha: float) -> int:
         """Rank of ``q_α`` among the sorted scores (may exceed ``n``)."""
-        return conformal_rank(self.n, alpha)
+        return conformal_rank(self.n, alpha, self.pac_delta)
 
     def tube(self, alpha: float, n_states: int) -> Tube:
         """The tube at level ``alpha`` over ``n_states`` steps (infinite when ``q_α`` is)."""
@@ -399,6 +418,7 @@ class Calibration(BoundCalibration):
             "problem_indices": self.problem_indices.tolist(),
             "identity": self.identity,
             "metadata": self.metadata,
+            **pac_entry(self.pac_delta),
         }
 
     @classmethod
@@ -410,6 +430,7 @@ class Calibration(BoundCalibration):
             data.get("metadata", {}),
             data.get("problem_indices"),
             data.get("identity", {}),
+            data.get("pac_delta"),
         )
 
     @classmethod

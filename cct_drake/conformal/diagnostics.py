@@ -11,13 +11,7 @@ calibration problems a given calibration may well cover less than ``1 - α``;
 problems on which no plan was found) only make ``C`` stochastically larger, so the reported
 probability is then a lower bound.
 
-For integer parameters the Beta CDF is a binomial tail,
-``P(Beta(k, n + 1 - k) <= c) = P(Binomial(n, c) >= k)``, computed here exactly (no scipy).
-
-Example
--------
->>> round(beta_cdf(0.5, 2, 3), 6)  # P(Binomial(4, 1/2) >= 2) = 11/16
-0.6875
+The Beta CDF is computed exactly as a binomial tail (:func:`cct_drake.stats.beta_cdf`).
 """
 
 from __future__ import annotations
@@ -30,38 +24,10 @@ import numpy as np
 from cct_drake.conformal.calibration import Calibration
 from cct_drake.conformal.certificate import certify
 from cct_drake.conformal.per_level import LevelwiseCalibration
-from cct_drake.conformal.quantile import min_calibration_size
+from cct_drake.conformal.quantile import level_of_rank, min_calibration_size
 from cct_drake.dynamics import Dynamics
 from cct_drake.problems import PlanningProblem
-
-
-def binomial_cdf(k: int, n: int, p: float) -> float:
-    """``P(Binomial(n, p) <= k)``, an exact sum of the terms (in logs, so large ``n`` is fine)."""
-    if not 0 <= p <= 1:
-        raise ValueError(f"p must lie in [0, 1], got {p}")
-    if k < 0:
-        return 0.0
-    if k >= n:
-        return 1.0
-    if p in (0.0, 1.0):
-        return 1.0 if p == 0.0 else 0.0
-    log_p, log_q = math.log(p), math.log1p(-p)
-    log_n = math.lgamma(n + 1)
-    terms = [
-        math.exp(log_n - math.lgamma(j + 1) - math.lgamma(n - j + 1) + j * log_p
-                 + (n - j) * log_q)
-        for j in range(k + 1)
-    ]
-    return min(1.0, math.fsum(terms))
-
-
-def beta_cdf(x: float, a: int, b: int) -> float:
-    """``P(Beta(a, b) <= x)`` for integer ``a, b >= 1`` (the regularised incomplete beta)."""
-    if a < 1 or b < 1 or int(a) != a or int(b) != b:
-        raise ValueError(f"need integer a, b >= 1, got a={a}, b={b}")
-    x = min(max(float(x), 0.0), 1.0)
-    # The a-th smallest of a + b - 1 uniforms is below x iff at least a of them are.
-    return 1.0 - binomial_cdf(int(a) - 1, int(a + b - 1), x)
+from cct_drake.stats import beta_cdf
 
 
 @dataclass(frozen=True)
@@ -118,7 +84,7 @@ def diagnose(
     if not 0 <= epsilon < 1:
         raise ValueError(f"epsilon must lie in [0, 1), got {epsilon}")
     n, k, q = calibration.n_scores(alpha), calibration.rank(alpha), calibration.q(alpha)
-    min_n = min_calibration_size(alpha)
+    min_n = min_calibration_size(alpha, calibration.pac_delta)
     level = 1 - alpha
     warning = unplanned_warning(calibration)
     suffix = f"; {warning}" if warning else ""
@@ -160,7 +126,8 @@ def max_certified_level(
     """The highest level ``1 - α`` at which ``controls`` are certified, or None if at none.
 
     ``q_α`` is the ``k``-th smallest score with ``k = ceil((n + 1)(1 - α))``, so the levels
-    at which the tube is the one of the ``k``-th score are those up to ``k / (n + 1)``. The
+    at which the tube is the one of the ``k``-th score are those up to ``k / (n + 1)`` (for
+    the PAC quantile, up to :func:`~cct_drake.conformal.quantile.level_of_rank`). The
     tube grows with ``k``, hence certification is monotone in ``k`` and a bisection over the
     sorted scores finds the largest certified ``k`` with :func:`certify` itself.
 
@@ -192,4 +159,4 @@ def max_certified_level(
             lo = mid
         else:
             hi = mid - 1
-    return None if lo == 0 else lo / (calibration.n + 1)
+    return None if lo == 0 else level_of_rank(lo, calibration.n, calibration.pac_delta)

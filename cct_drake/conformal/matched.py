@@ -23,20 +23,20 @@ returned plan is certified with ``q_α`` (the ball condition with radius ``q_α`
 
 Why ``P(certified and task failed | plan returned) <= α``
 ----------------------------------------------------------
-Fix ``A`` (so ``r_α`` is fixed). The problems of ``B`` and the test problem are i.i.d., and
-each one's planner run uses its own independent seed, so the pairs ``(found_i, S_i)`` are
-i.i.d. Conditioning i.i.d. pairs on the event that each member's own ``found`` holds keeps
-the selected members i.i.d. (from the conditional law), whatever their number: given the
-set of found problems of ``B`` and that the test plan is found, the scores of those
-problems and the test score ``S`` are exchangeable. The split-conformal argument then gives
-``P(S <= q_α | found) >= 1 - α``. When ``S <= q_α`` the true trajectory lies in the tube of
+Fix ``A`` (so ``r_α`` is fixed). The problems of ``B`` and the test problem are i.i.d., and each
+one's planner run uses its own independent seed, so the pairs ``(found_i, S_i)`` are i.i.d.
+Conditioning i.i.d. pairs on the event that each member's own ``found`` holds keeps the selected
+members i.i.d. (from the conditional law), whatever their number: given the set of found
+problems of ``B`` and that the test plan is found, the scores of those problems and the test
+score ``S`` are exchangeable. The split-conformal argument then gives ``P(S <= q_α | found) >= 1
+- α`` (with ``pac_delta``, the PAC quantile: with probability at least ``1 - δ`` over ``B``,
+``P(S <= q_α | found, B) >= 1 - α``). When ``S <= q_α`` the true trajectory lies in the tube of
 radius ``q_α`` around the nominal one at every step; a certified plan's tube lies in the free
-set and ends in the goal, so its task is completed. Hence ``P(certified, task failed |
-found) <= P(S > q_α | found) <= α``. Tubes grow with ``q``, so when ``q_α <= r_α`` every
-returned plan (it solves the pilot-tightened problem) is certified, and task completion over
-returned plans -- the paper's metric -- is at least ``1 - α``. The same holds for any score
-whose tube grows with ``q`` (time-varying and displacement scores included), with a fitted
-shape fitted on ``A``.
+set and ends in the goal, so its task is completed. Hence ``P(certified, task failed | found) <=
+P(S > q_α | found) <= α``. Tubes grow with ``q``, so when ``q_α <= r_α`` every returned plan (it
+solves the pilot-tightened problem) is certified, and task completion over returned plans -- the
+paper's metric -- is at least ``1 - α``. The same holds for any score whose tube grows with
+``q`` (time-varying and displacement scores included), with a fitted shape fitted on ``A``.
 
 What it does not promise: anything for a plan made by another planner, or on a problem
 tightened by another radius, than the one calibrated (the plan is then not of the kind the
@@ -58,6 +58,7 @@ from cct_drake.conformal.calibration import (
     CalibrationMismatch,
     decode_scores,
     encode_scores,
+    pac_entry,
 )
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
 from cct_drake.conformal.scores import FullStateScore, Score, score_from_dict
@@ -128,6 +129,8 @@ class MatchedCalibration(BoundCalibration):
     score: Score = field(default_factory=FullStateScore)
     metadata: dict = field(default_factory=dict)
     identity: dict = field(default_factory=dict)
+    pac_delta: float | None = None
+    """The PAC quantile's ``δ`` (:mod:`cct_drake.conformal.quantile`), or None (marginal)."""
 
     method = "deployment-matched"
     plans_of_its_planner = True  # certify needs the planner (see "does not promise" above)
@@ -162,14 +165,14 @@ class MatchedCalibration(BoundCalibration):
 
     def q(self, alpha: float) -> float:
         """``q_α``: the conformal quantile of the matched scores (``inf`` with too few)."""
-        return conformal_quantile(self.level(alpha).scores, alpha)
+        return conformal_quantile(self.level(alpha).scores, alpha, self.pac_delta)
 
     def tightening_q(self, alpha: float) -> float:
         """The pilot radius ``r_α`` the problem is tightened by."""
         return self.level(alpha).pilot
 
     def rank(self, alpha: float) -> int:
-        return conformal_rank(self.n_scores(alpha), alpha)
+        return conformal_rank(self.n_scores(alpha), alpha, self.pac_delta)
 
     def tube(self, alpha: float, n_states: int) -> Tube:
         """The certificate's tube at level ``alpha`` (radius ``q_α``)."""
@@ -199,14 +202,15 @@ class MatchedCalibration(BoundCalibration):
     def to_dict(self) -> dict:
         return {"method": self.method, "system": self.system, "score": self.score.to_dict(),
                 "levels": [lv.to_dict() for lv in self.levels.values()],
-                "identity": self.identity, "metadata": self.metadata}
+                "identity": self.identity, "metadata": self.metadata,
+                **pac_entry(self.pac_delta)}
 
     @classmethod
     def from_dict(cls, data: dict) -> MatchedCalibration:
         levels = [MatchedLevel.from_dict(lv) for lv in data["levels"]]
         return cls({level_key(lv.alpha): lv for lv in levels}, data["system"],
                    score_from_dict(data["score"]), data.get("metadata", {}),
-                   data.get("identity", {}))
+                   data.get("identity", {}), data.get("pac_delta"))
 
     def __repr__(self) -> str:
         parts = ", ".join(f"1-α={1 - a:.2g}: pilot {lv.pilot:.3g}, q {self.q(a):.3g} "

@@ -86,6 +86,11 @@ class LevelwiseCalibration(BoundCalibration):
     def alphas(self) -> list[float]:
         return sorted(self.levels)
 
+    @property
+    def pac_delta(self) -> float | None:
+        """The levels' PAC ``δ`` (one for all of them: they come from one config)."""
+        return next(iter(self.levels.values())).pac_delta
+
     def chosen(self, alpha: float) -> str:
         """The name of the score certifying at level ``alpha``."""
         return self.level(alpha).score.name

@@ -119,7 +119,7 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
         merit, q_fit = {}, {}
         for candidate in candidates:
             score, judged = scores[candidate.name]
-            q = conformal_quantile(judged, alpha)
+            q = conformal_quantile(judged, alpha, config.calibration.pac_delta)
             q_fit[candidate.name] = float(q) if np.isfinite(q) else None
             merit[candidate.name] = judge.merit(score, q) if np.isfinite(q) else 0.0
         best = max(merit.values())

@@ -299,6 +299,8 @@ def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: Sco
     else:
         method.update(pilot_fraction=cal.pilot_fraction, pilot_iterations=cal.pilot_iterations,
                       pilot_margin=cal.pilot_margin)
+    if cal.pac_delta is not None:
+        method["pac_delta"] = cal.pac_delta
     return {
         "true_system": system.dynamics.identity(),
         "nominal_model": nominal.identity(),

@@ -213,7 +213,8 @@ def _one_score(config: ExperimentConfig, results: list[ProblemScores], label: st
     scores = np.array([score.from_deviations(envelopes[i]) if planned[i] else np.inf
                        for i in quantile])
     return Calibration(scores, system=nominal.name, score=score, problem_indices=quantile,
-                       identity=identity, metadata=metadata)
+                       identity=identity, metadata=metadata,
+                       pac_delta=config.calibration.pac_delta)
 
 
 def calibration_metadata(config: ExperimentConfig, system, nominal, n_plans: list[int],

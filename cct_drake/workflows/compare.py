@@ -122,7 +122,7 @@ def _mixed(calibrations: list[Calibration], config: ExperimentConfig) -> Calibra
         np.array(scores), first.system, first.score,
         {**first.metadata, "calibration_planners": config.comparison.calibration_planners,
          "plans_per_problem": [c.metadata["plans_per_problem"] for c in calibrations]},
-        indices, identity,
+        indices, identity, first.pac_delta,
     )
 
 

@@ -110,11 +110,13 @@ def _round(config, scores, radii, purpose, round_, indices, workers, progress, s
                      record=record)
 
 
-def _quantiles(rows: list[dict], key: Key, alphas: list[float]) -> list[float]:
-    """Per level, the conformal quantile of the found plans' scores of ``rows``."""
+def _quantiles(rows: list[dict], key: Key, alphas: list[float],
+               delta: float | None = None) -> list[float]:
+    """Per level, the conformal quantile (PAC with ``delta``) of the found plans' scores of
+    ``rows``."""
     values = [[r[_code(key)][a] for r in rows if r[_code(key)][a] is not None]
               for a in range(len(alphas))]
-    return [conformal_quantile(v, alpha) for v, alpha in zip(values, alphas, strict=True)]
+    return [conformal_quantile(v, alpha, delta) for v, alpha in zip(values, alphas, strict=True)]
 
 
 def _next_radii(radii: list[float], quantiles: list[float]) -> list[float]:
@@ -165,7 +167,7 @@ def calibrate_matched(
             score = build.make_score(spec, nominal, envelopes if spec.fitted else None, fit)
             scores[key] = score
             sup = [score.from_deviations(r.envelopes[system.label][spec.name]) for r in planned]
-            radii[key] = [conformal_quantile(sup, alpha) for alpha in alphas]
+            radii[key] = [conformal_quantile(sup, alpha, cal.pac_delta) for alpha in alphas]
             history[key] = [radii[key]]
     initial = {key: list(r) for key, r in radii.items()}
     tested = {key: [[] for _ in alphas] for key in scores}
@@ -173,7 +175,7 @@ def calibrate_matched(
         rows = _round(config, scores, radii, "pilot", round_, pilot_split, workers, progress,
                       store, executor)
         for key in scores:
-            quantiles = _quantiles(rows, key, alphas)
+            quantiles = _quantiles(rows, key, alphas, cal.pac_delta)
             for a, pair in enumerate(zip(radii[key], quantiles, strict=True)):
                 tested[key][a].append(pair)
             radii[key] = _next_radii(radii[key], quantiles)
@@ -200,5 +202,6 @@ def calibrate_matched(
                         pilot_split=[0, n_a], matched_split=[n_a, cal.n_problems])
         calibrations[key] = MatchedCalibration(
             levels, nominal.name, score, metadata,
-            build.calibration_identity(config, system, spec, [config.planner], nominal))
+            build.calibration_identity(config, system, spec, [config.planner], nominal),
+            cal.pac_delta)
     return calibrations
