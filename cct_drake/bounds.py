@@ -43,6 +43,25 @@ PositiveFloatRange = Annotated[tuple[PositiveFloat, PositiveFloat], AfterValidat
 PositiveIntRange = Annotated[tuple[PositiveInt, PositiveInt], AfterValidator(_ordered)]
 
 
+BOOLEAN = "expected a number or text, got a boolean"
+"""Why a boolean is refused where a number goes (pydantic alone would read ``True`` as 1)."""
+
+
+def holds_bool(value) -> bool:
+    """Whether ``value`` is a boolean or a list or tuple holding one."""
+    if isinstance(value, bool):
+        return True
+    return isinstance(value, list | tuple) and any(holds_bool(v) for v in value)
+
+
+@cache
+def flag_fields(cls: type) -> frozenset[str]:
+    """The fields of the dataclass ``cls`` that take a boolean (annotated ``bool``)."""
+    hints = typing.get_type_hints(cls)
+    return frozenset(f.name for f in dataclasses.fields(cls)
+                     if hints[f.name] in (bool, bool | None))
+
+
 @cache
 def _field_adapters(cls: type) -> tuple[tuple[str, TypeAdapter], ...]:
     hints = typing.get_type_hints(cls, include_extras=True)
@@ -55,6 +74,8 @@ def _field_adapters(cls: type) -> tuple[tuple[str, TypeAdapter], ...]:
 def check_fields(obj) -> None:
     """Check every field of the dataclass ``obj`` against its annotated type and bounds.
 
+    A boolean is refused in a field that does not take one, as a config section refuses it.
+
     Raises
     ------
     ValueError
@@ -62,6 +83,8 @@ def check_fields(obj) -> None:
         less than 1``.
     """
     for name, adapter in _field_adapters(type(obj)):
+        if name not in flag_fields(type(obj)) and holds_bool(getattr(obj, name)):
+            raise ValueError(f"{type(obj).__name__}.{name}: {BOOLEAN}")
         try:
             adapter.validate_python(getattr(obj, name))
         except ValidationError as err:

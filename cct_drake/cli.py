@@ -159,6 +159,20 @@ def _planner_config(config: ExperimentConfig, name: str):
         raise UsageError(f"--planner: {err}") from None
 
 
+def _check_calibrated_level(config: ExperimentConfig, alpha: float) -> None:
+    """Refuse, before calibrating, an ``--alpha`` that the config's calibration will not hold:
+    a deployment-matched or ``auto`` calibration exists at the config's levels only."""
+    from cct_drake.conformal.levels import level_key
+
+    by_level = (config.calibration.method == "deployment-matched"
+                or config.calibration.score[0].name == "auto")
+    levels = {level_key(a) for a in config.evaluation.alphas}
+    if by_level and level_key(alpha) not in levels:
+        known = ", ".join(f"{a:g}" for a in sorted(levels))
+        raise UsageError(f"--alpha {alpha:g}: this config calibrates per level, at alphas "
+                         f"{known} only (evaluation.alphas)")
+
+
 def _solve_calibration(path: Path | None, config: ExperimentConfig, planner_config,
                        beta: float | None, score: str | None, workers, quiet):
     """The calibration ``solve`` certifies with, and its true system.
@@ -295,6 +309,8 @@ def solve(
     check_output_file(animate, "--animate", "solve.gif")
     _check_sampleable(config)
     planner_config = config.planner if planner is None else _planner_config(config, planner)
+    if calibration is None:
+        _check_calibrated_level(config, alpha)
     cal, system = _solve_calibration(calibration, config, planner_config, beta, score, workers,
                                      quiet)
     report = solve_problem(config, problem, alpha, cal, system,

@@ -8,7 +8,7 @@ import yaml
 from typer.testing import CliRunner
 
 from cct_drake.cli import app
-from cct_drake.config import ConfigError, parse_config
+from cct_drake.config import ConfigError, auto_candidates, parse_config
 from cct_drake.conformal import (
     Calibration,
     CalibrationMismatch,
@@ -20,6 +20,7 @@ from cct_drake.conformal import (
 )
 from cct_drake.dynamics import Dubins
 from cct_drake.problems import Circle, PlanningProblem, Workspace
+from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate_scores
 
 ALONE = [{"name": "full-state"}, {"name": "position"},
@@ -54,7 +55,7 @@ def test_auto_chooses_per_level_on_the_fit_split_and_keeps_the_quantile_split(
     auto = cals["beta=0.1", "auto"]
     assert isinstance(auto, LevelwiseCalibration) and auto.alphas == [0.1, 0.5, 0.7]
     info = auto.metadata["auto"]
-    assert info["choose_by"] == choose_by and info["quantile_split"] == [6, 12]
+    assert info["choose_by"] == choose_by and info["fit_quantile_split"] == [6, 12]
     for level in info["levels"]:
         merit = level["merit"]
         assert list(merit) == NAMES and all(0 <= m <= 1 for m in merit.values())
@@ -119,6 +120,11 @@ def test_the_highest_certified_level_is_searched_over_the_calibrated_levels():
     controls = np.zeros((100, 1))
     assert max_certified_level(_levelwise(), controls, problem, nominal) == 0.5
     assert max_certified_level(_levelwise(), np.zeros((10, 1)), problem, nominal) is None
+    # Tubes of two scores are not nested: certified at 0.9 but not at 0.5 is no level at all.
+    low = Calibration(np.arange(1.0, 20.0), system="dubins")
+    swapped = LevelwiseCalibration({0.5: low, 0.1: _levelwise().level(0.5)}, system="dubins")
+    assert swapped.q(0.1) < swapped.q(0.5)
+    assert max_certified_level(swapped, controls, problem, nominal) is None
 
 
 def test_solve_reads_an_auto_calibration_file(tmp_path):
@@ -142,3 +148,85 @@ def test_solve_reads_an_auto_calibration_file(tmp_path):
     assert refused.exit_code == 2
     errors = [line for line in refused.output.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and "alpha=0.3 was not calibrated" in errors[0]
+
+
+def test_auto_with_the_deployment_matched_method_is_each_chosen_candidates_own():
+    """With the deployment-matched method, auto chooses on the pilot split (and the selection
+    problems); each level is then exactly the matched calibration of the chosen candidate
+    alone at that level (same pilot, same matched plans and scores), so its guarantee is
+    that method's. It needs the planner to certify, like any matched calibration."""
+    from cct_drake.config.base import dump_registered
+    from cct_drake.conformal import MatchedCalibration
+
+    base = {"seed": 2, "system": {"name": "dubins", "betas": [0.1]},
+            "planner": {"max_iterations": 500}, "problems": {"horizon": 300},
+            "calibration": {"n_problems": 20, "plans_per_problem": 2,
+                            "method": "deployment-matched", "pilot_iterations": 1},
+            "evaluation": {"alphas": [0.7, 0.5, 0.2]}}
+
+    def calibration(score):
+        cfg = parse_config({**base, "calibration": {**base["calibration"], "score": [score]}})
+        return cfg, calibrate_scores(cfg, workers=1, progress=False)
+
+    cfg, cals = calibration({"name": "auto", "judge_problems": 20})
+    auto = cals["beta=0.1", "auto"]
+    assert isinstance(auto, LevelwiseCalibration) and auto.method == "deployment-matched"
+    info = auto.metadata["auto"]
+    assert info["shape_split"] == [0, 4] and info["fit_quantile_split"] == [4, 8]  # A = 0..7
+    for level in info["levels"]:
+        alpha, inner = level["alpha"], auto.level(level["alpha"])
+        assert isinstance(inner, MatchedCalibration)  # holding the levels it was chosen at
+        assert inner.alphas == sorted(lv["alpha"] for lv in info["levels"]
+                                      if lv["chosen"] == level["chosen"])
+        candidate = next(c for c in auto_candidates(cfg.calibration.score[0])
+                         if c.name == level["chosen"])
+        _, alone = calibration(dump_registered(candidate))
+        own = alone["beta=0.1", candidate.name].level(alpha)
+        assert inner.level(alpha).pilot == own.pilot
+        np.testing.assert_array_equal(inner.level(alpha).scores, own.scores)
+        assert inner.level(alpha).problem_indices.min() >= 8
+    path_text = auto.to_json()
+    (back,) = load_calibrations_text(path_text)
+    assert back.method == "deployment-matched" and back.alphas == auto.alphas
+    assert back.level(0.5).metadata["pilot_split"] == [0, 8]
+    with pytest.raises(CalibrationMismatch, match="certifies only plans of its planner"):
+        back.certify(np.zeros((1, 1)), build.sample_problem(cfg, "test", 0),
+                     build.nominal_model(cfg.system), 0.5)
+
+
+def load_calibrations_text(text):
+    from cct_drake.conformal.calibration import calibrations_from_json
+
+    return calibrations_from_json(text)
+
+
+def test_with_a_pac_quantile_auto_judges_at_the_level_the_final_rank_targets():
+    """With ``pac_delta``, the PAC rank among the few scores of the fit split would be far
+    higher than the final quantile's (or infinite); the candidates are judged at the level
+    the final PAC rank targets instead, so each level whose final quantile is finite was
+    judged on finite tubes."""
+    cfg = parse_config({
+        "system": {"name": "dubins", "betas": [0.1]}, "planner": {"max_iterations": 500},
+        "problems": {"horizon": 300},
+        "calibration": {"n_problems": 40, "plans_per_problem": 2, "pac_delta": 0.1,
+                        "score": [{"name": "auto", "fit_fraction": 0.5,
+                                   "judge_problems": 10}]},
+        "evaluation": {"alphas": [0.5, 0.3, 0.1]}})
+    auto = calibrate_scores(cfg, workers=1, progress=False)["beta=0.1", "auto"]
+    assert auto.pac_delta == 0.1
+    finite = 0
+    for level in auto.metadata["auto"]["levels"]:
+        if np.isfinite(auto.q(level["alpha"])):
+            finite += 1
+            assert any(q is not None for q in level["q_fit"].values())
+    assert finite >= 2
+
+
+def test_solve_refuses_a_level_auto_will_not_calibrate_before_calibrating(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(_config("success").model_dump(mode="json")))
+    run = CliRunner().invoke(app, ["solve", str(path), "--problem", "0", "--alpha", "0.3"])
+    assert run.exit_code == 2
+    assert run.output.strip().splitlines() == [
+        "error: --alpha 0.3: this config calibrates per level, at alphas 0.1, 0.5, 0.7 only "
+        "(evaluation.alphas)"]

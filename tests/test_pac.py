@@ -19,15 +19,16 @@ from cct_drake.workflows.calibrate import calibrate_scores
 from cct_drake.workflows.systems import true_systems
 
 CASES = [(n, alpha, delta) for n in (5, 19, 40, 99, 300) for alpha in (0.5, 0.3, 0.1)
-         for delta in (0.05, 0.1, 0.3)]
+         for delta in (0.05, 0.1, 0.3, 0.7)]
 
 
 @pytest.mark.parametrize("n, alpha, delta", CASES)
 def test_the_pac_rank_is_the_smallest_rank_with_at_most_delta_below_the_level(n, alpha, delta):
-    """Against a scan of every rank; ``n + 1`` when none will do."""
-    ok = [k for k in range(1, n + 1) if beta_cdf(1 - alpha, k, n + 1 - k) <= delta]
+    """Against a scan of every rank from the paper's (never below it, which a large δ alone
+    would allow); ``n + 1`` when none will do."""
+    marginal = conformal_rank(n, alpha)
+    ok = [k for k in range(marginal, n + 1) if beta_cdf(1 - alpha, k, n + 1 - k) <= delta]
     assert conformal_rank(n, alpha, delta) == (ok[0] if ok else n + 1)
-    assert conformal_rank(n, alpha, delta) >= conformal_rank(n, alpha) or delta > 0.5
     k = conformal_rank(n, alpha, delta)
     if k <= n:  # its level is the inverse: rank k serves 1 - alpha but not a hair above
         level = level_of_rank(k, n, delta)

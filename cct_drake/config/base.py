@@ -11,7 +11,6 @@ module was imported (a plug-in, a test) is accepted like a built-in one.
 from __future__ import annotations
 
 import dataclasses
-import typing
 from functools import cache
 from pathlib import Path
 from typing import Annotated, Any
@@ -28,7 +27,7 @@ from pydantic import (
 )
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
-from cct_drake.bounds import omit_defaults
+from cct_drake.bounds import BOOLEAN, flag_fields, holds_bool, omit_defaults
 from cct_drake.registry import Registry
 
 
@@ -36,20 +35,10 @@ class ConfigError(ValueError):
     """A config that cannot be used; the message is one line naming the key."""
 
 
-def _holds_bool(value) -> bool:
-    """Whether ``value`` is a boolean or a list holding one (sections check their own)."""
-    if isinstance(value, bool):
-        return True
-    return isinstance(value, list | tuple) and any(_holds_bool(v) for v in value)
-
-
-BOOLEAN = "expected a number or text, got a boolean"
-
-
 def boolean_key(data: dict, flags: frozenset[str]) -> str | None:
     """The first key of ``data`` that is not in ``flags`` but holds a boolean (pydantic would
     read ``n_obstacles: true`` as 1), or None."""
-    return next((k for k, v in data.items() if k not in flags and _holds_bool(v)), None)
+    return next((k for k, v in data.items() if k not in flags and holds_bool(v)), None)
 
 
 class Section(BaseModel):
@@ -84,8 +73,7 @@ def _fields(cls: type) -> frozenset[str]:
 def _flags(cls: type) -> frozenset[str]:
     """The boolean keys of a config class."""
     if dataclasses.is_dataclass(cls):
-        hints = typing.get_type_hints(cls)
-        return frozenset(k for k in _fields(cls) if hints[k] in (bool, bool | None))
+        return flag_fields(cls)
     return frozenset(k for k, f in cls.model_fields.items() if f.annotation in (bool, bool | None))
 
 

@@ -23,7 +23,7 @@ from cct_drake.bounds import (
 )
 from cct_drake.config.base import ConfigError, Section, parse_config
 from cct_drake.config.planners import PlannerConfig
-from cct_drake.config.scores import AutoScoreConfig, FullStateScoreConfig, ScoreSection
+from cct_drake.config.scores import FullStateScoreConfig, ScoreSection
 from cct_drake.config.systems import QuadrotorDynamicsConfig, SystemConfig
 from cct_drake.planners.rrt import RRTOptions
 from cct_drake.registry import PLANNERS
@@ -129,7 +129,7 @@ class CalibrationConfig(Section):
             for key in PILOT_OPTIONS:
                 data.pop(key, None)
         if self.pac_delta is None:  # the paper's quantile: dumps and hashes as before
-            data.pop("pac_delta")
+            data.pop("pac_delta", None)
         return data
 
     def n_pilot(self) -> int:
@@ -147,10 +147,6 @@ class CalibrationConfig(Section):
         names = [s.name for s in self.score]
         if len(set(names)) != len(names):
             raise ValueError(f"score: each score may appear once, got {names}")
-        auto = any(s.name == AutoScoreConfig.name for s in self.score)
-        if self.method == "deployment-matched" and auto:
-            raise ValueError("score: auto chooses on the fit split of the sup-over-plans "
-                             "method; the deployment-matched method does not take it yet")
         for spec in self.score:
             n_fit = spec.n_fit(self.n_problems)
             if spec.fitted and not 1 <= n_fit < self.n_problems:

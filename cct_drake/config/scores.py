@@ -8,8 +8,9 @@ divides it by ``floor + ||p̂_t - p̂_0||``, the nominal trajectory's distance f
 ``displacement-capsule`` measures the position deviation against a capsule along that
 displacement, its shape fitted on the first ``fit_fraction`` of the calibration problems.
 ``auto`` chooses one of those five per level on the first ``fit_fraction`` of the calibration
-problems (:func:`auto_candidates`, :mod:`cct_drake.workflows.auto_score`) and takes the chosen
-one's quantile on the others. Each class is registered in :data:`cct_drake.registry.SCORES`; a
+problems (the pilot split, with the deployment-matched method) and fresh selection problems
+(:func:`auto_candidates`, :mod:`cct_drake.workflows.auto_score`), and takes the chosen one's
+quantile on the others. Each class is registered in :data:`cct_drake.registry.SCORES`; a
 section's ``name`` chooses it, and an option of another score is an error naming that score.
 """
 

@@ -187,6 +187,13 @@ class BoundCalibration:
     """Whether the radius holds only for plans of the calibration's own planner, so that
     :meth:`certify` needs the planner (the deployment-matched method)."""
 
+    def _check_pac(self) -> None:
+        """Refuse a quantile other than the one the identity records (``pac_delta``)."""
+        recorded = self.identity.get("method", {}).get("pac_delta")
+        if self.identity and recorded != self.pac_delta:
+            raise ValueError(f"pac_delta: {self.pac_delta!r} for the quantile, {recorded!r} in "
+                             "the calibration's identity")
+
     def check(self, expected: dict) -> None:
         """Raise :class:`CalibrationMismatch` unless the identity agrees with ``expected``
         on every field it names, and on every option of the method both ways (nothing is
@@ -328,6 +335,7 @@ class Calibration(BoundCalibration):
 
     def __post_init__(self):
         self.scores = np.asarray(self.scores, dtype=float).ravel()
+        self._check_pac()
         if np.any(np.isnan(self.scores)) or np.any(self.scores < 0):
             raise ValueError("calibration scores must be non-negative (+inf for a problem "
                              "without a plan under unplanned='infinite')")
@@ -458,7 +466,7 @@ def calibration_from_dict(data: dict):
     if not isinstance(data, dict):
         raise ValueError("a calibration entry must be a JSON object")
     method = data.get("method", METHOD)
-    if method == METHOD and "levels" in data:
+    if "score_name" in data:  # a score chosen per level, one calibration per level
         from cct_drake.conformal.per_level import LevelwiseCalibration
 
         return LevelwiseCalibration.from_dict(data)

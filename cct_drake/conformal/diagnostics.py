@@ -132,16 +132,21 @@ def max_certified_level(
     sorted scores finds the largest certified ``k`` with :func:`certify` itself.
 
     A levelwise calibration (``auto``'s score chosen per level) certifies at its calibrated
-    levels only, each with its own score: the highest of those whose tube certifies. A
+    levels only, each with its own score, and its tubes need not be nested: the highest level
+    such that the plan is certified at it and at every calibrated level below it (None for a
+    levelwise deployment-matched one, as for any deployment-matched one). A
     deployment-matched calibration certifies at its calibrated levels only, each for plans
     made on that level's pilot-tightened problem, so there is no level to search: None.
     """
-    if isinstance(calibration, LevelwiseCalibration):
+    if isinstance(calibration, LevelwiseCalibration) and not calibration.plans_of_its_planner:
         calibration.check_nominal(nominal)
-        certified = [alpha for alpha in calibration.alphas
-                     if certify(controls, problem, nominal,
-                                calibration.tube(alpha, problem.horizon + 1)).certified]
-        return round(1 - min(certified), 10) if certified else None
+        highest = None  # levels' tubes have different shapes: not nested, so climb from the
+        for alpha in sorted(calibration.alphas, reverse=True):  # lowest and stop at a failure
+            if not certify(controls, problem, nominal,
+                           calibration.tube(alpha, problem.horizon + 1)).certified:
+                break
+            highest = round(1 - alpha, 10)
+        return highest
     if not isinstance(calibration, Calibration):
         return None
     calibration.check_nominal(nominal)

@@ -55,19 +55,14 @@ import numpy as np
 
 from cct_drake.conformal.calibration import (
     BoundCalibration,
-    CalibrationMismatch,
     decode_scores,
     encode_scores,
     pac_entry,
 )
+from cct_drake.conformal.levels import ByLevel, level_key
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
 from cct_drake.conformal.scores import FullStateScore, Score, score_from_dict
 from cct_drake.problems import PlanningProblem, Tube
-
-
-def level_key(alpha: float) -> float:
-    """The key of a level in :attr:`MatchedCalibration.levels` (``alpha`` to 10 decimals)."""
-    return round(float(alpha), 10)
 
 
 @dataclass(eq=False)
@@ -115,7 +110,7 @@ class MatchedLevel:
 
 
 @dataclass(eq=False)
-class MatchedCalibration(BoundCalibration):
+class MatchedCalibration(ByLevel, BoundCalibration):
     """A deployment-matched calibration: per level, a pilot radius and the matched scores.
 
     It offers what :class:`~cct_drake.conformal.calibration.Calibration` offers, level by
@@ -133,32 +128,18 @@ class MatchedCalibration(BoundCalibration):
     """The PAC quantile's ``δ`` (:mod:`cct_drake.conformal.quantile`), or None (marginal)."""
 
     method = "deployment-matched"
+    kind = method
     plans_of_its_planner = True  # certify needs the planner (see "does not promise" above)
 
     def __post_init__(self):
-        self.levels = {level_key(lv.alpha): lv for lv in self.levels.values()}
-        if not self.levels:
-            raise ValueError("a deployment-matched calibration needs at least one level")
+        self.levels = self._key_levels({lv.alpha: lv for lv in self.levels.values()})
+        self._check_pac()
         used = np.concatenate([lv.problem_indices for lv in self.levels.values()])
         shared = np.intersect1d(used, self.score.fit_indices)
         if shared.size:
             raise ValueError(f"the {self.score.name} score was fitted on calibration problems "
                              f"{shared[:5].tolist()} whose matched scores give the quantile")
 
-
-    def level(self, alpha: float) -> MatchedLevel:
-        """The calibrated level ``alpha``; a one-line error naming the calibrated ones."""
-        try:
-            return self.levels[level_key(alpha)]
-        except KeyError:
-            known = ", ".join(f"{a:g}" for a in sorted(self.levels))
-            raise CalibrationMismatch(f"alpha={alpha:g} was not calibrated by this "
-                                      f"deployment-matched calibration (alphas: {known})"
-                                      ) from None
-
-    @property
-    def alphas(self) -> list[float]:
-        return sorted(self.levels)
 
     def n_scores(self, alpha: float) -> int:
         return int(self.level(alpha).scores.size)

@@ -1,22 +1,25 @@
-"""A calibration whose score is chosen per level: one paper's calibration for each level.
+"""A calibration whose score is chosen per level: one calibration for each level.
 
 The ``auto`` score (:mod:`cct_drake.workflows.auto_score`) chooses, at each level ``α`` of the
-config, the candidate score that leaves the planner the most room at that level, looking at
-the fit split of the calibration problems only. Which score is best depends on the level (under
-a turn-rate gain error a displacement score solves the most problems at ``1 - α = 0.5`` and
-swallows the goal at ``0.9``), so one choice for all levels gives up planner success at the
-others. :class:`LevelwiseCalibration` holds, for each calibrated level, the
-:class:`~cct_drake.conformal.calibration.Calibration` of the score chosen there.
+config, the candidate score under which the planner solves the most tightened problems at that
+level, looking at the fit split of the calibration problems and at fresh selection problems
+only. Which score is best depends on the level (under a turn-rate gain error a displacement
+score solves the most problems at ``1 - α = 0.5`` and swallows the goal at ``0.9``), so one
+choice for all levels gives up planner success at the others. :class:`LevelwiseCalibration`
+holds, for each calibrated level, the calibration of the score chosen there: a
+:class:`~cct_drake.conformal.calibration.Calibration` (the paper's method) or a
+:class:`~cct_drake.conformal.matched.MatchedCalibration` (deployment-matched), whose guarantee
+the level then carries.
 
 The guarantee, level by level
 -----------------------------
-At a level ``α``, the score and its fitted shape are functions of the fit split ``F`` only.
-Given ``F`` they are fixed, and the scores of the quantile split and of a test problem are
-exchangeable, so the level's calibration gives ``P(R <= q_α | F) >= 1 - α`` for its score's
-tube, and the certificate at ``α`` inherits the paper's statement for that tube; averaging
-over ``F`` gives it marginally. Each level's statement is about its own score: two levels may
-certify with tubes of different shapes, and nothing is claimed at a level that was not
-calibrated (the choice at ``α`` was made for ``α``), so any other ``alpha`` is an error.
+At a level ``α``, the score and its fitted shape are functions of the fit split ``F`` and the
+selection problems only. Given them they are fixed, and the scores of the quantile split and of
+a test problem are exchangeable, so the level's calibration gives ``P(R <= q_α | F) >= 1 - α``
+for its score's tube, and the certificate at ``α`` inherits the paper's statement for that tube;
+averaging over ``F`` gives it marginally. Each level's statement is about its own score: two
+levels may certify with tubes of different shapes, and nothing is claimed at a level that was
+not calibrated (the choice at ``α`` was made for ``α``), so any other ``alpha`` is an error.
 
 Example
 -------
@@ -33,23 +36,23 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from cct_drake.conformal.calibration import (
-    METHOD,
     BoundCalibration,
-    Calibration,
-    CalibrationMismatch,
+    calibration_from_dict,
+    same_identity,
 )
-from cct_drake.conformal.matched import level_key
+from cct_drake.conformal.levels import ByLevel
 from cct_drake.problems import PlanningProblem, Tube
 
 
 @dataclass(eq=False)
-class LevelwiseCalibration(BoundCalibration):
-    """One :class:`~cct_drake.conformal.calibration.Calibration` per calibrated level.
+class LevelwiseCalibration(ByLevel, BoundCalibration):
+    """One calibration per calibrated level, each of the score chosen there.
 
     Parameters
     ----------
-    levels : dict of float to Calibration
-        Level ``alpha`` -> the calibration certifying at that level (its own score).
+    levels : dict of float to Calibration or MatchedCalibration
+        Level ``alpha`` -> the calibration certifying at that level (its own score), all of
+        one method.
     system : str
         Name of the true system the scores were measured on.
     score_name : str
@@ -59,32 +62,28 @@ class LevelwiseCalibration(BoundCalibration):
         records what was chosen at each level and why.
     """
 
-    levels: dict[float, Calibration]
+    levels: dict[float, BoundCalibration]
     system: str
     score_name: str = "auto"
     metadata: dict = field(default_factory=dict)
     identity: dict = field(default_factory=dict)
 
-    method = METHOD
+    kind = "levelwise"
 
     def __post_init__(self):
-        self.levels = {level_key(alpha): cal for alpha, cal in self.levels.items()}
-        if not self.levels:
-            raise ValueError("a levelwise calibration needs at least one level")
-
-    def level(self, alpha: float) -> Calibration:
-        """The calibration of level ``alpha``; a one-line error naming the calibrated ones."""
-        try:
-            return self.levels[level_key(alpha)]
-        except KeyError:
-            known = ", ".join(f"{a:g}" for a in self.alphas)
-            raise CalibrationMismatch(
-                f"alpha={alpha:g} was not calibrated: the {self.score_name} score was chosen "
-                f"per level, at alphas {known}") from None
+        self.levels = self._key_levels(self.levels)
+        if len({cal.method for cal in self.levels.values()}) > 1:
+            raise ValueError("a levelwise calibration's levels need one calibration method")
 
     @property
-    def alphas(self) -> list[float]:
-        return sorted(self.levels)
+    def method(self) -> str:
+        """The levels' calibration method (``sup-over-plans`` or ``deployment-matched``)."""
+        return next(iter(self.levels.values())).method
+
+    @property
+    def plans_of_its_planner(self) -> bool:
+        """Whether :meth:`certify` needs the planner: as the levels' method says."""
+        return next(iter(self.levels.values())).plans_of_its_planner
 
     @property
     def pac_delta(self) -> float | None:
@@ -96,7 +95,7 @@ class LevelwiseCalibration(BoundCalibration):
         return self.level(alpha).score.name
 
     def n_scores(self, alpha: float) -> int:
-        return self.level(alpha).n
+        return self.level(alpha).n_scores(alpha)
 
     def q(self, alpha: float) -> float:
         return self.level(alpha).q(alpha)
@@ -121,20 +120,27 @@ class LevelwiseCalibration(BoundCalibration):
 
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:
-        """One entry of a calibration file: each level's calibration without the identity
-        and metadata, which the entry holds once."""
-        levels = [{"alpha": alpha, **{k: v for k, v in cal.to_dict().items()
-                                      if k not in ("identity", "metadata", "method", "system")}}
-                  for alpha, cal in sorted(self.levels.items())]
+        """One entry of a calibration file: each level's calibration without the identity,
+        which the entry holds once, and without its metadata where that is the entry's."""
+        levels = []
+        for alpha, cal in sorted(self.levels.items()):
+            entry = {k: v for k, v in cal.to_dict().items()
+                     if k not in ("identity", "method", "system")}
+            if same_identity(entry["metadata"], self.metadata):
+                del entry["metadata"]
+            levels.append({"alpha": alpha, **entry})
         return {"method": self.method, "system": self.system, "score_name": self.score_name,
                 "levels": levels, "identity": self.identity, "metadata": self.metadata}
 
     @classmethod
     def from_dict(cls, data: dict) -> LevelwiseCalibration:
-        levels = {float(lv["alpha"]): Calibration.from_dict({**lv, "system": data["system"]})
+        metadata = data.get("metadata", {})
+        levels = {float(lv["alpha"]): calibration_from_dict(
+                      {"metadata": metadata, **lv, "method": data["method"],
+                       "system": data["system"], "identity": data.get("identity", {})})
                   for lv in data["levels"]}
-        return cls(levels, data["system"], data.get("score_name", "auto"),
-                   data.get("metadata", {}), data.get("identity", {}))
+        return cls(levels, data["system"], data.get("score_name", "auto"), metadata,
+                   data.get("identity", {}))
 
     def __repr__(self) -> str:
         parts = ", ".join(f"1-α={1 - a:.2g}: {cal.score.name} q {cal.q(a):.3g}"

@@ -9,8 +9,9 @@ a little more. The PAC rank (``delta``) is the smallest ``k`` with
 ``P(Beta(k, n + 1 - k) < 1 - α) <= δ``: with probability at least ``1 - δ`` over the
 calibration set, the coverage *given that set* is at least ``1 - α`` (Vovk 2012,
 "Conditional validity of inductive conformal predictors"). It asks for a larger rank, hence
-a larger radius, the more so the fewer the scores. Ties among the scores only make ``C``
-stochastically larger, so both statements hold with ties too.
+a larger radius, the more so the fewer the scores; it is never below the paper's rank (for
+``δ >= 1/2`` the Beta condition alone could be), so the marginal statement holds too. Ties among
+the scores only make ``C`` stochastically larger, so both statements hold with ties too.
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ _RANK_SLACK = 1e-9
 
 def conformal_rank(n: int, alpha: float, delta: float | None = None) -> int:
     """The rank of the conformal quantile among ``n`` scores: ``ceil((n + 1)(1 - alpha))``, or
-    with ``delta`` the PAC rank (the module docstring); ``n + 1`` when no rank up to ``n``
-    will do.
+    with ``delta`` the PAC rank (the module docstring), never below that one; ``n + 1`` when
+    no rank up to ``n`` will do.
 
     Examples
     --------
@@ -47,7 +48,7 @@ def conformal_rank(n: int, alpha: float, delta: float | None = None) -> int:
         raise ValueError(f"delta must lie in (0, 1), got {delta}")
     # P(Beta(k, n + 1 - k) < 1 - alpha) falls as k grows: bisect for the first k <= n with
     # at most delta of it, n + 1 (an infinite quantile) when even k = n has more.
-    lo, hi = 1, n + 1
+    lo, hi = marginal, n + 1
     while lo < hi:
         k = (lo + hi) // 2
         if beta_cdf(1 - alpha, k, n + 1 - k) <= delta:
@@ -59,15 +60,18 @@ def conformal_rank(n: int, alpha: float, delta: float | None = None) -> int:
 
 def level_of_rank(k: int, n: int, delta: float | None = None) -> float:
     """The highest level ``1 - alpha`` whose rank among ``n`` scores is at most ``k``:
-    ``k / (n + 1)``, or with ``delta`` the ``delta``-quantile of ``Beta(k, n + 1 - k)``
-    (the inverse of :func:`conformal_rank`; 0 for ``k = 0``)."""
+    ``k / (n + 1)``, or with ``delta`` the smaller of that and the ``delta``-quantile of
+    ``Beta(k, n + 1 - k)`` (the inverse of :func:`conformal_rank`; 0 for ``k = 0``)."""
     if not 0 <= k <= n:
         raise ValueError(f"rank {k} of {n} scores")
     if k == 0:
         return 0.0
     if delta is None:
         return k / (n + 1)
-    lo, hi = 0.0, 1.0  # the largest x with P(Beta(k, n + 1 - k) < x) <= delta
+    marginal = k / (n + 1)
+    if beta_cdf(marginal, k, n + 1 - k) <= delta:
+        return marginal
+    lo, hi = 0.0, marginal  # the largest x with P(Beta(k, n + 1 - k) < x) <= delta
     for _ in range(60):
         mid = (lo + hi) / 2
         lo, hi = (mid, hi) if beta_cdf(mid, k, n + 1 - k) <= delta else (lo, mid)

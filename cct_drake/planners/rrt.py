@@ -15,7 +15,7 @@ against the problem, so the states a caller sees are those every other component
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Annotated, ClassVar, Literal
 
 import numpy as np
@@ -76,13 +76,6 @@ class RRTOptions:
 
     def __post_init__(self):
         check_fields(self)
-        # pydantic reads a boolean as a number (True as 1.0); a config refuses one, so here too
-        for f in fields(self):
-            value = getattr(self, f.name)
-            values = value if isinstance(value, tuple) else (value,)
-            if any(isinstance(v, bool) for v in values):
-                raise ValueError(f"{type(self).__name__}.{f.name}: expected a number, got a "
-                                 "boolean")
 
 
 def _compile_for(compiled: CompiledStep, dynamics: Dynamics) -> None:

@@ -5,7 +5,8 @@ displacement scores suit a slowdown, and under a turn-rate gain error they solve
 problems at ``1 - α = 0.5`` but swallow the goal at ``0.9``; the time-normalized score is the
 steadiest; the paper's full-state score erodes the start (``dubins_mismatches.yaml``). So at
 each level ``α`` of the config, ``auto`` chooses among :func:`~cct_drake.config.auto_candidates`,
-looking only at the fit split ``F`` (the first ``fit_fraction`` of the calibration problems):
+looking only at the fit split ``F`` (the first ``fit_fraction`` of the calibration problems;
+with the deployment-matched method, its pilot split, :mod:`cct_drake.workflows.matched`):
 
 1. ``F`` is halved. On the first half each candidate's shape is fitted (a fitted profile or
    capsule; nothing for the others); on the second half its scores give a quantile ``q_c``
@@ -24,7 +25,8 @@ looking only at the fit split ``F`` (the first ``fit_fraction`` of the calibrati
    first), so a candidate with an infinite ``q_c`` (too few scores in the second half for
    ``α``) is never preferred.
 3. The chosen score's shape is fitted on all of ``F`` and its quantile taken on the other
-   problems, exactly as for that score alone; the levels are held by a
+   problems, exactly as for that score alone (with the deployment-matched method: its pilot
+   and matched plans at that level); the levels are held by a
    :class:`~cct_drake.conformal.LevelwiseCalibration`.
 
 Why the guarantee is unchanged: at each level the choice and the shape are functions of ``F``
@@ -39,13 +41,14 @@ be small there). Each level's statement is for its own chosen score.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from cct_drake.config import ExperimentConfig, ScoreConfig, auto_candidates
 from cct_drake.conformal import Score, certify
-from cct_drake.conformal.quantile import conformal_quantile
+from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
 from cct_drake.dynamics import Dynamics
 from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem
@@ -79,18 +82,27 @@ class LevelChoice:
 
 
 def choose_scores(config: ExperimentConfig, results: list, label: str, spec: ScoreConfig,
-                  nominal: Dynamics) -> tuple[list[LevelChoice], dict]:
+                  nominal: Dynamics, n_fit: int,
+                  n_quantile: int) -> tuple[list[LevelChoice], dict]:
     """The candidate chosen at each of the config's levels, and the splits the choice used.
 
     Parameters
     ----------
     results : list of ProblemScores
-        Every calibration problem's envelopes, in index order (those of the candidates are
-        under ``auto/NAME``).
+        The envelopes of the calibration problems ``0 .. n_fit - 1`` at least, in index
+        order (those of the candidates are under ``auto/NAME``).
     label : str
         The true system.
     spec : ScoreConfig
-        The ``auto`` score (its ``fit_fraction``, ``floor`` and ``choose_by``).
+        The ``auto`` score (its ``floor``, ``choose_by`` and ``judge_problems``).
+    n_fit : int
+        The fit split ``F``: the first ``n_fit`` problems (``fit_fraction`` of them for the
+        paper's method, the pilot split for the deployment-matched one).
+    n_quantile : int
+        How many problems the final quantile is taken on (a number fixed by the config): with
+        a PAC quantile (``calibration.pac_delta``) a candidate is judged at the coverage
+        level that quantile's rank targets among them, not with the PAC rank among the few
+        scores of ``F``, which would be far larger, or infinite.
 
     Returns
     -------
@@ -98,9 +110,8 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
         One per level of ``config.evaluation.alphas``, in that order.
     splits : dict
         ``choose_by``, ``judge_problems`` and the two halves of the fit split,
-        ``shape_split`` and ``quantile_split`` (``[start, stop)``).
+        ``shape_split`` and ``fit_quantile_split`` (``[start, stop)``).
     """
-    n_fit = spec.n_fit(len(results))
     half = max(1, n_fit // 2)
     shape_split = np.arange(half)
     quantile_split = np.arange(half, n_fit) if n_fit > half else shape_split
@@ -116,10 +127,11 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
         scores[candidate.name] = (score, [score.from_deviations(envelopes[i]) for i in planned])
     choices = []
     for alpha in config.evaluation.alphas:
+        judged_alpha = _judged_alpha(alpha, config.calibration.pac_delta, n_quantile)
         merit, q_fit = {}, {}
         for candidate in candidates:
             score, judged = scores[candidate.name]
-            q = conformal_quantile(judged, alpha, config.calibration.pac_delta)
+            q = math.inf if judged_alpha is None else conformal_quantile(judged, judged_alpha)
             q_fit[candidate.name] = float(q) if np.isfinite(q) else None
             merit[candidate.name] = judge.merit(score, q) if np.isfinite(q) else 0.0
         best = max(merit.values())
@@ -127,7 +139,17 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
         choices.append(LevelChoice(float(alpha), chosen, merit, q_fit))
     return choices, {"choose_by": spec.choose_by, "judge_problems": spec.judge_problems,
                      "shape_split": [0, half],
-                     "quantile_split": [int(quantile_split[0]), int(quantile_split[-1]) + 1]}
+                     "fit_quantile_split": [int(quantile_split[0]), int(quantile_split[-1]) + 1]}
+
+
+def _judged_alpha(alpha: float, delta: float | None, n_quantile: int) -> float | None:
+    """The level a candidate's tube is judged at: ``alpha`` itself, or for a PAC quantile the
+    marginal level of its rank among ``n_quantile`` scores (None when that rank exceeds
+    ``n_quantile``: the level will not be certifiable whatever is chosen)."""
+    if delta is None:
+        return alpha
+    k = conformal_rank(n_quantile, alpha, delta)
+    return None if k > n_quantile else 1 - k / (n_quantile + 1)
 
 
 class _Judge:

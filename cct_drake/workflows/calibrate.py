@@ -186,13 +186,14 @@ def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label
                           metadata)
     from cct_drake.workflows.auto_score import choose_scores
 
-    choices, splits = choose_scores(config, results, label, spec, nominal)
+    choices, splits = choose_scores(config, results, label, spec, nominal, n_fit,
+                                    len(results) - n_fit)
     metadata = {**metadata, "auto": {**splits, "levels": [c.to_dict() for c in choices]}}
     # The quantile split is auto's (not the candidate's own): the choice saw all of F.
-    by_candidate = {c.chosen.name: _one_score(config, results, label, c.chosen,
-                                              f"auto/{c.chosen.name}", n_fit, nominal,
-                                              identity, metadata)
-                    for c in choices}
+    chosen = {c.chosen.name: c.chosen for c in choices}
+    by_candidate = {name: _one_score(config, results, label, candidate, f"auto/{name}", n_fit,
+                                     nominal, identity, metadata)
+                    for name, candidate in chosen.items()}
     return LevelwiseCalibration({c.alpha: by_candidate[c.chosen.name] for c in choices},
                                 nominal.name, spec.name, metadata, identity)
 

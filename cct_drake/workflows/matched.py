@@ -18,6 +18,10 @@ For each true system, score and level ``α`` of the config (``evaluation.alphas`
    pilot, execute a found plan, and keep its score. The quantile of the found scores is the
    certificate's radius ``q_α``.
 
+``auto`` (:mod:`cct_drake.workflows.auto_score`) chooses its candidate per level on ``A``
+(its fit split here) and the selection problems, before step 1; each chosen candidate then
+goes through both steps at the levels it was chosen at.
+
 Everything the pilot depends on comes from ``A``, so ``B`` and the test problems are
 exchangeable given it (the argument is in :mod:`cct_drake.conformal.matched`). Each planning
 call and execution draws from its own :func:`~cct_drake.workflows.seeds.task_rng` stream, and
@@ -33,12 +37,12 @@ from functools import partial
 
 import numpy as np
 
-from cct_drake.config import ExperimentConfig
-from cct_drake.conformal import MatchedCalibration, MatchedLevel, Score
-from cct_drake.conformal.matched import level_key
+from cct_drake.config import AutoScoreConfig, ExperimentConfig
+from cct_drake.conformal import LevelwiseCalibration, MatchedCalibration, MatchedLevel, Score
+from cct_drake.conformal.levels import level_key
 from cct_drake.conformal.quantile import conformal_quantile
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibration_metadata, score_problems
+from cct_drake.workflows.calibrate import calibration_keys, calibration_metadata, score_problems
 from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
@@ -70,7 +74,7 @@ def deployed_scores(config: ExperimentConfig, scores: dict[Key, Score],
     out = {}
     for key, score in scores.items():
         s, system = systems[key[0]]
-        c = names.index(key[1])
+        c = names.index(_owner(key[1]))
         row = []
         for a, radius in enumerate(radii[key]):
             if math.isinf(radius):
@@ -149,8 +153,10 @@ def choose_pilot(tested: list[tuple[float, float]], first: float, margin: float)
 def calibrate_matched(
     config: ExperimentConfig, workers: int | None = None, progress: bool = True,
     store: ResultStore | None = None, executor: Executor | None = None,
-) -> dict[Key, MatchedCalibration]:
-    """One :class:`MatchedCalibration` per true system and score (see the module docstring)."""
+) -> dict[Key, MatchedCalibration | LevelwiseCalibration]:
+    """One :class:`MatchedCalibration` per true system and score (see the module docstring);
+    for ``auto``, a :class:`~cct_drake.conformal.LevelwiseCalibration` of the matched
+    calibrations of the candidates it chose, each at its levels."""
     cal = config.calibration
     alphas = list(config.evaluation.alphas)
     nominal = build.nominal_model(config.system)
@@ -158,17 +164,17 @@ def calibrate_matched(
     pilot_split, matched_split = range(n_a), range(n_a, cal.n_problems)
     first = score_problems(config, pilot_split, workers, progress, store, executor)
     planned = [r for r in first if r.n_plans > 0]
+    targets, choices = _targets(config, first, nominal, n_a)
     scores, radii, history = {}, {}, {}
-    for system in build.true_systems(config.system):
-        for spec in cal.score:
-            key = (system.label, spec.name)
-            envelopes = np.stack([r.envelopes[system.label][spec.name] for r in first])
-            fit = np.arange(n_a)
-            score = build.make_score(spec, nominal, envelopes if spec.fitted else None, fit)
-            scores[key] = score
-            sup = [score.from_deviations(r.envelopes[system.label][spec.name]) for r in planned]
-            radii[key] = [conformal_quantile(sup, alpha, cal.pac_delta) for alpha in alphas]
-            history[key] = [radii[key]]
+    for key, (spec, levels) in targets.items():
+        envelopes = np.stack([r.envelopes[key[0]][key[1]] for r in first])
+        score = build.make_score(spec, nominal, envelopes if spec.fitted else None,
+                                 np.arange(n_a))
+        scores[key] = score
+        sup = [score.from_deviations(r.envelopes[key[0]][key[1]]) for r in planned]
+        radii[key] = [conformal_quantile(sup, alpha, cal.pac_delta) if a in levels else math.inf
+                      for a, alpha in enumerate(alphas)]
+        history[key] = [radii[key]]
     initial = {key: list(r) for key, r in radii.items()}
     tested = {key: [[] for _ in alphas] for key in scores}
     for round_ in range(1, cal.pilot_iterations + 1):
@@ -185,23 +191,64 @@ def calibrate_matched(
     rows = _round(config, scores, pilots, "matched", 0, matched_split, workers, progress, store,
                   executor)
     systems = {s.label: s for s in build.true_systems(config.system)}
+    specs = {s.name: s for s in cal.score}
+    metadata = {label: calibration_metadata(config, system, nominal, [r.n_plans for r in first],
+                                            len(matched_split))
+                for label, system in systems.items()}
     calibrations = {}
     for key, score in scores.items():
+        label, name = key
+        spec = specs[_owner(name)]
         levels = {}
-        for a, alpha in enumerate(alphas):
+        for a in targets[key][1]:
             found = [(i, r[_code(key)][a]) for i, r in zip(matched_split, rows, strict=True)
                      if r[_code(key)][a] is not None]
-            levels[level_key(alpha)] = MatchedLevel(
-                alpha, pilots[key][a], [s for _, s in found], [i for i, _ in found],
+            levels[level_key(alphas[a])] = MatchedLevel(
+                alphas[a], pilots[key][a], [s for _, s in found], [i for i, _ in found],
                 len(matched_split) - len(found))
-        system = systems[key[0]]
-        spec = next(s for s in cal.score if s.name == key[1])
-        metadata = calibration_metadata(config, system, nominal, [r.n_plans for r in first],
-                                        len(matched_split))
-        metadata.update(pilot_history=history[key], pilot_rounds=tested[key],
-                        pilot_split=[0, n_a], matched_split=[n_a, cal.n_problems])
         calibrations[key] = MatchedCalibration(
-            levels, nominal.name, score, metadata,
-            build.calibration_identity(config, system, spec, [config.planner], nominal),
+            levels, nominal.name, score,
+            {**metadata[label], "pilot_history": history[key], "pilot_rounds": tested[key],
+             "pilot_split": [0, n_a], "matched_split": [n_a, cal.n_problems]},
+            build.calibration_identity(config, systems[label], spec, [config.planner], nominal),
             cal.pac_delta)
-    return calibrations
+    for (label, name), (level_choices, splits) in choices.items():
+        chosen = dict.fromkeys(c.chosen.name for c in level_choices)
+        by_candidate = {c: calibrations.pop((label, f"auto/{c}")) for c in chosen}
+        calibrations[label, name] = LevelwiseCalibration(
+            {c.alpha: by_candidate[c.chosen.name] for c in level_choices}, nominal.name, name,
+            {**metadata[label], "auto": {**splits, "levels": [c.to_dict() for c in level_choices]}},
+            build.calibration_identity(config, systems[label], specs[name], [config.planner],
+                                       nominal))
+    return {key: calibrations[key] for key in calibration_keys(config)}
+
+
+def _owner(name: str) -> str:
+    """The config's score an envelope key belongs to (``auto`` for its candidates')."""
+    return name.split("/")[0]
+
+
+def _targets(config: ExperimentConfig, first: list, nominal, n_a: int) -> tuple[dict, dict]:
+    """What to calibrate: ``(true system label, envelope key) -> (score config, level
+    indices)``, every listed score at every level and, for ``auto``, each candidate it chose on
+    the pilot split at the levels it was chosen at (the choice sees ``A`` and the selection
+    problems only, so ``B`` stays exchangeable with the test problems); and auto's choices,
+    ``(label, "auto") -> (LevelChoice list, splits)``."""
+    from cct_drake.workflows.auto_score import choose_scores
+
+    every_level = range(len(config.evaluation.alphas))
+    targets, choices = {}, {}
+    for system in build.true_systems(config.system):
+        for spec in config.calibration.score:
+            if spec.name != AutoScoreConfig.name:
+                targets[system.label, spec.name] = (spec, every_level)
+                continue
+            level_choices, splits = choose_scores(config, first, system.label, spec, nominal,
+                                                  n_a, config.calibration.n_problems - n_a)
+            choices[system.label, spec.name] = (level_choices, splits)
+            for a, choice in enumerate(level_choices):
+                key = (system.label, f"auto/{choice.chosen.name}")
+                targets[key] = (choice.chosen, [*targets.get(key, (None, []))[1], a])
+    return targets, choices
+
+

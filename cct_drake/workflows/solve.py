@@ -161,8 +161,9 @@ def solve_problem(
     """Test problem ``index`` of ``config`` through the pipeline at level ``alpha``.
 
     The problem is the experiment's test problem ``index``; the planner's and the execution's
-    seeds are the solve's own (``alpha`` need not be one of the config's levels), so the plan
-    may differ from the experiment's row for the same problem.
+    seeds are the solve's own (``alpha`` need not be one of the config's levels, but for a
+    calibration that exists per level only: deployment-matched or ``auto``), so the plan may
+    differ from the experiment's row for the same problem.
     """
     nominal = build.nominal_model(config.system)
     planner = planner or build.make_planner(config.planner, nominal)

@@ -4,7 +4,9 @@
 # for all four, measured with dubins_mismatches.yaml): a 5 % slowdown (the paper's kind), a turn-rate gain error (the car turns 3 % less
 # than commanded), a heading drift of 0.003 rad/s (0.09 rad over a 30-s plan), and clipped
 # Gaussian process noise (std 0.02 units/s on x, y and heading, clipped at 3 std; each
-# calibration plan executed 3 times). Five scores on the same calibration plans. (A first
+# calibration plan executed 3 times). Five scores on the same calibration plans, and `auto`,
+# which chooses one of them per level on the pilot split and 50 selection problems
+# (cct_drake.workflows.auto_score). (A first
 # try with a 10 % gain error, 0.02 rad/s drift and 0.3 noise gave full-state radii of 4-16
 # and a planner success of at most 0.09 for every score on those three systems.)
 #   cct-drake experiment experiments/configs/dubins_mismatches_matched.yaml --out DIR
@@ -47,6 +49,7 @@ calibration:
     - {name: time-normalized, norm: position, profile: fitted}
     - {name: displacement-normalized, norm: position}
     - {name: displacement-capsule}
+    - {name: auto}
 evaluation:
   n_problems: 100
   alphas: [0.7, 0.5, 0.3, 0.1]
