@@ -230,3 +230,23 @@ def test_solve_refuses_a_level_auto_will_not_calibrate_before_calibrating(tmp_pa
     assert run.output.strip().splitlines() == [
         "error: --alpha 0.3: this config calibrates per level, at alphas 0.1, 0.5, 0.7 only "
         "(evaluation.alphas)"]
+
+
+def test_selection_runs_on_the_pool_and_resumes_from_the_store(tmp_path, monkeypatch):
+    """Each selection problem is a pool task kept in the result store as it finishes: a second
+    calibration with the same store plans none of them again and chooses the same."""
+    from cct_drake.workflows import auto_score
+    from cct_drake.workflows.store import ResultStore
+
+    cfg = _config("success")
+    with ResultStore(tmp_path / "store.sqlite") as store:
+        first = calibrate_scores(cfg, workers=2, progress=False, store=store)
+        assert store.counts()["selection"] == 50  # one row per selection problem
+    monkeypatch.setattr(auto_score, "_judge_problem", _never)
+    with ResultStore(tmp_path / "store.sqlite") as store:
+        again = calibrate_scores(cfg, workers=1, progress=False, store=store)
+    assert again["beta=0.1", "auto"].metadata["auto"] == first["beta=0.1", "auto"].metadata["auto"]
+
+
+def _never(*args):
+    raise AssertionError("a stored selection problem was judged again")

@@ -41,19 +41,23 @@ be small there). Each level's statement is for its own chosen score.
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
 from cct_drake.config import ExperimentConfig, ScoreConfig, auto_candidates
-from cct_drake.conformal import Score, certify
+from cct_drake.conformal import certify
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
 from cct_drake.dynamics import Dynamics
-from cct_drake.planners import Planner
-from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
+from cct_drake.workflows.executors import Executor
+from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.store import ResultStore, calibration_key
 
 
 @dataclass(frozen=True)
@@ -82,8 +86,9 @@ class LevelChoice:
 
 
 def choose_scores(config: ExperimentConfig, results: list, label: str, spec: ScoreConfig,
-                  nominal: Dynamics, n_fit: int,
-                  n_quantile: int) -> tuple[list[LevelChoice], dict]:
+                  nominal: Dynamics, n_fit: int, n_quantile: int, workers: int | None = None,
+                  progress: bool = True, store: ResultStore | None = None,
+                  executor: Executor | None = None) -> tuple[list[LevelChoice], dict]:
     """The candidate chosen at each of the config's levels, and the splits the choice used.
 
     Parameters
@@ -103,6 +108,9 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
         a PAC quantile (``calibration.pac_delta``) a candidate is judged at the coverage
         level that quantile's rank targets among them, not with the PAC rank among the few
         scores of ``F``, which would be far larger, or infinite.
+    workers, progress, store, executor
+        Where the selection problems are judged, and the result store that keeps them
+        (:func:`~cct_drake.workflows.pool.run_tasks`).
 
     Returns
     -------
@@ -116,7 +124,6 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
     shape_split = np.arange(half)
     quantile_split = np.arange(half, n_fit) if n_fit > half else shape_split
     planned = [int(i) for i in quantile_split if results[i].n_plans > 0]
-    judge = _Judge(config, nominal, spec.choose_by, spec.judge_problems)
     candidates = auto_candidates(spec)
     scores = {}
     for candidate in candidates:
@@ -125,18 +132,25 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
                                  envelopes[shape_split] if candidate.fitted else None,
                                  shape_split)
         scores[candidate.name] = (score, [score.from_deviations(envelopes[i]) for i in planned])
-    choices = []
+    q_fit = []  # per level, per candidate: its quantile on the fit split's second half
     for alpha in config.evaluation.alphas:
         judged_alpha = _judged_alpha(alpha, config.calibration.pac_delta, n_quantile)
-        merit, q_fit = {}, {}
-        for candidate in candidates:
-            score, judged = scores[candidate.name]
-            q = math.inf if judged_alpha is None else conformal_quantile(judged, judged_alpha)
-            q_fit[candidate.name] = float(q) if np.isfinite(q) else None
-            merit[candidate.name] = judge.merit(score, q) if np.isfinite(q) else 0.0
+        q_fit.append({c.name: math.inf if judged_alpha is None
+                      else conformal_quantile(scores[c.name][1], judged_alpha)
+                      for c in candidates})
+    tubes = [(scores[name][0], q) for level in q_fit for name, q in level.items()
+             if math.isfinite(q)]
+    passes = iter(_selection(config, spec.choose_by, spec.judge_problems, tubes, workers,
+                             progress, store, executor).mean(axis=0))
+    choices = []
+    for alpha, level in zip(config.evaluation.alphas, q_fit, strict=True):
+        merit = {name: float(next(passes)) if math.isfinite(q) else 0.0
+                 for name, q in level.items()}
         best = max(merit.values())
         chosen = next(c for c in candidates if merit[c.name] == best)  # ties: the first
-        choices.append(LevelChoice(float(alpha), chosen, merit, q_fit))
+        choices.append(LevelChoice(float(alpha), chosen, merit,
+                                   {k: q if math.isfinite(q) else None
+                                    for k, q in level.items()}))
     return choices, {"choose_by": spec.choose_by, "judge_problems": spec.judge_problems,
                      "shape_split": [0, half],
                      "fit_quantile_split": [int(quantile_split[0]), int(quantile_split[-1]) + 1]}
@@ -152,29 +166,39 @@ def _judged_alpha(alpha: float, delta: float | None, n_quantile: int) -> float |
     return None if k > n_quantile else 1 - k / (n_quantile + 1)
 
 
-class _Judge:
-    """Judges a candidate's tube on the selection problems (the module docstring, step 2)."""
+def _selection(config: ExperimentConfig, choose_by: str, n_problems: int, tubes: list,
+               workers, progress, store, executor) -> np.ndarray:
+    """Whether each tube ``(score, q)`` passes each selection problem (the module docstring,
+    step 2), ``(n_problems, len(tubes))``: one task per problem on the pool, each kept in the
+    result store as it finishes (under the tubes' hash), so an interrupted run resumes."""
+    record = None
+    if store is not None:
+        text = json.dumps({"base": calibration_key(config), "choose_by": choose_by,
+                           "tubes": [[score.to_dict(), q] for score, q in tubes]},
+                          sort_keys=True)
+        record = store.phase("selection", hashlib.sha256(text.encode()).hexdigest())
+    rows = run_tasks(partial(_judge_problem, config, choose_by, tubes), range(n_problems),
+                     workers, desc="auto (selection)", progress=progress, executor=executor,
+                     record=record)
+    return np.array(rows, dtype=bool).reshape(n_problems, len(tubes))
 
-    def __init__(self, config: ExperimentConfig, nominal: Dynamics, choose_by: str,
-                 n_problems: int):
-        self.config, self.nominal, self.choose_by = config, nominal, choose_by
-        self.problems = {i: build.sample_problem(config, "selection", i)
-                         for i in range(n_problems)}
-        self.planner: Planner | None = (build.make_planner(config.planner, nominal)
-                                        if choose_by == "success" else None)
 
-    def merit(self, score: Score, q: float) -> float:
-        """The fraction of selection problems the candidate's tube at ``q`` passes."""
-        return float(np.mean([self._passes(index, problem, score, q)
-                              for index, problem in self.problems.items()]))
-
-    def _passes(self, index: int, problem: PlanningProblem, score: Score, q: float) -> bool:
+def _judge_problem(config: ExperimentConfig, choose_by: str, tubes: list, index: int) -> list:
+    """Whether each tube ``(score, q)`` passes selection problem ``index``: the problem it
+    tightens is non-empty (``room``) and, for ``success``, the planner returns a plan of it
+    that the tube certifies (the same planner seed for every tube)."""
+    nominal = build.nominal_model(config.system)
+    problem = build.sample_problem(config, "selection", index)
+    planner = build.make_planner(config.planner, nominal) if choose_by == "success" else None
+    passes = []
+    for score, q in tubes:
         tube = score.tube(q, problem.horizon + 1)
         tightened = problem.tightened(tube)
-        if tightened.infeasibility_reason() is not None:
-            return False
-        if self.planner is None:
-            return True
-        plan = self.planner.plan(tightened, task_rng(self.config.seed, "selection", index,
-                                                     "plan"))
-        return plan.found and certify(plan.controls, problem, self.nominal, tube).certified
+        feasible = tightened.infeasibility_reason() is None
+        if not feasible or planner is None:
+            passes.append(feasible)
+            continue
+        plan = planner.plan(tightened, task_rng(config.seed, "selection", index, "plan"))
+        passes.append(bool(plan.found
+                           and certify(plan.controls, problem, nominal, tube).certified))
+    return passes

@@ -143,7 +143,9 @@ def calibrate_scores(
         return calibrate_matched(config, workers, progress, store, executor)
     results = score_problems(config, range(config.calibration.n_problems), workers, progress,
                              store, executor)
-    return {key: sup_over_plans(config, results, *key) for key in calibration_keys(config)}
+    return {key: sup_over_plans(config, results, *key, workers=workers, progress=progress,
+                                store=store, executor=executor)
+            for key in calibration_keys(config)}
 
 
 def calibration_keys(config: ExperimentConfig) -> list[tuple[str, str]]:
@@ -166,13 +168,16 @@ def score_problems(config: ExperimentConfig, indices, workers=None, progress=Tru
 
 
 def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label: str,
-                   score_name: str) -> Calibration | LevelwiseCalibration:
+                   score_name: str, workers: int | None = None, progress: bool = True,
+                   store: ResultStore | None = None, executor: Executor | None = None,
+                   ) -> Calibration | LevelwiseCalibration:
     """The paper's calibration of one true system and score from every problem's scores.
 
     The fit split of a fitted score is the first ``n_fit`` problems; the quantile takes the
     others, less those without a plan under ``unplanned: skip``. ``auto`` gives a
     :class:`~cct_drake.conformal.LevelwiseCalibration`: at each level, the calibration of the
-    candidate chosen there (:mod:`cct_drake.workflows.auto_score`).
+    candidate chosen there (:mod:`cct_drake.workflows.auto_score`, whose selection problems
+    are judged on ``executor`` and kept in ``store``).
     """
     nominal = build.nominal_model(config.system)
     system = system_by_id(true_systems(config.system), label)
@@ -187,7 +192,7 @@ def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label
     from cct_drake.workflows.auto_score import choose_scores
 
     choices, splits = choose_scores(config, results, label, spec, nominal, n_fit,
-                                    len(results) - n_fit)
+                                    len(results) - n_fit, workers, progress, store, executor)
     metadata = {**metadata, "auto": {**splits, "levels": [c.to_dict() for c in choices]}}
     # The quantile split is auto's (not the candidate's own): the choice saw all of F.
     chosen = {c.chosen.name: c.chosen for c in choices}

@@ -164,7 +164,7 @@ def calibrate_matched(
     pilot_split, matched_split = range(n_a), range(n_a, cal.n_problems)
     first = score_problems(config, pilot_split, workers, progress, store, executor)
     planned = [r for r in first if r.n_plans > 0]
-    targets, choices = _targets(config, first, nominal, n_a)
+    targets, choices = _targets(config, first, nominal, n_a, workers, progress, store, executor)
     scores, radii, history = {}, {}, {}
     for key, (spec, levels) in targets.items():
         envelopes = np.stack([r.envelopes[key[0]][key[1]] for r in first])
@@ -228,7 +228,8 @@ def _owner(name: str) -> str:
     return name.split("/")[0]
 
 
-def _targets(config: ExperimentConfig, first: list, nominal, n_a: int) -> tuple[dict, dict]:
+def _targets(config: ExperimentConfig, first: list, nominal, n_a: int, workers, progress, store,
+             executor) -> tuple[dict, dict]:
     """What to calibrate: ``(true system label, envelope key) -> (score config, level
     indices)``, every listed score at every level and, for ``auto``, each candidate it chose on
     the pilot split at the levels it was chosen at (the choice sees ``A`` and the selection
@@ -244,7 +245,8 @@ def _targets(config: ExperimentConfig, first: list, nominal, n_a: int) -> tuple[
                 targets[system.label, spec.name] = (spec, every_level)
                 continue
             level_choices, splits = choose_scores(config, first, system.label, spec, nominal,
-                                                  n_a, config.calibration.n_problems - n_a)
+                                                  n_a, config.calibration.n_problems - n_a,
+                                                  workers, progress, store, executor)
             choices[system.label, spec.name] = (level_choices, splits)
             for a, choice in enumerate(level_choices):
                 key = (system.label, f"auto/{choice.chosen.name}")
