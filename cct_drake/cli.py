@@ -162,10 +162,11 @@ def _planner_config(config: ExperimentConfig, name: str):
 def _check_calibrated_level(config: ExperimentConfig, alpha: float) -> None:
     """Refuse, before calibrating, an ``--alpha`` that the config's calibration will not hold:
     a deployment-matched or ``auto`` calibration exists at the config's levels only."""
+    from cct_drake.config import AutoScoreConfig
     from cct_drake.conformal.levels import level_key
 
     by_level = (config.calibration.method == "deployment-matched"
-                or config.calibration.score[0].name == "auto")
+                or config.calibration.score[0].name == AutoScoreConfig.name)
     levels = {level_key(a) for a in config.evaluation.alphas}
     if by_level and level_key(alpha) not in levels:
         known = ", ".join(f"{a:g}" for a in sorted(levels))

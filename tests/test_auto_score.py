@@ -175,9 +175,7 @@ def test_auto_with_the_deployment_matched_method_is_each_chosen_candidates_own()
     assert info["shape_split"] == [0, 4] and info["fit_quantile_split"] == [4, 8]  # A = 0..7
     for level in info["levels"]:
         alpha, inner = level["alpha"], auto.level(level["alpha"])
-        assert isinstance(inner, MatchedCalibration)  # holding the levels it was chosen at
-        assert inner.alphas == sorted(lv["alpha"] for lv in info["levels"]
-                                      if lv["chosen"] == level["chosen"])
+        assert isinstance(inner, MatchedCalibration) and inner.alphas == [alpha]
         candidate = next(c for c in auto_candidates(cfg.calibration.score[0])
                          if c.name == level["chosen"])
         _, alone = calibration(dump_registered(candidate))
@@ -192,6 +190,29 @@ def test_auto_with_the_deployment_matched_method_is_each_chosen_candidates_own()
     with pytest.raises(CalibrationMismatch, match="certifies only plans of its planner"):
         back.certify(np.zeros((1, 1)), build.sample_problem(cfg, "test", 0),
                      build.nominal_model(cfg.system), 0.5)
+
+
+def test_a_chosen_candidate_that_is_a_listed_score_is_that_scores_matched_level():
+    """Listed beside the five candidates, auto plans nothing twice: each of its levels is the
+    listed chosen score's matched level itself (same pilot, plans and scores)."""
+    listed = [{"name": "full-state"}, {"name": "position"},
+              {"name": "time-normalized", "norm": "position", "profile": "fitted"},
+              {"name": "displacement-normalized", "norm": "position"},
+              {"name": "displacement-capsule"}]
+    cfg = parse_config({
+        "seed": 2, "system": {"name": "dubins", "betas": [0.1]},
+        "planner": {"max_iterations": 500}, "problems": {"horizon": 300},
+        "calibration": {"n_problems": 20, "plans_per_problem": 2,
+                        "method": "deployment-matched", "pilot_iterations": 1,
+                        "score": [*listed, {"name": "auto", "judge_problems": 10}]},
+        "evaluation": {"alphas": [0.7, 0.2]}})
+    cals = calibrate_scores(cfg, workers=1, progress=False)
+    assert set(cals) == {("beta=0.1", s["name"]) for s in listed} | {("beta=0.1", "auto")}
+    auto = cals["beta=0.1", "auto"]
+    for level in auto.metadata["auto"]["levels"]:
+        alpha = level["alpha"]
+        own = cals["beta=0.1", level["chosen"]].level(alpha)
+        assert auto.level(alpha).level(alpha) is own
 
 
 def load_calibrations_text(text):

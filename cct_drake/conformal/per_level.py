@@ -19,7 +19,10 @@ a test problem are exchangeable, so the level's calibration gives ``P(R <= q_α 
 for its score's tube, and the certificate at ``α`` inherits the paper's statement for that tube;
 averaging over ``F`` gives it marginally. Each level's statement is about its own score: two
 levels may certify with tubes of different shapes, and nothing is claimed at a level that was
-not calibrated (the choice at ``α`` was made for ``α``), so any other ``alpha`` is an error.
+not calibrated (the choice at ``α`` was made for ``α``), so any other ``alpha`` is an error. A
+deployment-matched level carries that method's statement
+(:mod:`cct_drake.conformal.matched`: for plans of its own planner on the problem tightened by
+its pilot) in place of the paper's, by the same argument with ``F`` the pilot split.
 
 Example
 -------

@@ -29,6 +29,10 @@ with the deployment-matched method, its pilot split, :mod:`cct_drake.workflows.m
    and matched plans at that level); the levels are held by a
    :class:`~cct_drake.conformal.LevelwiseCalibration`.
 
+With the deployment-matched method, a level carries that method's statement instead
+(:mod:`cct_drake.conformal.matched`: for plans of its own planner on the pilot-tightened
+problem), by the same argument with ``F`` the pilot split.
+
 Why the guarantee is unchanged: at each level the choice and the shape are functions of ``F``
 and of the selection problems only, both independent of the quantile split and of the test
 problems. Given them, the problems of the quantile split and a test problem are still i.i.d., so
@@ -41,8 +45,6 @@ be small there). Each level's statement is for its own chosen score.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 from dataclasses import dataclass
 from functools import partial
@@ -51,13 +53,13 @@ import numpy as np
 
 from cct_drake.config import ExperimentConfig, ScoreConfig, auto_candidates
 from cct_drake.conformal import certify
-from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
+from cct_drake.conformal.quantile import conformal_quantile, conformal_rank, level_of_rank
 from cct_drake.dynamics import Dynamics
 from cct_drake.workflows import build
 from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
-from cct_drake.workflows.store import ResultStore, calibration_key
+from cct_drake.workflows.store import ResultStore, calibration_task_key
 
 
 @dataclass(frozen=True)
@@ -163,7 +165,7 @@ def _judged_alpha(alpha: float, delta: float | None, n_quantile: int) -> float |
     if delta is None:
         return alpha
     k = conformal_rank(n_quantile, alpha, delta)
-    return None if k > n_quantile else 1 - k / (n_quantile + 1)
+    return None if k > n_quantile else 1 - level_of_rank(k, n_quantile)
 
 
 def _selection(config: ExperimentConfig, choose_by: str, n_problems: int, tubes: list,
@@ -173,10 +175,9 @@ def _selection(config: ExperimentConfig, choose_by: str, n_problems: int, tubes:
     result store as it finishes (under the tubes' hash), so an interrupted run resumes."""
     record = None
     if store is not None:
-        text = json.dumps({"base": calibration_key(config), "choose_by": choose_by,
-                           "tubes": [[score.to_dict(), q] for score, q in tubes]},
-                          sort_keys=True)
-        record = store.phase("selection", hashlib.sha256(text.encode()).hexdigest())
+        key = calibration_task_key(config, choose_by=choose_by,
+                                   tubes=[[score.to_dict(), q] for score, q in tubes])
+        record = store.phase("selection", key)
     rows = run_tasks(partial(_judge_problem, config, choose_by, tubes), range(n_problems),
                      workers, desc="auto (selection)", progress=progress, executor=executor,
                      record=record)

@@ -30,8 +30,6 @@ with a result store every problem's scores of every round are stored as they fin
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 from functools import partial
 
@@ -46,7 +44,7 @@ from cct_drake.workflows.calibrate import calibration_keys, calibration_metadata
 from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
-from cct_drake.workflows.store import ResultStore, calibration_key
+from cct_drake.workflows.store import ResultStore, calibration_task_key
 
 Key = tuple[str, str]
 """``(true system label, score name)``."""
@@ -103,11 +101,10 @@ def _round(config, scores, radii, purpose, round_, indices, workers, progress, s
     the radii (a round with other radii is another set of tasks)."""
     record = None
     if store is not None:
-        text = json.dumps({"base": calibration_key(config), "purpose": purpose, "round": round_,
-                           "radii": {_code(k): v for k, v in radii.items()},
-                           "scores": {_code(k): s.to_dict() for k, s in scores.items()}},
-                          sort_keys=True)
-        record = store.phase(f"calibration-{purpose}", hashlib.sha256(text.encode()).hexdigest())
+        key = calibration_task_key(
+            config, purpose=purpose, round=round_, radii={_code(k): v for k, v in radii.items()},
+            scores={_code(k): s.to_dict() for k, s in scores.items()})
+        record = store.phase(f"calibration-{purpose}", key)
     return run_tasks(partial(deployed_scores, config, scores, radii, purpose, round_), indices,
                      workers, desc=f"calibration ({purpose} {round_})" if purpose == "pilot"
                      else "calibration (matched)", progress=progress, executor=executor,
@@ -155,8 +152,9 @@ def calibrate_matched(
     store: ResultStore | None = None, executor: Executor | None = None,
 ) -> dict[Key, MatchedCalibration | LevelwiseCalibration]:
     """One :class:`MatchedCalibration` per true system and score (see the module docstring);
-    for ``auto``, a :class:`~cct_drake.conformal.LevelwiseCalibration` of the matched
-    calibrations of the candidates it chose, each at its levels."""
+    for ``auto``, a :class:`~cct_drake.conformal.LevelwiseCalibration` holding, per level, the
+    matched level of the candidate it chose there (that of the listed score when the candidate
+    is one: the same plans, not a second set)."""
     cal = config.calibration
     alphas = list(config.evaluation.alphas)
     nominal = build.nominal_model(config.system)
@@ -206,21 +204,30 @@ def calibrate_matched(
             levels[level_key(alphas[a])] = MatchedLevel(
                 alphas[a], pilots[key][a], [s for _, s in found], [i for i, _ in found],
                 len(matched_split) - len(found))
+        pilot = dict(zip(PILOT_METADATA, (history[key], tested[key], [0, n_a],
+                                          [n_a, cal.n_problems]), strict=True))
         calibrations[key] = MatchedCalibration(
-            levels, nominal.name, score,
-            {**metadata[label], "pilot_history": history[key], "pilot_rounds": tested[key],
-             "pilot_split": [0, n_a], "matched_split": [n_a, cal.n_problems]},
+            levels, nominal.name, score, {**metadata[label], **pilot},
             build.calibration_identity(config, systems[label], spec, [config.planner], nominal),
             cal.pac_delta)
-    for (label, name), (level_choices, splits) in choices.items():
-        chosen = dict.fromkeys(c.chosen.name for c in level_choices)
-        by_candidate = {c: calibrations.pop((label, f"auto/{c}")) for c in chosen}
+    for (label, name), (level_choices, sources, splits) in choices.items():
+        identity = build.calibration_identity(config, systems[label], specs[name],
+                                              [config.planner], nominal)
+        levels = {}
+        for choice, source_key in zip(level_choices, sources, strict=True):
+            source = calibrations[source_key]
+            levels[choice.alpha] = MatchedCalibration(
+                {choice.alpha: source.level(choice.alpha)}, nominal.name, source.score,
+                {k: source.metadata[k] for k in PILOT_METADATA}, identity, cal.pac_delta)
         calibrations[label, name] = LevelwiseCalibration(
-            {c.alpha: by_candidate[c.chosen.name] for c in level_choices}, nominal.name, name,
+            levels, nominal.name, name,
             {**metadata[label], "auto": {**splits, "levels": [c.to_dict() for c in level_choices]}},
-            build.calibration_identity(config, systems[label], specs[name], [config.planner],
-                                       nominal))
-    return {key: calibrations[key] for key in calibration_keys(config)}
+            identity)
+    return {key: calibrations[key] for key in calibration_keys(config)}  # auto/NAME left out
+
+
+PILOT_METADATA = ("pilot_history", "pilot_rounds", "pilot_split", "matched_split")
+"""What a matched calibration's metadata records of its pilot rounds and splits."""
 
 
 def _owner(name: str) -> str:
@@ -230,27 +237,42 @@ def _owner(name: str) -> str:
 
 def _targets(config: ExperimentConfig, first: list, nominal, n_a: int, workers, progress, store,
              executor) -> tuple[dict, dict]:
-    """What to calibrate: ``(true system label, envelope key) -> (score config, level
-    indices)``, every listed score at every level and, for ``auto``, each candidate it chose on
-    the pilot split at the levels it was chosen at (the choice sees ``A`` and the selection
-    problems only, so ``B`` stays exchangeable with the test problems); and auto's choices,
-    ``(label, "auto") -> (LevelChoice list, splits)``."""
+    """What to calibrate, and auto's choices.
+
+    Returns
+    -------
+    targets : dict
+        ``(true system label, envelope key) -> (score config, level indices)``: every listed
+        score at every level and, for ``auto``, each candidate it chose that is not a listed
+        score, at the levels it was chosen at (under ``auto/NAME``).
+    choices : dict
+        ``(label, "auto") -> (LevelChoice list, source keys, splits)``, the source key of a
+        level being the target whose matched level it is. The choice sees ``A`` and the
+        selection problems only, so ``B`` stays exchangeable with the test problems whichever
+        source a level takes.
+    """
     from cct_drake.workflows.auto_score import choose_scores
 
     every_level = range(len(config.evaluation.alphas))
+    listed = [spec for spec in config.calibration.score if spec.name != AutoScoreConfig.name]
     targets, choices = {}, {}
     for system in build.true_systems(config.system):
+        for spec in listed:
+            targets[system.label, spec.name] = (spec, every_level)
         for spec in config.calibration.score:
             if spec.name != AutoScoreConfig.name:
-                targets[system.label, spec.name] = (spec, every_level)
                 continue
             level_choices, splits = choose_scores(config, first, system.label, spec, nominal,
                                                   n_a, config.calibration.n_problems - n_a,
                                                   workers, progress, store, executor)
-            choices[system.label, spec.name] = (level_choices, splits)
+            sources = []
             for a, choice in enumerate(level_choices):
-                key = (system.label, f"auto/{choice.chosen.name}")
-                targets[key] = (choice.chosen, [*targets.get(key, (None, []))[1], a])
+                same = next((s for s in listed if s == choice.chosen), None)
+                key = (system.label, same.name if same else f"auto/{choice.chosen.name}")
+                if same is None:
+                    targets[key] = (choice.chosen, [*targets.get(key, (None, []))[1], a])
+                sources.append(key)
+            choices[system.label, spec.name] = (level_choices, sources, splits)
     return targets, choices
 
 

@@ -176,7 +176,7 @@ def solve_problem(
     level = None
     if plan.found:
         level = max_certified_level(calibration, plan.controls, problem, nominal)
-        if level is None and outcome.evaluation.certificate.certified:
-            level = round(1 - alpha, 10)  # a deployment-matched calibration: this level only
+        if calibration.plans_of_its_planner and outcome.evaluation.certificate.certified:
+            level = round(1 - alpha, 10)  # deployment-matched: this plan's level only
     return SolveReport(problem, system, nominal.name, nominal.dt, alpha, outcome.q, plan,
                        outcome.evaluation, level, diagnose(calibration, alpha))

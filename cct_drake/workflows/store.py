@@ -79,6 +79,13 @@ def calibration_key(config: ExperimentConfig) -> str:
     return config_hash(config, CALIBRATION_SECTIONS)
 
 
+def calibration_task_key(config: ExperimentConfig, **parts) -> str:
+    """Hash of :func:`calibration_key` and the JSON-ready ``parts`` a batch of calibration
+    tasks also depends on (radii, scores, rounds): the key of their record in the store."""
+    text = json.dumps({"base": calibration_key(config), **parts}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 class Phase:
     """The finished tasks of one phase of one config: a :class:`~pool.TaskRecord`.
 
