@@ -8,8 +8,12 @@ test problems each time) and prints each cell's mean over the draws, then its mi
         --draws 6 --betas 0.05 0.1 --alphas 0.5 0.3 0.1
 
 ``--betas`` and ``--alphas`` shrink the run (they replace the config's); the baseline is off.
-``--csv FILE`` keeps every draw's summary rows (with a ``seed`` column).
-``cct-drake reproduce --draws K`` does the same for the paper's case studies.
+``--set KEY=VALUE`` changes one config key (dotted, the value read as YAML), e.g.
+``--set calibration.pac_delta=0.1`` or ``--set "calibration.score=[auto]"``; with
+``--first-seed 0 --draws 1`` the run is the config's own seed-0 experiment (its summary, less
+the baseline). ``--csv FILE`` keeps every draw's summary rows (with a ``seed`` column), which
+``guarantee_table.py FILE`` judges cell by cell. ``cct-drake reproduce --draws K`` does the
+same for the paper's case studies.
 """
 
 from __future__ import annotations
@@ -18,19 +22,37 @@ import argparse
 from pathlib import Path
 
 import pandas as pd
+import yaml
 
-from cct_drake.config import load_config
+from cct_drake.config import ConfigError, load_config
 from cct_drake.workflows.experiment import run_experiment
 
 FIGURES = ["q", "coverage", "planner_success_rate", "task_completion_rate", "n_found"]
+
+
+def override(text: str) -> dict:
+    """``--set a.b=VALUE`` as the nested mapping ``{"a": {"b": VALUE}}`` (VALUE read as YAML)."""
+    key, sep, value = text.partition("=")
+    if not sep or any(not part for part in key.split(".")):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected KEY=VALUE, KEY dotted")
+    try:
+        nested = yaml.safe_load(value)
+    except yaml.YAMLError:
+        raise argparse.ArgumentTypeError(f"{text!r}: the value is not YAML") from None
+    for part in reversed(key.split(".")):
+        nested = {part: nested}
+    return nested
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("config", type=Path)
     parser.add_argument("--draws", type=int, default=6)
+    parser.add_argument("--first-seed", type=int, default=1, help="seed of the first draw")
     parser.add_argument("--betas", type=float, nargs="+", help="Dubins true systems to keep.")
     parser.add_argument("--alphas", type=float, nargs="+", help="levels to evaluate")
+    parser.add_argument("--set", type=override, action="append", default=[],
+                        metavar="KEY=VALUE", help="change one config key (the value as YAML)")
     parser.add_argument("--workers", type=int, default=None)
     parser.add_argument("--csv", type=Path, help="also write every draw's summary rows here")
     args = parser.parse_args()
@@ -39,12 +61,17 @@ def main() -> None:
         changes["evaluation"]["alphas"] = args.alphas
     if args.betas:
         changes["system"] = {"betas": args.betas, "true_systems": []}
-    base = load_config(args.config).updated(changes)
+    try:
+        base = load_config(args.config)
+        for change in [*args.set, changes]:
+            base = base.updated(change)
+    except ConfigError as err:
+        parser.error(str(err))
     summaries = []
-    for seed in range(1, args.draws + 1):
+    for n, seed in enumerate(range(args.first_seed, args.first_seed + args.draws), 1):
         summary = run_experiment(base.updated({"seed": seed}), args.workers, progress=False)
         summaries.append(summary.summary.assign(seed=seed))
-        print(f"draw {seed}/{args.draws} done", flush=True)
+        print(f"draw {n}/{args.draws} (seed {seed}) done", flush=True)
     frame = pd.concat(summaries, ignore_index=True)
     if args.csv:
         frame.to_csv(args.csv, index=False)

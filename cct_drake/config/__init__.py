@@ -42,7 +42,9 @@ from cct_drake.config.scores import (
     ScoreSection,
     TimeNormalizedScoreConfig,
     auto_candidates,
+    candidate_key,
     measured_scores,
+    owner_of,
 )
 from cct_drake.config.systems import (
     DubinsMismatchConfig,
@@ -61,5 +63,6 @@ __all__ = [
     "QuadrotorSystemConfig", "RRTConfig", "RRTTrajoptConfig", "ScoreConfig", "ScoreSection",
     "Section", "SystemConfig", "TimeNormalizedScoreConfig", "TrainConfig", "TrainDataConfig",
     "TrainNetworkConfig", "TrainOptimizerConfig", "TrajoptConfig",
-    "auto_candidates", "load_config", "measured_scores", "parse_config",
+    "auto_candidates", "candidate_key", "load_config", "measured_scores", "owner_of",
+    "parse_config",
 ]

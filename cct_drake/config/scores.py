@@ -131,13 +131,24 @@ def auto_candidates(spec: AutoScoreConfig) -> list[ScoreConfig]:
             DisplacementCapsuleScoreConfig(floor=spec.floor)]
 
 
+def candidate_key(candidate: ScoreConfig) -> str:
+    """The envelope key of an ``auto`` candidate: ``auto/NAME``."""
+    return f"{AutoScoreConfig.name}/{candidate.name}"
+
+
+def owner_of(key: str) -> str:
+    """The name of the config's score an envelope key belongs to (``auto`` for its
+    candidates', :func:`candidate_key`)."""
+    return key.split("/")[0]
+
+
 def measured_scores(scores: list[ScoreConfig]) -> dict[str, ScoreConfig]:
     """The scores whose deviations a calibration problem records, by envelope key: each
-    listed score under its name, an ``auto`` score's candidates under ``auto/NAME``."""
+    listed score under its name, an ``auto`` score's candidates under :func:`candidate_key`."""
     out = {}
     for spec in scores:
         if spec.name == AutoScoreConfig.name:
-            out.update({f"auto/{c.name}": c for c in auto_candidates(spec)})
+            out.update({candidate_key(c): c for c in auto_candidates(spec)})
         else:
             out[spec.name] = spec
     return out

@@ -14,8 +14,8 @@ with the deployment-matched method, its pilot split, :mod:`cct_drake.workflows.m
 2. Each candidate's tube at ``q_c`` is judged on ``judge_problems`` *selection* problems:
    fresh draws from the problem distribution, made for the choice alone (their own random
    streams, apart from the calibration and test sets), so that the judgement is not left to
-   the few problems of ``F`` (15 of them, in a measured case, made the best candidate look
-   the worst). ``choose_by`` says how: ``success`` is the fraction on which the config's
+   the few problems of ``F``, whose chance make-up can favour any candidate. ``choose_by``
+   says how: ``success`` is the fraction on which the config's
    planner returns a plan of the problem tightened by the tube that the tube certifies (one
    planner seed per problem, the same for every candidate and level, so that candidates are
    compared on the same draws); ``room`` is the fraction left non-empty by construction (the
@@ -51,7 +51,7 @@ from functools import partial
 
 import numpy as np
 
-from cct_drake.config import ExperimentConfig, ScoreConfig, auto_candidates
+from cct_drake.config import ExperimentConfig, ScoreConfig, auto_candidates, candidate_key
 from cct_drake.conformal import certify
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank, level_of_rank
 from cct_drake.dynamics import Dynamics
@@ -129,7 +129,7 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
     candidates = auto_candidates(spec)
     scores = {}
     for candidate in candidates:
-        envelopes = np.stack([r.envelopes[label][f"auto/{candidate.name}"] for r in results])
+        envelopes = np.stack([r.envelopes[label][candidate_key(candidate)] for r in results])
         score = build.make_score(candidate, nominal,
                                  envelopes[shape_split] if candidate.fitted else None,
                                  shape_split)

@@ -32,7 +32,7 @@ from functools import partial
 import numpy as np
 
 import cct_drake
-from cct_drake.config import ExperimentConfig, ScoreConfig, measured_scores
+from cct_drake.config import ExperimentConfig, ScoreConfig, candidate_key, measured_scores
 from cct_drake.conformal import Calibration, LevelwiseCalibration
 from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem
@@ -196,8 +196,9 @@ def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label
     metadata = {**metadata, "auto": {**splits, "levels": [c.to_dict() for c in choices]}}
     # The quantile split is auto's (not the candidate's own): the choice saw all of F.
     chosen = {c.chosen.name: c.chosen for c in choices}
-    by_candidate = {name: _one_score(config, results, label, candidate, f"auto/{name}", n_fit,
-                                     nominal, identity, metadata)
+    by_candidate = {name: _one_score(config, results, label, candidate,
+                                     candidate_key(candidate), n_fit, nominal, identity,
+                                     metadata)
                     for name, candidate in chosen.items()}
     return LevelwiseCalibration({c.alpha: by_candidate[c.chosen.name] for c in choices},
                                 nominal.name, spec.name, metadata, identity)

@@ -35,7 +35,7 @@ from functools import partial
 
 import numpy as np
 
-from cct_drake.config import AutoScoreConfig, ExperimentConfig
+from cct_drake.config import AutoScoreConfig, ExperimentConfig, candidate_key, owner_of
 from cct_drake.conformal import LevelwiseCalibration, MatchedCalibration, MatchedLevel, Score
 from cct_drake.conformal.levels import level_key
 from cct_drake.conformal.quantile import conformal_quantile
@@ -72,7 +72,7 @@ def deployed_scores(config: ExperimentConfig, scores: dict[Key, Score],
     out = {}
     for key, score in scores.items():
         s, system = systems[key[0]]
-        c = names.index(_owner(key[1]))
+        c = names.index(owner_of(key[1]))
         row = []
         for a, radius in enumerate(radii[key]):
             if math.isinf(radius):
@@ -196,7 +196,7 @@ def calibrate_matched(
     calibrations = {}
     for key, score in scores.items():
         label, name = key
-        spec = specs[_owner(name)]
+        spec = specs[owner_of(name)]
         levels = {}
         for a in targets[key][1]:
             found = [(i, r[_code(key)][a]) for i, r in zip(matched_split, rows, strict=True)
@@ -228,11 +228,6 @@ def calibrate_matched(
 
 PILOT_METADATA = ("pilot_history", "pilot_rounds", "pilot_split", "matched_split")
 """What a matched calibration's metadata records of its pilot rounds and splits."""
-
-
-def _owner(name: str) -> str:
-    """The config's score an envelope key belongs to (``auto`` for its candidates')."""
-    return name.split("/")[0]
 
 
 def _targets(config: ExperimentConfig, first: list, nominal, n_a: int, workers, progress, store,
@@ -268,7 +263,7 @@ def _targets(config: ExperimentConfig, first: list, nominal, n_a: int, workers, 
             sources = []
             for a, choice in enumerate(level_choices):
                 same = next((s for s in listed if s == choice.chosen), None)
-                key = (system.label, same.name if same else f"auto/{choice.chosen.name}")
+                key = (system.label, same.name if same else candidate_key(choice.chosen))
                 if same is None:
                     targets[key] = (choice.chosen, [*targets.get(key, (None, []))[1], a])
                 sources.append(key)
