@@ -224,13 +224,13 @@ def load_calibrations_text(text):
 def test_with_a_pac_quantile_auto_judges_at_the_level_the_final_rank_targets():
     """With ``pac_delta``, the PAC rank among the few scores of the fit split would be far
     higher than the final quantile's (or infinite); the candidates are judged at the level
-    the final PAC rank targets instead, so each level whose final quantile is finite was
-    judged on finite tubes."""
+    the final PAC rank targets instead, capped at the highest the fit split resolves, so each
+    level whose final quantile is finite was judged on every candidate's finite tube."""
     cfg = parse_config({
         "system": {"name": "dubins", "betas": [0.1]}, "planner": {"max_iterations": 500},
         "problems": {"horizon": 300},
         "calibration": {"n_problems": 40, "plans_per_problem": 2, "pac_delta": 0.1,
-                        "score": [{"name": "auto", "fit_fraction": 0.5,
+                        "score": [{"name": "auto", "fit_fraction": 0.2,
                                    "judge_problems": 10}]},
         "evaluation": {"alphas": [0.5, 0.3, 0.1]}})
     auto = calibrate_scores(cfg, workers=1, progress=False)["beta=0.1", "auto"]
@@ -239,7 +239,7 @@ def test_with_a_pac_quantile_auto_judges_at_the_level_the_final_rank_targets():
     for level in auto.metadata["auto"]["levels"]:
         if np.isfinite(auto.q(level["alpha"])):
             finite += 1
-            assert any(q is not None for q in level["q_fit"].values())
+            assert all(q is not None for q in level["q_fit"].values())
     assert finite >= 2
 
 

@@ -10,7 +10,7 @@ with the deployment-matched method, its pilot split, :mod:`cct_drake.workflows.m
 
 1. ``F`` is halved. On the first half each candidate's shape is fitted (a fitted profile or
    capsule; nothing for the others); on the second half its scores give a quantile ``q_c``
-   at level ``α``.
+   at level ``α`` (their largest when they are too few for ``α``).
 2. Each candidate's tube at ``q_c`` is judged on ``judge_problems`` *selection* problems:
    fresh draws from the problem distribution, made for the choice alone (their own random
    streams, apart from the calibration and test sets), so that the judgement is not left to
@@ -137,8 +137,7 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
     q_fit = []  # per level, per candidate: its quantile on the fit split's second half
     for alpha in config.evaluation.alphas:
         judged_alpha = _judged_alpha(alpha, config.calibration.pac_delta, n_quantile)
-        q_fit.append({c.name: math.inf if judged_alpha is None
-                      else conformal_quantile(scores[c.name][1], judged_alpha)
+        q_fit.append({c.name: _judged_quantile(scores[c.name][1], judged_alpha)
                       for c in candidates})
     tubes = [(scores[name][0], q) for level in q_fit for name, q in level.items()
              if math.isfinite(q)]
@@ -156,6 +155,18 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
     return choices, {"choose_by": spec.choose_by, "judge_problems": spec.judge_problems,
                      "shape_split": [0, half],
                      "fit_quantile_split": [int(quantile_split[0]), int(quantile_split[-1]) + 1]}
+
+
+def _judged_quantile(judged: list, alpha: float | None) -> float:
+    """A candidate's quantile at ``alpha`` on the fit split's second half (its ``judged``
+    scores), or their largest when they are too few for ``alpha``: the highest level that
+    half resolves, the same rank for every candidate, so that a high level (or a PAC one) is
+    still judged rather than left to the tie rule. Infinite for a level that will not be
+    certifiable (``alpha`` None) or without scores. Only the choice uses it; the radius is
+    the quantile split's."""
+    if alpha is None or not judged:
+        return math.inf
+    return conformal_quantile(judged, max(alpha, 1 / (len(judged) + 1)))
 
 
 def _judged_alpha(alpha: float, delta: float | None, n_quantile: int) -> float | None:
