@@ -74,3 +74,28 @@ def beta_cdf(x: float, a: int, b: int) -> float:
     x = min(max(float(x), 0.0), 1.0)
     # The a-th smallest of a + b - 1 uniforms is below x iff at least a of them are.
     return 1.0 - binomial_cdf(int(a) - 1, int(a + b - 1), x)
+
+
+def guarantee_se(alpha: float, n_plans: int, n_calibration: int | None = None) -> float:
+    """The standard error a cell's coverage (or task completion) is judged with.
+
+    A cell's rate is a fraction of its ``n_plans`` returned plans, so around its expectation
+    it spreads binomially, ``α(1 − α)/n_plans``. Given one calibration set, its expectation
+    itself is a Beta(k, n + 1 − k) variable (the training-conditional law of split conformal
+    coverage) whose variance is about ``α(1 − α)/(n + 2)``: with ``n_calibration`` given the
+    two variances add, which is the rule "coverage ≥ 1 − α − 3·SE" of the guarantee tables
+    (``experiments/guarantee_table.py --calibration-size``). ``n_plans = 0`` gives nan.
+
+    Example
+    -------
+    >>> round(guarantee_se(0.1, 100), 4)
+    0.03
+    >>> round(guarantee_se(0.1, 100, n_calibration=98), 4)
+    0.0424
+    """
+    if n_plans <= 0:
+        return math.nan
+    variance = alpha * (1 - alpha) / n_plans
+    if n_calibration is not None:
+        variance += alpha * (1 - alpha) / (n_calibration + 2)
+    return math.sqrt(variance)

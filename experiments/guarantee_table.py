@@ -9,6 +9,10 @@ coverage and task completion with their Wilson 95 % intervals, and whether each 
 is ``1 - α``, on the cell's ``n`` plans); and ``certified_failure_rate`` (over all test
 problems) against ``α + 2·SE``. Cells without plans are listed as such and not judged. The
 last line counts the cells that hold.
+
+``--calibration-size N`` judges by the stricter-to-pass, fairer rule of the later issues
+instead: ``1 - α - 3·SE`` with SE combining the calibration set's own spread
+``α(1 - α)/(N + 2)`` with the cell's binomial one (:func:`cct_drake.stats.guarantee_se`).
 """
 
 from __future__ import annotations
@@ -20,10 +24,12 @@ from pathlib import Path
 
 import pandas as pd
 
-from cct_drake.stats import wilson_interval
+from cct_drake.stats import guarantee_se, wilson_interval
 
 
-def table(summary: pd.DataFrame) -> pd.DataFrame:
+def table(summary: pd.DataFrame, n_calibration: int | None = None) -> pd.DataFrame:
+    """One row per cell; ``n_calibration`` switches to the combined 3·SE rule."""
+    width = 2 if n_calibration is None else 3
     who = "planner" if "planner" in summary else "score"
     system = "true_system" if "true_system" in summary else "beta"
     n_found = summary.n_found if "n_found" in summary else summary.planner_success_rate * \
@@ -31,7 +37,7 @@ def table(summary: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (_, row), n in zip(summary.iterrows(), n_found.round().astype(int), strict=True):
         alpha = row.alpha
-        se = math.sqrt(alpha * (1 - alpha) / n) if n else math.nan
+        se = guarantee_se(alpha, n, n_calibration)
         out = {who: row[who], "system": row[system], "1-alpha": round(1 - alpha, 3), "n": n,
                "q": row.get("q", math.nan)}
         for col, name in (("coverage", "coverage"), ("task_completion_rate", "completion")):
@@ -39,11 +45,11 @@ def table(summary: pd.DataFrame) -> pd.DataFrame:
             lo, hi = wilson_interval(round(value * n), n) if n else (math.nan, math.nan)
             out[name] = value
             out[f"{name}_95"] = f"[{lo:.2f}, {hi:.2f}]" if n else "n/a"
-            out[f"{name}_ok"] = bool(value >= 1 - alpha - 2 * se) if n else None
+            out[f"{name}_ok"] = bool(value >= 1 - alpha - width * se) if n else None
         n_all = int(row.n_problems)
         cfr = row.get("certified_failure_rate", math.nan)
         out["certified_failure_rate"] = cfr
-        out["cfr_ok"] = bool(cfr <= alpha + 2 * math.sqrt(alpha * (1 - alpha) / n_all))
+        out["cfr_ok"] = bool(cfr <= alpha + width * guarantee_se(alpha, n_all, n_calibration))
         out["success"] = row.planner_success_rate
         rows.append(out)
     return pd.DataFrame(rows)
@@ -54,6 +60,9 @@ def main() -> int:
     parser.add_argument("summary", type=Path,
                         help="summary.csv or compare.csv, or a run directory holding one")
     parser.add_argument("--markdown", action="store_true", help="print a markdown table")
+    parser.add_argument("--calibration-size", type=int, default=None, metavar="N",
+                        help="judge by 1 - alpha - 3 SE, SE combining the calibration set's "
+                             "spread (N calibration scores) with the cell's binomial one")
     args = parser.parse_args()
     path = args.summary
     if path.is_dir():
@@ -63,7 +72,8 @@ def main() -> int:
             parser.error(f"{args.summary} holds neither summary.csv nor compare.csv")
     elif not path.is_file():
         parser.error(f"{path}: no such file")
-    frame = table(pd.read_csv(path))
+    frame = table(pd.read_csv(path), args.calibration_size)
+    width = 2 if args.calibration_size is None else 3
     if args.markdown:
         print(frame.round(3).to_markdown(index=False))
     else:
@@ -71,7 +81,7 @@ def main() -> int:
     judged = frame[frame.n > 0]
     ok = judged.coverage_ok.astype(bool) & judged.completion_ok.astype(bool) & judged.cfr_ok
     print(f"{int(ok.sum())}/{len(judged)} cells with plans hold coverage and completion >= "
-          f"1 - alpha - 2 SE and certified failures <= alpha + 2 SE; "
+          f"1 - alpha - {width} SE and certified failures <= alpha + {width} SE; "
           f"{int((frame.n == 0).sum())} cells without plans")
     return 0
 
