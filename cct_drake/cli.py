@@ -80,9 +80,21 @@ def _main(
         bool | None, typer.Option("--version", callback=_version, is_eager=True,
                                   help="Print the version and exit.")
     ] = None,
+    plugin: Annotated[
+        list[str] | None, typer.Option("--plugin", metavar="MODULE", help="Import a plug-in "
+                                       "that is not installed (a module name or a .py file) "
+                                       "before the command; repeatable.")
+    ] = None,
 ):
     """Conformal constraint tightening for motion planning: calibrate, solve, run experiments,
     compare planners."""
+    from cct_drake.plugins import PluginError, load_module
+
+    for module in plugin or ():
+        try:
+            load_module(module)
+        except PluginError as err:
+            raise typer.BadParameter(str(err), param_hint="'--plugin'") from None
 
 
 def _write_record(run_dir: RunDirectory, calibrations: dict, started: float, elapsed: float,

@@ -10,7 +10,10 @@ the README's "Extending".
 
 The built-in systems, planners and scores are registered by :mod:`cct_drake.workflows.build`
 (where their ``build`` functions live), imported on the first look-up; the executors by
-:mod:`cct_drake.workflows.executors`.
+:mod:`cct_drake.workflows.executors`. Installed plug-ins (the entry-point group
+``cct_drake.plugins``, :mod:`cct_drake.plugins`) are imported the first time a name the
+built-ins do not have is looked up, or the names are listed: a config of built-in kinds
+imports none.
 """
 
 from __future__ import annotations
@@ -19,6 +22,8 @@ import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
+
+from cct_drake import plugins
 
 
 @dataclass(frozen=True)
@@ -91,14 +96,17 @@ class Registry:
         self._entries[name] = entry
         return entry
 
-    def _load(self) -> None:
+    def _load(self, name: str | None = None) -> None:
+        """Import the built-ins, then the installed plug-ins unless ``name`` is a built-in."""
         if self._builtins is not None:
             module, self._builtins = self._builtins, None
             importlib.import_module(module)
+        if name is None or name not in self._entries:
+            plugins.load_installed()
 
     def get(self, name: str):
         """The entry registered as ``name``."""
-        self._load()
+        self._load(name)
         if name not in self._entries:
             raise ValueError(f"{self.kind} {name!r} is unknown; known: {self.names()}")
         return self._entries[name]
@@ -109,7 +117,7 @@ class Registry:
         return sorted(self._entries)
 
     def __contains__(self, name) -> bool:
-        self._load()
+        self._load(name)
         return name in self._entries
 
 

@@ -1,120 +1,27 @@
 """Extending the package from outside it: a new dynamics model, a new planner and a new score,
-each written here (the object and its config class) with its registration lines, and run from
-a YAML config through calibration and the certificate (README, "Extending")."""
+each one module of the example plug-in (tests/plugin_pkg, installed; docs/extending.md), run
+from a YAML config through calibration and the certificate."""
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from typing import Annotated, ClassVar
-
-import numba as nb
 import numpy as np
 import pytest
-from pydantic import Field
 
-from cct_drake.bounds import STRICT, PositiveFloat
-from cct_drake.config import ConfigError, Section, load_config
+# The model, planner and score are the example plug-in's (tests/plugin_pkg, one module each,
+# found through the entry-point group cct_drake.plugins): nothing here registers them.
+from installed_plugin import integrator, straight_line, taxicab
+
+from cct_drake.config import ConfigError, load_config
 from cct_drake.conformal import conformal_quantile
-from cct_drake.dynamics import CompiledStep, Dynamics
-from cct_drake.planners import Planner, PlanResult, PlanStatus
-from cct_drake.registry import PLANNERS, SYSTEMS, Kind, SystemKind
+from cct_drake.planners import Planner
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate
 from cct_drake.workflows.experiment import run_experiment
 
-# ------------------------------------------------------------------ a dynamics model
-
-
-@nb.njit(cache=True)
-def integrator_step(x, u, params, out):
-    # params = [dt * gain]; written once: SingleIntegrator.step runs it on batches too
-    out[0] = x[0] + params[0] * u[0]
-    out[1] = x[1] + params[0] * u[1]
-
-
-class SingleIntegrator(Dynamics):
-    """``x⁺ = x + Δt g u``: a point moving at the commanded velocity, scaled by a gain ``g``
-    (1 for the nominal model, below 1 for a slower true system)."""
-
-    name = "single-integrator"
-    state_dim = 2
-    control_dim = 2
-
-    def __init__(self, dt: float, max_speed: float, gain: float = 1.0):
-        self.dt, self.max_speed, self.gain = dt, max_speed, gain
-        self.control_lower = np.full(2, -max_speed)
-        self.control_upper = np.full(2, max_speed)
-        self.state_lower = np.full(2, -np.inf)
-        self.state_upper = np.full(2, np.inf)
-
-    def compiled_step(self) -> CompiledStep:
-        return CompiledStep(integrator_step, np.array([self.dt * self.gain]))
-
-    def step(self, states, controls, rng=None):
-        return self.compiled_step().batch(states, controls)
-
-    def describe(self) -> dict:
-        return {"name": self.name, "dt": self.dt, "max_speed": self.max_speed,
-                "gain": self.gain}
-
-
-class IntegratorSystemConfig(Section):
-    """The ``system`` section: the nominal integrator, one true system per ``gains`` entry."""
-
-    name: ClassVar[str] = "single-integrator"
-    dt: PositiveFloat = 0.1
-    max_speed: PositiveFloat = 1.0
-    gains: list[PositiveFloat] = Field(default_factory=lambda: [0.9])
-
-
-def true_integrators(system: IntegratorSystemConfig) -> list[build.TrueSystem]:
-    return [build.TrueSystem(f"gain={g:g}", None, SingleIntegrator(system.dt, system.max_speed, g))
-            for g in system.gains]
-
-
-SYSTEMS.register(SystemKind(IntegratorSystemConfig,
-                            lambda s: SingleIntegrator(s.dt, s.max_speed), true_integrators))
-
-# ------------------------------------------------------------------ a planner
-
-
-@dataclass(frozen=True)
-class StraightLineOptions:
-    """The ``planner`` section: the fraction of the top speed to drive at."""
-
-    __pydantic_config__: ClassVar = STRICT
-    name: ClassVar[str] = "straight-line"
-    speed_fraction: Annotated[float, Field(gt=0.0, le=1.0)] = 0.5
-
-
-class StraightLinePlanner(Planner):
-    """Drive straight to the goal's centre at constant speed; a plan only if it verifies."""
-
-    name = "straight-line"
-    deterministic = True
-
-    def __init__(self, dynamics: Dynamics, options: StraightLineOptions):
-        super().__init__(dynamics)
-        self.options = options
-
-    def plan(self, problem, rng) -> PlanResult:
-        offset = np.asarray(problem.goal.center) - problem.x_init
-        speed = self.options.speed_fraction * self.dynamics.max_speed
-        steps = max(1, math.ceil(np.linalg.norm(offset) / (speed * self.dynamics.dt)))
-        controls = np.repeat((offset / (steps * self.dynamics.dt))[None], steps, axis=0)
-        states = self.verified(problem, controls) if steps <= problem.horizon else None
-        status = PlanStatus.FAILED if states is None else PlanStatus.SOLVED
-        return PlanResult(status, self.name, None if states is None else controls, states,
-                          iterations=1)
-
-
-PLANNERS.register(Kind(StraightLineOptions, lambda o, d: StraightLinePlanner(d, o)))
-
-# ------------------------------------------------------------------ a score
-# The taxicab score and its config section are tests/test_score_extension.py's (one file, its
-# two registration lines); here it is read from a YAML config.
-from test_score_extension import TaxicabScore  # noqa: E402
+SingleIntegrator = integrator.SingleIntegrator
+StraightLineOptions, StraightLinePlanner = (straight_line.StraightLineOptions,
+                                            straight_line.StraightLinePlanner)
+TaxicabScore = taxicab.TaxicabScore
 
 # ------------------------------------------------------------------ the tests
 

@@ -1,17 +1,17 @@
-"""A score added from outside the package: one measure, the score and its config section,
-with their two registration lines (tests/test_extending.py reads it from a YAML config).
+"""A score added from outside the package: the example plug-in's taxicab score, one module
+with the measure, the score, its config section and their two registration lines
+(tests/test_extending.py reads it from a YAML config).
 
-The taxicab score below is the whole of what a new score needs; the test then runs it through
-the public calibration API (quantile, tube, tightening, planning, certificate, JSON) exactly
-as a shipped score.
+That module is the whole of what a new score needs; the test runs it through the public
+calibration API (quantile, tube, tightening, planning, certificate, JSON) exactly as a shipped
+score.
 """
 
-from typing import ClassVar
 
 import numpy as np
 import pytest
+from installed_plugin import taxicab
 
-from cct_drake.config.scores import ScoreConfig
 from cct_drake.conformal import (
     Calibration,
     PositionScore,
@@ -20,48 +20,12 @@ from cct_drake.conformal import (
     score_class,
     score_from_dict,
 )
-from cct_drake.conformal.scores import PerStepMeasure, Sup
 from cct_drake.dynamics import Dubins, DubinsParams
 from cct_drake.planners import RRTOptions, RRTPlanner
-from cct_drake.registry import SCORES, Kind
 
-
-# ------------------------------------------------------------------ the new score, in full
-class Taxicab(PerStepMeasure):
-    """``|Δx| + |Δy|`` of the position deviation: at least its Euclidean norm, so the balls
-    of the plain tube hold every true position whose score is at most ``q``."""
-
-    def __init__(self, position_indices=(0, 1)):
-        self.position_indices = tuple(position_indices)
-
-    def normalized_deviations(self, nominal_states, true_states):
-        idx = list(self.position_indices)
-        diff = np.asarray(true_states)[..., idx] - np.asarray(nominal_states)[..., idx]
-        return np.sum(np.abs(diff), axis=-1)
-
-
-@register_score
-class TaxicabScore(Score):
-    name = "test-taxicab"
-
-    def __init__(self, position_indices=(0, 1)):
-        super().__init__(Taxicab(position_indices), Sup())
-
-    def to_dict(self):
-        return {"name": self.name, "position_indices": list(self.measure.position_indices)}
-
-    @classmethod
-    def from_dict(cls, data):
-        return cls(data["position_indices"])
-
-
-class TaxicabScoreConfig(ScoreConfig):
-    """The ``score: test-taxicab`` config section (no options)."""
-
-    name: ClassVar[str] = "test-taxicab"
-
-
-SCORES.register(Kind(TaxicabScoreConfig))
+# The score is the example plug-in's (tests/plugin_pkg/cct_drake_example_plugin/taxicab.py:
+# the measure, the score, its config section and their two registration lines).
+TaxicabScore = taxicab.TaxicabScore
 
 
 # ------------------------------------------------------------------ using it

@@ -130,8 +130,8 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
         raise CalibrationMismatch("calibration mismatch: the file records no true system")
     dynamics = build.dynamics_from_identity(cal.identity["true_system"])
     draws = cal.identity.get("method", {}).get("noise_draws_per_plan", 1)
-    system = TrueSystem(cal.label, getattr(dynamics.params, "beta", None), dynamics,
-                              draws)
+    true_beta = getattr(getattr(dynamics, "params", None), "beta", None)  # a plug-in: no params
+    system = TrueSystem(cal.label, true_beta, dynamics, draws)
     spec = next((s for s in config.calibration.score if s.name == score_name), None)
     if spec is None:
         raise CalibrationMismatch(f"calibration mismatch: score: the config has no "

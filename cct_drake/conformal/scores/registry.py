@@ -2,7 +2,9 @@
 
 A calibration file stores its score as :meth:`Score.to_dict` (``{"name": ..., options}``) and
 a config names its score; both are turned back into a score class here, so adding a score is
-its own file plus ``@register_score`` on its class.
+its own file plus ``@register_score`` on its class. A name not registered here is looked for
+in the installed plug-ins (:func:`cct_drake.plugins.load_installed`) before it is refused, so
+that a calibration file of a plug-in's score reads back.
 
 Example
 -------
@@ -16,6 +18,7 @@ PositionScore((0, 2))
 
 from __future__ import annotations
 
+from cct_drake import plugins
 from cct_drake.conformal.scores.base import Score
 
 SCORES: dict[str, type[Score]] = {}
@@ -35,6 +38,8 @@ def register_score(cls: type[Score]) -> type[Score]:
 
 def score_class(name: str) -> type[Score]:
     """The score class registered under ``name``; a one-line error naming the known ones."""
+    if name not in SCORES:
+        plugins.load_installed()
     try:
         return SCORES[name]
     except KeyError:

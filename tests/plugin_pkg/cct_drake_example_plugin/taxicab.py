@@ -1,0 +1,57 @@
+"""A score from outside the package: ``|Δx| + |Δy|``, the 1-norm of the position deviation,
+registered as the score ``test-taxicab`` (the score class, for calibration files, and its
+config section, for configs).
+
+It is at least the Euclidean norm of the deviation, so the balls of the plain tube (radius
+``q`` around every nominal position) hold every true position whose score is at most ``q``:
+the tube, the tightening and the certificate of a shipped score apply unchanged.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from cct_drake.config.scores import ScoreConfig
+from cct_drake.conformal import Score, register_score
+from cct_drake.conformal.scores import PerStepMeasure, Sup
+from cct_drake.registry import SCORES, Kind
+
+
+class Taxicab(PerStepMeasure):
+    """``|Δx| + |Δy|`` of the position deviation at each step."""
+
+    def __init__(self, position_indices=(0, 1)):
+        self.position_indices = tuple(position_indices)
+
+    def normalized_deviations(self, nominal_states, true_states):
+        idx = list(self.position_indices)
+        diff = np.asarray(true_states)[..., idx] - np.asarray(nominal_states)[..., idx]
+        return np.sum(np.abs(diff), axis=-1)
+
+
+@register_score
+class TaxicabScore(Score):
+    """The largest taxicab deviation along the trajectory."""
+
+    name = "test-taxicab"
+
+    def __init__(self, position_indices=(0, 1)):
+        super().__init__(Taxicab(position_indices), Sup())
+
+    def to_dict(self):
+        return {"name": self.name, "position_indices": list(self.measure.position_indices)}
+
+    @classmethod
+    def from_dict(cls, data):
+        return cls(data["position_indices"])
+
+
+class TaxicabScoreConfig(ScoreConfig):
+    """The ``score: test-taxicab`` config section (no options)."""
+
+    name: ClassVar[str] = "test-taxicab"
+
+
+SCORES.register(Kind(TaxicabScoreConfig))
