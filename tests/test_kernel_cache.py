@@ -9,38 +9,13 @@ from pathlib import Path
 
 import numba as nb
 import numpy as np
+from toy_models import Point, point_step
 
-from cct_drake.dynamics import CompiledStep, Dynamics
 from cct_drake.planners import RRTPlanner
 from cct_drake.planners._kernel_cache import CACHE_ENV, _not_importable, rrt_kernel_for
 from cct_drake.problems import Circle, PlanningProblem, Workspace
 
 TESTS = Path(__file__).resolve().parent
-
-
-@nb.njit(cache=True)
-def point_step(x, u, params, out):
-    out[0] = x[0] + params[0] * u[0]
-    out[1] = x[1] + params[0] * u[1]
-
-
-class Point(Dynamics):
-    """A point that moves at the commanded velocity: a model a user might add in one file."""
-
-    name = "point"
-    state_dim = 2
-    control_dim = 2
-    dt = 0.1
-    control_lower = np.full(2, -1.0)
-    control_upper = np.full(2, 1.0)
-    state_lower = np.full(2, -np.inf)
-    state_upper = np.full(2, np.inf)
-
-    def step(self, states, controls, rng=None):
-        return np.asarray(states, dtype=float) + self.dt * np.asarray(controls, dtype=float)
-
-    def compiled_step(self) -> CompiledStep:
-        return CompiledStep(point_step, np.array([self.dt]))
 
 
 PROBLEM = PlanningProblem(Workspace(0, 0, 10, 10), (Circle((5.0, 5.0), 1.5),),
@@ -51,7 +26,8 @@ import json, logging, sys
 logging.basicConfig(level=logging.INFO, format="%(message)s")
 sys.path.insert(0, {str(TESTS)!r})
 import numpy as np
-from test_kernel_cache import PROBLEM, Point, point_step
+from test_kernel_cache import PROBLEM
+from toy_models import Point, point_step
 from cct_drake.planners import RRTPlanner
 from cct_drake.planners._kernel_cache import rrt_kernel_for
 

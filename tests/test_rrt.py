@@ -2,8 +2,9 @@ import math
 
 import numpy as np
 import pytest
+from toy_models import DoubleIntegrator
 
-from cct_drake.dynamics import Dubins, DubinsParams, Dynamics, PlanarQuadrotor, QuadrotorParams
+from cct_drake.dynamics import Dubins, DubinsParams, PlanarQuadrotor, QuadrotorParams
 from cct_drake.planners import PlanStatus, RRTOptions, RRTPlanner
 from cct_drake.planners.rrt import DistanceMetric, StateSampler
 from cct_drake.problems import Circle, PlanningProblem, Workspace
@@ -125,27 +126,6 @@ def test_goal_check_every_step_ends_on_the_rim_and_motion_end_inside(open_proble
         depth[rule] = np.mean(ends)
     # a Dubins step moves 0.1, so rim plans end within 0.1 of the edge
     assert depth["every-step"] < 0.1 < depth["motion-end"]
-
-
-class DoubleIntegrator(Dynamics):
-    """A planar double integrator with only a numpy step: a model that serves trajopt."""
-
-    name = "double-integrator"
-    state_dim, control_dim, dt = 4, 2, 0.1
-    control_lower, control_upper = np.full(2, -1.0), np.full(2, 1.0)
-    state_lower = np.array([-np.inf, -np.inf, -2.0, -2.0])
-    state_upper = np.array([np.inf, np.inf, 2.0, 2.0])
-
-    def step(self, states, controls, rng=None):
-        x, u = np.asarray(states, dtype=float), np.asarray(controls, dtype=float)
-        return np.column_stack([x[:, :2] + self.dt * x[:, 2:], x[:, 2:] + self.dt * u])
-
-    def step_with_jacobians(self, states, controls):
-        a = np.block([[np.eye(2), self.dt * np.eye(2)], [np.zeros((2, 2)), np.eye(2)]])
-        b = np.vstack([np.zeros((2, 2)), self.dt * np.eye(2)])
-        batch = len(states)
-        return (self.step(states, controls), np.broadcast_to(a, (batch, 4, 4)),
-                np.broadcast_to(b, (batch, 4, 2)))
 
 
 def test_a_model_without_a_compiled_step_is_refused_by_the_rrt_and_steps_in_batches():

@@ -6,12 +6,13 @@ import json
 
 import numpy as np
 import pytest
+from toy_models import DoubleIntegrator
 from typer.testing import CliRunner
 
 from cct_drake.cli import app
 from cct_drake.config import ConfigError, parse_config
 from cct_drake.conformal import certify
-from cct_drake.dynamics import Dubins, Dynamics
+from cct_drake.dynamics import Dubins
 from cct_drake.planners import (
     PlanResult,
     PlanStatus,
@@ -189,27 +190,6 @@ def test_dubins_jacobians_agree_with_drake_autodiff():
         out = np.array([z[0] + dt * v * cos(z[2]), z[1] + dt * v * sin(z[2]), z[2] + dt * z[3]])
         np.testing.assert_allclose(ExtractValue(out).ravel(), nxt[b], atol=1e-12)
         np.testing.assert_allclose(ExtractGradient(out), np.hstack([dx[b], du[b]]), atol=1e-12)
-
-
-class DoubleIntegrator(Dynamics):
-    """A planar double integrator with bounded velocity: another model through the same
-    ``step_with_jacobians`` interface, with finite state bounds."""
-
-    name = "double-integrator"
-    state_dim, control_dim, dt = 4, 2, 0.1
-    control_lower, control_upper = np.full(2, -1.0), np.full(2, 1.0)
-    state_lower = np.array([-np.inf, -np.inf, -1.2, -1.2])
-    state_upper = np.array([np.inf, np.inf, 1.2, 1.2])
-    _a = np.block([[np.eye(2), 0.1 * np.eye(2)], [np.zeros((2, 2)), np.eye(2)]])
-    _b = np.vstack([np.zeros((2, 2)), 0.1 * np.eye(2)])
-
-    def step(self, states, controls, rng=None):
-        return states @ self._a.T + controls @ self._b.T
-
-    def step_with_jacobians(self, states, controls):
-        batch = len(states)
-        return (self.step(states, controls), np.broadcast_to(self._a, (batch, 4, 4)),
-                np.broadcast_to(self._b, (batch, 4, 2)))
 
 
 def test_another_model_plugs_in_through_step_with_jacobians():

@@ -21,17 +21,38 @@ from cct_drake.conformal.scores.registry import register_score
 from cct_drake.problems import Tube
 
 
-def _capsule_gauge(reach, perp, w, extent, width, iterations: int = 60):
-    """Least ``q`` with ``max(reach - q·extent·w, 0)² + perp² <= (q·width)²`` (bisection)."""
+def capsule_gauge(reach, perp, w, extent, width):
+    """Least ``q >= 0`` with ``max(reach - q·e, 0)² + perp² <= (q·width)²``, ``e = extent·w``.
+
+    The gauge of a point at ``reach`` along a capsule's axis and ``perp`` across it, for the
+    capsule of radius ``width`` around the segment from 0 to ``e`` along the axis. In closed
+    form: beside the segment (``reach <= q·e`` at the answer, which is ``reach·width <=
+    perp·e``) the radius alone binds, ``q = perp / width``; beyond its end the point lies on the
+    end cap, the least root of ``(width² - e²) q² + 2·reach·e·q - (reach² + perp²) = 0``,
+    written ``c / (b + sqrt(b² + a·c))`` (no cancellation, any sign of ``a = width² - e²``).
+
+    Parameters
+    ----------
+    reach, perp, w : array_like, broadcastable
+        Components of a deviation (:class:`CapsuleComponents`): all ``>= 0``.
+    extent : float
+        The capsule's reach per unit ``w`` (``>= 0``).
+    width : float
+        Its radius (``> 0``).
+
+    Returns
+    -------
+    numpy.ndarray
+        The gauge, element-wise.
+    """
     reach, perp, w = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (reach, perp, w)))
-    lo = np.zeros(reach.shape)
-    hi = np.hypot(reach, perp) / width  # the ball alone holds the point at this q
-    for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        inside = np.maximum(reach - mid * extent * w, 0.0) ** 2 + perp**2 <= (mid * width) ** 2
-        hi = np.where(inside, mid, hi)
-        lo = np.where(inside, lo, mid)
-    return hi
+    e = extent * w
+    beside = reach * width <= perp * e
+    b, c = reach * e, reach**2 + perp**2
+    # b² + a·c = width²·c - e²·perp², positive beyond the end (reach·width > perp·e)
+    root_term = np.sqrt(np.maximum(width**2 * c - (e * perp) ** 2, 0.0))
+    denominator = np.where(beside, 1.0, b + root_term)
+    return np.where(beside, perp / width, c / denominator)
 
 
 class Capsule:
@@ -78,8 +99,8 @@ class Capsule:
         comp = np.asarray(envelope, dtype=float)
         back, front, perp = comp[..., 0, :], comp[..., 1, :], comp[..., 2, :]
         w = 1.0 - comp[..., 3, :]
-        gauge = np.maximum(_capsule_gauge(back, perp, w, self.back, self.width),
-                           _capsule_gauge(front, perp, w, self.front, self.width))
+        gauge = np.maximum(capsule_gauge(back, perp, w, self.back, self.width),
+                           capsule_gauge(front, perp, w, self.front, self.width))
         return float(np.max(gauge))
 
     def tube(self, q: float, n_states: int, scale_terms: tuple[float, float]) -> Tube:
