@@ -264,6 +264,9 @@ def main(argv=None) -> int:
         "cpu_count": os.cpu_count(),
         "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "note": "timings are noisy on a shared machine",
+        # what produced the figures, for the generated docs/speed.md (experiments/make_docs.py)
+        "argv": ["experiments/bench.py", *(sys.argv[1:] if argv is None else argv)],
+        "load_average": os.getloadavg()[0],
         "systems": {},
     }
     for name in args.systems:
