@@ -95,7 +95,11 @@ def _load_file(path: Path) -> ModuleType:
         raise PluginError(f"{path}: no such file")
     name = path.stem
     if name in sys.modules:
-        return sys.modules[name]
+        loaded = getattr(sys.modules[name], "__file__", None)
+        if loaded is not None and Path(loaded).resolve() == path.resolve():
+            return sys.modules[name]
+        raise PluginError(f"{path}: a module named {name!r} is imported already ({loaded}); "
+                          "rename the file")
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module

@@ -109,8 +109,12 @@ def test_the_plugin_option_imports_a_module_that_is_not_installed(config_path, t
 @pytest.mark.parametrize("module, reason", [
     ("no_such_plugin", "no_such_plugin: cannot be imported: No module named 'no_such_plugin'"),
     ("tests/no_such_plugin.py", "tests/no_such_plugin.py: no such file"),
+    ("tests/data/json.py", "a module named 'json' is imported already"),
 ])
-def test_a_plugin_that_cannot_be_imported_is_one_line(module, reason):
+def test_a_plugin_that_cannot_be_imported_is_one_line(module, reason, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "tests" / "data").mkdir(parents=True)
+    (tmp_path / "tests" / "data" / "json.py").write_text("raise AssertionError('imported')\n")
     result = CliRunner().invoke(app, ["--plugin", module, "configs"])
     assert result.exit_code == 2
     lines = result.output.strip().splitlines()
