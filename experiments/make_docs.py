@@ -109,7 +109,8 @@ def results_page(run_dir: Path) -> str:
 
 def speed_page(reports: list[Path]) -> str:
     """``docs/speed.md``: each benchmark report with the table ``bench.py`` prints."""
-    sys.path.insert(0, str(ROOT / "experiments"))
+    if str(ROOT / "experiments") not in sys.path:
+        sys.path.insert(0, str(ROOT / "experiments"))
     from bench import _table
 
     lines = [MARK, "# Speed", "",

@@ -99,6 +99,19 @@ def test_a_flag_that_does_not_exist_is_caught():
     assert set(flags) - _options(command) == {"--alpah"}
 
 
+def test_every_test_the_docs_name_exists():
+    """``tests/f.py::name`` and a following ``::name`` (same file) name test functions."""
+    named = 0
+    for path in DOCS:
+        for file, first, others in re.findall(r"`(tests/[\w/]+\.py)::(\w+)`((?:, `::\w+`)*)",
+                                     path.read_text()):
+            source = (ROOT / file).read_text()
+            for name in [first, *re.findall(r"::(\w+)", others)]:
+                assert re.search(rf"^def {name}\b", source, flags=re.M), f"{path.name}: {name}"
+                named += 1
+    assert named >= 10
+
+
 def test_the_generated_pages_are_what_the_script_writes():
     generated = make_docs.pages(ROOT / "docs" / "run-dirs", ROOT / "docs" / "benchmarks",
                                 ROOT / "docs")
