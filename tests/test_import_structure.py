@@ -2,6 +2,7 @@
 import circles, and reading a config loads neither the workflows nor the conformal module."""
 
 import ast
+import functools
 import json
 import subprocess
 import sys
@@ -59,6 +60,12 @@ def import_graph(root: Path = ROOT) -> dict[str, set[str]]:
     paths = sorted((root / "cct_drake").rglob("*.py"))
     modules = {module_name(p, root) for p in paths}
     return {module_name(p, root): imports_of(p, modules, root) for p in paths}
+
+
+@functools.cache
+def package_circles() -> list[list[str]]:
+    """The import circles of this checkout's package (read once per test run)."""
+    return circles(import_graph())
 
 
 def circles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -130,7 +137,7 @@ imports ``workflows.matched`` (which imports ``calibrate``'s problem scoring). I
 
 
 def test_no_import_circle_beyond_todays():
-    found = circles(import_graph())
+    found = package_circles()
     new = [c for c in found if not any(set(c) <= set(old) for old in TODAYS_CIRCLES)]
     assert new == [], "new import circles: " + "; ".join(" <-> ".join(c) for c in new)
 
@@ -139,7 +146,7 @@ def test_no_import_circle_beyond_todays():
                    "config/base.py, conformal/calibration.py and workflows/calibrate.py, which "
                    "are being edited elsewhere (issue 23 items 3 and 4)")
 def test_the_package_has_no_import_circles():
-    found = circles(import_graph())
+    found = package_circles()
     assert found == [], "import circles: " + "; ".join(" <-> ".join(c) for c in found)
 
 
