@@ -151,6 +151,7 @@ def test_trajopt_config_section_is_strict():
     assert config.planner.trajopt == TrajoptOptions(solver="ipopt")
 
 
+@pytest.mark.slow
 def test_cli_solve_with_rrt_trajopt_writes_the_rrt_json_keys(tmp_path):
     config = tmp_path / "tiny.yaml"
     config.write_text(
