@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 from cct_drake.cli import app
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 sys.path.insert(0, str(ROOT / "experiments"))
 import make_docs  # noqa: E402
 
