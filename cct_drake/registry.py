@@ -3,10 +3,11 @@
 A kind is registered once, by name, and everything that chooses among kinds looks it up here:
 the config reads a section (``system``, ``planner``, a ``score``) into the registered config
 class of the section's ``name`` (:mod:`cct_drake.config`), and
-:mod:`cct_drake.workflows.build` builds the object with the registered ``build``. Adding a
-system, planner or score is therefore one file (its object and its config class) plus one
-registration line, e.g. ``PLANNERS.register(Kind(MyOptions, MyPlanner.from_options))``; see
-the README's "Extending".
+:mod:`cct_drake.workflows.build` builds the object with the registered ``build``. A plug-in
+(:mod:`cct_drake.plugins`) therefore adds a system, planner or score in one module: its object,
+its config class and one registration line, e.g.
+``PLANNERS.register(Kind(MyOptions, build_my_planner))``; ``docs/extending.md`` has the
+how-to, and the files a built-in kind still touches.
 
 The built-in systems, planners and scores are registered by :mod:`cct_drake.workflows.build`
 (where their ``build`` functions live), imported on the first look-up; the executors by
