@@ -3,14 +3,18 @@
 A kind is registered once, by name, and everything that chooses among kinds looks it up here:
 the config reads a section (``system``, ``planner``, a ``score``) into the registered config
 class of the section's ``name`` (:mod:`cct_drake.config`), and
-:mod:`cct_drake.workflows.build` builds the object with the registered ``build``. Adding a
-system, planner or score is therefore one file (its object and its config class) plus one
-registration line, e.g. ``PLANNERS.register(Kind(MyOptions, MyPlanner.from_options))``; see
-the README's "Extending".
+:mod:`cct_drake.workflows.build` builds the object with the registered ``build``. A plug-in
+(:mod:`cct_drake.plugins`) therefore adds a system, planner or score in one module: its object,
+its config class and one registration line, e.g.
+``PLANNERS.register(Kind(MyOptions, build_my_planner))``; ``docs/extending.md`` has the
+how-to, and the files a built-in kind still touches.
 
 The built-in systems, planners and scores are registered by :mod:`cct_drake.workflows.build`
 (where their ``build`` functions live), imported on the first look-up; the executors by
-:mod:`cct_drake.workflows.executors`.
+:mod:`cct_drake.workflows.executors`. Installed plug-ins (the entry-point group
+``cct_drake.plugins``, :mod:`cct_drake.plugins`) are imported the first time a name the
+built-ins do not have is looked up, or the names are listed: a config of built-in kinds
+imports none.
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
+
+from cct_drake import plugins
 
 
 @dataclass(frozen=True)
@@ -91,14 +97,17 @@ class Registry:
         self._entries[name] = entry
         return entry
 
-    def _load(self) -> None:
+    def _load(self, name: str | None = None) -> None:
+        """Import the built-ins, then the installed plug-ins unless ``name`` is a built-in."""
         if self._builtins is not None:
             module, self._builtins = self._builtins, None
             importlib.import_module(module)
+        if name is None or name not in self._entries:
+            plugins.load_installed()
 
     def get(self, name: str):
         """The entry registered as ``name``."""
-        self._load()
+        self._load(name)
         if name not in self._entries:
             raise ValueError(f"{self.kind} {name!r} is unknown; known: {self.names()}")
         return self._entries[name]
@@ -109,7 +118,7 @@ class Registry:
         return sorted(self._entries)
 
     def __contains__(self, name) -> bool:
-        self._load()
+        self._load(name)
         return name in self._entries
 
 
