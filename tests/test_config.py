@@ -106,7 +106,7 @@ def test_shipped_config_dumps_are_unchanged(name):
     """Calibration identities and store hashes are built from these dumps."""
     model = TrainConfig if name.startswith("train_") else ExperimentConfig
     dump = load_config(CONFIGS / name, model).model_dump(mode="json")
-    assert name in DUMPS["shipped"], f"{name} is new: add its dump to tests/data"
+    assert name in DUMPS["shipped"], f"{name} is new: python tests/data/make_config_dumps.py"
     assert json.loads(json.dumps(dump)) == DUMPS["shipped"][name]
 
 
