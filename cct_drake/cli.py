@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 import cct_drake
+from cct_drake.cli_checks import check_certifiable
 from cct_drake.cli_errors import OneLineErrors, PlainUsage, UsageError, reports_bad_input
 from cct_drake.outputs import check_output_dir, check_output_file
 
@@ -305,6 +306,8 @@ def solve(
     if not 0 < alpha < 1:
         raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
     config = load_config(config_path)
+    if calibration is None:
+        check_certifiable(config, alpha)
     check_output_file(json_path, "--json", "solve.json")
     check_output_file(plot, "--plot", "solve.png")
     check_output_file(animate, "--animate", "solve.gif")

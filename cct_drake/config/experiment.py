@@ -38,6 +38,14 @@ def _registered_planner(name: str) -> str:
 PlannerName = Annotated[str, AfterValidator(_registered_planner)]
 """The name of a registered planner."""
 
+MAX_PROBLEMS = 100_000
+"""The most calibration or test problems a config may ask for: 1000 times the paper's 100,
+days of planning on a workstation. Checked when the config is read, so that a typo
+(``n_problems: 1e12``) is one line naming the bound rather than a MemoryError."""
+
+ProblemCount = Annotated[int, Field(ge=1, le=MAX_PROBLEMS)]
+"""A number of problems: at least 1, at most :data:`MAX_PROBLEMS`."""
+
 
 class ProblemsConfig(Section):
     """The distribution of planning problems (paper Sec. V-A)."""
@@ -94,7 +102,7 @@ class CalibrationConfig(Section):
     the calibration set, the coverage given that set is at least ``1 - α``.
     """
 
-    n_problems: PositiveInt = 100
+    n_problems: ProblemCount = 100
     plans_per_problem: PositiveInt = 10
     max_attempts_per_problem: PositiveInt | None = None
     """Planner calls allowed per problem to collect the plans (default: 3 x plans)."""
@@ -165,7 +173,7 @@ class CalibrationConfig(Section):
 class EvaluationConfig(Section):
     """The test set and the risk levels (paper Sec. V-A, evaluation metrics)."""
 
-    n_problems: PositiveInt = 100
+    n_problems: ProblemCount = 100
     alphas: list[Probability] = Field(
         default_factory=lambda: [0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1], min_length=1
     )

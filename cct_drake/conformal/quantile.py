@@ -115,8 +115,30 @@ def conformal_quantile(scores, alpha: float, delta: float | None = None) -> floa
 
 
 def min_calibration_size(alpha: float, delta: float | None = None) -> int:
-    """The smallest ``n`` for which ``conformal_quantile`` at ``alpha`` is finite."""
-    n = 0
-    while conformal_rank(n, alpha, delta) > n:
-        n += 1
+    """The smallest ``n`` for which ``conformal_quantile`` at ``alpha`` is finite.
+
+    In closed form, so that a tiny ``alpha`` (``1e-30``) answers at once: the rank
+    ``ceil((n + 1)(1 - alpha))`` is at most ``n`` exactly when ``(n + 1) alpha >= 1``; with
+    ``delta`` the rank ``n`` must also pass the PAC test, and ``P(Beta(n, 1) < 1 - alpha) =
+    (1 - alpha)^n <= delta`` gives ``n >= log(delta) / log(1 - alpha)``.
+
+    Examples
+    --------
+    >>> min_calibration_size(0.1), min_calibration_size(0.1, delta=0.1)
+    (9, 22)
+    >>> min_calibration_size(1e-30) > 10**29
+    True
+    """
+    if not 0 < alpha < 1:
+        raise ValueError(f"alpha must lie in (0, 1), got {alpha}")
+    n = max(1, math.ceil(1 / alpha - 1 - _RANK_SLACK))
+    if delta is not None:
+        if not 0 < delta < 1:
+            raise ValueError(f"delta must lie in (0, 1), got {delta}")
+        n = max(n, math.ceil(math.log(delta) / math.log1p(-alpha) - _RANK_SLACK))
+    if n < 2**40:  # within float precision: settle the rounding of the bounds on the rank
+        while n > 1 and conformal_rank(n - 1, alpha, delta) <= n - 1:
+            n -= 1
+        while conformal_rank(n, alpha, delta) > n:
+            n += 1
     return n
