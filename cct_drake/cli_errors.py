@@ -1,15 +1,18 @@
 """How the command line fails: one line on stderr and an exit code, never a traceback.
 
 Bad input (a config error, an unknown option value, an unreadable calibration, an output path
-that cannot be written, a damaged store) ends with ``error: ...`` and exit code 2; an
-interruption (Ctrl-C) with one line saying what the run kept and exit code 130.
+that cannot be written, a damaged store, a full disk) ends with ``error: ...`` and exit code 2;
+an interruption (Ctrl-C) with one line saying what the run kept and exit code 130.
 """
 
 from __future__ import annotations
 
+import errno
+import os
 import sqlite3
 import sys
 from functools import wraps
+from pathlib import Path
 
 import typer
 from typer.core import TyperCommand, TyperGroup
@@ -58,14 +61,50 @@ def _fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
-def _message(err: BaseException) -> str:
-    """An error's text for a user: no exception class, no errno."""
+RERUN = {"experiment": "rerun with --resume", "compare": "rerun with --resume",
+         "reproduce": "rerun with --resume",
+         "calibrate": "rerun (with the same --store, the finished problems are kept)"}
+"""How each command continues after a full disk (its finished tasks are in its store)."""
+
+
+def _mount_point(path: Path) -> Path:
+    """The mount point of the filesystem that holds ``path`` (or would)."""
+    path = Path(os.path.abspath(path))
+    while not path.exists():
+        path = path.parent
+    device = path.stat().st_dev
+    while path != path.parent and path.parent.stat().st_dev == device:
+        path = path.parent
+    return path
+
+
+def no_space(path, command: str) -> str:
+    """The one line of a full disk: where, and how to continue without losing the run."""
+    where = Path(path) if path else Path.cwd()
+    rerun = RERUN.get(command, "rerun")
+    shown = f" ({path})" if path else ""
+    return f"no space left on {_mount_point(where)}{shown}: free space, then {rerun}"
+
+
+def _message(err: BaseException, command: str = "") -> str:
+    """An error's text for a user: no exception class, no errno.
+
+    Only a store SQLite finds corrupt is called damaged, with the advice to delete it; a full
+    disk says to free space and resume, any other SQLite error is reported as it is.
+    """
+    if isinstance(err, OSError) and err.errno == errno.ENOSPC:
+        return no_space(err.filename, command)
     if isinstance(err, OSError) and err.strerror:
         where = err.filename if err.filename is not None else ""
         return f"{where}: {err.strerror.lower()}" if where else err.strerror.lower()
     if isinstance(err, sqlite3.DatabaseError):
-        return (f"a result store is damaged ({err}); delete it (with its -wal and -shm files) "
-                "to start over")
+        code = getattr(err, "sqlite_errorcode", None)
+        if code == sqlite3.SQLITE_FULL:
+            return no_space(None, command)
+        if code in (sqlite3.SQLITE_CORRUPT, sqlite3.SQLITE_NOTADB):
+            return (f"a result store is damaged ({err}); delete it (with its -wal and -shm "
+                    "files) to start over")
+        return f"result store: {err}"
     return str(err)
 
 
@@ -83,7 +122,7 @@ def reports_bad_input(fn):
         except RunInterrupted as err:
             _fail(str(err), 130)
         except (ConfigError, UsageError, ValueError, OSError, sqlite3.DatabaseError) as err:
-            _fail(_message(err))
+            _fail(_message(err, fn.__name__))
         except (KeyboardInterrupt, SystemError) as err:
             if not is_interrupt(err):
                 raise

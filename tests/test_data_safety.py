@@ -1,7 +1,11 @@
 """Nothing a user gives is lost, and every failure is one true line (issue 22, "Data loss and
 wrong advice"): each test below failed on the code before the fix."""
 
+import errno
+import os
 import re
+import shutil
+import sqlite3
 import time
 from pathlib import Path
 
@@ -11,9 +15,11 @@ from typer.testing import CliRunner
 
 from cct_drake.cli import app
 from cct_drake.conformal.quantile import conformal_rank, min_calibration_size
+from cct_drake.workflows.store import NotAStore, Phase, ResultStore
 
 CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
 QUICK = CONFIGS / "dubins_quick.yaml"
+CALIBRATION = CONFIGS.parent / "calibrations" / "dubins_beta=0.1.json"
 PYTHON_NOISE = re.compile(r"Traceback|[A-Z]\w*(Error|Exception):|\[Errno")
 TINY = {"calibration": {"n_problems": 4, "plans_per_problem": 2},
         "evaluation": {"n_problems": 3, "alphas": [0.5]}}
@@ -31,11 +37,15 @@ def _yaml(tmp_path: Path, changes: dict, name: str = "c.yaml", base: Path = QUIC
     return path
 
 
-def fails(args, code: int = 2) -> str:
-    """Run the CLI; assert exit ``code`` and one clean line on stderr; return that line."""
+def fails(args, code: int = 2, after_warnings: bool = False) -> str:
+    """Run the CLI; assert exit ``code`` and one clean line on stderr (``after_warnings``:
+    the last, after the run's calibration warnings); return that line."""
     result = CliRunner().invoke(app, [str(a) for a in args])
     assert result.exit_code == code, (result.exit_code, result.output)
     lines = result.stderr.strip().splitlines()
+    if after_warnings:
+        assert all(line.startswith("calibration ") for line in lines[:-1]), result.stderr
+        lines = lines[-1:]
     assert len(lines) == 1, result.stderr
     assert not PYTHON_NOISE.search(lines[0]), lines[0]
     return lines[0]
@@ -85,3 +95,117 @@ def test_a_huge_problem_count_is_refused_at_load_with_the_bound(tmp_path, sectio
     assert time.perf_counter() - start < 5
     assert f"{section}.n_problems: Input should be less than or equal to 100000" in line
     assert not (tmp_path / "cal.json").exists()
+
+
+# ----------------------------------------------------------------- A3: a full disk
+
+
+def _store_tasks(path: Path) -> int:
+    """How many tasks the store holds (it opens: it is not damaged)."""
+    with ResultStore(path) as store:
+        return sum(store.counts().values())
+
+
+def test_a_full_disk_during_a_run_keeps_the_store_and_says_to_resume(tmp_path, monkeypatch):
+    """SQLite's own "database or disk is full", made real by capping the store's pages once
+    two tasks are stored."""
+    config = _yaml(tmp_path, TINY)
+    out = tmp_path / "run"
+    put, stored = Phase.put, []
+
+    def filling(self, item, result):
+        put(self, item, result)
+        stored.append(item)
+        if len(stored) == 2:
+            conn = self.store._conn
+            (pages,) = conn.execute("PRAGMA page_count").fetchone()
+            conn.execute(f"PRAGMA max_page_count = {pages}")
+
+    monkeypatch.setattr(Phase, "put", filling)
+    line = fails(["experiment", config, "--out", out, "--quiet", "--workers", "1"])
+    store = out / "store.sqlite"
+    assert re.fullmatch(rf"error: no space left on /\S* \({re.escape(str(store))}\): free "
+                        r"space, then rerun with --resume", line), line
+    assert "delete" not in line and "damaged" not in line
+    stored = _store_tasks(store)
+    assert stored >= 2  # the tasks committed before the disk filled are kept
+    monkeypatch.undo()  # space freed: the advice works, and the run ends as a fresh one would
+    result = CliRunner().invoke(app, ["experiment", str(config), "--out", str(out), "--quiet",
+                                      "--workers", "1", "--resume"])
+    assert result.exit_code == 0, result.output
+    assert f"resuming {out}: {stored} calibration" in result.stderr
+    fresh = tmp_path / "fresh"
+    assert CliRunner().invoke(app, ["experiment", str(config), "--out", str(fresh), "--quiet",
+                                    "--workers", "1"]).exit_code == 0
+    assert (out / "summary.csv").read_text() == (fresh / "summary.csv").read_text()
+
+
+def test_a_full_disk_while_writing_a_table_names_the_file(tmp_path, monkeypatch):
+    from cct_drake.workflows.run_directory import RunDirectory
+
+    def full(self, frame, name):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self.path / name))
+
+    monkeypatch.setattr(RunDirectory, "write_table", full)
+    out = tmp_path / "run"
+    line = fails(["experiment", _yaml(tmp_path, TINY), "--out", out, "--quiet",
+                  "--workers", "1"], after_warnings=True)
+    assert f"({out / 'results.csv'}): free space, then rerun with --resume" in line
+    assert _store_tasks(out / "store.sqlite") > 0
+
+
+def test_no_message_of_the_package_says_to_delete_a_store_that_is_not_damaged():
+    from cct_drake.cli_errors import _message
+
+    full = sqlite3.OperationalError("database or disk is full")
+    full.sqlite_errorcode = sqlite3.SQLITE_FULL
+    locked = sqlite3.OperationalError("database is locked")
+    locked.sqlite_errorcode = sqlite3.SQLITE_BUSY
+    assert _message(full, "compare").endswith("free space, then rerun with --resume")
+    assert "delete" not in _message(locked, "experiment")
+    corrupt = sqlite3.DatabaseError("database disk image is malformed")
+    corrupt.sqlite_errorcode = sqlite3.SQLITE_CORRUPT
+    assert "damaged" in _message(corrupt, "experiment")
+
+
+# ----------------------------------------------------------------- A4: the wrong file
+
+
+def _fingerprint(folder: Path) -> dict:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@pytest.mark.parametrize("option, source, looks", [
+    ("--cache", CALIBRATION, "a calibration file"),
+    ("--store", QUICK, "a YAML config"),
+    ("--cache", QUICK, "a YAML config"),
+    ("--store", CALIBRATION, "a calibration file"),
+])
+def test_a_file_that_is_not_a_store_is_named_so_and_left_alone(tmp_path, option, source,
+                                                              looks):
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    path = mine / source.name
+    shutil.copy(source, path)
+    before = _fingerprint(mine)
+    config = _yaml(tmp_path, TINY)
+    if option == "--cache":
+        args = ["experiment", config, "--out", tmp_path / "run", "--cache", path]
+    else:
+        args = ["calibrate", config, "--out", tmp_path / "cal.json", "--store", path]
+    line = fails([*args, "--quiet"])
+    assert line == (f"error: {option}: {path} is not a result store (it looks like {looks}): "
+                    "is this the right path?")
+    assert _fingerprint(mine) == before  # no byte changed, no -wal, -shm or .lock beside it
+    assert not (tmp_path / "run").exists() and not (tmp_path / "cal.json").exists()
+
+
+def test_another_programs_sqlite_database_is_not_a_store_and_is_left_alone(tmp_path):
+    path = tmp_path / "notes.sqlite"
+    with sqlite3.connect(path) as conn:
+        conn.execute("CREATE TABLE notes (text TEXT)")
+    conn.close()
+    before = path.read_bytes()
+    with pytest.raises(NotAStore, match="another program's SQLite database"):
+        ResultStore(path)
+    assert path.read_bytes() == before

@@ -162,8 +162,12 @@ def test_a_damaged_store_is_one_line_that_says_how_to_start_over(tmp_path, how, 
     else:
         args = ["calibrate", config, "--out", tmp_path / "cal.json", "--store", store]
     line = fails([*args, "--quiet"])
-    assert f"{option}: {store} is damaged" in line
-    assert "delete it" in line and "to start over" in line
+    if how == "garbage":  # no SQLite file at all: perhaps the wrong path, never "delete it"
+        assert f"{option}: {store} is not a result store (it looks like a text file)" in line
+        assert "delete" not in line
+    else:
+        assert f"{option}: {store} is damaged" in line
+        assert "delete it" in line and "to start over" in line
     assert not (tmp_path / "other").exists()
 
 

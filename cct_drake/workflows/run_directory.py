@@ -23,6 +23,7 @@ import yaml
 
 import cct_drake
 from cct_drake.workflows.store import (
+    NotAStore,
     ResultStore,
     StoreBusy,
     StoreDamaged,
@@ -54,7 +55,7 @@ def open_store(path: Path, option: str) -> ResultStore:
     """The store at ``path`` given by ``option`` (``--cache``, ``--store``, ``--out``)."""
     try:
         return ResultStore(path)
-    except StoreDamaged as err:
+    except (StoreDamaged, NotAStore) as err:
         raise RunDirectoryError(f"{option}: {err}") from None
 
 

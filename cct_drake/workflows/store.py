@@ -20,13 +20,19 @@ as soon as one of them changes. A *run* (one ``--out`` directory) is bound to th
 whole resolved config and to the command that made it (:meth:`ResultStore.bind_run`);
 resuming it with a different config, or with another command, is refused.
 
-A file that is not a readable store (garbage, zeroed, truncated, or empty: a 0-byte file is
-what a process killed between creating the file and writing its header leaves, never a
-store) raises :class:`StoreDamaged` when opened, with the way to start over.
+A damaged store (an SQLite file that fails its check, zeroed, or empty: a 0-byte file is what
+a process killed between creating the file and writing its header leaves, never a store)
+raises :class:`StoreDamaged` when opened, with the way to start over. A file that is no
+SQLite database at all (a calibration JSON, a YAML config given as ``--cache`` or
+``--store`` by mistake) raises :class:`NotAStore`, and is neither changed nor called damaged:
+it may be the user's. A full disk while tasks are stored is an ``OSError`` (``ENOSPC``)
+naming the store: the tasks committed before are kept, and the run resumes once there is
+space.
 """
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import hashlib
 import json
@@ -34,7 +40,10 @@ import os
 import sqlite3
 import time
 from collections.abc import Callable
+from contextlib import contextmanager
 from pathlib import Path
+
+import yaml
 
 import cct_drake
 from cct_drake.config import ExperimentConfig
@@ -52,7 +61,55 @@ class StoreBusy(ValueError):
 
 
 class StoreDamaged(ValueError):
-    """The file is not a readable result store; the message says how to start over."""
+    """The file is a damaged result store; the message says how to start over."""
+
+
+class NotAStore(ValueError):
+    """The file is not an SQLite database: likely the wrong path, never called damaged."""
+
+
+SQLITE_HEADER = b"SQLite format 3\x00"
+"""The first 16 bytes of every SQLite database file."""
+
+
+def what_it_looks_like(path: Path) -> str | None:
+    """What a file that is not an SQLite database seems to be (``"a calibration file"``,
+    ``"a YAML config"``, ...), or None when it starts like one (or is empty or zeroed: a
+    store damaged before its header was written)."""
+    with open(path, "rb") as file:
+        head = file.read(1 << 20)
+    if head.startswith(SQLITE_HEADER) or not head.strip(b"\x00"):
+        return None
+    try:
+        text = head.decode()
+    except UnicodeDecodeError:
+        return "a binary file that is no SQLite database"
+    try:
+        data = json.loads(text)
+    except ValueError:
+        data = None
+    else:
+        if isinstance(data, dict) and str(data.get("format", "")).startswith(
+                "cct_drake.calibrations"):
+            return "a calibration file"
+        return "a JSON file"
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError:
+        data = None
+    return "a YAML config" if isinstance(data, dict) else "a text file"
+
+
+@contextmanager
+def _space_checked(path: Path):
+    """Report SQLite's "database or disk is full" as the ``OSError`` it is (``ENOSPC``,
+    naming the store), not as damage: the committed tasks are intact."""
+    try:
+        yield
+    except sqlite3.OperationalError as err:
+        if getattr(err, "sqlite_errorcode", None) == sqlite3.SQLITE_FULL or "is full" in str(err):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path)) from None
+        raise
 
 
 def config_hash(config: ExperimentConfig, sections: tuple[str, ...] | None = None) -> str:
@@ -107,7 +164,8 @@ class Phase:
 
     def put(self, item: int, result) -> None:
         payload = json.dumps(self._encode(result), allow_nan=True)
-        with self.store._conn:  # one transaction: committed on exit, rolled back on error
+        with (_space_checked(self.store.path),
+              self.store._conn):  # one transaction: committed on exit, rolled back on error
             self.store._conn.execute(
                 "INSERT INTO tasks (phase, key, idx, payload, finished) VALUES (?, ?, ?, ?, ?)",
                 (self.phase, self.key, int(item), payload, time.time()),
@@ -134,17 +192,22 @@ class ResultStore:
         self._lock = None
         existed = self.path.exists()
         if existed and not self.path.is_file():
-            raise StoreDamaged(f"{self.path} is not a file, so it cannot be a result store")
+            raise NotAStore(f"{self.path} is not a file, so it cannot be a result store")
         if existed and self.path.stat().st_size == 0:
             self._damaged("the file is empty")
+        looks_like = what_it_looks_like(self.path) if existed else None
+        if looks_like is not None:
+            raise NotAStore(f"{self.path} is not a result store (it looks like {looks_like}): "
+                            "is this the right path?")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._conn = sqlite3.connect(self.path, timeout=30.0)
         try:
-            self._open(existed)
+            with _space_checked(self.path):
+                self._open(existed)
         except sqlite3.DatabaseError as err:
             self._conn.close()
             self._damaged(str(err))
-        except StoreMismatch:
+        except (StoreMismatch, NotAStore, OSError):
             self._conn.close()
             raise
 
@@ -160,6 +223,11 @@ class ResultStore:
             (verdict,) = self._conn.execute("PRAGMA quick_check").fetchone()
             if verdict != "ok":
                 raise sqlite3.DatabaseError(verdict)
+            tables = {name for (name,) in self._conn.execute(
+                "SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if tables and not {"meta", "tasks"} <= tables:
+                raise NotAStore(f"{self.path} is not a result store (it looks like another "
+                                "program's SQLite database): is this the right path?")
         self._conn.execute("PRAGMA journal_mode=WAL")
         self._conn.execute("PRAGMA synchronous=FULL")
         with self._conn:
@@ -204,7 +272,7 @@ class ResultStore:
         """
         self._hold()
         digest = config_hash(config)
-        with self._conn:
+        with _space_checked(self.path), self._conn:
             bound = self._meta("run_config_hash")
             if bound is None:
                 self._conn.execute("INSERT INTO meta VALUES ('run_config_hash', ?)", (digest,))
