@@ -27,7 +27,13 @@ import typer
 
 import cct_drake
 from cct_drake.cli_checks import check_certifiable
-from cct_drake.cli_errors import OneLineErrors, PlainUsage, UsageError, reports_bad_input
+from cct_drake.cli_errors import (
+    OneLineErrors,
+    PlainUsage,
+    UsageError,
+    catch_sigterm,
+    reports_bad_input,
+)
 from cct_drake.outputs import check_output_dir, check_output_file
 
 if TYPE_CHECKING:  # the commands import the config module: --help stays fast without it
@@ -616,6 +622,7 @@ def _show_notices() -> None:
 def main() -> None:
     """Console-script entry point."""
     _show_notices()
+    catch_sigterm()
     app()
 
 

@@ -2,13 +2,16 @@
 
 Bad input (a config error, an unknown option value, an unreadable calibration, an output path
 that cannot be written, a damaged store, a full disk) ends with ``error: ...`` and exit code 2;
-an interruption (Ctrl-C) with one line saying what the run kept and exit code 130.
+an interruption with one line saying what the run kept and exit code 130 for Ctrl-C (SIGINT),
+143 (128 + 15, what a shell reports) for SIGTERM (``kill PID``, a scheduler's stop), which
+:func:`catch_sigterm` turns into the same interruption.
 """
 
 from __future__ import annotations
 
 import errno
 import os
+import signal
 import sqlite3
 import sys
 from functools import wraps
@@ -27,7 +30,7 @@ class OneLineErrors(TyperGroup):
             code = super().main(*args, standalone_mode=False, **kwargs)
         except typer.Abort:
             typer.echo("interrupted", err=True)
-            code = 130
+            code = _interrupt_code()
         except typer.TyperException as err:  # click's usage and parameter errors
             message, ctx = _one_line(err.format_message()), getattr(err, "ctx", None)
             hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
@@ -55,9 +58,37 @@ class UsageError(Exception):
     """Bad input from the command line: reported in one line, exit code 2."""
 
 
+INTERRUPTED_EXIT = 130
+"""Exit code of a run stopped by Ctrl-C (SIGINT)."""
+TERMINATED_EXIT = 143
+"""Exit code of a run stopped by SIGTERM: 128 + 15, as a shell reports a process it ended."""
+
+_terminated = False
+
+
+def _on_sigterm(signum, frame) -> None:
+    global _terminated
+    _terminated = True
+    raise KeyboardInterrupt
+
+
+def catch_sigterm() -> None:
+    """Make SIGTERM stop a command as Ctrl-C does: the run keeps what it stored and says so
+    in one line; the exit code is :data:`TERMINATED_EXIT`."""
+    signal.signal(signal.SIGTERM, _on_sigterm)
+
+
+def _interrupt_code() -> int:
+    return TERMINATED_EXIT if _terminated else INTERRUPTED_EXIT
+
+
 def _fail(message: str, code: int = 2) -> None:
     """One line on stderr (an ``error:`` unless it reports an interruption) and exit."""
-    typer.echo(_one_line(message) if code == 130 else f"error: {_one_line(message)}", err=True)
+    if code == INTERRUPTED_EXIT:
+        code = _interrupt_code()
+        typer.echo(_one_line(message), err=True)
+    else:
+        typer.echo(f"error: {_one_line(message)}", err=True)
     raise typer.Exit(code)
 
 
@@ -120,12 +151,12 @@ def reports_bad_input(fn):
         try:
             return fn(*args, **kwargs)
         except RunInterrupted as err:
-            _fail(str(err), 130)
+            _fail(str(err), INTERRUPTED_EXIT)
         except (ConfigError, UsageError, ValueError, OSError, sqlite3.DatabaseError) as err:
             _fail(_message(err, fn.__name__))
         except (KeyboardInterrupt, SystemError) as err:
             if not is_interrupt(err):
                 raise
-            _fail("interrupted", 130)
+            _fail("interrupted", INTERRUPTED_EXIT)
 
     return wrapper

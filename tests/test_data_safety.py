@@ -5,7 +5,10 @@ import errno
 import os
 import re
 import shutil
+import signal
 import sqlite3
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -209,3 +212,35 @@ def test_another_programs_sqlite_database_is_not_a_store_and_is_left_alone(tmp_p
     with pytest.raises(NotAStore, match="another program's SQLite database"):
         ResultStore(path)
     assert path.read_bytes() == before
+
+
+# ----------------------------------------------------------------- A8: SIGTERM
+
+
+def _live_tasks(path: Path) -> int:
+    """Tasks in the store of a running command (read-only; 0 while it is being created)."""
+    try:
+        with sqlite3.connect(f"file:{path}?mode=ro", uri=True, timeout=1) as conn:
+            return conn.execute("SELECT COUNT(*) FROM tasks").fetchone()[0]
+    except sqlite3.Error:
+        return 0
+
+
+@pytest.mark.slow
+def test_sigterm_is_the_ctrl_c_line_with_exit_143_and_the_store_resumes(tmp_path):
+    config = _yaml(tmp_path, {"calibration": {"n_problems": 400, "plans_per_problem": 2},
+                              "evaluation": {"n_problems": 4, "alphas": [0.5]}})
+    out = tmp_path / "run"
+    run = subprocess.Popen([sys.executable, "-m", "cct_drake.cli", "experiment", str(config),
+                            "--out", str(out), "--quiet", "--workers", "2"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while _live_tasks(out / "store.sqlite") < 3 and time.monotonic() < deadline:
+        time.sleep(0.2)
+    run.send_signal(signal.SIGTERM)  # to the command only, as kill PID or a scheduler does
+    _, err = run.communicate(timeout=120)
+    assert run.returncode == 143, err
+    assert re.fullmatch(r"interrupted; (\d+) tasks stored in .*store\.sqlite, rerun with "
+                        r"--resume\n", err), err
+    stored = int(re.search(r"(\d+) tasks", err).group(1))
+    assert stored == _store_tasks(out / "store.sqlite") >= 3

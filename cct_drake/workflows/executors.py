@@ -81,9 +81,11 @@ def _init_worker(parent: int) -> None:
     """Pool initializer: leave Ctrl-C to the parent, and end with it.
 
     A terminal's Ctrl-C reaches the whole process group; the parent stops the pool and
-    reports in one line, so a worker must not die printing its own traceback.
+    reports in one line, so a worker must not die printing its own traceback. SIGTERM gets
+    its default back (the parent's command line turns it into an interruption).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _exit_with_parent(parent)
 
 
