@@ -26,7 +26,12 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 import cct_drake
-from cct_drake.cli_checks import check_certifiable
+from cct_drake.cli_checks import (
+    check_certifiable,
+    check_run_dir,
+    config_inputs,
+    run_inputs,
+)
 from cct_drake.cli_errors import (
     OneLineErrors,
     PlainUsage,
@@ -34,7 +39,7 @@ from cct_drake.cli_errors import (
     catch_sigterm,
     reports_bad_input,
 )
-from cct_drake.outputs import check_output_dir, check_output_file
+from cct_drake.outputs import check_output_file
 
 if TYPE_CHECKING:  # the commands import the config module: --help stays fast without it
     from cct_drake.config import ExperimentConfig
@@ -71,6 +76,10 @@ PlannerOpt = Annotated[
 ]
 ResumeOpt = Annotated[
     bool, typer.Option("--resume", help="Continue the run stored in --out (same config).")
+]
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Write into an --out that holds files which are not a "
+                       "run's (files bearing the run's names are replaced).")
 ]
 
 
@@ -241,7 +250,8 @@ def calibrate(
     from cct_drake.workflows.run_directory import interrupted, is_interrupt, provenance
 
     config = load_config(config_path)
-    check_output_file(out, "--out", "cal.json")
+    check_output_file(out, "--out", "cal.json",
+                      {**config_inputs(config_path, config), "--store": store_path})
     _check_sampleable(config)
     if planner is not None:
         config = config.model_copy(update={"planner": _planner_config(config, planner)})
@@ -314,9 +324,11 @@ def solve(
     config = load_config(config_path)
     if calibration is None:
         check_certifiable(config, alpha)
-    check_output_file(json_path, "--json", "solve.json")
-    check_output_file(plot, "--plot", "solve.png")
-    check_output_file(animate, "--animate", "solve.gif")
+    inputs = {**config_inputs(config_path, config), "--calibration": calibration}
+    check_output_file(json_path, "--json", "solve.json", inputs)
+    check_output_file(plot, "--plot", "solve.png", {**inputs, "--json": json_path})
+    check_output_file(animate, "--animate", "solve.gif",
+                      {**inputs, "--json": json_path, "--plot": plot})
     _check_sampleable(config)
     planner_config = config.planner if planner is None else _planner_config(config, planner)
     if calibration is None:
@@ -369,6 +381,7 @@ def experiment(
     address: AddressOpt = None,
     resume: ResumeOpt = False,
     cache: CacheOpt = None,
+    force: ForceOpt = False,
 ):
     """Run the paper's experiment for CONFIG: results.csv, summary.csv, figure, calibrations.
 
@@ -379,7 +392,7 @@ def experiment(
     from cct_drake.config import load_config
 
     config = load_config(config_path)
-    check_output_dir(out)
+    check_run_dir(out, run_inputs(config_path, config, out, resume, cache=cache), force)
     _check_sampleable(config)
     result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume,
                                          cache)
@@ -440,6 +453,7 @@ def reproduce(
                           "(seeds seed, seed + 1, ...): report.md and summary_draws.csv give "
                           "the mean and spread of every cell over them.")
     ] = 1,
+    force: ForceOpt = False,
 ):
     """Run the paper's case studies and write its Figure, summary.csv and report.md.
 
@@ -465,7 +479,9 @@ def reproduce(
     found, missing = find_case_studies(configs)
     if not found:
         raise UsageError(f"--configs {configs}: none of the case-study configs exists")
-    check_output_dir(out)
+    check_run_dir(out, {"--configs": configs, "--cache": cache,
+                        **{f"the case-study config {name}": path for name, path in found}},
+                  force, runs=("*/store.sqlite", "*/draw_*/store.sqlite"))
     for name, path in missing:
         typer.echo(f"{name}: {path} not found, skipped", err=True)
     configs_loaded = [(name, path, paper_setting(load_config(path))) for name, path in found]
@@ -514,7 +530,7 @@ def train_nominal(
     from cct_drake.workflows.train_nominal import train_nominal as train
 
     config = load_config(config_path, TrainConfig)
-    check_output_file(out, "--out", "model.pt")
+    check_output_file(out, "--out", "model.pt", {"the config (CONFIG)": config_path})
     started = time.time()
     network = train(config, progress=not quiet)
     from cct_drake.workflows.run_directory import provenance
@@ -538,6 +554,7 @@ def compare(
     executor: ExecutorOpt = "local",
     address: AddressOpt = None,
     resume: ResumeOpt = False,
+    force: ForceOpt = False,
 ):
     """Compare the config's planners on the same problems: compare.csv, compare.png.
 
@@ -550,7 +567,7 @@ def compare(
     from cct_drake.workflows.run_directory import RunDirectory
 
     config = load_config(config_path)
-    check_output_dir(out)
+    check_run_dir(out, run_inputs(config_path, config, out, resume), force)
     _check_sampleable(config)
     run_dir = RunDirectory(out, config, "compare")
     started, start = time.time(), time.perf_counter()

@@ -1,6 +1,9 @@
 """Checks the command line makes before any work, so that a run that cannot succeed (or
 would overwrite an input) fails in one line at once, not after minutes of computing.
 
+- :func:`config_inputs`: the files a config makes a command read (the config itself, a
+  learned model's checkpoint), which no output may overwrite
+  (:func:`cct_drake.outputs.check_output_file`).
 - :func:`check_certifiable`: a level so strict that no calibration of the config's size can
   give a finite radius (``--alpha 1e-30``).
 """
@@ -8,8 +11,48 @@ would overwrite an input) fails in one line at once, not after minutes of comput
 from __future__ import annotations
 
 import math
+import os
+from pathlib import Path
 
 from cct_drake.cli_errors import UsageError
+from cct_drake.outputs import check_output_dir
+
+
+def config_inputs(config_path: Path, config) -> dict[str, Path | None]:
+    """The files that ``config`` (read from ``config_path``) makes a command read, by role."""
+    checkpoint = getattr(config.system, "nominal_model", None)
+    return {
+        "the config (CONFIG)": config_path,
+        "the nominal model's checkpoint (system.nominal_model)":
+            None if checkpoint in (None, "analytic") else Path(checkpoint),
+    }
+
+
+def run_inputs(config_path: Path, config, out: Path, resume: bool,
+               **options: Path | None) -> dict[str, Path | None]:
+    """The inputs of a batch command writing into ``out``: the config's (:func:`config_inputs`)
+    and ``options`` (``--cache``), keyed by role.
+
+    Resuming from the run's own ``config.yaml`` is allowed: the run rewrites it with the same
+    resolved config (the store refuses any other).
+    """
+    inputs = {**config_inputs(config_path, config),
+              **{f"--{name}": path for name, path in options.items()}}
+    own_record = Path(out) / "config.yaml"
+    if resume and own_record.exists() and Path(config_path).exists() and os.path.samefile(
+            config_path, own_record):
+        del inputs["the config (CONFIG)"]
+    return inputs
+
+
+def check_run_dir(out: Path, inputs: dict, force: bool, runs: tuple[str, ...] = ()) -> None:
+    """Refuse a result directory ``out`` that would overwrite one of ``inputs`` or that holds
+    files of the user's but no run (unless ``force``); ``runs``: where a run's store lies
+    inside it (default: ``out/store.sqlite``)."""
+    from cct_drake.workflows.run_directory import RUN_FILES, STORE_NAME
+
+    check_output_dir(out, "--out", inputs, writes=RUN_FILES, runs=runs or (STORE_NAME,),
+                     force=force)
 
 
 def check_certifiable(config, alpha: float) -> None:

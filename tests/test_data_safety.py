@@ -244,3 +244,141 @@ def test_sigterm_is_the_ctrl_c_line_with_exit_143_and_the_store_resumes(tmp_path
                         r"--resume\n", err), err
     stored = int(re.search(r"(\d+) tasks", err).group(1))
     assert stored == _store_tasks(out / "store.sqlite") >= 3
+
+
+# ----------------------------------------------------------------- A1: outputs that are inputs
+
+
+def _mine(tmp_path: Path) -> dict:
+    """A config, a calibration file and a store of the user's, in their own folder."""
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    config = _yaml(mine, TINY, "c.yaml")
+    calibration = mine / "cal.json"
+    shutil.copy(CALIBRATION, calibration)
+    store = mine / "store.sqlite"
+    with ResultStore(store) as opened:
+        opened.phase("calibration", "k").put(0, {"scores": [1.0]})
+    train = mine / "train.yaml"
+    shutil.copy(CONFIGS / "train_quadrotor_nominal.yaml", train)
+    return {"mine": mine, "config": config, "cal": calibration, "store": store, "train": train}
+
+
+SOLVE = ["solve", "{config}", "--problem", "0", "--alpha", "0.5", "--quiet"]
+
+
+@pytest.mark.parametrize("args, output, role", [
+    (["calibrate", "{config}", "--out", "{config}"], "--out {config}", "the config (CONFIG)"),
+    (["calibrate", "{config}", "--out", "{store}", "--store", "{store}"], "--out {store}",
+     "--store"),
+    ([*SOLVE, "--json", "{config}"], "--json {config}", "the config (CONFIG)"),
+    ([*SOLVE, "--calibration", "{cal}", "--json", "{cal}"], "--json {cal}", "--calibration"),
+    ([*SOLVE, "--plot", "{config}"], "--plot {config}", "the config (CONFIG)"),
+    ([*SOLVE, "--animate", "{cal}", "--calibration", "{cal}"], "--animate {cal}",
+     "--calibration"),
+    ([*SOLVE, "--json", "{mine}/r.json", "--plot", "{mine}/r.json"], "--plot {mine}/r.json",
+     "--json"),
+    (["train-nominal", "{train}", "--out", "{train}"], "--out {train}",
+     "the config (CONFIG)"),
+])
+def test_an_output_that_is_an_input_is_refused_naming_both_roles(tmp_path, args, output, role):
+    paths = _mine(tmp_path)
+    (paths["mine"] / "r.json").write_text("{}")  # a file of the user's, for the last case
+    before = _fingerprint(paths["mine"])
+    start = time.perf_counter()
+    line = fails([a.format(**paths) for a in args])
+    assert time.perf_counter() - start < 5, "refused before any work"
+    assert line == (f"error: {output.format(**paths)} is also {role}: writing it would "
+                    "overwrite that input; name another file")
+    assert _fingerprint(paths["mine"]) == before
+
+
+def test_an_output_that_is_an_input_under_another_spelling_is_refused(tmp_path, monkeypatch):
+    paths = _mine(tmp_path)
+    (paths["mine"] / "link.yaml").symlink_to(paths["config"])
+    monkeypatch.chdir(paths["mine"])
+    line = fails(["calibrate", "c.yaml", "--out", "./sub/../link.yaml"])
+    assert "is also the config (CONFIG)" in line
+    assert paths["config"].read_text() == _yaml(tmp_path, TINY, "again.yaml").read_text()
+
+
+@pytest.mark.parametrize("command, extra, role", [
+    ("experiment", ["--cache", "{out}/store.sqlite"], "--cache"),
+    ("experiment", [], "the config (CONFIG)"),
+    ("compare", [], "the config (CONFIG)"),
+])
+def test_a_result_directory_that_would_overwrite_an_input_is_refused(tmp_path, command, extra,
+                                                                     role):
+    out = tmp_path / "run"
+    out.mkdir()
+    config = _yaml(out, {**TINY, "planners": [{"name": "rrt"}]}, "config.yaml")
+    if extra:
+        shutil.copy(_mine(tmp_path)["store"], out / "store.sqlite")
+        config = _yaml(tmp_path, TINY)
+    before = _fingerprint(out)
+    line = fails([command, config, "--out", out, "--resume" if extra else "--quiet",
+                  *[a.format(out=out) for a in extra]])
+    target = out / ("store.sqlite" if extra else "config.yaml")
+    assert line == (f"error: --out {out} would overwrite {role} {target}: name another result "
+                    "directory")
+    assert _fingerprint(out) == before
+
+
+def test_reproduce_into_its_configs_folder_is_refused(tmp_path):
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    shutil.copy(QUICK, configs / "dubins.yaml")
+    line = fails(["reproduce", "--configs", configs, "--out", configs])
+    assert f"--out {configs} would overwrite --configs {configs}" in line
+
+
+# ----------------------------------------------------------------- A2: a folder of the user's
+
+
+@pytest.mark.parametrize("command", ["experiment", "compare", "reproduce"])
+def test_a_directory_of_user_files_is_refused_unless_forced(tmp_path, command):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "summary.csv").write_text("my,own\n1,2\n")
+    (out / "notes.txt").write_text("keep me")
+    config = _yaml(tmp_path, {**TINY, "planners": [{"name": "rrt"}]})
+    args = (["reproduce", "--configs", tmp_path / "none"] if command == "reproduce"
+            else [command, config])
+    before = _fingerprint(out)
+    if command == "reproduce":
+        (tmp_path / "none").mkdir()
+        shutil.copy(config, tmp_path / "none" / "dubins.yaml")
+    line = fails([*args, "--out", out, "--quiet"])
+    assert line == (f"error: --out {out} holds files that are not a run's (notes.txt, "
+                    "summary.csv): name a new or empty directory, or pass --force to write "
+                    "the run's files among them")
+    assert _fingerprint(out) == before
+
+
+def test_force_writes_a_run_among_the_users_files(tmp_path):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me")
+    result = CliRunner().invoke(app, ["experiment", str(_yaml(tmp_path, TINY)), "--out",
+                                      str(out), "--quiet", "--workers", "1", "--force"])
+    assert result.exit_code == 0, result.output
+    assert (out / "notes.txt").read_text() == "keep me"
+    assert (out / "summary.csv").exists() and (out / "store.sqlite").exists()
+
+
+def test_an_empty_directory_and_a_runs_own_are_accepted(tmp_path):
+    from cct_drake.cli_checks import check_run_dir
+
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    check_run_dir(empty, {}, force=False)
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "store.sqlite").write_bytes(b"")
+    (run / "summary.csv").write_text("")
+    check_run_dir(run, {}, force=False)
+    case = tmp_path / "reproduction" / "dubins"
+    case.mkdir(parents=True)
+    (case / "store.sqlite").write_bytes(b"")
+    (case.parent / "report.md").write_text("")
+    check_run_dir(case.parent, {}, force=False, runs=("*/store.sqlite",))

@@ -33,6 +33,12 @@ from cct_drake.workflows.store import (
 STORE_NAME = "store.sqlite"
 """The result store's file name inside a run directory."""
 
+RUN_FILES = ("config.yaml", "run.json", f"{STORE_NAME}*", "results.csv", "summary.csv",
+             "summary_draws.csv", "compare.csv", "coverage_check.csv", "figure.png",
+             "figure.pdf", "compare.png", "calibration_*.json", "report.md")
+"""The files a run (or a reproduction) writes in its directory, as ``fnmatch`` patterns: an
+input bearing one of these names inside ``--out`` would be overwritten."""
+
 
 class RunDirectoryError(ValueError):
     """Bad input about a run directory or a store (one line, naming the option)."""
