@@ -28,7 +28,9 @@ import typer
 import cct_drake
 from cct_drake.cli_checks import (
     check_certifiable,
+    check_planners_installed,
     check_run_dir,
+    compared_planners,
     config_inputs,
     run_inputs,
 )
@@ -255,6 +257,7 @@ def calibrate(
     _check_sampleable(config)
     if planner is not None:
         config = config.model_copy(update={"planner": _planner_config(config, planner)})
+    check_planners_installed([config.planner.name])
     started, start = time.time(), time.perf_counter()
     store = None if store_path is None else _open_store(store_path, "--store")
     try:
@@ -331,6 +334,7 @@ def solve(
                       {**inputs, "--json": json_path, "--plot": plot})
     _check_sampleable(config)
     planner_config = config.planner if planner is None else _planner_config(config, planner)
+    check_planners_installed([planner_config.name])
     if calibration is None:
         _check_calibrated_level(config, alpha)
     cal, system = _solve_calibration(calibration, config, planner_config, beta, score, workers,
@@ -393,6 +397,7 @@ def experiment(
 
     config = load_config(config_path)
     check_run_dir(out, run_inputs(config_path, config, out, resume, cache=cache), force)
+    check_planners_installed([config.planner.name])
     _check_sampleable(config)
     result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume,
                                          cache)
@@ -486,6 +491,7 @@ def reproduce(
         typer.echo(f"{name}: {path} not found, skipped", err=True)
     configs_loaded = [(name, path, paper_setting(load_config(path))) for name, path in found]
     for _, _, config in configs_loaded:
+        check_planners_installed([config.planner.name])
         _check_sampleable(config)
     out.mkdir(parents=True, exist_ok=True)
     summaries, runs, spreads = {}, {}, {}
@@ -568,6 +574,7 @@ def compare(
 
     config = load_config(config_path)
     check_run_dir(out, run_inputs(config_path, config, out, resume), force)
+    check_planners_installed(compared_planners(config))
     _check_sampleable(config)
     run_dir = RunDirectory(out, config, "compare")
     started, start = time.time(), time.perf_counter()

@@ -4,18 +4,24 @@ would overwrite an input) fails in one line at once, not after minutes of comput
 - :func:`config_inputs`: the files a config makes a command read (the config itself, a
   learned model's checkpoint), which no output may overwrite
   (:func:`cct_drake.outputs.check_output_file`).
+- :func:`check_planners_installed`: an OMPL planner without the optional ``ompl`` package.
 - :func:`check_certifiable`: a level so strict that no calibration of the config's size can
   give a finite radius (``--alpha 1e-30``).
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 import os
+from collections.abc import Iterable
 from pathlib import Path
 
 from cct_drake.cli_errors import UsageError
 from cct_drake.outputs import check_output_dir
+
+OMPL_INSTALL = 'pip install "cct_drake[ompl]" (from a checkout: pip install -e ".[ompl]")'
+"""How to install the OMPL planners' optional dependency."""
 
 
 def config_inputs(config_path: Path, config) -> dict[str, Path | None]:
@@ -53,6 +59,26 @@ def check_run_dir(out: Path, inputs: dict, force: bool, runs: tuple[str, ...] = 
 
     check_output_dir(out, "--out", inputs, writes=RUN_FILES, runs=runs or (STORE_NAME,),
                      force=force)
+
+
+def check_planners_installed(names: Iterable[str]) -> None:
+    """Refuse planners whose optional dependency is missing: one line with the install
+    command."""
+    from cct_drake.planners.ompl import PLANNERS as OMPL_PLANNERS
+
+    wanted = sorted({name for name in names if name in OMPL_PLANNERS})
+    if not wanted:
+        return
+    try:
+        importlib.import_module("ompl")
+    except ImportError:
+        raise UsageError(f"planner {', '.join(wanted)} needs the optional 'ompl' package, "
+                         f"which is not installed: {OMPL_INSTALL}") from None
+
+
+def compared_planners(config) -> list[str]:
+    """The planners ``cct-drake compare`` runs or calibrates with."""
+    return [p.name for p in config.planners] + list(config.comparison.calibration_planners or ())
 
 
 def check_certifiable(config, alpha: float) -> None:

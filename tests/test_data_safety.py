@@ -382,3 +382,33 @@ def test_an_empty_directory_and_a_runs_own_are_accepted(tmp_path):
     (case / "store.sqlite").write_bytes(b"")
     (case.parent / "report.md").write_text("")
     check_run_dir(case.parent, {}, force=False, runs=("*/store.sqlite",))
+
+
+# ----------------------------------------------------------------- A7: OMPL not installed
+
+
+@pytest.mark.parametrize("command", ["solve", "compare", "calibrate", "experiment",
+                                     "solve --planner"])
+def test_an_ompl_planner_without_ompl_is_one_line_with_the_install_command(
+        tmp_path, monkeypatch, command):
+    monkeypatch.setitem(sys.modules, "ompl", None)  # as if it were not installed
+    if command == "compare":
+        changes = {"planners": [{"name": "rrt"}, {"name": "ompl-kpiece"}]}
+    elif command == "solve --planner":
+        changes = {"planners": [{"name": "ompl-est"}]}
+    else:
+        changes = {"planner": {"name": "ompl-rrt"}}
+    config = _yaml(tmp_path, {**TINY, **changes})
+    out = tmp_path / ("cal.json" if command == "calibrate" else "run")
+    args = {"solve": ["solve", config, "--problem", "0", "--alpha", "0.5"],
+            "solve --planner": ["solve", config, "--problem", "0", "--alpha", "0.5",
+                                "--planner", "ompl-est"]}.get(command,
+                                                              [command, config, "--out", out])
+    start = time.perf_counter()
+    line = fails([*args, "--quiet"])
+    assert time.perf_counter() - start < 5, "refused before any work"
+    name = {"compare": "ompl-kpiece", "solve --planner": "ompl-est"}.get(command, "ompl-rrt")
+    assert line == (f"error: planner {name} needs the optional 'ompl' package, which is not "
+                    "installed: pip install \"cct_drake[ompl]\" (from a checkout: pip install "
+                    "-e \".[ompl]\")")
+    assert not out.exists()
