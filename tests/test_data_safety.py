@@ -412,3 +412,47 @@ def test_an_ompl_planner_without_ompl_is_one_line_with_the_install_command(
                     "installed: pip install \"cct_drake[ompl]\" (from a checkout: pip install "
                     "-e \".[ompl]\")")
     assert not out.exists()
+
+
+# ----------------------------------------------------------------- A9: resume, another config
+
+
+@pytest.mark.parametrize("change, difference", [
+    ({"calibration": {"n_problems": 3}},
+     "calibration.n_problems: 4 in the stored run, 3 now"),
+    ({"evaluation": {"alphas": [0.5, 0.2]}},
+     "evaluation.alphas: [0.5] in the stored run, [0.5, 0.2] now"),
+    ({"seed": 7}, "seed: 0 in the stored run, 7 now"),
+])
+def test_resume_with_another_config_names_the_first_key_that_differs(tmp_path, change,
+                                                                     difference):
+    from cct_drake.config import load_config
+
+    first = _yaml(tmp_path, {**TINY, "seed": 0})
+    out = tmp_path / "run"
+    with ResultStore(out / "store.sqlite") as store:
+        store.bind_run(load_config(first), "experiment")
+    changed = yaml.safe_load(first.read_text())
+    for section, values in change.items():
+        if isinstance(values, dict):
+            changed[section].update(values)
+        else:
+            changed[section] = values
+    second = tmp_path / "second.yaml"
+    second.write_text(yaml.safe_dump(changed))
+    line = fails(["experiment", second, "--out", out, "--resume", "--quiet"])
+    assert line == (f"error: --resume: {out / 'store.sqlite'} holds a run of another config: "
+                    f"{difference}; resume with the original config and checkpoint, or use "
+                    "a new --out")
+
+
+def test_resume_with_the_same_config_of_another_version_says_so(tmp_path, monkeypatch):
+    from cct_drake.config import load_config
+
+    config = _yaml(tmp_path, TINY)
+    out = tmp_path / "run"
+    with ResultStore(out / "store.sqlite") as store:
+        store.bind_run(load_config(config), "experiment")
+    monkeypatch.setattr("cct_drake.__version__", "0.0.0-other")
+    line = fails(["experiment", config, "--out", out, "--resume", "--quiet"])
+    assert "the same keys, but another nominal model checkpoint or package version" in line

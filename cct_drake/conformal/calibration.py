@@ -101,27 +101,31 @@ def same_identity(a, b) -> bool:
 
 
 def identity_mismatch(recorded: dict, expected: dict, prefix: str = "",
-                      both_ways: bool = False) -> str | None:
+                      both_ways: bool = False, recorded_as: str = "in the calibration",
+                      expected_as: str = "expected") -> str | None:
     """The first field where two identities differ, as ``"field: X in the calibration, Y
     expected"``, or None when every field ``expected`` names agrees.
 
     Fields that ``expected`` does not name are not compared (a caller checks what it knows),
-    unless ``both_ways``: then a field recorded but not expected differs too.
+    unless ``both_ways``: then a field recorded but not expected differs too. ``recorded_as``
+    and ``expected_as`` name the two sides (a stored run's config against the one given:
+    ``"in the stored run"``, ``"now"``).
     """
     for key, want in expected.items():
         field_name = f"{prefix}{key}"
         if key not in recorded:
-            return f"{field_name}: not recorded in the calibration, {want!r} expected"
+            return f"{field_name}: not recorded {recorded_as}, {want!r} {expected_as}"
         have = recorded[key]
         if isinstance(want, dict) and isinstance(have, dict):
-            found = identity_mismatch(have, want, f"{field_name}.", both_ways)
+            found = identity_mismatch(have, want, f"{field_name}.", both_ways, recorded_as,
+                                      expected_as)
             if found:
                 return found
         elif _plain(have) != _plain(want):
-            return f"{field_name}: {have!r} in the calibration, {want!r} expected"
+            return f"{field_name}: {have!r} {recorded_as}, {want!r} {expected_as}"
     extra = next((key for key in recorded if key not in expected), None) if both_ways else None
     if extra is not None:
-        return f"{prefix}{extra}: {recorded[extra]!r} in the calibration, not expected"
+        return f"{prefix}{extra}: {recorded[extra]!r} {recorded_as}, not {expected_as}"
     return None
 
 

@@ -290,12 +290,23 @@ class ResultStore:
                 f"resume it with '{made_by}' or use a new --out"
             )
         if bound != digest:
-            raise StoreMismatch(
-                f"{self.path} holds a run of another config or nominal model (hash "
-                f"{bound[:12]}, this one {digest[:12]}): resume with the original config and "
-                "checkpoint, or use a new --out"
-            )
+            raise StoreMismatch(f"{self.path} holds a run of another config: "
+                                f"{self._config_difference(config, bound, digest)}; resume "
+                                "with the original config and checkpoint, or use a new --out")
         return True
+
+    def _config_difference(self, config: ExperimentConfig, bound: str, digest: str) -> str:
+        """The first key where ``config`` differs from the stored run's, as calibration
+        mismatches name a field; for the same config, what else entered the hash."""
+        from cct_drake.conformal.calibration import identity_mismatch
+
+        stored = self._meta("run_config")
+        now = config.model_dump(mode="json")
+        found = None if stored is None else identity_mismatch(
+            json.loads(stored), now, both_ways=True, recorded_as="in the stored run",
+            expected_as="now")
+        return found or (f"the same keys, but another nominal model checkpoint or package "
+                         f"version (hash {bound[:12]}, now {digest[:12]})")
 
     def phase(self, phase: str, key: str, encode: Callable = lambda r: r,
               decode: Callable = lambda d: d) -> Phase:
