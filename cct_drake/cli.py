@@ -193,23 +193,29 @@ def _check_calibrated_level(config: ExperimentConfig, alpha: float) -> None:
 
 
 def _solve_calibration(path: Path | None, config: ExperimentConfig, planner_config,
-                       beta: float | None, score: str | None, workers, quiet):
+                       beta: float | None, score: str | None, workers, quiet,
+                       label: str | None = None):
     """The calibration ``solve`` certifies with, and its true system.
 
-    From ``path`` (the true system is the file's; ``--beta`` chooses or checks it), else
-    calibrated here with the deployed planner's own plans.
+    From ``path`` (the true system is the file's; ``--beta`` or ``--true-system``, its
+    ``label``, chooses or checks it), else calibrated here with the deployed planner's own
+    plans.
     """
     from cct_drake.conformal import unplanned_warning
     from cct_drake.workflows.calibrate import calibrate
     from cct_drake.workflows.solve import calibration_for_solve, select_system
 
     if path is None:
-        system = select_system(config, beta)
+        try:
+            system = select_system(config, beta, label)
+        except ValueError as err:
+            raise UsageError(f"--true-system: {err}" if label else str(err)) from None
         cal = calibrate(config.model_copy(update={"planner": planner_config}), workers,
                         progress=not quiet)[system.label]
     else:
         try:
-            cal, system = calibration_for_solve(path, config, planner_config, beta, score)
+            cal, system = calibration_for_solve(path, config, planner_config, beta, score,
+                                                label)
         except OSError as err:
             raise UsageError(f"--calibration {path}: cannot read ({err.strerror})") from None
         except ValueError as err:
@@ -301,9 +307,14 @@ def solve(
                                   "calibrate here with the planner's own plans).")
     ] = None,
     beta: Annotated[
-        float | None, typer.Option("--beta", help="Which true system: chooses among the "
-                                   "calibration file's, or checks its one (default: the "
-                                   "config's first).")
+        float | None, typer.Option("--beta", help="Which true system, by its slowdown β "
+                                   "(Dubins): chooses among the calibration file's, or checks "
+                                   "its one (default: the first true system).")
+    ] = None,
+    true_system: Annotated[
+        str | None, typer.Option("--true-system", metavar="LABEL", help="Which true system, "
+                                 "by its label (beta=0.05, gain=0.97, quadrotor: the "
+                                 "true_system column of the result tables); instead of --beta.")
     ] = None,
     score: Annotated[
         str | None, typer.Option("--score", help="Which score of the calibration file "
@@ -324,6 +335,8 @@ def solve(
 
     if not 0 < alpha < 1:
         raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
+    if beta is not None and true_system is not None:
+        raise UsageError("--beta and --true-system both choose the true system: give one")
     config = load_config(config_path)
     if calibration is None:
         check_certifiable(config, alpha)
@@ -338,7 +351,7 @@ def solve(
     if calibration is None:
         _check_calibrated_level(config, alpha)
     cal, system = _solve_calibration(calibration, config, planner_config, beta, score, workers,
-                                     quiet)
+                                     quiet, true_system)
     report = solve_problem(config, problem, alpha, cal, system,
                            build.make_planner(planner_config, build.nominal_model(config.system)))
     typer.echo(report.summary())

@@ -2,6 +2,7 @@
 wrong advice"): each test below failed on the code before the fix."""
 
 import errno
+import json
 import os
 import re
 import shutil
@@ -456,3 +457,56 @@ def test_resume_with_the_same_config_of_another_version_says_so(tmp_path, monkey
     monkeypatch.setattr("cct_drake.__version__", "0.0.0-other")
     line = fails(["experiment", config, "--out", out, "--resume", "--quiet"])
     assert "the same keys, but another nominal model checkpoint or package version" in line
+
+
+# ----------------------------------------------------------------- A10: quadrotor --beta
+
+QUADROTOR = CONFIGS / "quadrotor_quick.yaml"
+
+
+def test_quadrotor_beta_says_its_true_systems_go_by_label_and_lists_them():
+    start = time.perf_counter()
+    line = fails(["solve", QUADROTOR, "--problem", "0", "--alpha", "0.5", "--beta", "0.1"])
+    assert time.perf_counter() - start < 5
+    assert line == ("error: --beta 0.1: the config's true systems have no beta; they are named "
+                    "by label (quadrotor): choose one with --true-system LABEL")
+
+
+def test_an_unknown_true_system_label_lists_the_known_ones():
+    line = fails(["solve", QUADROTOR, "--problem", "0", "--alpha", "0.5", "--true-system",
+                  "beta=0.1"])
+    assert line == "error: --true-system: true system 'beta=0.1' is not one of ['quadrotor']"
+    both = fails(["solve", QUICK, "--problem", "0", "--alpha", "0.5", "--true-system",
+                  "beta=0.1", "--beta", "0.1"])
+    assert "--beta and --true-system both choose the true system" in both
+
+
+def test_a_dubins_beta_that_is_not_there_names_the_labels_too():
+    line = fails(["solve", QUICK, "--problem", "0", "--alpha", "0.5", "--beta", "0.33"])
+    assert line == ("error: --beta 0.33 is not one of the config's betas [0.05, 0.1, 0.15, "
+                    "0.2] (true systems by label: beta=0.05, beta=0.1, beta=0.15, beta=0.2; "
+                    "--true-system LABEL chooses any)")
+
+
+def test_true_system_chooses_the_system_solve_executes(tmp_path):
+    config = _yaml(tmp_path, TINY)
+    result = CliRunner().invoke(app, ["solve", str(config), "--problem", "0", "--alpha", "0.5",
+                                      "--true-system", "beta=0.15", "--quiet", "--workers",
+                                      "1", "--json", str(tmp_path / "s.json")])
+    assert result.exit_code == 0, result.output
+    assert "(beta=0.15), alpha=0.5" in result.stdout
+    assert json.loads((tmp_path / "s.json").read_text())["beta"] == 0.15
+
+
+def test_true_system_chooses_among_a_calibration_files_systems(tmp_path):
+    from cct_drake.conformal import load_calibrations
+    from cct_drake.workflows.solve import _chosen_system
+
+    entries = load_calibrations(CALIBRATION)
+    assert [c.label for c in _chosen_system(entries, None, entries[0].label)] == [
+        entries[0].label]
+    unknown = re.escape("--true-system quadrotor: the file holds beta=0.1")
+    with pytest.raises(ValueError, match=unknown):
+        _chosen_system(entries, None, "quadrotor")
+    with pytest.raises(ValueError, match=re.escape("--beta 0.3 is not one of the file's betas")):
+        _chosen_system(entries, 0.3, None)

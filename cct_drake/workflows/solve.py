@@ -14,7 +14,13 @@ from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
 from cct_drake.workflows.evaluate import PlanEvaluation, plan_at_level
 from cct_drake.workflows.seeds import task_rng
-from cct_drake.workflows.systems import TrueSystem, select_by_beta, true_systems
+from cct_drake.workflows.systems import (
+    TrueSystem,
+    beta_unknown,
+    select_by_beta,
+    system_by_id,
+    true_systems,
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,12 +93,13 @@ def _jsonable(v) -> bool:
 
 
 def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: float | None,
-                          score_name: str | None = None):
+                          score_name: str | None = None, label: str | None = None):
     """The calibration of a file that ``solve`` certifies with, and the true system it was made
     on, checked against what ``solve`` is about to do.
 
-    The file may hold several true systems and scores: ``beta`` chooses among the systems (it
-    is only a check when there is one), ``score_name`` (default: the config's first score)
+    The file may hold several true systems and scores: ``beta`` or ``label`` (the system's
+    label, ``--true-system``) chooses among the systems (it is only a check when there is
+    one), ``score_name`` (default: the config's first score)
     among the scores. The calibration's identity must agree with the config (nominal model,
     problem distribution, score, method) and name ``planner_config`` among its planners.
 
@@ -113,18 +120,11 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
         have = sorted({named(c) for c in entries})
         raise CalibrationMismatch(f"calibration mismatch: score: the file holds {have}, "
                                   f"the config's score is {score_name!r}")
-    if beta is not None:
-        chosen = [c for c in scored if c.identity.get("true_system", {}).get("beta") is not None
-                  and np.isclose(c.identity["true_system"]["beta"], beta)]
-        if not chosen:
-            have = [c.identity.get("true_system", {}).get("beta") for c in scored]
-            raise CalibrationMismatch(f"calibration mismatch: true_system.beta: the file holds "
-                                      f"{have}, --beta {beta:g} asked")
-    else:
-        chosen = scored
+    chosen = _chosen_system(scored, beta, label)
     if len(chosen) > 1:
         labels = ", ".join(c.label for c in chosen)
-        raise ValueError(f"the file holds several true systems ({labels}); choose one with --beta")
+        raise ValueError(f"the file holds several true systems ({labels}); choose one with "
+                         "--true-system LABEL (or --beta)")
     cal = chosen[0]
     if "true_system" not in cal.identity:
         raise CalibrationMismatch("calibration mismatch: the file records no true system")
@@ -144,10 +144,34 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
     return cal, system
 
 
-def select_system(config: ExperimentConfig, beta: float | None) -> TrueSystem:
-    """The config's true system with the given ``beta`` (``--beta``; the first one when
-    ``beta`` is None)."""
-    return select_by_beta(true_systems(config.system), beta)
+def _chosen_system(entries: list[Calibration], beta: float | None, label: str | None) -> list:
+    """The calibrations of ``entries`` made on the true system of ``beta`` or ``label``."""
+    from cct_drake.conformal import CalibrationMismatch
+
+    if label is not None:
+        chosen = [c for c in entries if c.label == label]
+        if not chosen:
+            raise CalibrationMismatch(f"calibration mismatch: --true-system {label}: the file "
+                                      f"holds {', '.join(c.label for c in entries)}")
+        return chosen
+    if beta is None:
+        return entries
+    chosen = [c for c in entries if c.identity.get("true_system", {}).get("beta") is not None
+              and np.isclose(c.identity["true_system"]["beta"], beta)]
+    if not chosen:
+        systems = [TrueSystem(c.label, c.identity.get("true_system", {}).get("beta"), None)
+                   for c in entries]
+        reason = beta_unknown(beta, systems, "the file's")
+        raise CalibrationMismatch(f"calibration mismatch: {reason}")
+    return chosen
+
+
+def select_system(config: ExperimentConfig, beta: float | None,
+                  label: str | None = None) -> TrueSystem:
+    """The config's true system with the given ``label`` (``--true-system``) or ``beta``
+    (``--beta``; the first one when both are None)."""
+    systems = true_systems(config.system)
+    return select_by_beta(systems, beta) if label is None else system_by_id(systems, label)
 
 
 def solve_problem(

@@ -78,5 +78,16 @@ def select_by_beta(systems: list[TrueSystem], beta: float | None) -> TrueSystem:
     for system in systems:
         if system.beta is not None and np.isclose(system.beta, beta):
             return system
-    known = [s.beta for s in systems]
-    raise ValueError(f"--beta {beta} is not one of the config's betas {known}")
+    raise ValueError(beta_unknown(beta, systems, "the config's"))
+
+
+def beta_unknown(beta: float, systems: list[TrueSystem], whose: str) -> str:
+    """Why ``--beta beta`` selects none of ``systems`` (``whose``: "the config's", "the
+    file's"), and how to choose by label instead: a quadrotor's systems have no beta."""
+    labels = ", ".join(s.label for s in systems)
+    known = [s.beta for s in systems if s.beta is not None]
+    if not known:
+        return (f"--beta {beta:g}: {whose} true systems have no beta; they are named by "
+                f"label ({labels}): choose one with --true-system LABEL")
+    return (f"--beta {beta:g} is not one of {whose} betas {known} (true systems by label: "
+            f"{labels}; --true-system LABEL chooses any)")
