@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import re
 import sys
 import time
 from contextlib import contextmanager
@@ -30,11 +31,15 @@ from cct_drake.cli_checks import (
     check_certifiable,
     check_planners_installed,
     check_run_dir,
+    check_torch_installed,
     compared_planners,
     config_inputs,
     run_inputs,
+    shipped_configs,
+    shown_path,
 )
 from cct_drake.cli_errors import (
+    HELP_OPTIONS,
     OneLineErrors,
     PlainUsage,
     UsageError,
@@ -50,7 +55,14 @@ if TYPE_CHECKING:  # the commands import the config module: --help stays fast wi
 
 
 app = typer.Typer(cls=OneLineErrors, add_completion=False, no_args_is_help=True,
-                  pretty_exceptions_enable=False, rich_markup_mode="markdown")
+                  pretty_exceptions_enable=False, rich_markup_mode="markdown",
+                  context_settings=HELP_OPTIONS)
+
+PLANNER_NAMES = ("rrt, trajopt, rrt+trajopt, ompl-rrt, ompl-kpiece or ompl-est (the ompl-* "
+                 "need the ompl extra)")
+"""The registered planners, as --planner's help names them (a test compares the registry)."""
+BETA_DEFAULT = "the config's first true system; with --calibration, the file's only one"
+"""--beta's default, said the same way in --help and in the README."""
 
 ConfigArg = Annotated[
     Path, typer.Argument(metavar="CONFIG", help="YAML experiment config.", show_default=False)
@@ -73,8 +85,9 @@ CacheOpt = Annotated[
 ]
 PlannerOpt = Annotated[
     str | None,
-    typer.Option("--planner", help="rrt, trajopt or rrt+trajopt: options from the config's "
-                 "planners list or planner section, else defaults (default: the config's)."),
+    typer.Option("--planner", help=f"The planner: {PLANNER_NAMES}; its options come from the "
+                 "config's planners list or planner section, else defaults (default: the "
+                 "config's planner)."),
 ]
 ResumeOpt = Annotated[
     bool, typer.Option("--resume", help="Continue the run stored in --out (same config).")
@@ -309,7 +322,7 @@ def solve(
     beta: Annotated[
         float | None, typer.Option("--beta", help="Which true system, by its slowdown β "
                                    "(Dubins): chooses among the calibration file's, or checks "
-                                   "its one (default: the first true system).")
+                                   f"its one (default: {BETA_DEFAULT}).")
     ] = None,
     true_system: Annotated[
         str | None, typer.Option("--true-system", metavar="LABEL", help="Which true system, "
@@ -449,17 +462,14 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     return result, elapsed
 
 
-DEFAULT_CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
-
-
 @app.command(cls=PlainUsage)
 @reports_bad_input
 def reproduce(
     out: Annotated[Path, typer.Option("--out", help="Result directory.")],
     configs: Annotated[
-        Path, typer.Option("--configs", help="Folder holding dubins.yaml and quadrotor.yaml.",
-                           show_default="the shipped experiments/configs")
-    ] = DEFAULT_CONFIGS,
+        Path | None, typer.Option("--configs", help="Folder holding dubins.yaml and "
+                                  "quadrotor.yaml.", show_default="the shipped configs")
+    ] = None,
     workers: WorkersOpt = None,
     quiet: QuietOpt = False,
     executor: ExecutorOpt = "local",
@@ -494,6 +504,7 @@ def reproduce(
         reproduction_figure,
     )
 
+    configs = configs or shipped_configs()
     found, missing = find_case_studies(configs)
     if not found:
         raise UsageError(f"--configs {configs}: none of the case-study configs exists")
@@ -550,6 +561,7 @@ def train_nominal(
 
     config = load_config(config_path, TrainConfig)
     check_output_file(out, "--out", "model.pt", {"the config (CONFIG)": config_path})
+    check_torch_installed()
     started = time.time()
     network = train(config, progress=not quiet)
     from cct_drake.workflows.run_directory import provenance
@@ -619,24 +631,32 @@ def compare(
 @reports_bad_input
 def configs(
     folder: Annotated[
-        Path, typer.Argument(help="Folder of YAML configs.",
-                             show_default="the shipped experiments/configs")
-    ] = DEFAULT_CONFIGS,
+        Path | None, typer.Argument(help="Folder of YAML configs.",
+                                    show_default="the shipped configs")
+    ] = None,
 ):
-    """List the configs in FOLDER with their one-line description (the first comment line)."""
+    """List the configs in FOLDER, each as a path a command takes (relative to the working
+    directory when below it), with its one-line description (the first comment line)."""
+    folder = folder or shipped_configs()
     paths = sorted(folder.glob("*.yaml"))
     if not paths:
         raise UsageError(f"{folder}: no .yaml configs there")
-    width = max(len(path.name) for path in paths)
-    for path in paths:
-        typer.echo(f"{path.name:<{width}}  {_description(path)}")
+    shown = [shown_path(path) for path in paths]
+    width = max(map(len, shown))
+    for text, path in zip(shown, paths, strict=True):
+        typer.echo(f"{text:<{width}}  {_description(path)}")
+
+
+TRACKER_REFERENCE = re.compile(r"\s*\((?:issue|#)\s*\d+\)|\s+(?:of|in|from) issue \d+")
+"""A mention of the project's issue tracker in a config's comment: "(issue 3)", "of issue 7"."""
 
 
 def _description(path: Path) -> str:
-    """The first comment line of a config, marked as continued when its sentence is."""
+    """The first comment line of a config, without tracker numbers, marked as continued when
+    its sentence is."""
     for line in path.read_text().splitlines():
         if line.startswith("#"):
-            text = line.lstrip("#").strip()
+            text = TRACKER_REFERENCE.sub("", line.lstrip("#").strip())
             return text if text.endswith((".", ")")) else f"{text.rstrip(',;:')} …"
         if line.strip():
             break

@@ -5,6 +5,8 @@ would overwrite an input) fails in one line at once, not after minutes of comput
   learned model's checkpoint), which no output may overwrite
   (:func:`cct_drake.outputs.check_output_file`).
 - :func:`check_planners_installed`: an OMPL planner without the optional ``ompl`` package.
+- :func:`shipped_configs`: where the shipped configs are (the checkout's, else the installed
+  copy), or one line saying how to get them.
 - :func:`check_certifiable`: a level so strict that no calibration of the config's size can
   give a finite radius (``--alpha 1e-30``).
 """
@@ -14,6 +16,7 @@ from __future__ import annotations
 import importlib
 import math
 import os
+import sys
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -22,6 +25,41 @@ from cct_drake.outputs import check_output_dir
 
 OMPL_INSTALL = 'pip install "cct_drake[ompl]" (from a checkout: pip install -e ".[ompl]")'
 """How to install the OMPL planners' optional dependency."""
+TORCH_INSTALL = ('pip install "cct_drake[train]" --extra-index-url '
+                 "https://download.pytorch.org/whl/cpu (from a checkout: pip install -e "
+                 '".[train]" with the same index)')
+"""How to install torch, which only training needs (the CPU build)."""
+
+
+CHECKOUT_CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
+"""The configs of a source checkout (an editable install runs from one)."""
+
+
+def installed_configs() -> Path:
+    """Where a non-editable install puts the shipped configs (``data-files`` of
+    ``pyproject.toml``, under the environment's prefix)."""
+    return Path(sys.prefix) / "share" / "cct_drake" / "configs"
+
+
+def shipped_configs() -> Path:
+    """The folder of the shipped configs: the checkout's ``experiments/configs``, else the
+    installed copy; one line saying how to get them when neither exists."""
+    for folder in (CHECKOUT_CONFIGS, installed_configs()):
+        if folder.is_dir():
+            return folder
+    raise UsageError(f"the shipped configs are not installed (neither {CHECKOUT_CONFIGS} nor "
+                     f"{installed_configs()} exists): name a folder of configs, or install "
+                     "from a clone with pip install -e .")
+
+
+def shown_path(path: Path) -> str:
+    """``path`` as a command can be given it from here: relative to the working directory
+    when it lies below it, else absolute."""
+    path = Path(os.path.abspath(path))
+    try:
+        return str(path.relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
 
 
 def config_inputs(config_path: Path, config) -> dict[str, Path | None]:
@@ -74,6 +112,16 @@ def check_planners_installed(names: Iterable[str]) -> None:
     except ImportError:
         raise UsageError(f"planner {', '.join(wanted)} needs the optional 'ompl' package, "
                          f"which is not installed: {OMPL_INSTALL}") from None
+
+
+def check_torch_installed() -> None:
+    """Refuse training without torch (an optional dependency): one line with the install
+    command."""
+    try:
+        importlib.import_module("torch")
+    except ImportError:
+        raise UsageError("train-nominal needs torch, which is not installed (planning and "
+                         f"certifying do not): {TORCH_INSTALL}") from None
 
 
 def compared_planners(config) -> list[str]:

@@ -41,13 +41,32 @@ class OneLineErrors(TyperGroup):
             return code
         sys.exit(code if isinstance(code, int) else 0)
 
+    def get_params(self, ctx) -> list:
+        return _untyped_flags(super().get_params(ctx))
+
 
 class PlainUsage(TyperCommand):
     """A command whose usage line names its arguments as the help text does (``CONFIG``,
-    not typer's ``{CONFIG}``)."""
+    not typer's ``{CONFIG}``), and whose help shows no type beside a flag (``--quiet``, not
+    ``--quiet <bool>``)."""
 
     def collect_usage_pieces(self, ctx) -> list[str]:
         return [piece.strip("{}") for piece in super().collect_usage_pieces(ctx)]
+
+    def get_params(self, ctx) -> list:
+        return _untyped_flags(super().get_params(ctx))
+
+
+def _untyped_flags(params: list) -> list:
+    """``params`` with an empty type column for each flag (typer shows ``<bool>`` there)."""
+    for param in params:
+        if getattr(param, "is_flag", False) and param.metavar is None:
+            param.metavar = ""  # what typer's help shows in the type column
+    return params
+
+
+HELP_OPTIONS = {"help_option_names": ["-h", "--help"]}
+"""Context settings of the command line: ``-h`` is ``--help``, on every command."""
 
 
 def _one_line(text: str) -> str:
