@@ -17,7 +17,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import re
 import sys
 import time
 from contextlib import contextmanager
@@ -35,9 +34,8 @@ from cct_drake.cli_checks import (
     compared_planners,
     config_inputs,
     run_inputs,
-    shipped_configs,
-    shown_path,
 )
+from cct_drake.cli_configs import describe, shipped_configs, shown_path
 from cct_drake.cli_errors import (
     HELP_OPTIONS,
     OneLineErrors,
@@ -644,23 +642,7 @@ def configs(
     shown = [shown_path(path) for path in paths]
     width = max(map(len, shown))
     for text, path in zip(shown, paths, strict=True):
-        typer.echo(f"{text:<{width}}  {_description(path)}")
-
-
-TRACKER_REFERENCE = re.compile(r"\s*\((?:issue|#)\s*\d+\)|\s+(?:of|in|from) issue \d+")
-"""A mention of the project's issue tracker in a config's comment: "(issue 3)", "of issue 7"."""
-
-
-def _description(path: Path) -> str:
-    """The first comment line of a config, without tracker numbers, marked as continued when
-    its sentence is."""
-    for line in path.read_text().splitlines():
-        if line.startswith("#"):
-            text = TRACKER_REFERENCE.sub("", line.lstrip("#").strip())
-            return text if text.endswith((".", ")")) else f"{text.rstrip(',;:')} …"
-        if line.strip():
-            break
-    return "(no description)"
+        typer.echo(f"{text:<{width}}  {describe(path)}")
 
 
 def _show_notices() -> None:

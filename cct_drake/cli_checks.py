@@ -5,8 +5,6 @@ would overwrite an input) fails in one line at once, not after minutes of comput
   learned model's checkpoint), which no output may overwrite
   (:func:`cct_drake.outputs.check_output_file`).
 - :func:`check_planners_installed`: an OMPL planner without the optional ``ompl`` package.
-- :func:`shipped_configs`: where the shipped configs are (the checkout's, else the installed
-  copy), or one line saying how to get them.
 - :func:`check_certifiable`: a level so strict that no calibration of the config's size can
   give a finite radius (``--alpha 1e-30``).
 """
@@ -16,7 +14,6 @@ from __future__ import annotations
 import importlib
 import math
 import os
-import sys
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -29,37 +26,6 @@ TORCH_INSTALL = ('pip install "cct_drake[train]" --extra-index-url '
                  "https://download.pytorch.org/whl/cpu (from a checkout: pip install -e "
                  '".[train]" with the same index)')
 """How to install torch, which only training needs (the CPU build)."""
-
-
-CHECKOUT_CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
-"""The configs of a source checkout (an editable install runs from one)."""
-
-
-def installed_configs() -> Path:
-    """Where a non-editable install puts the shipped configs (``data-files`` of
-    ``pyproject.toml``, under the environment's prefix)."""
-    return Path(sys.prefix) / "share" / "cct_drake" / "configs"
-
-
-def shipped_configs() -> Path:
-    """The folder of the shipped configs: the checkout's ``experiments/configs``, else the
-    installed copy; one line saying how to get them when neither exists."""
-    for folder in (CHECKOUT_CONFIGS, installed_configs()):
-        if folder.is_dir():
-            return folder
-    raise UsageError(f"the shipped configs are not installed (neither {CHECKOUT_CONFIGS} nor "
-                     f"{installed_configs()} exists): name a folder of configs, or install "
-                     "from a clone with pip install -e .")
-
-
-def shown_path(path: Path) -> str:
-    """``path`` as a command can be given it from here: relative to the working directory
-    when it lies below it, else absolute."""
-    path = Path(os.path.abspath(path))
-    try:
-        return str(path.relative_to(Path.cwd()))
-    except ValueError:
-        return str(path)
 
 
 def config_inputs(config_path: Path, config) -> dict[str, Path | None]:
