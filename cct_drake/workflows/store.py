@@ -77,22 +77,17 @@ def what_it_looks_like(path: Path) -> str | None:
     ``"a YAML config"``, ...), or None when it starts like one (or is empty or zeroed: a
     store damaged before its header was written)."""
     with open(path, "rb") as file:
-        head = file.read(1 << 20)
-    if head.startswith(SQLITE_HEADER) or not head.strip(b"\x00"):
+        head = file.read(len(SQLITE_HEADER))
+        if head == SQLITE_HEADER:
+            return None
+        head += file.read(1 << 20)  # enough to tell a config or a calibration file
+    if not head.strip(b"\x00"):
         return None
-    try:
-        text = head.decode()
-    except UnicodeDecodeError:
+    if b"\x00" in head:
         return "a binary file that is no SQLite database"
-    try:
-        data = json.loads(text)
-    except ValueError:
-        data = None
-    else:
-        if isinstance(data, dict) and str(data.get("format", "")).startswith(
-                "cct_drake.calibrations"):
-            return "a calibration file"
-        return "a JSON file"
+    text = head.decode(errors="replace")
+    if text.lstrip().startswith(("{", "[")):  # JSON: a calibration file names its format
+        return "a calibration file" if '"cct_drake.calibrations' in text[:4096] else "a JSON file"
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError:
