@@ -1,13 +1,15 @@
 """The cct-drake command line: calibrate, solve, run experiments, compare planners.
 
 Every failure ends with one line on stderr: bad input (a config error, an unknown option
-value, an unreadable calibration, an output path that cannot be written, a damaged store)
-with exit code 2, an interruption (Ctrl-C) with exit code 130 and what the run kept. Result
-directories carry the resolved config, the seed and the package version, so every run can be
-replayed (:mod:`cct_drake.workflows.run_directory`); how failures are reported is
-:mod:`cct_drake.cli_errors`.
+value, an unreadable calibration, an output path that cannot be written or that is one of the
+command's inputs, a damaged store, a full disk) with exit code 2, an interruption with what
+the run kept and exit code 130 (Ctrl-C) or 143 (SIGTERM). Result directories carry the
+resolved config, the seed and the package version, so every run can be replayed
+(:mod:`cct_drake.workflows.run_directory`); how failures are reported is
+:mod:`cct_drake.cli_errors`, the checks made before any work :mod:`cct_drake.cli_checks`,
+where the shipped configs are :mod:`cct_drake.cli_configs`.
 
-Why one module of about 600 lines: typer registers every command on the one ``app`` by
+Why one module of about 650 lines: typer registers every command on the one ``app`` by
 decorator, and a command's signature is its options' help text; what the commands do lives
 in the workflows, so what is left here is the options, their checks and the printed output.
 """
