@@ -159,8 +159,7 @@ def _chosen_system(entries: list[Calibration], beta: float | None, label: str | 
     chosen = [c for c in entries if c.identity.get("true_system", {}).get("beta") is not None
               and np.isclose(c.identity["true_system"]["beta"], beta)]
     if not chosen:
-        systems = [TrueSystem(c.label, c.identity.get("true_system", {}).get("beta"), None)
-                   for c in entries]
+        systems = [(c.label, c.identity.get("true_system", {}).get("beta")) for c in entries]
         reason = beta_unknown(beta, systems, "the file's")
         raise CalibrationMismatch(f"calibration mismatch: {reason}")
     return chosen

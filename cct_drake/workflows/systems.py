@@ -78,14 +78,15 @@ def select_by_beta(systems: list[TrueSystem], beta: float | None) -> TrueSystem:
     for system in systems:
         if system.beta is not None and np.isclose(system.beta, beta):
             return system
-    raise ValueError(beta_unknown(beta, systems, "the config's"))
+    raise ValueError(beta_unknown(beta, [(s.label, s.beta) for s in systems], "the config's"))
 
 
-def beta_unknown(beta: float, systems: list[TrueSystem], whose: str) -> str:
-    """Why ``--beta beta`` selects none of ``systems`` (``whose``: "the config's", "the
-    file's"), and how to choose by label instead: a quadrotor's systems have no beta."""
-    labels = ", ".join(s.label for s in systems)
-    known = [s.beta for s in systems if s.beta is not None]
+def beta_unknown(beta: float, systems: list[tuple[str, float | None]], whose: str) -> str:
+    """Why ``--beta beta`` selects none of ``systems`` (their labels and betas; ``whose``:
+    "the config's", "the file's"), and how to choose by label instead: a quadrotor's systems
+    have no beta."""
+    labels = ", ".join(label for label, _ in systems)
+    known = [b for _, b in systems if b is not None]
     if not known:
         return (f"--beta {beta:g}: {whose} true systems have no beta; they are named by "
                 f"label ({labels}): choose one with --true-system LABEL")
