@@ -1,10 +1,12 @@
 """Checks the command line makes before any work, so that a run that cannot succeed (or
 would overwrite an input) fails in one line at once, not after minutes of computing.
 
-- :func:`config_inputs`: the files a config makes a command read (the config itself, a
-  learned model's checkpoint), which no output may overwrite
-  (:func:`cct_drake.outputs.check_output_file`).
-- :func:`check_planners_installed`: an OMPL planner without the optional ``ompl`` package.
+- :func:`config_inputs`, :func:`run_inputs`: the files a command reads (the config, a learned
+  model's checkpoint, ``--cache``), which no output may overwrite
+  (:func:`cct_drake.outputs.check_output_file`); :func:`check_run_dir`: a result directory
+  that would overwrite one, or that holds files of the user's but no run (unless ``--force``).
+- :func:`check_planners_installed`, :func:`check_torch_installed`: an optional dependency
+  that is missing (OMPL's planners, torch for training), with the install command.
 - :func:`check_certifiable`: a level so strict that no calibration of the config's size can
   give a finite radius (``--alpha 1e-30``).
 """
@@ -76,8 +78,10 @@ def check_planners_installed(names: Iterable[str]) -> None:
     try:
         importlib.import_module("ompl")
     except ImportError:
-        raise UsageError(f"planner {', '.join(wanted)} needs the optional 'ompl' package, "
-                         f"which is not installed: {OMPL_INSTALL}") from None
+        planners = f"planner {wanted[0]} needs" if len(wanted) == 1 else (
+            f"planners {', '.join(wanted)} need")
+        raise UsageError(f"{planners} the optional 'ompl' package, which is not installed: "
+                         f"{OMPL_INSTALL}") from None
 
 
 def check_torch_installed() -> None:

@@ -333,6 +333,17 @@ def test_reproduce_into_its_configs_folder_is_refused(tmp_path):
     assert f"--out {configs} would overwrite --configs {configs}" in line
 
 
+def test_resuming_from_the_runs_own_config_copy_is_allowed(tmp_path):
+    """The run rewrites its config.yaml with the same resolved config: not an input lost."""
+    out = tmp_path / "run"
+    args = ["--out", str(out), "--quiet", "--workers", "1"]
+    assert CliRunner().invoke(app, ["experiment", str(_yaml(tmp_path, TINY)), *args]).exit_code == 0
+    copy = (out / "config.yaml").read_text()
+    again = CliRunner().invoke(app, ["experiment", str(out / "config.yaml"), *args, "--resume"])
+    assert again.exit_code == 0, again.output
+    assert (out / "config.yaml").read_text() == copy
+
+
 # ----------------------------------------------------------------- A2: a folder of the user's
 
 
@@ -510,3 +521,4 @@ def test_true_system_chooses_among_a_calibration_files_systems(tmp_path):
         _chosen_system(entries, None, "quadrotor")
     with pytest.raises(ValueError, match=re.escape("--beta 0.3 is not one of the file's betas")):
         _chosen_system(entries, 0.3, None)
+
