@@ -1,13 +1,15 @@
 """The cct-drake command line: calibrate, solve, run experiments, compare planners.
 
 Every failure ends with one line on stderr: bad input (a config error, an unknown option
-value, an unreadable calibration, an output path that cannot be written, a damaged store)
-with exit code 2, an interruption (Ctrl-C) with exit code 130 and what the run kept. Result
-directories carry the resolved config, the seed and the package version, so every run can be
-replayed (:mod:`cct_drake.workflows.run_directory`); how failures are reported is
-:mod:`cct_drake.cli_errors`.
+value, an unreadable calibration, an output path that cannot be written or that is one of the
+command's inputs, a damaged store, a full disk) with exit code 2, an interruption with what
+the run kept and exit code 130 (Ctrl-C) or 143 (SIGTERM). Result directories carry the
+resolved config, the seed and the package version, so every run can be replayed
+(:mod:`cct_drake.workflows.run_directory`); how failures are reported is
+:mod:`cct_drake.cli_errors`, the checks made before any work :mod:`cct_drake.cli_checks`,
+where the shipped configs are :mod:`cct_drake.cli_configs`.
 
-Why one module of about 600 lines: typer registers every command on the one ``app`` by
+Why one module of about 650 lines: typer registers every command on the one ``app`` by
 decorator, and a command's signature is its options' help text; what the commands do lives
 in the workflows, so what is left here is the options, their checks and the printed output.
 """
@@ -26,8 +28,25 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 import cct_drake
-from cct_drake.cli_errors import OneLineErrors, PlainUsage, UsageError, reports_bad_input
-from cct_drake.outputs import check_output_dir, check_output_file
+from cct_drake.cli_checks import (
+    check_certifiable,
+    check_planners_installed,
+    check_run_dir,
+    check_torch_installed,
+    compared_planners,
+    config_inputs,
+    run_inputs,
+)
+from cct_drake.cli_configs import describe, shipped_configs, shown_path
+from cct_drake.cli_errors import (
+    HELP_OPTIONS,
+    OneLineErrors,
+    PlainUsage,
+    UsageError,
+    catch_sigterm,
+    reports_bad_input,
+)
+from cct_drake.outputs import check_output_file
 
 if TYPE_CHECKING:  # the commands import the config module: --help stays fast without it
     from cct_drake.config import ExperimentConfig
@@ -36,7 +55,14 @@ if TYPE_CHECKING:  # the commands import the config module: --help stays fast wi
 
 
 app = typer.Typer(cls=OneLineErrors, add_completion=False, no_args_is_help=True,
-                  pretty_exceptions_enable=False, rich_markup_mode="markdown")
+                  pretty_exceptions_enable=False, rich_markup_mode="markdown",
+                  context_settings=HELP_OPTIONS)
+
+PLANNER_NAMES = ("rrt, trajopt, rrt+trajopt, ompl-rrt, ompl-kpiece or ompl-est (the ompl-* "
+                 "need the ompl extra)")
+"""The registered planners, as --planner's help names them (a test compares the registry)."""
+BETA_DEFAULT = "the config's first true system; with --calibration, the file's only one"
+"""--beta's default, said the same way in --help and in the README."""
 
 ConfigArg = Annotated[
     Path, typer.Argument(metavar="CONFIG", help="YAML experiment config.", show_default=False)
@@ -59,11 +85,16 @@ CacheOpt = Annotated[
 ]
 PlannerOpt = Annotated[
     str | None,
-    typer.Option("--planner", help="rrt, trajopt or rrt+trajopt: options from the config's "
-                 "planners list or planner section, else defaults (default: the config's)."),
+    typer.Option("--planner", help=f"The planner: {PLANNER_NAMES}; its options come from the "
+                 "config's planners list or planner section, else defaults (default: the "
+                 "config's planner)."),
 ]
 ResumeOpt = Annotated[
     bool, typer.Option("--resume", help="Continue the run stored in --out (same config).")
+]
+ForceOpt = Annotated[
+    bool, typer.Option("--force", help="Write into an --out that holds files which are not a "
+                       "run's (files bearing the run's names are replaced).")
 ]
 
 
@@ -187,23 +218,29 @@ def _check_calibrated_level(config: ExperimentConfig, alpha: float) -> None:
 
 
 def _solve_calibration(path: Path | None, config: ExperimentConfig, planner_config,
-                       beta: float | None, score: str | None, workers, quiet):
+                       beta: float | None, score: str | None, workers, quiet,
+                       label: str | None = None):
     """The calibration ``solve`` certifies with, and its true system.
 
-    From ``path`` (the true system is the file's; ``--beta`` chooses or checks it), else
-    calibrated here with the deployed planner's own plans.
+    From ``path`` (the true system is the file's; ``--beta`` or ``--true-system``, its
+    ``label``, chooses or checks it), else calibrated here with the deployed planner's own
+    plans.
     """
     from cct_drake.conformal import unplanned_warning
     from cct_drake.workflows.calibrate import calibrate
     from cct_drake.workflows.solve import calibration_for_solve, select_system
 
     if path is None:
-        system = select_system(config, beta)
+        try:
+            system = select_system(config, beta, label)
+        except ValueError as err:
+            raise UsageError(f"--true-system: {err}" if label else str(err)) from None
         cal = calibrate(config.model_copy(update={"planner": planner_config}), workers,
                         progress=not quiet)[system.label]
     else:
         try:
-            cal, system = calibration_for_solve(path, config, planner_config, beta, score)
+            cal, system = calibration_for_solve(path, config, planner_config, beta, score,
+                                                label)
         except OSError as err:
             raise UsageError(f"--calibration {path}: cannot read ({err.strerror})") from None
         except ValueError as err:
@@ -246,10 +283,12 @@ def calibrate(
     from cct_drake.workflows.run_directory import interrupted, is_interrupt, provenance
 
     config = load_config(config_path)
-    check_output_file(out, "--out", "cal.json")
+    check_output_file(out, "--out", "cal.json",
+                      {**config_inputs(config_path, config), "--store": store_path})
     _check_sampleable(config)
     if planner is not None:
         config = config.model_copy(update={"planner": _planner_config(config, planner)})
+    check_planners_installed([config.planner.name])
     started, start = time.time(), time.perf_counter()
     store = None if store_path is None else _open_store(store_path, "--store")
     try:
@@ -293,9 +332,14 @@ def solve(
                                   "calibrate here with the planner's own plans).")
     ] = None,
     beta: Annotated[
-        float | None, typer.Option("--beta", help="Which true system: chooses among the "
-                                   "calibration file's, or checks its one (default: the "
-                                   "config's first).")
+        float | None, typer.Option("--beta", help="Which true system, by its slowdown β "
+                                   "(Dubins): chooses among the calibration file's, or checks "
+                                   f"its one (default: {BETA_DEFAULT}).")
+    ] = None,
+    true_system: Annotated[
+        str | None, typer.Option("--true-system", metavar="LABEL", help="Which true system, "
+                                 "by its label (beta=0.05, gain=0.97, quadrotor: the "
+                                 "true_system column of the result tables); instead of --beta.")
     ] = None,
     score: Annotated[
         str | None, typer.Option("--score", help="Which score of the calibration file "
@@ -316,16 +360,23 @@ def solve(
 
     if not 0 < alpha < 1:
         raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
+    if beta is not None and true_system is not None:
+        raise UsageError("--beta and --true-system both choose the true system: give one")
     config = load_config(config_path)
-    check_output_file(json_path, "--json", "solve.json")
-    check_output_file(plot, "--plot", "solve.png")
-    check_output_file(animate, "--animate", "solve.gif")
+    if calibration is None:
+        check_certifiable(config, alpha)
+    inputs = {**config_inputs(config_path, config), "--calibration": calibration}
+    check_output_file(json_path, "--json", "solve.json", inputs)
+    check_output_file(plot, "--plot", "solve.png", {**inputs, "--json": json_path})
+    check_output_file(animate, "--animate", "solve.gif",
+                      {**inputs, "--json": json_path, "--plot": plot})
     _check_sampleable(config)
     planner_config = config.planner if planner is None else _planner_config(config, planner)
+    check_planners_installed([planner_config.name])
     if calibration is None:
         _check_calibrated_level(config, alpha)
     cal, system = _solve_calibration(calibration, config, planner_config, beta, score, workers,
-                                     quiet)
+                                     quiet, true_system)
     report = solve_problem(config, problem, alpha, cal, system,
                            build.make_planner(planner_config, build.nominal_model(config.system)))
     typer.echo(report.summary())
@@ -372,6 +423,7 @@ def experiment(
     address: AddressOpt = None,
     resume: ResumeOpt = False,
     cache: CacheOpt = None,
+    force: ForceOpt = False,
 ):
     """Run the paper's experiment for CONFIG: results.csv, summary.csv, figure, calibrations.
 
@@ -382,7 +434,8 @@ def experiment(
     from cct_drake.config import load_config
 
     config = load_config(config_path)
-    check_output_dir(out)
+    check_run_dir(out, run_inputs(config_path, config, out, resume, cache=cache), force)
+    check_planners_installed([config.planner.name])
     _check_sampleable(config)
     result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume,
                                          cache)
@@ -421,17 +474,14 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     return result, elapsed
 
 
-DEFAULT_CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
-
-
 @app.command(cls=PlainUsage)
 @reports_bad_input
 def reproduce(
     out: Annotated[Path, typer.Option("--out", help="Result directory.")],
     configs: Annotated[
-        Path, typer.Option("--configs", help="Folder holding dubins.yaml and quadrotor.yaml.",
-                           show_default="the shipped experiments/configs")
-    ] = DEFAULT_CONFIGS,
+        Path | None, typer.Option("--configs", help="Folder holding dubins.yaml and "
+                                  "quadrotor.yaml.", show_default="the shipped configs")
+    ] = None,
     workers: WorkersOpt = None,
     quiet: QuietOpt = False,
     executor: ExecutorOpt = "local",
@@ -443,6 +493,7 @@ def reproduce(
                           "(seeds seed, seed + 1, ...): report.md and summary_draws.csv give "
                           "the mean and spread of every cell over them.")
     ] = 1,
+    force: ForceOpt = False,
 ):
     """Run the paper's case studies and write its Figure, summary.csv and report.md.
 
@@ -465,14 +516,18 @@ def reproduce(
         reproduction_figure,
     )
 
+    configs = configs or shipped_configs()
     found, missing = find_case_studies(configs)
     if not found:
         raise UsageError(f"--configs {configs}: none of the case-study configs exists")
-    check_output_dir(out)
+    check_run_dir(out, {"--configs": configs, "--cache": cache,
+                        **{f"the case-study config {name}": path for name, path in found}},
+                  force, runs=("*/store.sqlite", "*/draw_*/store.sqlite"))
     for name, path in missing:
         typer.echo(f"{name}: {path} not found, skipped", err=True)
     configs_loaded = [(name, path, paper_setting(load_config(path))) for name, path in found]
     for _, _, config in configs_loaded:
+        check_planners_installed([config.planner.name])
         _check_sampleable(config)
     out.mkdir(parents=True, exist_ok=True)
     summaries, runs, spreads = {}, {}, {}
@@ -517,7 +572,8 @@ def train_nominal(
     from cct_drake.workflows.train_nominal import train_nominal as train
 
     config = load_config(config_path, TrainConfig)
-    check_output_file(out, "--out", "model.pt")
+    check_output_file(out, "--out", "model.pt", {"the config (CONFIG)": config_path})
+    check_torch_installed()
     started = time.time()
     network = train(config, progress=not quiet)
     from cct_drake.workflows.run_directory import provenance
@@ -541,6 +597,7 @@ def compare(
     executor: ExecutorOpt = "local",
     address: AddressOpt = None,
     resume: ResumeOpt = False,
+    force: ForceOpt = False,
 ):
     """Compare the config's planners on the same problems: compare.csv, compare.png.
 
@@ -553,7 +610,8 @@ def compare(
     from cct_drake.workflows.run_directory import RunDirectory
 
     config = load_config(config_path)
-    check_output_dir(out)
+    check_run_dir(out, run_inputs(config_path, config, out, resume), force)
+    check_planners_installed(compared_planners(config))
     _check_sampleable(config)
     run_dir = RunDirectory(out, config, "compare")
     started, start = time.time(), time.perf_counter()
@@ -585,28 +643,20 @@ def compare(
 @reports_bad_input
 def configs(
     folder: Annotated[
-        Path, typer.Argument(help="Folder of YAML configs.",
-                             show_default="the shipped experiments/configs")
-    ] = DEFAULT_CONFIGS,
+        Path | None, typer.Argument(help="Folder of YAML configs.",
+                                    show_default="the shipped configs")
+    ] = None,
 ):
-    """List the configs in FOLDER with their one-line description (the first comment line)."""
+    """List the configs in FOLDER, each as a path a command takes (relative to the working
+    directory when below it), with its one-line description (the first comment line)."""
+    folder = folder or shipped_configs()
     paths = sorted(folder.glob("*.yaml"))
     if not paths:
         raise UsageError(f"{folder}: no .yaml configs there")
-    width = max(len(path.name) for path in paths)
-    for path in paths:
-        typer.echo(f"{path.name:<{width}}  {_description(path)}")
-
-
-def _description(path: Path) -> str:
-    """The first comment line of a config, marked as continued when its sentence is."""
-    for line in path.read_text().splitlines():
-        if line.startswith("#"):
-            text = line.lstrip("#").strip()
-            return text if text.endswith((".", ")")) else f"{text.rstrip(',;:')} …"
-        if line.strip():
-            break
-    return "(no description)"
+    shown = [shown_path(path) for path in paths]
+    width = max(map(len, shown))
+    for text, path in zip(shown, paths, strict=True):
+        typer.echo(f"{text:<{width}}  {describe(path)}")
 
 
 def _show_notices() -> None:
@@ -625,6 +675,7 @@ def _show_notices() -> None:
 def main() -> None:
     """Console-script entry point."""
     _show_notices()
+    catch_sigterm()
     app()
 
 

@@ -23,6 +23,7 @@ import yaml
 
 import cct_drake
 from cct_drake.workflows.store import (
+    NotAStore,
     ResultStore,
     StoreBusy,
     StoreDamaged,
@@ -31,6 +32,12 @@ from cct_drake.workflows.store import (
 
 STORE_NAME = "store.sqlite"
 """The result store's file name inside a run directory."""
+
+RUN_FILES = ("config.yaml", "run.json", f"{STORE_NAME}*", "results.csv", "summary.csv",
+             "summary_draws.csv", "compare.csv", "coverage_check.csv", "figure.png",
+             "figure.pdf", "compare.png", "calibration_*.json", "report.md")
+"""The files a run (or a reproduction) writes in its directory, as ``fnmatch`` patterns: an
+input bearing one of these names inside ``--out`` would be overwritten."""
 
 
 class RunDirectoryError(ValueError):
@@ -54,7 +61,7 @@ def open_store(path: Path, option: str) -> ResultStore:
     """The store at ``path`` given by ``option`` (``--cache``, ``--store``, ``--out``)."""
     try:
         return ResultStore(path)
-    except StoreDamaged as err:
+    except (StoreDamaged, NotAStore) as err:
         raise RunDirectoryError(f"{option}: {err}") from None
 
 
