@@ -13,7 +13,7 @@ from pydantic import Field, create_model, model_validator
 
 from cct_drake.bounds import Fraction, PositiveInt
 from cct_drake.config.base import Section, registered
-from cct_drake.dynamics.dubins import DubinsParams
+from cct_drake.dynamics.dubins import DubinsParams, default_noise_clip
 from cct_drake.dynamics.quadrotor import QuadrotorParams
 from cct_drake.registry import SYSTEMS
 
@@ -38,10 +38,20 @@ class DubinsMismatchConfig(_DubinsMismatch):
     :class:`~cct_drake.dynamics.DubinsParams` (read from it, nominal by default).
 
     ``label`` names its rows in the result tables (default: its non-nominal parameters, e.g.
-    ``gain=0.8``).
+    ``gain=0.8``). ``noise_clip`` defaults to three ``noise_std``
+    (:func:`~cct_drake.dynamics.dubins.default_noise_clip`).
     """
 
     label: str | None = None
+
+    @model_validator(mode="before")
+    @classmethod
+    def _clip_at_three_sigma(cls, data):
+        std = data.get("noise_std", 0.0) if isinstance(data, dict) else None
+        if data.get("noise_clip") is None and isinstance(std, int | float) \
+                and not isinstance(std, bool):
+            data = {**data, "noise_clip": default_noise_clip(std)}
+        return data
 
     def default_label(self) -> str:
         nominal = DubinsMismatchConfig()

@@ -12,7 +12,8 @@ that a score or a calibration method is never shown only on the mismatch it was 
 turn-rate gain ``g`` (``turn_gain``, 1 for the nominal model), a heading drift ``d`` (rad/s)
 and clipped Gaussian process noise ``w`` (each component ``N(0, noise_std²)`` clipped to
 ``±noise_clip``, entering as a velocity; with ``noise_std > 0`` the system is stochastic and
-draws ``w`` from the generator passed to ``step``/``rollout``).
+draws ``w`` from the generator passed to ``step``/``rollout``). The clip defaults to three
+standard deviations (:func:`default_noise_clip`).
 
 ``Dubins(DubinsParams(beta=0))`` is the nominal model; ``beta > 0`` gives the true systems.
 """
@@ -49,7 +50,8 @@ class DubinsParams:
         Turn rate added to every command (rad/s); 0 for the nominal model.
     noise_std, noise_clip : float
         Process noise: each of ``w_x, w_y, w_θ`` is ``N(0, noise_std²)`` clipped to
-        ``±noise_clip`` (units per second); ``noise_std = 0`` is deterministic.
+        ``±noise_clip`` (units per second); ``noise_std = 0`` is deterministic. ``noise_clip``
+        None (the default) is :func:`default_noise_clip` of ``noise_std``.
     """
 
     __pydantic_config__: ClassVar = STRICT
@@ -61,10 +63,28 @@ class DubinsParams:
     turn_gain: PositiveFloat = 1.0
     heading_drift: float = 0.0
     noise_std: NonNegativeFloat = 0.0
-    noise_clip: NonNegativeFloat = 3.0
+    noise_clip: NonNegativeFloat | None = None
 
     def __post_init__(self):
         check_fields(self)
+        if self.noise_clip is None:
+            object.__setattr__(self, "noise_clip", default_noise_clip(self.noise_std))
+
+
+DETERMINISTIC_CLIP = 3.0
+"""The clip of a car without noise, where it is never used: the value the identities of
+existing calibrations record for every deterministic car."""
+
+
+def default_noise_clip(noise_std: float) -> float:
+    """The clip of the process noise when none is given: three standard deviations.
+
+    ``3 * noise_std`` for a noisy car (the disturbance is ``N(0, noise_std²)`` clipped at
+    ``±3σ``, as for the paper's quadrotor); :data:`DETERMINISTIC_CLIP` when ``noise_std`` is
+    not positive, where no noise is drawn and the value does not matter. Rounded to 12
+    decimals, so that a config dump says 0.3 for ``noise_std: 0.1``.
+    """
+    return round(3.0 * noise_std, 12) if noise_std > 0 else DETERMINISTIC_CLIP
 
 
 @nb.njit(cache=True)
