@@ -74,3 +74,60 @@ def test_the_comparison_runs_every_score_on_every_true_system(runs):
     rows = comparison.results
     full = rows[rows.score == "full-state"].reset_index(drop=True).drop(columns=TIMING)
     pd.testing.assert_frame_equal(full, one_score.results.drop(columns=TIMING))
+
+
+def _rows(found, certified, chosen="full-state"):
+    """Result rows of one cell on len(found) test problems (the fields summarise_grid reads)."""
+    n = len(found)
+    return pd.DataFrame({
+        "system": "dubins", "beta": 0.05, "score": "auto", "alpha": 0.1, "level": 0.9,
+        "problem_id": range(n), "planner": "rrt", "status": "found", "found": found,
+        "certified": certified, "covered": found, "task_completed": found, "q": 1.0,
+        "planning_time_s": 0.1, "q_tightened": 0.8, "iterations": 1, "n_steps": 10,
+        "true_system": "beta=0.05", "control_effort": 1.0, "path_length": 1.0,
+        "min_clearance": 1.0, "fell_back": False, "verification_failed": False,
+        "chosen_score": chosen})
+
+
+def test_certified_success_counts_only_plans_the_certificate_accepted():
+    from cct_drake.workflows.runner import SUMMARY_FIELDS, summarise_grid
+
+    # 4 problems, 3 plans returned (on the pilot-tightened problem), 1 certified
+    summary = summarise_grid(_rows([True, True, True, False], [True, False, False, False],
+                                   "time-normalized"))
+    row = summary.iloc[0]
+    assert row.planner_success_rate == 0.75  # the paper's metric, unchanged
+    assert row.certified_success_rate == 0.25
+    assert row.chosen_score == "time-normalized"
+    assert SUMMARY_FIELDS[-2:] == ["certified_success_rate", "chosen_score"]
+
+
+def test_chosen_score_is_the_levels_own_for_auto_and_the_score_otherwise():
+    import numpy as np
+
+    from cct_drake.conformal import Calibration, LevelwiseCalibration
+    from cct_drake.dynamics import Dubins
+    from cct_drake.workflows.build import make_score
+    from cct_drake.workflows.runner import chosen_score
+
+    def cal(name):
+        spec = parse_config({"system": {"name": "dubins", "betas": [0.1]},
+                             "calibration": {"score": name}}).calibration.score[0]
+        return Calibration(np.arange(1.0, 20.0), "dubins", make_score(spec, Dubins()))
+
+    auto = LevelwiseCalibration({0.5: cal("position"), 0.1: cal("full-state")}, "dubins")
+    assert chosen_score(auto, 0.5) == "position" and chosen_score(auto, 0.1) == "full-state"
+    assert chosen_score(cal("position"), 0.3) == "position"
+
+
+@pytest.mark.slow
+def test_the_views_end_with_the_new_columns_and_count_them(runs):
+    experiment, comparison, _ = runs
+    for summary in (experiment.summary, comparison.summary):
+        assert list(summary.columns[-2:]) == ["certified_success_rate", "chosen_score"]
+        assert (summary.certified_success_rate * summary.n_problems
+                == summary.n_certified).all()
+        assert (summary.chosen_score == summary.score).all()  # no auto: the score itself
+    for results in (experiment.results, comparison.results):
+        assert results.columns[-1] == "chosen_score"
+        assert (results.chosen_score == results.score).all()

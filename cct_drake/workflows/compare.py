@@ -38,7 +38,7 @@ COMPARE_COLUMNS = [
     "task_completion_rate", "coverage", "median_planning_time_s", "p90_planning_time_s",
     "mean_control_effort", "mean_path_length", "mean_min_clearance", "fallback_count",
     "certified_failure_rate", "n_found", "n_certified", "true_system", "q", "q_tightened",
-    "level", "score",
+    "level", "score", "certified_success_rate", "chosen_score",
 ]
 """Summary columns (fields of :func:`~cct_drake.workflows.runner.summarise_grid`); ``level``
 is ``1 - alpha``, as in the experiment's summary."""
@@ -46,7 +46,7 @@ ROW_COLUMNS = [
     "planner", "system", "beta", "alpha", "problem_id", "status", "found", "certified",
     "covered", "task_completed", "q", "planning_time_s", "control_effort", "path_length",
     "min_clearance", "fell_back", "verification_failed", "true_system", "q_tightened",
-    "level", "score",
+    "level", "score", "chosen_score",
 ]
 """Per-plan columns (fields of :data:`~cct_drake.workflows.runner.ROW_FIELDS`)."""
 

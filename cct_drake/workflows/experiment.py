@@ -40,14 +40,14 @@ __all__ = ["BASELINE_PREFIX", "RESULT_COLUMNS", "SUMMARY_COLUMNS", "ExperimentRe
 RESULT_COLUMNS = [
     "system", "beta", "score", "alpha", "level", "problem_id", "planner", "status", "found",
     "certified", "covered", "task_completed", "q", "planning_time_s", "iterations", "n_steps",
-    "true_system", "q_tightened",
+    "true_system", "q_tightened", "chosen_score",
 ]
 SUMMARY_COLUMNS = [
     "system", "beta", "alpha", "n_problems", "q", "coverage", "planner_success_rate",
     "task_completion_rate", "baseline_task_completion_rate", "score", "level", "n_found",
     "n_baseline", "certified_failure_rate", "true_system", "q_tightened", "n_certified",
     "few_plans", "coverage_low", "coverage_high", "success_low", "success_high",
-    "completion_low", "completion_high",
+    "completion_low", "completion_high", "certified_success_rate", "chosen_score",
 ]
 """Summary columns; ``certified_failure_rate`` is P(found, certified and task failed) over all
 test problems, the quantity the guarantee bounds by ``alpha``; ``true_system`` is the true

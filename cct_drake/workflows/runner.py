@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from cct_drake.config import ExperimentConfig, PlannerConfig
-from cct_drake.conformal import Calibration
+from cct_drake.conformal import Calibration, LevelwiseCalibration
 from cct_drake.planners import PlanResult, PlanStatus
 from cct_drake.stats import FEW_PLANS, wilson_interval
 from cct_drake.workflows import build
@@ -48,9 +48,11 @@ ROW_FIELDS = [
     "system", "beta", "score", "alpha", "level", "problem_id", "planner", "status", "found",
     "certified", "covered", "task_completed", "q", "planning_time_s", "q_tightened",
     "iterations", "n_steps", "true_system", "control_effort", "path_length", "min_clearance",
-    "fell_back", "verification_failed",
+    "fell_back", "verification_failed", "chosen_score",
 ]
-"""Every field of a runner row; each view's results table is a selection of them."""
+"""Every field of a runner row; each view's results table is a selection of them.
+``chosen_score`` is the score that certifies at the row's level: the row's ``score`` itself,
+or for ``auto`` the candidate it chose there (:func:`chosen_score`)."""
 
 CalibrationKey = tuple[str, str, str]
 """``(planner label, true system label, score name)`` of the calibration a cell uses."""
@@ -110,9 +112,17 @@ def _plan_metrics(plan: PlanResult, problem, nominal, evaluation: PlanEvaluation
     }
 
 
+def chosen_score(calibration: Calibration | LevelwiseCalibration, alpha: float) -> str:
+    """The name of the score certifying at level ``alpha``: the one ``auto`` chose there, or
+    the calibration's own score."""
+    if isinstance(calibration, LevelwiseCalibration):
+        return calibration.chosen(alpha)
+    return calibration.score_name
+
+
 def _row(nominal, system: TrueSystem, score: str, alpha: float, index: int, planner: str,
          plan: PlanResult, q: float, evaluation: PlanEvaluation | None, q_tightened: float,
-         problem) -> dict:
+         problem, chosen: str) -> dict:
     """Every field of one cell's row (the views choose their columns)."""
     return {
         "system": nominal.name, "beta": system.beta, "score": score, "alpha": alpha,
@@ -123,6 +133,7 @@ def _row(nominal, system: TrueSystem, score: str, alpha: float, index: int, plan
         **_plan_metrics(plan, problem, nominal, evaluation),
         "fell_back": bool(plan.info.get("fell_back", False)),
         "verification_failed": bool(plan.info.get("verification_failed", False)),
+        "chosen_score": chosen,
     }
 
 
@@ -151,11 +162,13 @@ def run_problem(config: ExperimentConfig, grid: Grid,
         for (s, system), score in itertools.product(enumerate(systems), grid.scores):
             cal = calibrations[entry.key, system.label, score]
             for a, alpha in enumerate(alphas):
+                chosen = chosen_score(cal, alpha)
                 outcome = plan_at_level(planner, problem, nominal, system.dynamics, cal, alpha,
                                         task_rng(seed, "test", index, "plan", s, a),
                                         task_rng(seed, "test", index, "execute", s, a), bounds)
                 rows.append(_row(nominal, system, score, alpha, index, label, outcome.plan,
-                                 outcome.q, outcome.evaluation, outcome.q_tightened, problem))
+                                 outcome.q, outcome.evaluation, outcome.q_tightened, problem,
+                                 chosen))
                 if baseline is None:
                     continue
                 base_eval = None
@@ -165,7 +178,7 @@ def run_problem(config: ExperimentConfig, grid: Grid,
                                               within_state_bounds=bounds, planner=planner)
                 rows.append(_row(nominal, system, score, alpha, index,
                                  BASELINE_PREFIX + label, baseline, outcome.q, base_eval, 0.0,
-                                 problem))
+                                 problem, chosen))
     return rows
 
 
@@ -178,7 +191,7 @@ SUMMARY_FIELDS = [
     "median_planning_time_s", "p90_planning_time_s", "mean_control_effort", "mean_path_length",
     "mean_min_clearance", "fallback_count", "n_found", "n_baseline", "certified_failure_rate",
     "n_certified", "few_plans", "coverage_low", "coverage_high", "success_low", "success_high",
-    "completion_low", "completion_high",
+    "completion_low", "completion_high", "certified_success_rate", "chosen_score",
 ]
 """Every field of a summary row; each view's summary is a selection of them."""
 
@@ -208,11 +221,14 @@ def summarise_grid(results: pd.DataFrame) -> pd.DataFrame:
     ``coverage``, ``task_completion_rate`` and the effort, length and clearance means are over
     the returned plans; ``planner_success_rate`` over all test problems; planning times over
     the calls that ran (not those whose tightened problem was empty by construction, which
-    return at once); the baseline's task completion over the problems where the tightened
-    planner returned a plan (and the baseline did). ``few_plans`` marks the cells with fewer
-    than :data:`~cct_drake.stats.FEW_PLANS` returned plans; the ``_low``/``_high`` pairs are
-    95 % Wilson intervals, since a coverage on a few dozen plans can fall below ``1 - α`` by
-    chance alone.
+    return at once); ``certified_success_rate`` (certified plans over all test problems) is
+    below ``planner_success_rate`` where the certificate rejected returned plans (a
+    deployment-matched radius above the pilot the problem was tightened by); the baseline's
+    task completion over the problems where the tightened planner returned a plan (and the
+    baseline did); ``chosen_score`` is the score certifying at the level. ``few_plans`` marks
+    the cells with fewer than :data:`~cct_drake.stats.FEW_PLANS` returned plans; the
+    ``_low``/``_high`` pairs are 95 % Wilson intervals, since a coverage on a few dozen plans
+    can fall below ``1 - α`` by chance alone.
     """
     rows = []
     is_baseline = results.planner.str.startswith(BASELINE_PREFIX)
@@ -242,6 +258,8 @@ def summarise_grid(results: pd.DataFrame) -> pd.DataFrame:
             **_interval("coverage", found.covered.sum(), len(found)),
             **_interval("success", group.found.sum(), len(group)),
             **_interval("completion", found.task_completed.sum(), len(found)),
+            "certified_success_rate": group.certified.mean(),
+            "chosen_score": group.chosen_score.iloc[0],
         })
     return pd.DataFrame(rows, columns=SUMMARY_FIELDS)
 
