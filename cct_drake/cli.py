@@ -322,19 +322,22 @@ def solve(
         json_path.write_text(json.dumps(report.to_dict(), indent=1))
     if plot is not None:
         from cct_drake.viz import plot_solve
+        from cct_drake.workflows.captions import calibration_caption
 
         plot.parent.mkdir(parents=True, exist_ok=True)
-        plot_solve(report, index=problem).savefig(plot, dpi=150, bbox_inches="tight")
+        plot_solve(report, index=problem, caption=calibration_caption(cal, alpha)).savefig(
+            plot, dpi=150, bbox_inches="tight")
     if animate is not None:
-        _animate(report, animate)
+        _animate(report, animate, cal)
 
 
 ANIMATION_FRAMES = 60
 
 
-def _animate(report, path: Path) -> None:
+def _animate(report, path: Path, calibration) -> None:
     """Write the animation of ``report``'s execution, or say why there is none."""
     from cct_drake.viz import animate_execution
+    from cct_drake.workflows.captions import calibration_caption
 
     ev = report.evaluation
     if ev is None:
@@ -346,7 +349,9 @@ def _animate(report, path: Path) -> None:
     # render and megabytes to store, for no more to see.
     every = max(1, math.ceil(len(cert.nominal_states) / ANIMATION_FRAMES))
     animate_execution(report.problem, cert.nominal_states, cert.radii, ev.true_states,
-                      every=every, dt=report.dt).save(path, writer="pillow")
+                      every=every, dt=report.dt,
+                      caption=calibration_caption(calibration, report.alpha)).save(
+        path, writer="pillow")
 
 
 @app.command(cls=PlainUsage)
@@ -374,11 +379,9 @@ def experiment(
     _check_sampleable(config)
     result, elapsed = _run_experiment_to(config, out, workers, quiet, executor, address, resume,
                                          cache)
-    cols = ["beta", "level", "q", "coverage", "planner_success_rate", "task_completion_rate",
-            "baseline_task_completion_rate"]
-    if result.summary.score.nunique() > 1:
-        cols.insert(1, "score")
-    typer.echo(result.summary[cols].round(3).to_string(index=False))
+    from cct_drake.workflows.summary_text import EXPERIMENT_RATES, summary_text
+
+    typer.echo(summary_text(result.summary, ["beta"], EXPERIMENT_RATES))
     typer.echo(f"finished in {elapsed:.1f} s -> {out}")
 
 
@@ -386,6 +389,7 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
                        cache: Path | None = None):
     """Run (or resume) the experiment of ``config`` and write its result directory."""
     from cct_drake.viz import plot_summary
+    from cct_drake.workflows.captions import config_caption
     from cct_drake.workflows.experiment import run_experiment
     from cct_drake.workflows.run_directory import RunDirectory
 
@@ -403,7 +407,8 @@ def _run_experiment_to(config, out: Path, workers, quiet, executor, address, res
     _warn_unplanned(result.calibrations)
     run_dir.write_table(result.results, "results.csv")
     run_dir.write_table(result.summary, "summary.csv")
-    run_dir.write_figure(plot_summary(result.summary), "figure", ("png", "pdf"))
+    run_dir.write_figure(plot_summary(result.summary, caption=config_caption(config)), "figure",
+                         ("png", "pdf"))
     _write_record(run_dir, result.calibrations, started, elapsed, executor, address, workers,
                   resume)
     return result, elapsed
@@ -537,8 +542,10 @@ def compare(
     """
     from cct_drake.config import load_config
     from cct_drake.viz import plot_comparison
+    from cct_drake.workflows.captions import config_caption
     from cct_drake.workflows.compare import run_comparison
     from cct_drake.workflows.run_directory import RunDirectory
+    from cct_drake.workflows.summary_text import COMPARE_RATES, summary_text
 
     config = load_config(config_path)
     check_output_dir(out)
@@ -551,15 +558,12 @@ def compare(
     run_dir.write_table(result.results, "results.csv")
     run_dir.write_table(result.summary, "compare.csv")
     run_dir.write_table(result.coverage, "coverage_check.csv")
-    run_dir.write_figure(plot_comparison(result.summary), "compare")
+    run_dir.write_figure(plot_comparison(result.summary, caption=config_caption(config)),
+                         "compare")
     _warn_unplanned(result.calibrations)
     _write_record(run_dir, result.calibrations, started, elapsed, executor, address, workers,
                   resume)
-    cols = ["planner", "beta", "alpha", "planner_success_rate", "task_completion_rate",
-            "coverage", "median_planning_time_s", "mean_control_effort", "fallback_count"]
-    if result.summary.score.nunique() > 1:
-        cols.insert(1, "score")
-    typer.echo(result.summary[cols].round(3).to_string(index=False))
+    typer.echo(summary_text(result.summary, ["planner", "beta"], COMPARE_RATES))
     shared = config.comparison.calibration_planners
     for planner, group in result.coverage.groupby("planner", sort=False):
         sources = f"{' and '.join(shared)} plans" if shared else "its own plans"

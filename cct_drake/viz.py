@@ -7,6 +7,8 @@ carries a legend naming what it draws, so that it reads without the code.
 
 from __future__ import annotations
 
+import textwrap
+
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
@@ -14,8 +16,13 @@ from matplotlib.patches import Circle as CirclePatch
 from matplotlib.patches import Polygon, Rectangle
 
 from cct_drake.problems import PlanningProblem
-from cct_drake.stats import FEW_PLANS, wilson_interval
+from cct_drake.stats import FEW_PLANS
 from cct_drake.tube import Tube
+from cct_drake.viz_compare import plot_comparison
+from cct_drake.viz_rates import column, differs, rate_points, sideways
+
+__all__ = ["animate_execution", "certificate_verdict", "plot_comparison", "plot_problem",
+           "plot_solve", "plot_summary", "plot_summary_column", "plot_tube", "tube_outline"]
 
 TIGHT_STYLE = {"fill": False, "linestyle": "--", "linewidth": 1.0}
 TUBE_STYLE = {"color": "tab:blue", "alpha": 0.08, "lw": 0}
@@ -157,13 +164,19 @@ def plot_tube(problem: PlanningProblem, nominal_states, radii=None, ax=None, eve
     return fig
 
 
-def plot_solve(report, ax=None, index: int | None = None):
+def certificate_verdict(certificate) -> str:
+    """A certificate in words, for a title: ``certified`` or ``NOT certified: <reason>``."""
+    return "certified" if certificate.certified else f"NOT certified: {certificate.reason}"
+
+
+def plot_solve(report, ax=None, index: int | None = None, caption: str | None = None):
     """The picture of one ``cct-drake solve`` run: problem, tightening, tube and verdict.
 
     The tightened sets are drawn at the tube's radius when it has one radius for every step
     (the paper's scores); a per-step tube (a profile or a capsule) gets its obstacles
-    tightened by its largest radius, dashed. ``index`` is the test problem's number, for the
-    title.
+    tightened by its largest radius, dashed. ``index`` is the test problem's number and
+    ``caption`` the calibration's score, method and size
+    (:func:`~cct_drake.workflows.captions.calibration_caption`), for the title.
     """
     fig, ax = _axes(ax)
     q = report.q if np.isfinite(report.q) else 0.0
@@ -183,9 +196,8 @@ def plot_solve(report, ax=None, index: int | None = None):
             p = report.problem.positions(cert.nominal_states[cert.failed_step])
             ax.plot(*p, marker="x", color="red", ms=10, mew=2, ls="none",
                     label="certificate fails")
-        verdict = "certified" if cert.certified else f"NOT certified: {cert.reason}"
         outcome = "task completed" if ev.task_completed else "task failed"
-        title = f"{verdict}; {outcome}"
+        title = f"{certificate_verdict(cert)}; {outcome}"
     else:
         title = f"no plan ({report.plan.status.value})"
     beta = report.system.beta
@@ -193,7 +205,7 @@ def plot_solve(report, ax=None, index: int | None = None):
         report.plan.planner, None if index is None else f"problem {index}",
         None if beta is None else f"β={beta:g}",
         f"1-α={1 - report.alpha:.2g}", f"q={report.q:.3g}") if part)
-    ax.set_title(f"{head}\n{title}", fontsize=9)
+    ax.set_title("\n".join(line for line in (head, caption, title) if line), fontsize=9)
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
     return fig
 
@@ -206,27 +218,29 @@ METRICS = [
 """(summary column, axis label, the column of its denominator n)."""
 
 
-def _rate_points(ax, level, rate, n, colour, label=None, **style):
-    """Rates with their 95 % Wilson intervals; filled markers, hollow below FEW_PLANS."""
-    level, rate, n = (np.asarray(v, dtype=float) for v in (level, rate, n))
-    low, high = wilson_interval(np.round(rate * n), n)
-    ok = np.isfinite(rate)
-    below, above = (np.clip(d, 0, None) for d in (rate - low, high - rate))  # rounding
-    ax.errorbar(level[ok], rate[ok], yerr=[below[ok], above[ok]],
-                color=colour, lw=style.pop("lw", 1.2), capsize=2, elinewidth=0.7,
-                marker="none", label=label, **style)
-    for few in (False, True):
-        pick = ok & ((n < FEW_PLANS) == few)
-        ax.plot(level[pick], rate[pick], "o", ms=4, color=colour, ls="none",
-                markerfacecolor="none" if few else colour, zorder=3, alpha=style.get("alpha"))
-
-
-def _column(table, name: str) -> np.ndarray:
-    """A numeric column, or NaNs for a table written before it existed (no interval, no
-    mark)."""
-    if name in table:
-        return table[name].to_numpy(dtype=float)
-    return np.full(len(table), np.nan)
+def _plot_group(g, axes, colour, label, shift: float, certified: bool) -> bool:
+    """One true system's points on the summary panels; whether a level had an infinite q."""
+    infinite = np.isinf(column(g, "q"))
+    for ax, (col, _, n_col) in zip(axes[:3], METRICS, strict=True):
+        rate = g[col].to_numpy(dtype=float).copy()
+        if col == "planner_success_rate":
+            rate[infinite] = np.nan
+        rate_points(ax, g.level, rate, column(g, n_col), colour, label=label)
+    if certified:
+        rate = column(g, "certified_success_rate")
+        rate[infinite] = np.nan
+        rate_points(axes[1], g.level, rate, column(g, "n_problems"), colour, ls="-.",
+                     lw=0.9, marker="D")
+    if infinite.any():  # side by side: the crosses of several systems do not hide each other
+        axes[1].plot(g.level[infinite] + shift, np.zeros(infinite.sum()), "x", color=colour,
+                     ms=7, mew=1.5, ls="none")
+    rate_points(axes[2], g.level, g.baseline_task_completion_rate,
+                 column(g, "n_baseline"), colour, ls="--", lw=0.9, alpha=0.6)
+    if len(axes) > 3:
+        axes[3].plot(g.level, np.where(infinite, np.nan, column(g, "q")), "-o", ms=3,
+                     color=colour)
+        axes[3].plot(g.level, column(g, "q_tightened"), "--", color=colour, lw=0.9)
+    return bool(infinite.any())
 
 
 def plot_summary_column(summary, axes, title: str | None = None):
@@ -236,29 +250,23 @@ def plot_summary_column(summary, axes, title: str | None = None):
     (hollow when n < 10: too few plans to read much into); the ``1 - α`` diagonal in grey;
     the nominal baseline's task completion dashed in the same colour. A level whose
     radius q is infinite (too few calibration problems for it) is marked with a cross on
-    the success panel instead of a success of 0.
+    the success panel instead of a success of 0, each system's crosses shifted a little
+    sideways. Where the certificate rejected returned plans (``certified_success_rate``
+    below ``planner_success_rate``: a deployment-matched radius above its pilot), the
+    certified success is drawn dash-dotted beside the planner's. A fourth axes, when given,
+    shows the certifying radius ``q`` and the pilot radius ``q_tightened`` (dashed).
     """
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     groups = list(summary.groupby("beta", dropna=False, sort=True))
+    certified = differs(summary, "planner_success_rate", "certified_success_rate")
     infinite_seen = False
     for i, (beta, group) in enumerate(groups):
-        g = group.sort_values("level")
-        colour = colours[i % len(colours)]
         label = None if beta is None or np.isnan(beta) else f"β={beta:g}"
-        infinite = np.isinf(_column(g, "q"))
-        for ax, (col, _, n_col) in zip(axes, METRICS, strict=True):
-            rate = g[col].to_numpy(dtype=float).copy()
-            if col == "planner_success_rate":
-                rate[infinite] = np.nan
-            _rate_points(ax, g.level, rate, _column(g, n_col), colour, label=label)
-        if infinite.any():
-            axes[1].plot(g.level[infinite], np.zeros(infinite.sum()), "x", color=colour, ms=7,
-                         mew=1.5, ls="none")
-            infinite_seen = True
-        _rate_points(axes[2], g.level, g.baseline_task_completion_rate,
-                     _column(g, "n_baseline"), colour, ls="--", lw=0.9, alpha=0.6)
+        shift = sideways(i, len(groups), summary.level)
+        infinite_seen |= _plot_group(group.sort_values("level"), axes,
+                                     colours[i % len(colours)], label, shift, certified)
     lo, hi = summary.level.min(), summary.level.max()
-    for ax, (_, name, _) in zip(axes, METRICS, strict=True):
+    for ax, (_, name, _) in zip(axes[:3], METRICS, strict=True):
         if name != "planner success rate":
             ax.plot([lo, hi], [lo, hi], color="0.6", ls=":", lw=1.2)
         ax.set_ylabel(name)
@@ -266,53 +274,84 @@ def plot_summary_column(summary, axes, title: str | None = None):
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("1 - α")
     if title:
-        axes[0].set_title(title)
+        axes[0].set_title(title, fontsize=9)
+    _summary_legends(axes, certified, infinite_seen)
+
+
+def _summary_legends(axes, certified: bool, infinite_seen: bool) -> None:
+    """The keys of :func:`plot_summary_column`'s panels."""
     handles, labels = axes[0].get_legend_handles_labels()
     keys = [Line2D([], [], color="0.6", ls=":", lw=1.2),
             Line2D([], [], color="0.3", marker="o", ms=4, markerfacecolor="none", ls="none")]
     key_labels = ["1 - α (the guarantee)", f"fewer than {FEW_PLANS} plans"]
     axes[0].legend(handles + keys, labels + key_labels, fontsize=7)
+    success = []
+    if certified:
+        success.append((Line2D([], [], color="0.3", ls="-.", marker="D", ms=3),
+                        "certified success"))
     if infinite_seen:
-        axes[1].legend([Line2D([], [], color="0.3", marker="x", ls="none")],
-                       ["q infinite: no plan possible"], fontsize=7)
+        success.append((Line2D([], [], color="0.3", marker="x", ls="none"),
+                        "q infinite: no plan possible"))
+    if success:
+        axes[1].legend(*zip(*success, strict=True), fontsize=7)
     axes[2].legend([Line2D([], [], color="0.3", ls="-"), Line2D([], [], color="0.3", ls="--"),
                     keys[0]], ["tightened (ours)", "nominal baseline", key_labels[0]],
                    fontsize=7)
+    if len(axes) > 3:
+        axes[3].set_ylabel("radius")
+        axes[3].grid(alpha=0.3)
+        axes[3].legend([Line2D([], [], color="0.3", marker="o", ms=3),
+                        Line2D([], [], color="0.3", ls="--")],
+                       ["q (certifies)", "pilot q (tightens)"], fontsize=7)
 
 
-def plot_summary(summary, systems: list[str] | None = None):
+def plot_summary(summary, systems: list[str] | None = None, caption: str | None = None):
     """One column per system (the paper's Figure), from a ``summary.csv`` table.
 
     A summary with several scores gets one column per system and score, side by side, with
-    shared axes so that the scores compare at a glance. Bars are 95 % Wilson intervals.
+    shared axes so that the scores compare at a glance. Bars are 95 % Wilson intervals. Each
+    column's title names its system and score, and ``caption`` (the calibration method and
+    size, :func:`~cct_drake.workflows.captions.config_caption`). A summary whose pilot
+    radius differs from the certifying one (the deployment-matched method) gets a fourth
+    row with both radii.
     """
     systems = systems or list(dict.fromkeys(summary.system))
     scores = list(dict.fromkeys(summary.score)) if "score" in summary else [None]
     columns = [(system, score) for system in systems for score in scores]
-    fig, axes = plt.subplots(3, len(columns), figsize=(4.2 * len(columns), 8.5), squeeze=False,
+    n_rows = 4 if differs(summary[np.isfinite(column(summary, "q"))], "q",
+                           "q_tightened") else 3
+    fig, axes = plt.subplots(n_rows, len(columns), figsize=(4.2 * len(columns),
+                                                            2.9 * n_rows), squeeze=False,
                              sharex=True, sharey="row")
     for c, (system, score) in enumerate(columns):
         rows = summary.system == system
         if score is not None:
             rows &= summary.score == score
-        title = system if len(scores) == 1 else f"{system}, {score} score"
+        title = system if score is None else f"{system}, {score} score"
         plot_summary_column(summary[rows], axes[:, c], title=title)
+    if caption:  # one method and size for every column, wrapped to the figure's width
+        fig.suptitle(textwrap.fill(caption, 45 * len(columns)), fontsize=9)
     fig.tight_layout()
     return fig
 
 
 def animate_execution(problem: PlanningProblem, nominal_states, radii, true_states,
-                      interval_ms: int = 40, every: int = 2, dt: float | None = None):
+                      interval_ms: int = 40, every: int = 2, dt: float | None = None,
+                      caption: str | None = None):
     """An animation of a true execution moving against the nominal tube.
 
     Returns a ``matplotlib.animation.FuncAnimation``; save it with
     ``anim.save("run.gif", writer="pillow")`` (or an MP4 writer where ffmpeg exists).
     ``every`` keeps one frame per that many time steps; with the model's step ``dt`` (s) the
-    title gives the time in seconds, else the step.
+    title gives the time in seconds, else the step. ``caption`` (the calibration's score,
+    method and size) heads the figure. The legend sits right of the workspace, inside the
+    figure: a GIF is saved frame by frame, without the tight crop of a still picture.
     """
     from matplotlib.animation import FuncAnimation
 
-    fig, ax = plt.subplots(figsize=(5, 5))
+    fig, ax = plt.subplots(figsize=(7, 5))
+    if caption:
+        fig.suptitle(caption, fontsize=8)
     plot_problem(problem, ax, margin=float(np.max(radii)) if np.size(radii) else 0.0)
     nominal = problem.positions(np.asarray(nominal_states))
     true = problem.positions(np.asarray(true_states))
@@ -323,6 +362,7 @@ def animate_execution(problem: PlanningProblem, nominal_states, radii, true_stat
     (trail,) = ax.plot([], [], color="tab:orange", lw=1.5, label="true so far")
     (robot,) = ax.plot([], [], marker="o", color="tab:orange", ls="none", label="robot")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
+    fig.tight_layout()  # makes room for the legend
     frames = [*range(0, len(nominal), every), len(nominal) - 1]
 
     def draw(t):
@@ -333,58 +373,3 @@ def animate_execution(problem: PlanningProblem, nominal_states, radii, true_stat
         return ball, trail, robot
 
     return FuncAnimation(fig, draw, frames=frames, interval=interval_ms, blit=False)
-
-
-COMPARE_PANELS = [
-    ("coverage", "empirical coverage"), ("planner_success_rate", "planner success"),
-    ("task_completion_rate", "task completion"), ("mean_control_effort", "mean control effort"),
-    ("median_planning_time_s", "median planning time [s]"),
-]
-LINE_STYLES = ["-", "--", ":", "-."]
-MARKERS = ["o", "s", "^", "D", "v"]
-
-
-def plot_comparison(summary):
-    """Coverage, success, task completion, control effort and planning time against ``1 - α``.
-
-    One colour and marker per planner, one line style per true system (beta); each planner's
-    points are shifted a little along ``1 - α`` so that equal values stay visible.
-    """
-    fig, axes = plt.subplots(1, len(COMPARE_PANELS), figsize=(20, 4.2))
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    betas = sorted(summary.beta.dropna().unique())
-    planners = list(dict.fromkeys(summary.planner))
-    levels = np.sort((1 - summary.alpha).unique())
-    step = np.min(np.diff(levels)) if len(levels) > 1 else 0.1
-    for p, planner in enumerate(planners):
-        by_planner = summary[summary.planner == planner]
-        shift = (p - (len(planners) - 1) / 2) * 0.06 * step
-        for beta, group in by_planner.groupby("beta", dropna=False):
-            g = group.sort_values("alpha", ascending=False)
-            known = beta in betas  # systems without a beta get the solid line
-            style = LINE_STYLES[betas.index(beta) % len(LINE_STYLES)] if known else "-"
-            for ax, (col, _) in zip(axes, COMPARE_PANELS, strict=True):
-                ax.plot(1 - g.alpha + shift, g[col], style, marker=MARKERS[p % len(MARKERS)],
-                        ms=4, color=colours[p % len(colours)])
-    for ax, (col, name) in zip(axes, COMPARE_PANELS, strict=True):
-        ax.set_xlabel("1 - α")
-        ax.set_ylabel(name)
-        ax.grid(alpha=0.3)
-        if col == "median_planning_time_s":
-            ax.set_yscale("log")
-        elif col != "mean_control_effort":
-            ax.set_ylim(-0.03, 1.03)
-    lo, hi = 1 - summary.alpha.max(), 1 - summary.alpha.min()
-    axes[0].plot([lo, hi], [lo, hi], color="0.6", ls=":", lw=1.2)
-    handles = [Line2D([], [], color=colours[p % len(colours)], marker=MARKERS[p % len(MARKERS)],
-                      ms=4, ls="-") for p in range(len(planners))]
-    labels = list(planners)
-    if len(betas) > 1:
-        handles += [Line2D([], [], color="0.3", ls=LINE_STYLES[b % len(LINE_STYLES)])
-                    for b in range(len(betas))]
-        labels += [f"β={beta:g}" for beta in betas]
-    handles.append(Line2D([], [], color="0.6", ls=":", lw=1.2))
-    labels.append("1 - α (the guarantee)")
-    axes[0].legend(handles, labels, fontsize=7)
-    fig.tight_layout()
-    return fig

@@ -13,6 +13,7 @@ from PIL import Image
 from cct_drake.config import load_config
 from cct_drake.conformal import Calibration
 from cct_drake.viz import animate_execution, plot_comparison, plot_solve, plot_summary
+from cct_drake.workflows.captions import calibration_caption, config_caption
 from cct_drake.workflows.reproduce import Claim, quadrotor_claims
 from cct_drake.workflows.solve import select_system, solve_problem
 
@@ -210,3 +211,95 @@ def test_solve_writes_its_plot_and_animation(tmp_path):
     assert result.exit_code == 0, result.output
     assert plot.stat().st_size > 10_000
     assert Image.open(gif).n_frames > 10
+
+
+def _drawn_inside(fig, artist) -> bool:
+    """Whether ``artist`` lies within the figure as drawn (nothing cut off)."""
+    fig.canvas.draw()
+    box, page = artist.get_window_extent(), fig.bbox
+    return (box.x0 >= page.x0 - 1 and box.y0 >= page.y0 - 1 and box.x1 <= page.x1 + 1
+            and box.y1 <= page.y1 + 1)
+
+
+def test_the_animation_legend_is_inside_the_gif_and_the_frames_are_counted(found, tmp_path):
+    cert, ev = found.evaluation.certificate, found.evaluation
+    caption = calibration_caption(CALIBRATION, 0.5)
+    anim = animate_execution(found.problem, cert.nominal_states, cert.radii, ev.true_states,
+                             every=40, dt=found.dt, caption=caption)
+    path = tmp_path / "run.gif"
+    anim.save(path, writer="pillow")
+    fig = anim._fig
+    assert _drawn_inside(fig, fig.axes[0].get_legend())
+    assert fig._suptitle.get_text() == caption
+    assert "full-state score, sup-over-plans, n=" in caption
+    n_steps = len(cert.nominal_states)
+    assert Image.open(path).n_frames == len([*range(0, n_steps, 40), n_steps - 1])
+    plt.close("all")
+
+
+def test_the_solve_plot_names_score_method_and_calibration_size(found):
+    fig = plot_solve(found, index=3, caption=calibration_caption(CALIBRATION, 0.5))
+    title = fig.axes[0].get_title()
+    assert f"full-state score, sup-over-plans, n={CALIBRATION.n}" in title
+    plt.close(fig)
+
+
+def _matched_summary():
+    """A deployment-matched-looking summary: the pilot radius below the certifying one, and
+    fewer plans certified than returned."""
+    s = _summary([40, 30, 20], [0.5, 1.0, 2.0])
+    return s.assign(q_tightened=s.q * 0.9, n_certified=s.n_found // 2,
+                    certified_success_rate=s.n_found / 2 / 50)
+
+
+def test_summary_titles_name_score_and_calibration_and_show_what_matched_chose(tmp_path):
+    config = CONFIG.updated({"calibration": {"method": "deployment-matched"}})
+    caption = config_caption(config)
+    assert caption.startswith("deployment-matched, 50 calibration problems (pilot ")
+    fig = plot_summary(_matched_summary(), caption=caption)
+    assert len(fig.axes) == 4  # a radius panel: the pilot beside the certifying radius
+    assert fig.axes[0].get_title() == "dubins, full-state score"
+    assert " ".join(fig._suptitle.get_text().split()) == caption  # wrapped to the width
+    assert _drawn_inside(fig, fig._suptitle)
+    assert "certified success" in _labels(fig.axes[1])
+    assert {"q (certifies)", "pilot q (tightens)"} <= set(_labels(fig.axes[3]))
+    fig.savefig(tmp_path / "matched.png")
+    plt.close(fig)
+    paper = plot_summary(_summary([40, 3, 0], [0.5, 1.0, 2.0]), caption=config_caption(CONFIG))
+    assert len(paper.axes) == 3 and "certified success" not in _labels(paper.axes[1])
+    assert paper._suptitle.get_text() == "sup-over-plans, 50 calibration problems"
+    plt.close(paper)
+
+
+def test_crosses_of_infinite_q_are_side_by_side():
+    fig = plot_summary(_summary([40, 3, 0], [0.5, np.inf, np.inf]))
+    crosses = [line for line in fig.axes[1].get_lines() if line.get_marker() == "x"]
+    assert len(crosses) == 2  # one per true system
+    xs = [tuple(np.round(line.get_xdata(), 6)) for line in crosses]
+    assert xs[0] != xs[1] and all(abs(a - b) > 0.01 for a, b in zip(*xs, strict=True))
+    plt.close(fig)
+
+
+def test_comparison_figure_has_wilson_bars_n_per_point_a_note_and_a_title(tmp_path):
+    rows = []
+    for planner in ("rrt", "trajopt"):
+        for alpha, found in ((0.5, 4), (0.1, 2)):
+            rows.append({"planner": planner, "system": "dubins", "beta": 0.05, "alpha": alpha,
+                         "level": 1 - alpha, "score": "full-state", "n_problems": 6,
+                         "n_found": found, "planner_success_rate": found / 6,
+                         "certified_success_rate": found / 6 - 1 / 6,
+                         "task_completion_rate": 1.0, "coverage": 0.5,
+                         "median_planning_time_s": 0.01, "mean_control_effort": 2.0})
+    fig = plot_comparison(pd.DataFrame(rows), caption=config_caption(CONFIG))
+    coverage, success = fig.axes[:2]
+    assert coverage.collections, "Wilson intervals are drawn as error bars"
+    assert sorted(t.get_text() for t in coverage.texts) == ["2", "2", "4", "4"]  # n_found
+    assert {t.get_text() for t in success.texts} == {"6"}  # n_problems
+    note = " ".join(t.get_text() for t in fig.texts)
+    assert "shifted sideways" in note and "Wilson" in note
+    assert _drawn_inside(fig, fig.texts[0])
+    suptitle = fig._suptitle.get_text()
+    assert "full-state score" in suptitle and "sup-over-plans, 50 calibration problems" in suptitle
+    assert "certified success" in _labels(coverage)
+    fig.savefig(tmp_path / "compare.png")
+    plt.close(fig)
