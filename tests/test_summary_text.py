@@ -75,3 +75,12 @@ def test_systems_of_equal_beta_are_told_apart_and_scores_shown():
                                           chosen_score="position")])
     header = _lines(summary_text(two, ["beta"], EXPERIMENT_RATES))[0].split()
     assert header[:3] == ["beta", "true_system", "score"]
+
+
+def test_compare_tells_apart_systems_of_equal_beta_for_every_planner():
+    cells = [_summary(planner=p, true_system=t) for p in ("rrt", "trajopt")
+             for t in ("beta=0.1", "gain=0.9")]
+    header = _lines(summary_text(pd.concat(cells), ["planner", "beta"], COMPARE_RATES))[0]
+    assert header.split()[:3] == ["planner", "beta", "true_system"]
+    one = pd.concat([_summary(planner=p) for p in ("rrt", "trajopt")])
+    assert "true_system" not in summary_text(one, ["planner", "beta"], COMPARE_RATES)

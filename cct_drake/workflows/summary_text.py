@@ -78,7 +78,8 @@ def summary_text(summary: pd.DataFrame, keys: list[str], rates: list[str]) -> st
         The further columns to print (:data:`EXPERIMENT_RATES`, :data:`COMPARE_RATES`).
     """
     keys = list(keys)
-    if summary.true_system.nunique() > summary[keys].drop_duplicates().shape[0]:
+    if len(summary[[*keys, "true_system"]].drop_duplicates()) > len(
+            summary[keys].drop_duplicates()):
         keys.append("true_system")
     if summary.score.nunique() > 1:
         keys.append("score")
