@@ -145,7 +145,9 @@ def test_planner_help_names_every_registered_planner_with_the_ompl_ones(command)
     text = " ".join(_run(command, "--help").split())
     assert f"The planner: {PLANNER_NAMES};" in text
     named = re.findall(r"[a-z+-]+", PLANNER_NAMES.split(" (")[0].replace(" or ", ", "))
-    assert sorted(named) == sorted(PLANNERS.names())
+    builtin = [name for name in PLANNERS.names()  # an installed plug-in's planners are not listed
+               if PLANNERS.get(name).config.__module__.startswith("cct_drake.")]
+    assert sorted(named) == sorted(builtin)
     assert {"ompl-rrt", "ompl-kpiece", "ompl-est"} <= set(named)
 
 
