@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 import cct_drake
+from cct_drake import cli_recorded
 from cct_drake.cli_errors import OneLineErrors, PlainUsage, UsageError, reports_bad_input
 from cct_drake.outputs import check_output_dir, check_output_file
 
@@ -218,6 +219,10 @@ def calibrate(
         typer.Option("--store", help="SQLite result store: resumes and reuses calibrations."),
     ] = None,
     planner: PlannerOpt = None,
+    plans: cli_recorded.PlansOpt = None,
+    executions: cli_recorded.ExecutionsOpt = None,
+    missing: cli_recorded.MissingOpt = "error",
+    start_tolerance: cli_recorded.StartTolOpt = 0.05,
 ):
     """Build the calibration set of CONFIG and write it to OUT, one JSON file.
 
@@ -227,6 +232,9 @@ def calibrate(
     from --planner (default: the config's planner): calibrate with the planner you deploy.
     With --store every finished problem is kept there, so a killed calibration resumes and a
     finished one is reused.
+
+    With --plans and --executions the true system is the robot that executed the plans of
+    cct-drake export-plans (docs/recorded-executions.md).
     """
     from cct_drake.config import load_config
     from cct_drake.conformal import save_calibrations, unplanned_warning
@@ -242,8 +250,13 @@ def calibrate(
     store = None if store_path is None else _open_store(store_path, "--store")
     try:
         with _executor(executor, workers, address) as ex:
-            calibrations = calibrate_scores(config, workers, progress=not quiet, store=store,
-                                            executor=ex)
+            if plans is not None or executions is not None:
+                calibrations = cli_recorded.recorded_calibrations(
+                    config, plans, executions, missing, start_tolerance, store, workers,
+                    quiet, ex)
+            else:
+                calibrations = calibrate_scores(config, workers, progress=not quiet,
+                                                store=store, executor=ex)
     except BaseException as err:
         if store is not None and is_interrupt(err):
             raise interrupted(store, "the same --store") from None
@@ -316,6 +329,7 @@ def solve(
                                      quiet)
     report = solve_problem(config, problem, alpha, cal, system,
                            build.make_planner(planner_config, build.nominal_model(config.system)))
+    report = cli_recorded.with_tube_radii(report, calibration, cal, config)
     typer.echo(report.summary())
     if json_path is not None:
         json_path.parent.mkdir(parents=True, exist_ok=True)
@@ -339,6 +353,10 @@ def _animate(report, path: Path) -> None:
     ev = report.evaluation
     if ev is None:
         typer.echo(f"--animate: no plan was found, so {path} is not written", err=True)
+        return
+    if ev.true_states is None:
+        typer.echo(f"--animate: a recorded calibration executes nothing, so {path} is not "
+                   "written", err=True)
         return
     path.parent.mkdir(parents=True, exist_ok=True)
     cert = ev.certificate
@@ -595,6 +613,9 @@ def _description(path: Path) -> str:
         if line.strip():
             break
     return "(no description)"
+
+
+cli_recorded.register(app)
 
 
 def _show_notices() -> None:

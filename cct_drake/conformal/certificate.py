@@ -44,6 +44,13 @@ class Certificate:
     segments : numpy.ndarray, shape (T + 1, 2, 2)
         The two ends of the tube's segment at each state (both the nominal position for a
         tube of balls).
+    failed_set : str or None
+        Which condition failed first: ``"tube"`` (an infinite radius), ``"length"``,
+        ``"controls"``, ``"states"`` (their bounds), ``"free"`` (the free space) or
+        ``"goal"``; None when certified.
+    failed_clearance : float
+        For ``"free"`` and ``"goal"``: the position's clearance less the radius at the failed
+        step (negative); NaN otherwise.
     """
 
     certified: bool
@@ -54,6 +61,8 @@ class Certificate:
     nominal_states: np.ndarray
     radii: np.ndarray
     segments: np.ndarray
+    failed_set: str | None = None
+    failed_clearance: float = float("nan")
 
     def __bool__(self) -> bool:
         return self.certified
@@ -93,24 +102,29 @@ def certify(
     inside = original.tightened(tube) if finite else original
     radii = inside.margin_at(positions, steps) if finite else np.full(n + 1, np.inf)
 
-    def verdict(reason, step=None, free=np.nan, goal=np.nan):
+    def verdict(reason, which=None, step=None, free=np.nan, goal=np.nan, clearance=np.nan):
         return Certificate(reason is None, reason, step, float(free), float(goal), states, radii,
-                           np.stack(inside.tube_ends(positions, steps), axis=1))
+                           np.stack(inside.tube_ends(positions, steps), axis=1), which,
+                           float(clearance))
 
     if not finite:
-        return verdict("the tube radius is infinite (too few calibration scores for this alpha)")
+        return verdict("the tube radius is infinite (too few calibration scores for this alpha)",
+                       "tube")
     if n == 0 or n > problem.horizon:
-        return verdict(f"plan has {n} steps; it needs between 1 and the horizon {problem.horizon}")
+        return verdict(f"plan has {n} steps; it needs between 1 and the horizon {problem.horizon}",
+                       "length")
     if not nominal.controls_within_bounds(controls):
-        return verdict("controls violate the control bounds")
+        return verdict("controls violate the control bounds", "controls")
     if not nominal.states_within_bounds(states):
-        return verdict("nominal states violate the state bounds")
+        return verdict("nominal states violate the state bounds", "states")
     free = inside.free_clearance(positions)
     goal = float(inside.goal_clearance(positions[-1:], steps=n)[0])
     free_min = float(free.min())
     if free_min < 0:
         t = int(np.argmax(free < 0))
-        return verdict(f"ball at step {t} leaves the free space", t, free_min, goal)
+        return verdict(f"ball at step {t} leaves the free space", "free", t, free_min, goal,
+                       free[t])
     if goal < 0:
-        return verdict(f"terminal ball at step {n} is not inside the goal", n, free_min, goal)
-    return verdict(None, None, free_min, goal)
+        return verdict(f"terminal ball at step {n} is not inside the goal", "goal", n, free_min,
+                       goal, goal)
+    return verdict(None, None, None, free_min, goal)

@@ -113,6 +113,10 @@ class Dynamics(abc.ABC):
     distance_weights: tuple[float, ...] | None = None
     """Weights of the squared coordinate differences when states are compared (None: all 1)."""
     stochastic: bool = False
+    state_names: tuple[str, ...] = ()
+    """Names of the state coordinates, in order (the columns of a recorded execution)."""
+    control_names: tuple[str, ...] = ()
+    """Names of the control coordinates, in order."""
 
     @property
     def control_mid(self) -> np.ndarray:

@@ -96,6 +96,8 @@ class Dubins(Dynamics):
     angle_indices = (2,)
     state_dim = 3
     control_dim = 1
+    state_names = ("x", "y", "theta")
+    control_names = ("turn_rate",)
 
     def __init__(self, params: DubinsParams | None = None):
         self.params = params or DubinsParams()

@@ -66,6 +66,7 @@ class LearnedModel(Dynamics):
         self.position_indices = base.position_indices
         self.heading_index = base.heading_index
         self.angle_indices, self.distance_weights = base.angle_indices, base.distance_weights
+        self.state_names, self.control_names = base.state_names, base.control_names
         self.control_lower, self.control_upper = base.control_lower, base.control_upper
         self.state_lower, self.state_upper = base.state_lower, base.state_upper
         self._compiled = CompiledStep(mlp_step, pack_network(network))

@@ -119,6 +119,8 @@ class PlanarQuadrotor(Dynamics):
     control_dim = 2
     position_indices = (0, 1)
     angle_indices = (2,)
+    state_names = ("x", "y", "theta", "vx", "vy", "omega")
+    control_names = ("thrust", "torque")
     distance_weights = (1.0, 1.0, 0.09, 0.01, 0.01, 0.01)
     """A unit of speed counts as 0.1 unit of distance, a radian as 0.3, so that a tree grown
     by this metric spreads through the workspace while still preferring nodes that move the

@@ -70,12 +70,15 @@ class ProblemScores:
     over the problem's plans (zero after they end), under the score's norm and divided by its
     state scale (:meth:`~cct_drake.conformal.Score.normalized_deviations`). A score of the
     problem is a function of it (:meth:`~cct_drake.conformal.Score.from_deviations`), so every
-    score is computed from the same plans and executions.
+    score is computed from the same plans and executions. ``aborted``: a recorded execution
+    of one of its plans ended early (:mod:`cct_drake.workflows.recorded`), so the problem
+    scores ``+inf`` whatever its envelope.
     """
 
     index: int
     n_plans: int
     envelopes: dict[str, dict[str, np.ndarray]]
+    aborted: bool = False
 
     def to_json(self) -> dict:
         """JSON-ready form for the result store (floats round-trip exactly)."""
@@ -90,16 +93,39 @@ class ProblemScores:
         return cls(data["index"], data["n_plans"], envelopes)
 
 
+def calibration_plans(config: ExperimentConfig, index: int, planner: Planner
+                      ) -> tuple[PlanningProblem, list[np.ndarray]]:
+    """Calibration problem ``index`` of ``config`` and the plans ``planner`` returns for it
+    (the planning step of :func:`score_problem`, shared with ``cct-drake export-plans``)."""
+    problem = build.sample_problem(config, "calibration", index)
+    cal = config.calibration
+    return problem, collect_plans(planner, problem, config.seed, index, cal.plans_per_problem,
+                                  cal.attempts)
+
+
+def add_execution(envelope: dict[str, np.ndarray], measures: dict, nominal_states,
+                  true_states) -> None:
+    """Raise every score's envelope (in place) to one execution's deviations from its plan's
+    nominal trajectory, step by step."""
+    for name, measure in measures.items():
+        dev = measure.normalized_deviations(nominal_states, true_states)
+        part = envelope[name][..., : dev.shape[-1]]
+        np.maximum(part, dev, out=part)
+
+
+def envelope_measures(config: ExperimentConfig, nominal) -> dict:
+    """What every problem's envelope collects, keyed by the envelope's name (one per score,
+    one per ``auto`` candidate)."""
+    return {key: build.deviation_score(spec, nominal)
+            for key, spec in measured_scores(config.calibration.score).items()}
+
+
 def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
     """Plan on calibration problem ``index`` and measure its deviations on every true system."""
     nominal = build.nominal_model(config.system)
     planner = build.make_planner(config.planner, nominal)
-    measures = {key: build.deviation_score(spec, nominal)
-                for key, spec in measured_scores(config.calibration.score).items()}
-    problem = build.sample_problem(config, "calibration", index)
-    cal = config.calibration
-    plans = collect_plans(planner, problem, config.seed, index, cal.plans_per_problem,
-                          cal.attempts)
+    measures = envelope_measures(config, nominal)
+    problem, plans = calibration_plans(config, index, planner)
     nominal_runs = [nominal.rollout(problem.x_init, controls) for controls in plans]
     envelopes = {}
     for s, system in enumerate(true_systems(config.system)):
@@ -109,10 +135,7 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
             for d in range(system.draws):
                 rng = task_rng(config.seed, "calibration", index, "execute", s, p, d)
                 true_states = system.dynamics.rollout(problem.x_init, controls, rng)
-                for name, measure in measures.items():
-                    dev = measure.normalized_deviations(nominal_states, true_states)
-                    part = env[name][..., : dev.shape[-1]]
-                    np.maximum(part, dev, out=part)
+                add_execution(env, measures, nominal_states, true_states)
         envelopes[system.label] = env
     return ProblemScores(index, len(plans), envelopes)
 
@@ -170,17 +193,19 @@ def score_problems(config: ExperimentConfig, indices, workers=None, progress=Tru
 def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label: str,
                    score_name: str, workers: int | None = None, progress: bool = True,
                    store: ResultStore | None = None, executor: Executor | None = None,
-                   ) -> Calibration | LevelwiseCalibration:
+                   system=None) -> Calibration | LevelwiseCalibration:
     """The paper's calibration of one true system and score from every problem's scores.
 
     The fit split of a fitted score is the first ``n_fit`` problems; the quantile takes the
     others, less those without a plan under ``unplanned: skip``. ``auto`` gives a
     :class:`~cct_drake.conformal.LevelwiseCalibration`: at each level, the calibration of the
     candidate chosen there (:mod:`cct_drake.workflows.auto_score`, whose selection problems
-    are judged on ``executor`` and kept in ``store``).
+    are judged on ``executor`` and kept in ``store``). ``system`` is the true system the
+    envelopes were measured on (default: the config's system labelled ``label``; a recorded
+    one for :mod:`cct_drake.workflows.recorded_calibration`).
     """
     nominal = build.nominal_model(config.system)
-    system = system_by_id(true_systems(config.system), label)
+    system = system or system_by_id(true_systems(config.system), label)
     spec = next(s for s in config.calibration.score if s.name == score_name)
     identity = build.calibration_identity(config, system, spec, [config.planner], nominal)
     n_fit = spec.n_fit(len(results))
@@ -217,7 +242,8 @@ def _one_score(config: ExperimentConfig, results: list[ProblemScores], label: st
     quantile = np.arange(n_fit, n)
     if config.calibration.unplanned == "skip":
         quantile = quantile[planned[quantile]]
-    scores = np.array([score.from_deviations(envelopes[i]) if planned[i] else np.inf
+    scores = np.array([score.from_deviations(envelopes[i])
+                       if planned[i] and not results[i].aborted else np.inf
                        for i in quantile])
     return Calibration(scores, system=nominal.name, score=score, problem_indices=quantile,
                        identity=identity, metadata=metadata,

@@ -21,25 +21,26 @@ class PlanEvaluation:
     ----------
     certificate : Certificate
         The α-certificate of the plan's controls against the original problem.
-    true_states : numpy.ndarray, shape (T + 1, n)
-        Execution of the controls on the true system from ``x_init``.
-    covered : bool
+    true_states : numpy.ndarray, shape (T + 1, n), or None
+        Execution of the controls on the true system from ``x_init`` (None without a true
+        system to execute on: a recorded calibration's).
+    covered : bool or None
         The true trajectory stays inside the nominal tube at every step.
-    task_completed : bool
+    task_completed : bool or None
         The true trajectory is free at every step and ends in the goal.
     """
 
     certificate: Certificate
-    true_states: np.ndarray
-    covered: bool
-    task_completed: bool
+    true_states: np.ndarray | None
+    covered: bool | None
+    task_completed: bool | None
 
 
 def evaluate_plan(
     plan: PlanResult,
     problem: PlanningProblem,
     nominal: Dynamics,
-    true_system: Dynamics,
+    true_system: Dynamics | None,
     calibration: Calibration,
     alpha: float,
     rng: np.random.Generator | None = None,
@@ -53,7 +54,8 @@ def evaluate_plan(
     levels passes the execution it already has as ``true_states`` instead (it does not depend
     on the level). The task is the paper's: the true trajectory is free at every step and
     ends in the goal; with ``within_state_bounds`` it must also stay within the state bounds
-    (``evaluation.task_within_state_bounds``). ``planner`` made the plan: a
+    (``evaluation.task_within_state_bounds``); without ``true_system`` (None) the plan is
+    certified only. ``planner`` made the plan: a
     deployment-matched calibration certifies only its own planner's plans and needs it
     (:meth:`~cct_drake.conformal.calibration.BoundCalibration.certify`).
     """
@@ -61,6 +63,8 @@ def evaluate_plan(
         raise ValueError("only found plans can be evaluated")
     original = problem.original()
     certificate = calibration.certify(plan.controls, original, nominal, alpha, planner)
+    if true_system is None and true_states is None:
+        return PlanEvaluation(certificate, None, None, None)
     if true_states is None:
         true_states = true_system.rollout(original.x_init, plan.controls, rng)
     return PlanEvaluation(
@@ -88,7 +92,7 @@ def plan_at_level(
     planner: Planner,
     problem: PlanningProblem,
     nominal: Dynamics,
-    true_system: Dynamics,
+    true_system: Dynamics | None,
     calibration: Calibration,
     alpha: float,
     plan_rng: np.random.Generator,

@@ -12,6 +12,7 @@ from cct_drake.conformal import Calibration, CalibrationDiagnostics, diagnose, m
 from cct_drake.planners import PlanResult
 from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
+from cct_drake.workflows import recorded_system as recorded
 from cct_drake.workflows.evaluate import PlanEvaluation, plan_at_level
 from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.systems import TrueSystem, select_by_beta, true_systems
@@ -32,6 +33,8 @@ class SolveReport:
     max_certified_level: float | None = None
     """Highest ``1 - α`` at which the plan is certified (None: at none, or no plan)."""
     diagnostics: CalibrationDiagnostics | None = None
+    tube_radii: dict | None = None
+    """Per score, the tube's position radius at every step (:mod:`plan_certificate`)."""
 
     def to_dict(self) -> dict:
         """The JSON document of ``cct-drake solve --json``."""
@@ -52,12 +55,13 @@ class SolveReport:
             "max_certified_level": self.max_certified_level,
             "controls": None if self.plan.controls is None else self.plan.controls.tolist(),
             "nominal_states": None if cert is None else cert.nominal_states.tolist(),
-            "true_states": None if ev is None else ev.true_states.tolist(),
-            "covered": bool(ev and ev.covered),
-            "task_completed": bool(ev and ev.task_completed),
+            "true_states": None if ev is None or ev.true_states is None
+            else ev.true_states.tolist(),
+            **_judgement(ev, self.system),
             "planning_time_s": self.plan.planning_time_s,
             "iterations": self.plan.iterations,
             "planner_info": {k: v for k, v in self.plan.info.items() if _jsonable(v)},
+            "tube_radii": self.tube_radii,
         }
 
     def summary(self) -> str:
@@ -76,10 +80,19 @@ class SolveReport:
             level = self.max_certified_level
             lines.append("highest certified level 1-alpha: "
                          + ("none" if level is None else f"{level:.3g}"))
-            lines.append(f"true system: covered={ev.covered}, task_completed={ev.task_completed}")
+            lines.append("true system: not executed (a recorded calibration)"
+                         if ev.true_states is None else
+                         f"true system: covered={ev.covered}, task_completed={ev.task_completed}")
         elif self.plan.info.get("reason"):
             lines.append(f"reason: {self.plan.info['reason']}")
         return "\n".join(lines)
+
+
+def _judgement(ev: PlanEvaluation | None, system: TrueSystem) -> dict:
+    """``covered`` and ``task_completed``: null on a recorded system, which executes nothing."""
+    if system.label == recorded.RECORDED:
+        return {"covered": None, "task_completed": None}
+    return {"covered": bool(ev and ev.covered), "task_completed": bool(ev and ev.task_completed)}
 
 
 def _jsonable(v) -> bool:
@@ -94,7 +107,8 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
     The file may hold several true systems and scores: ``beta`` chooses among the systems (it
     is only a check when there is one), ``score_name`` (default: the config's first score)
     among the scores. The calibration's identity must agree with the config (nominal model,
-    problem distribution, score, method) and name ``planner_config`` among its planners.
+    problem distribution, score, method) and name ``planner_config`` among its planners
+    (None: any planner's plan, as ``certify`` takes it).
 
     Raises
     ------
@@ -128,10 +142,7 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
     cal = chosen[0]
     if "true_system" not in cal.identity:
         raise CalibrationMismatch("calibration mismatch: the file records no true system")
-    dynamics = build.dynamics_from_identity(cal.identity["true_system"])
-    draws = cal.identity.get("method", {}).get("noise_draws_per_plan", 1)
-    system = TrueSystem(cal.label, getattr(dynamics.params, "beta", None), dynamics,
-                              draws)
+    system = _recorded_system(cal)
     spec = next((s for s in config.calibration.score if s.name == score_name), None)
     if spec is None:
         raise CalibrationMismatch(f"calibration mismatch: score: the config has no "
@@ -140,8 +151,20 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
     expected = build.calibration_identity(config, system, spec, [planner_config], nominal)
     del expected["planner"]  # one of the recorded planners, not the list: check_planner
     cal.check(expected)
-    cal.check_planner(planner_config)  # strict for every method: the CLI deploys this planner
+    if planner_config is not None:  # strict for every method: the CLI deploys this planner
+        cal.check_planner(planner_config)
     return cal, system
+
+
+def _recorded_system(cal) -> TrueSystem:
+    """The true system a calibration's identity names: a simulated one, or the robot of a
+    recorded calibration (:mod:`cct_drake.workflows.recorded_system`), which cannot execute."""
+    identity = cal.identity["true_system"]
+    if recorded.is_recorded(identity):
+        return recorded.from_identity(identity)
+    dynamics = build.dynamics_from_identity(identity)
+    draws = cal.identity.get("method", {}).get("noise_draws_per_plan", 1)
+    return TrueSystem(cal.label, getattr(dynamics.params, "beta", None), dynamics, draws)
 
 
 def select_system(config: ExperimentConfig, beta: float | None) -> TrueSystem:
@@ -168,7 +191,9 @@ def solve_problem(
     nominal = build.nominal_model(config.system)
     planner = planner or build.make_planner(config.planner, nominal)
     problem = build.sample_problem(config, "test", index)
-    outcome = plan_at_level(planner, problem, nominal, system.dynamics, calibration, alpha,
+    executes = system.label != recorded.RECORDED  # a record cannot execute a new plan
+    outcome = plan_at_level(planner, problem, nominal, system.dynamics if executes else None,
+                            calibration, alpha,
                             task_rng(config.seed, "test", index, "plan"),
                             task_rng(config.seed, "test", index, "execute"),
                             config.evaluation.task_within_state_bounds)

@@ -1,0 +1,148 @@
+"""The command line of the recorded-executions workflow: ``export-plans`` and ``certify``,
+and the options ``calibrate`` takes to calibrate from a record (``--plans``,
+``--executions``, ``--missing``, ``--start-tolerance``).
+
+The commands are registered on the main ``app`` by :func:`register`
+(:mod:`cct_drake.cli` calls it), so that this module needs nothing from there.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cct_drake.cli_errors import PlainUsage, UsageError, reports_bad_input
+from cct_drake.outputs import check_output_file
+
+ConfigArg = Annotated[
+    Path, typer.Argument(metavar="CONFIG", help="YAML experiment config.", show_default=False)
+]
+PlansOpt = Annotated[
+    Path | None, typer.Option("--plans", help="Plan export of cct-drake export-plans whose "
+                              "executions --executions records: calibrate on that robot.")
+]
+ExecutionsOpt = Annotated[
+    Path | None, typer.Option("--executions", help="The recorded executions (.jsonl or .csv; "
+                              "see docs/recorded-executions.md).")
+]
+MissingOpt = Annotated[
+    str, typer.Option("--missing", help="A planned plan without an execution: 'error' or "
+                      "'infinite' (scored +inf).")
+]
+StartTolOpt = Annotated[
+    float, typer.Option("--start-tolerance", min=0.0, help="Largest gap, in any state "
+                        "coordinate, between an execution's first state and its x_init.")
+]
+
+
+def recorded_calibrations(config, plans: Path | None, executions: Path | None, missing: str,
+                          start_tolerance: float, store, workers, quiet, executor) -> dict:
+    """``calibrate --plans DIR --executions FILE``: one calibration per score, keyed by
+    ``("recorded", score)``."""
+    from cct_drake.workflows.recorded_calibration import calibrate_recorded
+
+    if plans is None or executions is None:
+        raise UsageError("--plans and --executions go together (the export and what the "
+                         "robot did with it)")
+    if store is not None:
+        raise UsageError("--store is not used with --executions (nothing is simulated)")
+    return calibrate_recorded(config, plans, executions, missing, start_tolerance, workers,
+                              progress=not quiet, executor=executor)
+
+
+@reports_bad_input
+def export_plans(
+    config_path: ConfigArg,
+    out: Annotated[Path, typer.Option("--out", help="Directory for plans.jsonl and "
+                                      "manifest.json (new, empty, or an earlier export).")],
+    planner: Annotated[str | None, typer.Option("--planner", help="rrt, trajopt or "
+                                                "rrt+trajopt (default: the config's).")] = None,
+    workers: Annotated[int | None, typer.Option("--workers", min=1, help="Processes to use "
+                                                "(default: all cores).")] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", help="No progress bars.")] = False,
+):
+    """Plan CONFIG's calibration problems as calibrate does and write them for a robot.
+
+    OUT/plans.jsonl holds one plan per line (controls, nominal states, start, problem);
+    execute each on the robot, record the states, and calibrate with cct-drake calibrate
+    CONFIG --plans OUT --executions FILE.
+    """
+    from cct_drake.config import ConfigError, load_config
+    from cct_drake.workflows.plan_export import check_export_dir, export_plans, write_export
+
+    config = load_config(config_path)
+    if planner is not None:
+        try:
+            config = config.model_copy(update={"planner": config.planner_named(planner)})
+        except ConfigError as err:
+            raise UsageError(f"--planner: {err}") from None
+    check_export_dir(out)
+    start = time.perf_counter()
+    lines = export_plans(config, workers, progress=not quiet)
+    write_export(out, config, lines)
+    solved = sum(line["controls"] is not None for line in lines)
+    unsolved = len(lines) - solved
+    typer.echo(f"{solved} plans of {config.calibration.n_problems} problems ({unsolved} "
+               f"without a plan) in {time.perf_counter() - start:.1f} s -> {out}")
+
+
+@reports_bad_input
+def certify(
+    config_path: ConfigArg,
+    calibration: Annotated[Path, typer.Option("--calibration", help="Calibration JSON "
+                                              "(cct-drake calibrate).")],
+    plan: Annotated[Path, typer.Option("--plan", help="A JSON file: one plans.jsonl line, or "
+                                       "an object with problem, x_init and controls.")],
+    alpha: Annotated[float, typer.Option("--alpha", help="Failure level in (0, 1).")],
+    beta: Annotated[float | None, typer.Option("--beta", help="Which true system of the "
+                                               "file (default: its one).")] = None,
+    score: Annotated[str | None, typer.Option("--score", help="Which score of the file "
+                                              "(default: the config's first).")] = None,
+    json_path: Annotated[Path | None, typer.Option("--json", help="Write the report.")] = None,
+):
+    """Certify a plan made by any planner: re-roll its controls through CONFIG's nominal
+    model and check the tube of the calibration at ALPHA.
+
+    Exit code 0 when certified, 1 when not, 2 on bad input.
+    """
+    from cct_drake.config import load_config
+    from cct_drake.workflows.plan_certificate import certify_plan, read_plan
+
+    if not 0 < alpha < 1:
+        raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
+    config = load_config(config_path)
+    check_output_file(json_path, "--json", "certify.json")
+    problem, controls = read_plan(plan, config)
+    report = certify_plan(config, calibration, problem, controls, alpha, beta, score)
+    typer.echo(report.summary())
+    if json_path is not None:
+        json_path.parent.mkdir(parents=True, exist_ok=True)
+        json_path.write_text(json.dumps(report.to_dict(), indent=1))
+    raise typer.Exit(0 if report.certificate.certified else 1)
+
+
+def with_tube_radii(report, path: Path | None, calibration, config):
+    """``solve``'s report with ``tube_radii`` of every score of the calibration file on its
+    true system (of the one calibration made here without a file), when a plan was found."""
+    from dataclasses import replace
+
+    from cct_drake.workflows import build
+    from cct_drake.workflows.plan_certificate import same_system, tube_radii
+
+    if not report.plan.found:
+        return report
+    calibrations = (same_system(path, calibration) if path is not None
+                    else {calibration.score_name: calibration})
+    radii, _ = tube_radii(calibrations, report.plan.controls, report.problem,
+                          build.nominal_model(config.system), report.alpha)
+    return replace(report, tube_radii=radii)
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``export-plans`` and ``certify`` to the command line."""
+    app.command("export-plans", cls=PlainUsage)(export_plans)
+    app.command("certify", cls=PlainUsage)(certify)

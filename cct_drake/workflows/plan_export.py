@@ -1,0 +1,217 @@
+"""Handing the calibration plans to a robot: ``plans.jsonl`` and ``manifest.json``.
+
+The plans are those :mod:`cct_drake.workflows.calibrate` executes on a simulated true system
+(:func:`~cct_drake.workflows.calibrate.calibration_plans`: the same problems, seeds, planner
+and number of plans per problem), so that executing them on a robot and bringing the record
+back (:mod:`cct_drake.workflows.recorded`) is the same calibration with the robot as the true
+system.
+
+``plans.jsonl`` holds one JSON object per plan: ``plan_id`` (``"p{problem}-{plan}"``),
+``problem_index``, ``plan_index``, ``problem`` (as ``solve --json`` gives it), ``dt``,
+``x_init``, ``controls`` (``T × m``), ``nominal_states`` (``(T + 1) × n``), ``state_names``,
+``control_names``. A problem on which the planner found no plan is one line with
+``plan_index`` 0 and ``controls`` and ``nominal_states`` null: it is left out of the quantile
+(or scores ``+inf`` under ``calibration.unplanned: infinite``) and counted, as in
+``calibrate``. ``manifest.json`` holds the resolved config, the identity the calibration will
+be bound to, the package version and the SHA-256 of ``plans.jsonl``; reading an export checks
+that hash and that the config agrees (:func:`read_export`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+
+import numpy as np
+
+import cct_drake
+from cct_drake.config import ExperimentConfig
+from cct_drake.config.base import dump_registered
+from cct_drake.conformal.calibration import identity_mismatch
+from cct_drake.workflows import build
+from cct_drake.workflows.calibrate import calibration_plans
+from cct_drake.workflows.pool import run_tasks
+from cct_drake.workflows.recorded_system import recorded_system
+
+FORMAT = "cct_drake.plans/1"
+PLANS_NAME, MANIFEST_NAME = "plans.jsonl", "manifest.json"
+
+
+def refuse_matched(config: ExperimentConfig) -> None:
+    """The deployment-matched method is not offered from recorded executions: one line that
+    says why and what to use."""
+    if config.calibration.method == "deployment-matched":
+        raise ValueError("calibration.method deployment-matched is not supported from recorded "
+                         "executions (its plans are planned on a pilot radius measured on the "
+                         "robot first); use sup-over-plans, with pac_delta or the auto score")
+
+
+def problem_records(config: ExperimentConfig, index: int) -> list[dict]:
+    """The ``plans.jsonl`` lines of calibration problem ``index`` (one ``controls: null`` line
+    when no plan was found)."""
+    nominal = build.nominal_model(config.system)
+    planner = build.make_planner(config.planner, nominal)
+    problem, plans = calibration_plans(config, index, planner)
+    common = {"problem_index": index, "problem": problem.to_dict(), "dt": nominal.dt,
+              "x_init": problem.x_init.tolist(), "state_names": list(nominal.state_names),
+              "control_names": list(nominal.control_names)}
+    if not plans:
+        return [{"plan_id": plan_id(index, 0), "plan_index": 0, **common, "controls": None,
+                 "nominal_states": None}]
+    return [{"plan_id": plan_id(index, k), "plan_index": k, **common,
+             "controls": controls.tolist(),
+             "nominal_states": nominal.rollout(problem.x_init, controls).tolist()}
+            for k, controls in enumerate(plans)]
+
+
+def plan_id(problem_index: int, plan_index: int) -> str:
+    return f"p{problem_index}-{plan_index}"
+
+
+def export_plans(config: ExperimentConfig, workers=None, progress=True, executor=None
+                 ) -> list[dict]:
+    """Every calibration problem's ``plans.jsonl`` lines, in problem order."""
+    refuse_matched(config)
+    build.make_planner(config.planner, build.nominal_model(config.system))  # compile first
+    per_problem = run_tasks(partial(problem_records, config),
+                            range(config.calibration.n_problems), workers,
+                            desc="planning", progress=progress, executor=executor)
+    return [line for lines in per_problem for line in lines]
+
+
+def export_identity(config: ExperimentConfig, plans_sha256: str) -> dict:
+    """The identity a calibration from this export will be bound to, but its score and the
+    executions' hash (:func:`~cct_drake.workflows.build.calibration_identity`)."""
+    nominal = build.nominal_model(config.system)
+    identity = build.calibration_identity(config, recorded_system(plans_sha256),
+                                          config.calibration.score[0], [config.planner],
+                                          nominal)
+    del identity["score"]
+    return identity
+
+
+def plans_identity(config: ExperimentConfig) -> dict:
+    """What the plans depend on: a config that agrees here plans exactly these plans (its
+    scores, quantile and levels may differ)."""
+    cal = config.calibration
+    return {"seed": config.seed,
+            "nominal_model": build.nominal_model(config.system).identity(),
+            "problems": config.problems.model_dump(mode="json"),
+            "planner": dump_registered(config.planner),
+            "calibration": {"n_problems": cal.n_problems,
+                            "plans_per_problem": cal.plans_per_problem,
+                            "max_attempts_per_problem": cal.attempts}}
+
+
+def check_export_dir(out: Path) -> None:
+    """Refuse ``out`` unless it is absent, empty, or an earlier export (which is replaced)."""
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise ValueError(f"--out {out} is a file, not a directory")
+    names = {p.name for p in out.iterdir()}
+    if not names:
+        return
+    own = names <= {PLANS_NAME, MANIFEST_NAME} and MANIFEST_NAME in names
+    if own:
+        try:
+            own = json.loads((out / MANIFEST_NAME).read_text()).get("format") == FORMAT
+        except (OSError, ValueError, AttributeError):
+            own = False
+    if not own:
+        raise ValueError(f"--out {out} holds files that are not a plan export; name a new or "
+                         "empty directory")
+
+
+def write_export(out: Path, config: ExperimentConfig, lines: list[dict]) -> str:
+    """Write ``plans.jsonl`` and ``manifest.json`` into ``out``; returns the plans' SHA-256.
+
+    Each file is written beside its final name and moved there, so an interrupted export
+    leaves no half file under the final name.
+    """
+    text = "".join(json.dumps(line) + "\n" for line in lines).encode()
+    sha = hashlib.sha256(text).hexdigest()
+    manifest = {"format": FORMAT, "cct_drake_version": cct_drake.__version__,
+                "plans_sha256": sha, "n_plans": sum(ln["controls"] is not None for ln in lines),
+                "n_problems": config.calibration.n_problems,
+                "problems_without_plans": sum(ln["controls"] is None for ln in lines),
+                "identity": export_identity(config, sha),
+                "plans_depend_on": plans_identity(config),
+                "config": config.model_dump(mode="json")}
+    out.mkdir(parents=True, exist_ok=True)
+    _write_atomic(out / PLANS_NAME, text)
+    _write_atomic(out / MANIFEST_NAME, json.dumps(manifest, indent=1).encode())
+    return sha
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    partial_path = path.with_name(path.name + ".part")
+    partial_path.write_bytes(data)
+    os.replace(partial_path, path)
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """One line of ``plans.jsonl``, as numbers (``controls`` None: its problem was unsolved)."""
+
+    plan_id: str
+    problem_index: int
+    plan_index: int
+    x_init: np.ndarray
+    controls: np.ndarray | None
+
+    @property
+    def n_steps(self) -> int:
+        return 0 if self.controls is None else len(self.controls)
+
+
+@dataclass(frozen=True, eq=False)
+class PlanSet:
+    """An export read back: its plans by id (in file order) and the plans' SHA-256."""
+
+    plans: dict[str, Plan]
+    sha256: str
+    n_problems: int
+
+
+def read_export(directory: Path, config: ExperimentConfig) -> PlanSet:
+    """The plans of export ``directory``, checked against its manifest and against ``config``.
+
+    Raises
+    ------
+    ValueError
+        One line: a missing file, a hash that does not match the manifest's (the plans were
+        edited), a config that differs from the one the plans were made for (naming the
+        field), or a plan that is not one of ``config``'s calibration plans.
+    """
+    refuse_matched(config)
+    try:
+        manifest = json.loads((directory / MANIFEST_NAME).read_text())
+        data = (directory / PLANS_NAME).read_bytes()
+    except OSError as err:
+        raise ValueError(f"--plans {directory}: cannot read {err.filename} "
+                         f"({err.strerror.lower()})") from None
+    except json.JSONDecodeError:
+        raise ValueError(f"--plans {directory}: {MANIFEST_NAME} is not JSON") from None
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+        raise ValueError(f"--plans {directory}: not a plan export (no {FORMAT} manifest)")
+    sha = hashlib.sha256(data).hexdigest()
+    if sha != manifest.get("plans_sha256"):
+        raise ValueError(f"--plans {directory}: {PLANS_NAME} does not match the manifest's "
+                         "sha256 (it was changed after export-plans wrote it)")
+    found = identity_mismatch(manifest.get("plans_depend_on", {}), plans_identity(config))
+    if found:
+        raise ValueError(f"--plans {directory}: made for another config or planner: {found}")
+    plans = {}
+    for text in data.decode().splitlines():
+        line = json.loads(text)
+        controls = line["controls"]
+        plans[line["plan_id"]] = Plan(line["plan_id"], int(line["problem_index"]),
+                                      int(line["plan_index"]),
+                                      np.asarray(line["x_init"], dtype=float),
+                                      None if controls is None else np.asarray(controls, float))
+    return PlanSet(plans, sha, int(manifest["n_problems"]))
