@@ -116,6 +116,8 @@ class CertifyReport:
 
     problem: PlanningProblem
     alpha: float
+    q: float
+    score: str
     certificate: Certificate
     max_certified_level: float | None
     tube_radii: dict
@@ -130,6 +132,7 @@ class CertifyReport:
             violation = {"step": cert.failed_step, "set": cert.failed_set,
                          "clearance": None if math.isnan(clearance) else clearance}
         return {"problem": self.problem.to_dict(), "alpha": self.alpha,
+                "q": self.q if math.isfinite(self.q) else None, "score": self.score,
                 "certified": cert.certified, "certificate_reason": cert.reason,
                 "violation": violation, "max_certified_level": self.max_certified_level,
                 "controls": self.controls.tolist(),
@@ -163,4 +166,5 @@ def certify_plan(config, calibration_path: Path, problem: PlanningProblem, contr
     level = max_certified_level(cal, controls, problem, nominal)
     radii, segments = tube_radii(same_system(calibration_path, cal), controls, problem,
                                  nominal, alpha)
-    return CertifyReport(problem, alpha, cert, level, radii, segments, controls)
+    return CertifyReport(problem, alpha, cal.q(alpha), cal.score_name, cert, level, radii,
+                         segments, controls)

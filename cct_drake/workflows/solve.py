@@ -148,7 +148,7 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
         raise CalibrationMismatch(f"calibration mismatch: score: the config has no "
                                   f"{score_name!r} score")
     nominal = build.nominal_model(config.system)
-    expected = build.calibration_identity(config, system, spec, [planner_config], nominal)
+    expected = build.calibration_identity(config, system, spec, [config.planner], nominal)
     del expected["planner"]  # one of the recorded planners, not the list: check_planner
     cal.check(expected)
     if planner_config is not None:  # strict for every method: the CLI deploys this planner
