@@ -313,3 +313,14 @@ def test_the_new_commands_help_renders_cleanly(command):
     assert result.exit_code == 0, result.output
     assert "{" not in result.stdout and "``" not in result.stdout
     assert f"Usage: cct-drake {command} [OPTIONS] CONFIG" in result.stdout
+
+
+def test_auto_from_the_record_is_auto_from_calibrate(setup, tmp_path):
+    config = setup.config.updated({"calibration": {"score": [
+        {"name": "auto", "choose_by": "room", "judge_problems": 10}]}})
+    path = _jsonl(tmp_path / "e.jsonl", setup.records)
+    recorded = calibrate_recorded(config, setup.export, path)[("recorded", "auto")]
+    simulated = calibrate_scores(config, workers=1, progress=False)[("beta=0.1", "auto")]
+    for alpha in config.evaluation.alphas:
+        assert recorded.q(alpha) == simulated.q(alpha)
+        assert recorded.chosen(alpha) == simulated.chosen(alpha)
