@@ -53,13 +53,15 @@ from cct_drake.config.systems import (
     QuadrotorSystemConfig,
     SystemConfig,
 )
+from cct_drake.config.true_systems import PythonTrueSystemConfig
 
 __all__ = [
     "CALIBRATION_METHODS", "PILOT_OPTIONS", "AutoScoreConfig", "CalibrationConfig",
     "ComparisonConfig", "ConfigError", "DisplacementCapsuleScoreConfig",
     "DisplacementNormalizedScoreConfig", "DubinsMismatchConfig", "DubinsSystemConfig",
     "EvaluationConfig", "ExperimentConfig", "FullStateScoreConfig", "PlannerConfig",
-    "PlannerName", "PositionScoreConfig", "ProblemsConfig", "QuadrotorDynamicsConfig",
+    "PlannerName", "PositionScoreConfig", "ProblemsConfig", "PythonTrueSystemConfig",
+    "QuadrotorDynamicsConfig",
     "QuadrotorSystemConfig", "RRTConfig", "RRTTrajoptConfig", "ScoreConfig", "ScoreSection",
     "Section", "SystemConfig", "TimeNormalizedScoreConfig", "TrainConfig", "TrainDataConfig",
     "TrainNetworkConfig", "TrainOptimizerConfig", "TrajoptConfig",

@@ -9,10 +9,11 @@ from __future__ import annotations
 from dataclasses import fields
 from typing import ClassVar, get_type_hints
 
-from pydantic import Field, create_model, model_validator
+from pydantic import Field, create_model, model_serializer, model_validator
 
 from cct_drake.bounds import Fraction, PositiveInt
 from cct_drake.config.base import Section, registered
+from cct_drake.config.true_systems import PythonTrueSystemConfig, or_plugged_in
 from cct_drake.dynamics.dubins import DubinsParams
 from cct_drake.dynamics.quadrotor import QuadrotorParams
 from cct_drake.registry import SYSTEMS
@@ -69,7 +70,7 @@ class DubinsSystemConfig(_DubinsCar):
 
     name: ClassVar[str] = "dubins"
     betas: list[Fraction] = Field(default_factory=list)
-    true_systems: list[DubinsMismatchConfig] = Field(default_factory=list)
+    true_systems: list[or_plugged_in(DubinsMismatchConfig)] = Field(default_factory=list)
     noise_draws_per_plan: PositiveInt = 1
 
     @model_validator(mode="after")
@@ -107,6 +108,16 @@ class QuadrotorSystemConfig(QuadrotorDynamicsConfig):
     name: ClassVar[str] = "quadrotor"
     nominal_model: str | None = None
     noise_draws_per_plan: PositiveInt = 1
+    true_systems: list[PythonTrueSystemConfig] = Field(default_factory=list)
+    """Simulators plugged in beside the noisy quadrotor (:mod:`.true_systems`)."""
+
+    @model_serializer(mode="wrap")
+    def _dump_plugins_when_given(self, handler):
+        # none plugged in: the section dumps (and its configs hash) as before
+        data = handler(self)
+        if not self.true_systems:
+            data.pop("true_systems", None)
+        return data
 
 
 SystemConfig = registered(SYSTEMS)

@@ -5,6 +5,7 @@ from cct_drake.dynamics.dubins import Dubins, DubinsParams
 from cct_drake.dynamics.learned import LearnedModel
 from cct_drake.dynamics.mlp import MLPNetwork
 from cct_drake.dynamics.quadrotor import PlanarQuadrotor, QuadrotorParams
+from cct_drake.dynamics.true_system import TrueSystem
 
 __all__ = [
     "CompiledStep",
@@ -15,4 +16,5 @@ __all__ = [
     "MLPNetwork",
     "PlanarQuadrotor",
     "QuadrotorParams",
+    "TrueSystem",
 ]

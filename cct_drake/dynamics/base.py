@@ -160,6 +160,11 @@ class Dynamics(abc.ABC):
             states[:, t + 1] = self.step(states[:, t], controls[:, t], rng)
         return states[0] if single else states
 
+    def execute(self, controls, x_init, rng: np.random.Generator | None = None) -> np.ndarray:
+        """The :class:`~cct_drake.dynamics.true_system.TrueSystem` interface: a model executes
+        a plan by its rollout."""
+        return self.rollout(x_init, controls, rng)
+
     def step_with_jacobians(self, states: np.ndarray, controls: np.ndarray):
         """Next states and Jacobians for a batch of steps.
 

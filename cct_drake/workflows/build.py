@@ -23,6 +23,7 @@ from cct_drake.config import (
     PlannerConfig,
     PositionScoreConfig,
     ProblemsConfig,
+    PythonTrueSystemConfig,
     QuadrotorDynamicsConfig,
     QuadrotorSystemConfig,
     RRTTrajoptConfig,
@@ -72,6 +73,8 @@ def _dubins_true_systems(system: DubinsSystemConfig) -> list[TrueSystem]:
               for beta in system.betas]
     others = []
     for spec in system.true_systems:
+        if isinstance(spec, PythonTrueSystemConfig):
+            continue  # plugged in by workflows.systems.true_systems
         car = Dubins(DubinsParams(*common, beta=spec.beta, turn_gain=spec.turn_gain,
                                   heading_drift=spec.heading_drift, noise_std=spec.noise_std,
                                   noise_clip=spec.noise_clip))

@@ -11,7 +11,7 @@ from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration, CalibrationDiagnostics, diagnose, max_certified_level
 from cct_drake.planners import PlanResult
 from cct_drake.problems import PlanningProblem
-from cct_drake.workflows import build
+from cct_drake.workflows import build, plugin_systems
 from cct_drake.workflows import recorded_system as recorded
 from cct_drake.workflows.evaluate import PlanEvaluation, plan_at_level
 from cct_drake.workflows.seeds import task_rng
@@ -142,7 +142,7 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
     cal = chosen[0]
     if "true_system" not in cal.identity:
         raise CalibrationMismatch("calibration mismatch: the file records no true system")
-    system = _recorded_system(cal)
+    system = _true_system_of(cal, config)
     spec = next((s for s in config.calibration.score if s.name == score_name), None)
     if spec is None:
         raise CalibrationMismatch(f"calibration mismatch: score: the config has no "
@@ -156,14 +156,18 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
     return cal, system
 
 
-def _recorded_system(cal) -> TrueSystem:
-    """The true system a calibration's identity names: a simulated one, or the robot of a
+def _true_system_of(cal, config: ExperimentConfig) -> TrueSystem:
+    """The true system a calibration's identity names: one of the package's, a simulator
+    plugged in by import path (:mod:`cct_drake.workflows.plugin_systems`), or the robot of a
     recorded calibration (:mod:`cct_drake.workflows.recorded_system`), which cannot execute."""
     identity = cal.identity["true_system"]
     if recorded.is_recorded(identity):
         return recorded.from_identity(identity)
-    dynamics = build.dynamics_from_identity(identity)
     draws = cal.identity.get("method", {}).get("noise_draws_per_plan", 1)
+    if identity.get("name") == plugin_systems.PYTHON:
+        return plugin_systems.from_identity(cal.label, identity,
+                                            build.nominal_model(config.system), draws)
+    dynamics = build.dynamics_from_identity(identity)
     return TrueSystem(cal.label, getattr(dynamics.params, "beta", None), dynamics, draws)
 
 

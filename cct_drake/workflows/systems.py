@@ -52,10 +52,12 @@ class TrueSystem:
 
 def true_systems(system: SystemConfig) -> list[TrueSystem]:
     """The true systems ``f`` the plans are executed on, by the system's registered kind
-    (:data:`cct_drake.registry.SYSTEMS`)."""
+    (:data:`cct_drake.registry.SYSTEMS`), then the simulators plugged in by import path
+    (:mod:`cct_drake.workflows.plugin_systems`)."""
     from cct_drake.registry import SYSTEMS
+    from cct_drake.workflows.plugin_systems import plugin_true_systems
 
-    return SYSTEMS.get(system.name).true_systems(system)
+    return SYSTEMS.get(system.name).true_systems(system) + plugin_true_systems(system)
 
 
 def system_by_id(systems: list[TrueSystem], system_id: SystemId | str) -> TrueSystem:
