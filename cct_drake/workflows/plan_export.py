@@ -163,6 +163,7 @@ class Plan:
     plan_index: int
     x_init: np.ndarray
     controls: np.ndarray | None
+    nominal_states: np.ndarray | None = None
 
     @property
     def n_steps(self) -> int:
@@ -209,9 +210,35 @@ def read_export(directory: Path, config: ExperimentConfig) -> PlanSet:
     plans = {}
     for text in data.decode().splitlines():
         line = json.loads(text)
-        controls = line["controls"]
+        controls, states = line["controls"], line["nominal_states"]
         plans[line["plan_id"]] = Plan(line["plan_id"], int(line["problem_index"]),
                                       int(line["plan_index"]),
                                       np.asarray(line["x_init"], dtype=float),
-                                      None if controls is None else np.asarray(controls, float))
+                                      None if controls is None else np.asarray(controls, float),
+                                      None if states is None else np.asarray(states, float))
+    _check_rollouts(plans.values(), build.nominal_model(config.system), directory)
     return PlanSet(plans, sha, int(manifest["n_problems"]))
+
+
+def _check_rollouts(plans, nominal, directory: Path, rtol: float = 1e-6) -> None:
+    """Refuse nominal states that are not the controls' rollout through ``nominal``.
+
+    They are used as they are (the export rolled each plan out as ``calibrate`` does, so the
+    file route computes ``calibrate``'s numbers exactly); the check re-rolls every plan in
+    one batch (padded to the longest; a rollout's prefix does not depend on later controls),
+    which a learned model computes equal only to rounding, hence the tolerance.
+    """
+    planned = [p for p in plans if p.controls is not None]
+    if not planned:
+        return
+    longest = max(p.n_steps for p in planned)
+    controls = np.zeros((len(planned), longest, nominal.control_dim))
+    for i, plan in enumerate(planned):
+        controls[i, : plan.n_steps] = plan.controls
+    rolled = nominal.rollout(np.stack([p.x_init for p in planned]), controls)
+    for plan, states in zip(planned, rolled, strict=True):
+        mine = states[: plan.n_steps + 1]
+        if (plan.nominal_states is None or plan.nominal_states.shape != mine.shape
+                or not np.allclose(plan.nominal_states, mine, rtol=rtol, atol=rtol)):
+            raise ValueError(f"--plans {directory}: plan {plan.plan_id}'s nominal_states are "
+                             "not its controls' rollout through the nominal model")

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from cct_drake.workflows.plan_export import Plan, PlanSet
 
@@ -178,34 +179,36 @@ def _vector(values, where: str) -> np.ndarray:
 
 
 def _csv_records(path: Path, model: Model):
-    """The executions of a CSV file (the module docstring), as :func:`_jsonl_records`."""
+    """The executions of a CSV file (the module docstring), as :func:`_jsonl_records`
+    (parsed by pandas' C reader, whose numbers round-trip exactly: tested)."""
     with path.open(newline="") as handle:
-        reader = csv.reader(handle)
-        header = next(reader, None)
-        if header is None:
-            raise ExecutionsError(f"--executions {path}: the file is empty")
-        clock, columns = _csv_columns(header, model, path)
-        current, rows = None, []
-        for number, row in enumerate(reader, start=2):
-            if not row:
-                continue
-            where = f"{path} line {number}"
-            if len(row) != len(header):
-                raise ExecutionsError(f"{where}: {len(row)} fields, the header has "
-                                      f"{len(header)}")
-            try:
-                values = [float(row[c]) for c in columns]
-                tick = float(row[1])
-            except ValueError:
-                raise ExecutionsError(f"{where}: not a number in {row[1:]}") from None
-            if current is not None and (row[0] != current[1] or tick <= rows[-1][0]):
-                yield _csv_execution(current, rows, clock)
-                current, rows = None, []
-            if current is None:
-                current = (where, row[0])
-            rows.append((tick, values))
-        if current is not None:
-            yield _csv_execution(current, rows, clock)
+        header = next(csv.reader(handle), None)
+    if header is None:
+        raise ExecutionsError(f"--executions {path}: the file is empty")
+    clock, columns = _csv_columns(header, model, path)
+    try:
+        table = pd.read_csv(path, dtype={"plan_id": str},
+                            skip_blank_lines=False)
+    except pd.errors.ParserError as err:
+        raise ExecutionsError(f"--executions {path}: {_one_line(err)}") from None
+    lines = np.arange(len(table)) + 2
+    blank = table.isna().all(axis=1).to_numpy()
+    table, lines = table[~blank], lines[~blank]
+    values = table.iloc[:, [1, *columns]].apply(pd.to_numeric, errors="coerce").to_numpy(float)
+    bad = ~np.isfinite(values).all(axis=1)
+    if bad.any():
+        raise ExecutionsError(f"{path} line {lines[np.argmax(bad)]}: a field is missing, not a "
+                              "number, NaN or infinite")
+    ids = table["plan_id"].to_numpy()
+    ticks = values[:, 0]
+    starts = np.flatnonzero(np.r_[True, (ids[1:] != ids[:-1]) | (ticks[1:] <= ticks[:-1])])
+    for begin, stop in zip(starts, [*starts[1:], len(ids)], strict=True):
+        yield _csv_execution((f"{path} line {lines[begin]}", ids[begin]),
+                             ticks[begin:stop], values[begin:stop, 1:], clock)
+
+
+def _one_line(err: Exception) -> str:
+    return " ".join(str(err).split())
 
 
 def _csv_columns(header: list[str], model: Model, path: Path) -> tuple[str, list[int]]:
@@ -220,10 +223,8 @@ def _csv_columns(header: list[str], model: Model, path: Path) -> tuple[str, list
     return header[1], [header.index(name) for name in model.state_names]
 
 
-def _csv_execution(start, rows, clock: str):
+def _csv_execution(start, ticks: np.ndarray, states: np.ndarray, clock: str):
     where, pid = start
-    ticks = np.array([r[0] for r in rows])
-    states = np.array([r[1] for r in rows])
     if clock == "time":
         return where, pid, states, ticks
     if np.any(ticks != np.arange(len(ticks))):

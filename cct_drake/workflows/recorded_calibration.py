@@ -3,8 +3,9 @@
 The computation is :mod:`cct_drake.workflows.calibrate`'s with the simulated executions
 replaced by the recorded ones: each calibration problem's envelope is the step-wise maximum of
 every score's deviations over every execution of every one of its plans
-(:func:`~cct_drake.workflows.calibrate.add_execution`), the nominal trajectory re-rolled from
-the plan's controls through the nominal model; the calibrations are then made by
+(:func:`~cct_drake.workflows.calibrate.add_execution`), the nominal trajectory the export's
+rollout of the plan's controls (checked against a re-roll when the export is read,
+:func:`~cct_drake.workflows.plan_export.read_export`); the calibrations are then made by
 :func:`~cct_drake.workflows.calibrate.sup_over_plans`, for the paper's quantile, the PAC one
 (``pac_delta``) and ``auto`` alike. A problem with an aborted execution scores ``+inf``.
 When the record is what the package's own true system does, the result is the one of
@@ -55,7 +56,7 @@ def recorded_scores(config: ExperimentConfig, plans: PlanSet,
         env = {name: m.empty_envelope(horizon + 1) for name, m in measures.items()}
         aborted = False
         for plan in problem_plans:
-            nominal_states = nominal.rollout(plan.x_init, plan.controls)
+            nominal_states = plan.nominal_states  # the export's rollout, checked on reading
             for run in executions[plan.plan_id]:
                 aborted |= run.aborted
                 if len(run.states):
