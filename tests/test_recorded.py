@@ -327,3 +327,42 @@ def test_auto_from_the_record_is_auto_from_calibrate(setup, tmp_path):
     for alpha in config.evaluation.alphas:
         assert recorded.q(alpha) == simulated.q(alpha)
         assert recorded.chosen(alpha) == simulated.chosen(alpha)
+
+
+def test_the_stand_in_robots_motion_capture_record_lands_on_the_grid(setup):
+    """25 Hz samples with a wrapped heading (experiments/robot_standin.py) resample onto the
+    10 Hz grid within the interpolation error of the robot's own grid states: a grid time
+    between two samples that straddle a change of command (|du| <= 2 rad/s) is off the kinked
+    heading by up to 2 rad/s x 0.02 s / 2 = 0.02 rad, the positions by far less."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "experiments" / "robot_standin.py"
+    spec = importlib.util.spec_from_file_location("robot_standin", path)
+    robot = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(robot)
+    plans = [p for p in setup.plans.plans.values() if p.controls is not None][:6]
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        records = [{"plan_id": p.plan_id, **robot.recorded(p.controls, p.x_init, 0.1,
+                                                          robot.plan_rng(0, p.plan_id))}
+                   for p in plans]
+        subset = PlanSet({p.plan_id: p for p in plans}, setup.plans.sha256, 1)
+        runs = read_executions(_jsonl(Path(folder) / "e.jsonl", records), subset,
+                               Model(0.1, ("x", "y", "theta"), (2,)))
+    for plan in plans:
+        (run,) = runs[plan.plan_id]
+        grid = robot.execute(plan.controls, plan.x_init, 0.1, robot.plan_rng(0, plan.plan_id))
+        assert not run.aborted and run.states.shape == grid.shape
+        error = np.abs(run.states - grid).max(axis=0)
+        assert error[0] < 2e-3 and error[1] < 2e-3 and error[2] < 0.02, error
+
+
+def test_nominal_states_that_are_not_the_rollout_are_refused(setup, tmp_path):
+    lines = [json.loads(t) for t in (setup.export / "plans.jsonl").read_text().splitlines()]
+    solved = next(line for line in lines if line["controls"] is not None)
+    solved["nominal_states"][-1][0] += 0.5
+    write_export(tmp_path / "export", setup.config, lines)  # a consistent hash, edited states
+    with pytest.raises(ValueError, match="not its controls' rollout"):
+        read_export(tmp_path / "export", setup.config)
