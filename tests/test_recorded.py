@@ -271,6 +271,7 @@ def test_plans_edited_or_of_another_config_are_refused(setup, tmp_path):
     edited.mkdir()
     (edited / "manifest.json").write_text((export / "manifest.json").read_text())
     (edited / "plans.jsonl").write_text((export / "plans.jsonl").read_text() + "\n")
+    (edited / "plans.npz").write_bytes((export / "plans.npz").read_bytes())
     result = _run("calibrate", config_path, "--plans", edited, "--executions", path,
                   "--out", tmp_path / "cal.json")
     assert result.exit_code == 2 and "sha256" in result.stderr

@@ -1,4 +1,4 @@
-"""Handing the calibration plans to a robot: ``plans.jsonl`` and ``manifest.json``.
+"""Handing the calibration plans to a robot: ``plans.jsonl``, ``manifest.json``, ``plans.npz``.
 
 The plans are those :mod:`cct_drake.workflows.calibrate` executes on a simulated true system
 (:func:`~cct_drake.workflows.calibrate.calibration_plans`: the same problems, seeds, planner
@@ -13,13 +13,15 @@ system.
 ``plan_index`` 0 and ``controls`` and ``nominal_states`` null: it is left out of the quantile
 (or scores ``+inf`` under ``calibration.unplanned: infinite``) and counted, as in
 ``calibrate``. ``manifest.json`` holds the resolved config, the identity the calibration will
-be bound to, the package version and the SHA-256 of ``plans.jsonl``; reading an export checks
-that hash and that the config agrees (:func:`read_export`).
+be bound to, the package version and the SHA-256 of ``plans.jsonl``. ``plans.npz`` holds the
+same numbers in binary, so that reading an export back (:func:`read_export`, which checks both
+files' hashes and that the config agrees) parses no numbers from text.
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 from dataclasses import dataclass
@@ -38,7 +40,7 @@ from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.recorded_system import recorded_system
 
 FORMAT = "cct_drake.plans/1"
-PLANS_NAME, MANIFEST_NAME = "plans.jsonl", "manifest.json"
+PLANS_NAME, MANIFEST_NAME, ARRAYS_NAME = "plans.jsonl", "manifest.json", "plans.npz"
 
 
 def refuse_matched(config: ExperimentConfig) -> None:
@@ -116,7 +118,7 @@ def check_export_dir(out: Path) -> None:
     names = {p.name for p in out.iterdir()}
     if not names:
         return
-    own = names <= {PLANS_NAME, MANIFEST_NAME} and MANIFEST_NAME in names
+    own = names <= {PLANS_NAME, MANIFEST_NAME, ARRAYS_NAME} and MANIFEST_NAME in names
     if own:
         try:
             own = json.loads((out / MANIFEST_NAME).read_text()).get("format") == FORMAT
@@ -128,15 +130,19 @@ def check_export_dir(out: Path) -> None:
 
 
 def write_export(out: Path, config: ExperimentConfig, lines: list[dict]) -> str:
-    """Write ``plans.jsonl`` and ``manifest.json`` into ``out``; returns the plans' SHA-256.
+    """Write ``plans.jsonl``, ``manifest.json`` and ``plans.npz`` (the same plans' numbers in
+    binary, which :func:`read_export` reads instead of parsing the text) into ``out``;
+    returns the plans' SHA-256.
 
     Each file is written beside its final name and moved there, so an interrupted export
     leaves no half file under the final name.
     """
     text = "".join(json.dumps(line) + "\n" for line in lines).encode()
     sha = hashlib.sha256(text).hexdigest()
+    arrays = _arrays(lines)
     manifest = {"format": FORMAT, "cct_drake_version": cct_drake.__version__,
-                "plans_sha256": sha, "n_plans": sum(ln["controls"] is not None for ln in lines),
+                "plans_sha256": sha, "arrays_sha256": hashlib.sha256(arrays).hexdigest(),
+                "n_plans": sum(ln["controls"] is not None for ln in lines),
                 "n_problems": config.calibration.n_problems,
                 "problems_without_plans": sum(ln["controls"] is None for ln in lines),
                 "identity": export_identity(config, sha),
@@ -144,8 +150,42 @@ def write_export(out: Path, config: ExperimentConfig, lines: list[dict]) -> str:
                 "config": config.model_dump(mode="json")}
     out.mkdir(parents=True, exist_ok=True)
     _write_atomic(out / PLANS_NAME, text)
+    _write_atomic(out / ARRAYS_NAME, arrays)
     _write_atomic(out / MANIFEST_NAME, json.dumps(manifest, indent=1).encode())
     return sha
+
+
+def _arrays(lines: list[dict]) -> bytes:
+    """The numbers of ``plans.jsonl`` as one ``.npz``: per plan its id, indices, start and
+    number of steps (-1: no plan), and every plan's controls and nominal states stacked."""
+    solved = [ln for ln in lines if ln["controls"] is not None]
+    buffer = io.BytesIO()
+    np.savez(buffer, plan_id=np.array([ln["plan_id"] for ln in lines]),
+             problem_index=np.array([ln["problem_index"] for ln in lines], dtype=int),
+             plan_index=np.array([ln["plan_index"] for ln in lines], dtype=int),
+             x_init=np.array([ln["x_init"] for ln in lines], dtype=float),
+             n_steps=np.array([-1 if ln["controls"] is None else len(ln["controls"])
+                               for ln in lines], dtype=int),
+             controls=np.concatenate([np.asarray(ln["controls"], float) for ln in solved])
+             if solved else np.empty((0, 0)),
+             nominal_states=np.concatenate([np.asarray(ln["nominal_states"], float)
+                                            for ln in solved]) if solved else np.empty((0, 0)))
+    return buffer.getvalue()
+
+
+def _plans_of(arrays) -> dict[str, Plan]:
+    """The plans of :func:`_arrays`' file, by id in file order."""
+    plans, c, s = {}, 0, 0
+    for k, pid in enumerate(arrays["plan_id"].tolist()):
+        steps = int(arrays["n_steps"][k])
+        controls = states = None
+        if steps >= 0:
+            controls = arrays["controls"][c: c + steps]
+            states = arrays["nominal_states"][s: s + steps + 1]
+            c, s = c + steps, s + steps + 1
+        plans[pid] = Plan(pid, int(arrays["problem_index"][k]), int(arrays["plan_index"][k]),
+                          arrays["x_init"][k], controls, states)
+    return plans
 
 
 def _write_atomic(path: Path, data: bytes) -> None:
@@ -193,6 +233,7 @@ def read_export(directory: Path, config: ExperimentConfig) -> PlanSet:
     try:
         manifest = json.loads((directory / MANIFEST_NAME).read_text())
         data = (directory / PLANS_NAME).read_bytes()
+        arrays = (directory / ARRAYS_NAME).read_bytes()
     except OSError as err:
         raise ValueError(f"--plans {directory}: cannot read {err.filename} "
                          f"({err.strerror.lower()})") from None
@@ -201,21 +242,16 @@ def read_export(directory: Path, config: ExperimentConfig) -> PlanSet:
     if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
         raise ValueError(f"--plans {directory}: not a plan export (no {FORMAT} manifest)")
     sha = hashlib.sha256(data).hexdigest()
-    if sha != manifest.get("plans_sha256"):
-        raise ValueError(f"--plans {directory}: {PLANS_NAME} does not match the manifest's "
-                         "sha256 (it was changed after export-plans wrote it)")
+    for name, content, key in ((PLANS_NAME, data, "plans_sha256"),
+                               (ARRAYS_NAME, arrays, "arrays_sha256")):
+        if hashlib.sha256(content).hexdigest() != manifest.get(key):
+            raise ValueError(f"--plans {directory}: {name} does not match the manifest's "
+                             "sha256 (it was changed after export-plans wrote it)")
     found = identity_mismatch(manifest.get("plans_depend_on", {}), plans_identity(config))
     if found:
         raise ValueError(f"--plans {directory}: made for another config or planner: {found}")
-    plans = {}
-    for text in data.decode().splitlines():
-        line = json.loads(text)
-        controls, states = line["controls"], line["nominal_states"]
-        plans[line["plan_id"]] = Plan(line["plan_id"], int(line["problem_index"]),
-                                      int(line["plan_index"]),
-                                      np.asarray(line["x_init"], dtype=float),
-                                      None if controls is None else np.asarray(controls, float),
-                                      None if states is None else np.asarray(states, float))
+    with np.load(io.BytesIO(arrays), allow_pickle=False) as loaded:
+        plans = _plans_of({key: loaded[key] for key in loaded.files})  # each read once
     _check_rollouts(plans.values(), build.nominal_model(config.system), directory)
     return PlanSet(plans, sha, int(manifest["n_problems"]))
 
