@@ -246,14 +246,14 @@ def calibrate(
     _check_sampleable(config)
     if planner is not None:
         config = config.model_copy(update={"planner": _planner_config(config, planner)})
+    cli_recorded.check_record_options(plans, executions, store_path)
     started, start = time.time(), time.perf_counter()
     store = None if store_path is None else _open_store(store_path, "--store")
     try:
         with _executor(executor, workers, address) as ex:
             if plans is not None or executions is not None:
                 calibrations = cli_recorded.recorded_calibrations(
-                    config, plans, executions, missing, start_tolerance, store, workers,
-                    quiet, ex)
+                    config, plans, executions, missing, start_tolerance, workers, quiet, ex)
             else:
                 calibrations = calibrate_scores(config, workers, progress=not quiet,
                                                 store=store, executor=ex)

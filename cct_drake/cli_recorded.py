@@ -39,17 +39,22 @@ StartTolOpt = Annotated[
 ]
 
 
-def recorded_calibrations(config, plans: Path | None, executions: Path | None, missing: str,
-                          start_tolerance: float, store, workers, quiet, executor) -> dict:
+def check_record_options(plans: Path | None, executions: Path | None, store) -> None:
+    """Refuse, before anything is opened, ``--plans`` without ``--executions`` (or the
+    reverse), and ``--store`` with them."""
+    if (plans is None) != (executions is None):
+        raise UsageError("--plans and --executions go together (the export and what the "
+                         "robot did with it)")
+    if plans is not None and store is not None:
+        raise UsageError("--store is not used with --executions (nothing is simulated)")
+
+
+def recorded_calibrations(config, plans: Path, executions: Path, missing: str,
+                          start_tolerance: float, workers, quiet, executor) -> dict:
     """``calibrate --plans DIR --executions FILE``: one calibration per score, keyed by
     ``("recorded", score)``."""
     from cct_drake.workflows.recorded_calibration import calibrate_recorded
 
-    if plans is None or executions is None:
-        raise UsageError("--plans and --executions go together (the export and what the "
-                         "robot did with it)")
-    if store is not None:
-        raise UsageError("--store is not used with --executions (nothing is simulated)")
     return calibrate_recorded(config, plans, executions, missing, start_tolerance, workers,
                               progress=not quiet, executor=executor)
 

@@ -367,3 +367,15 @@ def test_nominal_states_that_are_not_the_rollout_are_refused(setup, tmp_path):
     write_export(tmp_path / "export", setup.config, lines)  # a consistent hash, edited states
     with pytest.raises(ValueError, match="not its controls' rollout"):
         read_export(tmp_path / "export", setup.config)
+
+
+def test_record_options_go_together_and_refuse_a_store(setup, tmp_path):
+    path = _jsonl(tmp_path / "e.jsonl", setup.records)
+    store = tmp_path / "store.sqlite"
+    for args, message in [(("--plans", setup.export), "go together"),
+                          (("--executions", path), "go together"),
+                          (("--plans", setup.export, "--executions", path, "--store", store),
+                           "--store is not used")]:
+        result = _run("calibrate", setup.config_path, *args, "--out", tmp_path / "cal.json")
+        assert result.exit_code == 2 and message in result.stderr, result.output
+    assert not store.exists() and not (tmp_path / "cal.json").exists()
