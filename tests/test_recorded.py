@@ -281,6 +281,9 @@ def test_plans_edited_or_of_another_config_are_refused(setup, tmp_path):
     result = _run("export-plans", matched_path, "--out", tmp_path / "m")
     assert result.exit_code == 2 and "deployment-matched is not supported" in result.stderr
     assert not (tmp_path / "m").exists()
+    result = _run("calibrate", matched_path, "--plans", export, "--executions", path,
+                  "--out", tmp_path / "cal.json")
+    assert result.exit_code == 2 and "deployment-matched is not supported" in result.stderr
 
 
 def test_export_refuses_a_folder_of_user_files_and_replaces_its_own(setup, tmp_path):
