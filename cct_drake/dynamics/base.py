@@ -113,6 +113,10 @@ class Dynamics(abc.ABC):
     distance_weights: tuple[float, ...] | None = None
     """Weights of the squared coordinate differences when states are compared (None: all 1)."""
     stochastic: bool = False
+    state_names: tuple[str, ...] = ()
+    """Names of the state coordinates, in order (the columns of a recorded execution)."""
+    control_names: tuple[str, ...] = ()
+    """Names of the control coordinates, in order."""
 
     @property
     def control_mid(self) -> np.ndarray:
@@ -155,6 +159,11 @@ class Dynamics(abc.ABC):
         for t in range(horizon):
             states[:, t + 1] = self.step(states[:, t], controls[:, t], rng)
         return states[0] if single else states
+
+    def execute(self, controls, x_init, rng: np.random.Generator | None = None) -> np.ndarray:
+        """The :class:`~cct_drake.dynamics.true_system.TrueSystem` interface: a model executes
+        a plan by its rollout."""
+        return self.rollout(x_init, controls, rng)
 
     def step_with_jacobians(self, states: np.ndarray, controls: np.ndarray):
         """Next states and Jacobians for a batch of steps.
