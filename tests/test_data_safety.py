@@ -281,6 +281,12 @@ SOLVE = ["solve", "{config}", "--problem", "0", "--alpha", "0.5", "--quiet"]
      "--json"),
     (["train-nominal", "{train}", "--out", "{train}"], "--out {train}",
      "the config (CONFIG)"),
+    (["calibrate", "{config}", "--plans", "{mine}", "--executions", "{mine}/r.json", "--out",
+      "{mine}/r.json"], "--out {mine}/r.json", "--executions"),
+    (["certify", "{config}", "--calibration", "{cal}", "--plan", "{mine}/r.json", "--alpha",
+      "0.5", "--json", "{mine}/r.json"], "--json {mine}/r.json", "--plan"),
+    (["certify", "{config}", "--calibration", "{cal}", "--plan", "{mine}/r.json", "--alpha",
+      "0.5", "--json", "{cal}"], "--json {cal}", "--calibration"),
 ])
 def test_an_output_that_is_an_input_is_refused_naming_both_roles(tmp_path, args, output, role):
     paths = _mine(tmp_path)
