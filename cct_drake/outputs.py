@@ -5,8 +5,10 @@ every output path is checked first: a file must not be a directory and must be c
 nearest existing folder writable), a result directory must not be a file. An existing file is
 overwritten, as by any command-line tool, except one of the command's own inputs (its config,
 calibration, checkpoint, store or cache: ``inputs``), which is refused naming both roles of
-the path; result directories are guarded by their store (see
-:mod:`cct_drake.workflows.store`) and by :func:`check_output_dir`'s ``writes``.
+the path. A result directory must not hold an input under a name the run writes
+(:func:`check_output_dir`'s ``writes``), and must be new, empty or a run's own (its store,
+``runs``) unless forced: a folder of the user's files is not silently written into. A run's
+own directory is guarded by its store (:mod:`cct_drake.workflows.store`).
 """
 
 from __future__ import annotations
