@@ -161,7 +161,7 @@ def _chosen_system(entries: list[Calibration], beta: float | None, label: str | 
     if not chosen:
         systems = [(c.label, c.identity.get("true_system", {}).get("beta")) for c in entries]
         reason = beta_unknown(beta, systems, "the file's")
-        raise CalibrationMismatch(f"calibration mismatch: {reason}")
+        raise CalibrationMismatch(f"calibration mismatch: true_system.beta: {reason}")
     return chosen
 
 
