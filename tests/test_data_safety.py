@@ -228,7 +228,7 @@ def _live_tasks(path: Path) -> int:
 
 
 @pytest.mark.slow
-def test_sigterm_is_the_ctrl_c_line_with_exit_143_and_the_store_resumes(tmp_path):
+def test_sigterm_is_the_ctrl_c_line_with_exit_143_and_keeps_the_store(tmp_path):
     config = _yaml(tmp_path, {"calibration": {"n_problems": 400, "plans_per_problem": 2},
                               "evaluation": {"n_problems": 4, "alphas": [0.5]}})
     out = tmp_path / "run"
@@ -244,7 +244,9 @@ def test_sigterm_is_the_ctrl_c_line_with_exit_143_and_the_store_resumes(tmp_path
     assert re.fullmatch(r"interrupted; (\d+) tasks stored in .*store\.sqlite, rerun with "
                         r"--resume\n", err), err
     stored = int(re.search(r"(\d+) tasks", err).group(1))
-    assert stored == _store_tasks(out / "store.sqlite") >= 3
+    assert stored == _store_tasks(out / "store.sqlite") >= 3  # it opens: consistent
+    with ResultStore(out / "store.sqlite") as store:
+        assert store.holder() is None  # released: --resume can take it
 
 
 # ----------------------------------------------------------------- A1: outputs that are inputs
