@@ -21,10 +21,17 @@ the wall terms are concave, so their least value is at an end, and an obstacle's
 distance from its centre to the segment less its radius. The goal disc is convex, so a segment
 lies in it when both ends do.
 
+Polygons (obstacles, a workspace outline, a goal) enter through the exact point and
+segment distances of :mod:`cct_drake.polygon_distance`, composed here by the same minimum;
+a circle world passes empty polygon arrays, which leave every value as it was.
+
 Conventions
 -----------
 ``box`` is ``[xmin, ymin, xmax, ymax]``; ``circles`` is a ``(k, 3)`` array of rows
-``[cx, cy, r]``; ``goal`` is ``[cx, cy, r]``. The *free clearance* of a point is its
+``[cx, cy, r]``; ``goal`` is ``[cx, cy, r]``. Polygon obstacles are the three arrays of a
+:class:`~cct_drake.polygon_distance.PolygonSet` (``vertices, starts, bounds``); ``region``
+(the workspace polygon) and ``goal_region`` (a goal polygon) are vertex arrays ``(R, 2)``,
+``(0, 2)`` when there is none. The *free clearance* of a point is its
 Euclidean distance to the complement of the free set (workspace minus obstacles) when the
 point is free, and a negative number when it is not. The closed ball of radius ``q`` around
 the point lies in the free set exactly when the clearance is ``>= q``; likewise for the goal.
@@ -40,10 +47,37 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from cct_drake.geometry_terms import (
+    _as_points,
+    clearance_terms,
+    free_clearance_terms,
+    goal_reach,
+    goal_region_term,
+    segment_clearance_terms,
+)
+from cct_drake.polygon_distance import (
+    PolygonSet,
+    point_polygon_distance,
+    point_polygons_clearance,
+    segment_polygon_term,
+    segment_polygons_clearance,
+)
+
+__all__ = ["PolygonSet", "clearance_terms", "free_clearance", "free_clearance_terms",
+           "goal_clearance", "goal_reach", "goal_region_term", "point_free_clearance",
+           "point_goal_clearance", "point_segment_free_clearance",
+           "point_segment_goal_clearance", "point_tube_free_clearance",
+           "point_tube_goal_clearance", "point_tube_radius", "segment_clearance_terms",
+           "tube_free_clearance", "tube_goal_clearance"]
+
 
 @nb.njit(cache=True, inline="always")
-def point_free_clearance(px, py, box, circles):
-    """Distance of point ``(px, py)`` to the boundary of the free set (negative if not free)."""
+def point_free_clearance(px, py, box, circles, vertices, starts, bounds, region):
+    """Distance of point ``(px, py)`` to the boundary of the free set (negative if not free).
+
+    ``vertices, starts, bounds`` are the polygon obstacles (:class:`PolygonSet`), ``region``
+    the workspace polygon's vertices (``(0, 2)``: the box alone).
+    """
     c = min(px - box[0], py - box[1], box[2] - px, box[3] - py)
     for i in range(circles.shape[0]):
         dx = px - circles[i, 0]
@@ -51,19 +85,26 @@ def point_free_clearance(px, py, box, circles):
         d = np.sqrt(dx * dx + dy * dy) - circles[i, 2]
         if d < c:
             c = d
+    c = point_polygons_clearance(px, py, c, vertices, starts, bounds)
+    if region.shape[0] > 0:
+        c = min(c, -point_polygon_distance(px, py, region, 0, region.shape[0]))
     return c
 
 
 @nb.njit(cache=True, inline="always")
-def point_goal_clearance(px, py, goal):
-    """Distance of point ``(px, py)`` to the goal disc's complement (negative if outside)."""
+def point_goal_clearance(px, py, goal, goal_region):
+    """Distance of point ``(px, py)`` to the goal's complement (negative if outside): the disc
+    ``goal`` or, when ``goal_region`` has vertices, that polygon."""
+    if goal_region.shape[0] > 0:
+        return -point_polygon_distance(px, py, goal_region, 0, goal_region.shape[0])
     dx = px - goal[0]
     dy = py - goal[1]
     return goal[2] - np.sqrt(dx * dx + dy * dy)
 
 
 @nb.njit(cache=True, inline="always")
-def point_segment_free_clearance(ax, ay, bx, by, box, circles):
+def point_segment_free_clearance(ax, ay, bx, by, box, circles, vertices, starts, bounds,
+                                 region):
     """Least free clearance over the segment from ``(ax, ay)`` to ``(bx, by)``."""
     c = min(ax - box[0], ay - box[1], box[2] - ax, box[3] - ay,
             bx - box[0], by - box[1], box[2] - bx, box[3] - by)
@@ -79,13 +120,21 @@ def point_segment_free_clearance(ax, ay, bx, by, box, circles):
         d = np.sqrt(dx * dx + dy * dy) - circles[i, 2]
         if d < c:
             c = d
+    c = segment_polygons_clearance(ax, ay, bx, by, c, vertices, starts, bounds)
+    if region.shape[0] > 0:
+        c = min(c, segment_polygon_term(ax, ay, bx, by, region, 0, region.shape[0], -1.0)[0])
     return c
 
 
 @nb.njit(cache=True, inline="always")
-def point_segment_goal_clearance(ax, ay, bx, by, goal):
-    """Least goal clearance over a segment: that of its worse end (the disc is convex)."""
-    return min(point_goal_clearance(ax, ay, goal), point_goal_clearance(bx, by, goal))
+def point_segment_goal_clearance(ax, ay, bx, by, goal, goal_region):
+    """Least goal clearance over a segment: for the disc that of its worse end (the disc is
+    convex), for a polygon the segment's (:func:`segment_polygon_term`)."""
+    if goal_region.shape[0] > 0:
+        return segment_polygon_term(ax, ay, bx, by, goal_region, 0, goal_region.shape[0],
+                                    -1.0)[0]
+    return min(point_goal_clearance(ax, ay, goal, goal_region),
+               point_goal_clearance(bx, by, goal, goal_region))
 
 
 @nb.njit(cache=True, inline="always")
@@ -97,7 +146,8 @@ def point_tube_radius(dx, dy, offset, slope):
 
 
 @nb.njit(cache=True, inline="always")
-def point_tube_free_clearance(px, py, sx, sy, offset, slope, back, front, box, circles):
+def point_tube_free_clearance(px, py, sx, sy, offset, slope, back, front, box, circles,
+                              vertices, starts, bounds, region):
     """Free clearance of the tube around one state, less its radius (``>= 0``: inside).
 
     The tube of :class:`~cct_drake.problems.Tube` at position ``(px, py)`` with start
@@ -110,65 +160,76 @@ def point_tube_free_clearance(px, py, sx, sy, offset, slope, back, front, box, c
     radius = point_tube_radius(dx, dy, offset, slope)
     if back > 0.0 or front > 0.0:
         return point_segment_free_clearance(px - back * dx, py - back * dy, px + front * dx,
-                                            py + front * dy, box, circles) - radius
-    return point_free_clearance(px, py, box, circles) - radius
+                                            py + front * dy, box, circles, vertices,
+                                            starts, bounds, region) - radius
+    return point_free_clearance(px, py, box, circles, vertices, starts, bounds, region) - radius
 
 
 @nb.njit(cache=True, inline="always")
-def point_tube_goal_clearance(px, py, sx, sy, offset, slope, back, front, goal):
+def point_tube_goal_clearance(px, py, sx, sy, offset, slope, back, front, goal, goal_region):
     """Goal clearance of the tube around one state, less its radius (``>= 0``: inside)."""
     dx = px - sx
     dy = py - sy
     radius = point_tube_radius(dx, dy, offset, slope)
     if back > 0.0 or front > 0.0:
         return point_segment_goal_clearance(px - back * dx, py - back * dy, px + front * dx,
-                                            py + front * dy, goal) - radius
-    return point_goal_clearance(px, py, goal) - radius
+                                            py + front * dy, goal, goal_region) - radius
+    return point_goal_clearance(px, py, goal, goal_region) - radius
 
 
 @nb.njit(cache=True)
-def _tube_free_clearance_batch(points, start, offsets, slopes, back, front, box, circles):
+def _tube_free_clearance_batch(points, start, offsets, slopes, back, front, box, circles,
+                               vertices, starts, bounds, region):
     out = np.empty(points.shape[0])
     for i in range(points.shape[0]):
         out[i] = point_tube_free_clearance(points[i, 0], points[i, 1], start[0], start[1],
                                            offsets[i], slopes[i], back[i], front[i], box,
-                                           circles)
+                                           circles, vertices, starts, bounds, region)
     return out
 
 
 @nb.njit(cache=True)
-def _tube_goal_clearance_batch(points, start, offsets, slopes, back, front, goal):
+def _tube_goal_clearance_batch(points, start, offsets, slopes, back, front, goal,
+                               goal_region):
     out = np.empty(points.shape[0])
     for i in range(points.shape[0]):
         out[i] = point_tube_goal_clearance(points[i, 0], points[i, 1], start[0], start[1],
-                                           offsets[i], slopes[i], back[i], front[i], goal)
+                                           offsets[i], slopes[i], back[i], front[i], goal,
+                                           goal_region)
     return out
 
 
 @nb.njit(cache=True)
-def _free_clearance_batch(points, box, circles):
+def _free_clearance_batch(points, box, circles, vertices, starts, bounds, region):
     out = np.empty(points.shape[0])
     for i in range(points.shape[0]):
-        out[i] = point_free_clearance(points[i, 0], points[i, 1], box, circles)
+        out[i] = point_free_clearance(points[i, 0], points[i, 1], box, circles, vertices,
+                                      starts, bounds, region)
     return out
 
 
 @nb.njit(cache=True)
-def _goal_clearance_batch(points, goal):
+def _goal_clearance_batch(points, goal, goal_region):
     out = np.empty(points.shape[0])
     for i in range(points.shape[0]):
-        out[i] = point_goal_clearance(points[i, 0], points[i, 1], goal)
+        out[i] = point_goal_clearance(points[i, 0], points[i, 1], goal, goal_region)
     return out
 
 
-def _as_points(points) -> tuple[np.ndarray, tuple[int, ...]]:
-    pts = np.ascontiguousarray(points, dtype=np.float64)
-    if pts.shape[-1] != 2:
-        raise ValueError(f"points must have a last axis of size 2, got shape {pts.shape}")
-    return pts.reshape(-1, 2), pts.shape[:-1]
+def _world(box, circles, polygons, region) -> tuple:
+    """The free set's arrays as the compiled functions take them (no polygons: empty)."""
+    polygons = PolygonSet.of([]) if polygons is None else polygons
+    return (np.ascontiguousarray(box, dtype=np.float64),
+            np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3), *polygons,
+            _region(region))
 
 
-def free_clearance(points, box, circles) -> np.ndarray:
+def _region(region) -> np.ndarray:
+    """A region polygon's vertices ``(R, 2)``; ``(0, 2)`` (no polygon) for None."""
+    return np.zeros((0, 2)) if region is None else np.ascontiguousarray(region, dtype=np.float64)
+
+
+def free_clearance(points, box, circles, polygons=None, region=None) -> np.ndarray:
     """Free clearance of many points.
 
     Parameters
@@ -179,6 +240,10 @@ def free_clearance(points, box, circles) -> np.ndarray:
         Workspace rectangle ``[xmin, ymin, xmax, ymax]``.
     circles : array_like, shape (k, 3)
         Circular obstacles ``[cx, cy, r]``.
+    polygons : PolygonSet, optional
+        Polygon obstacles.
+    region : array_like, shape (R, 2), optional
+        The workspace polygon (inside ``box``); the box alone when omitted.
 
     Returns
     -------
@@ -186,16 +251,15 @@ def free_clearance(points, box, circles) -> np.ndarray:
         Distance to the complement of the free set; negative for points that are not free.
     """
     pts, shape = _as_points(points)
-    box = np.ascontiguousarray(box, dtype=np.float64)
-    circles = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
-    return _free_clearance_batch(pts, box, circles).reshape(shape)
+    return _free_clearance_batch(pts, *_world(box, circles, polygons, region)).reshape(shape)
 
 
-def goal_clearance(points, goal) -> np.ndarray:
-    """Goal clearance ``r - ||p - c||`` of many points, shape ``(...)`` for points ``(..., 2)``."""
+def goal_clearance(points, goal, goal_region=None) -> np.ndarray:
+    """Goal clearance of many points, shape ``(...)`` for points ``(..., 2)``: ``r - ||p - c||``
+    for the disc ``goal``, the inside distance for a polygon ``goal_region`` ``(G, 2)``."""
     pts, shape = _as_points(points)
     goal = np.ascontiguousarray(goal, dtype=np.float64)
-    return _goal_clearance_batch(pts, goal).reshape(shape)
+    return _goal_clearance_batch(pts, goal, _region(goal_region)).reshape(shape)
 
 
 def _tube_arrays(points, start, tube):
@@ -205,181 +269,21 @@ def _tube_arrays(points, start, tube):
     return pts, shape, np.ascontiguousarray(start, dtype=np.float64), parts
 
 
-def tube_free_clearance(points, start, tube, box, circles) -> np.ndarray:
+def tube_free_clearance(points, start, tube, box, circles, polygons=None,
+                        region=None) -> np.ndarray:
     """:func:`point_tube_free_clearance` of many positions ``(..., 2)``, shape ``(...)``.
 
     ``tube`` is ``(offsets, slopes, back, front)``, each broadcast to the points' shape: the
-    tube of each point at its own time step.
+    tube of each point at its own time step. The world as for :func:`free_clearance`.
     """
     pts, shape, start, parts = _tube_arrays(points, start, tube)
-    box = np.ascontiguousarray(box, dtype=np.float64)
-    circles = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
-    return _tube_free_clearance_batch(pts, start, *parts, box, circles).reshape(shape)
+    world = _world(box, circles, polygons, region)
+    return _tube_free_clearance_batch(pts, start, *parts, *world).reshape(shape)
 
 
-def tube_goal_clearance(points, start, tube, goal) -> np.ndarray:
+def tube_goal_clearance(points, start, tube, goal, goal_region=None) -> np.ndarray:
     """:func:`point_tube_goal_clearance` of many positions ``(..., 2)``, shape ``(...)``."""
     pts, shape, start, parts = _tube_arrays(points, start, tube)
     goal = np.ascontiguousarray(goal, dtype=np.float64)
-    return _tube_goal_clearance_batch(pts, start, *parts, goal).reshape(shape)
-
-
-def segment_clearance_terms(starts, ends, box, circles):
-    """Per-shape least clearances of segments and their gradients with respect to both ends.
-
-    The segment analogue of :func:`free_clearance_terms`: a wall term is the smaller of its
-    values at the two ends, an obstacle term the distance from the centre to the segment less
-    the radius. The gradient of an obstacle term is that at the segment's closest point
-    (Danskin's theorem), split between the ends in proportion ``1 - s`` and ``s`` of where that
-    point lies.
-
-    Returns
-    -------
-    values : numpy.ndarray, shape (N, 4 + k)
-    grad_start, grad_end : numpy.ndarray, shape (N, 4 + k, 2)
-    """
-    a, _ = _as_points(starts)
-    b, _ = _as_points(ends)
-    box = np.asarray(box, dtype=np.float64)
-    circles = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
-    va, ga = free_clearance_terms(a, box, circles[:0])
-    vb, gb = free_clearance_terms(b, box, circles[:0])
-    use_a = va <= vb
-    n, k = a.shape[0], circles.shape[0]
-    values = np.empty((n, 4 + k))
-    grad_a = np.zeros((n, 4 + k, 2))
-    grad_b = np.zeros((n, 4 + k, 2))
-    values[:, :4] = np.where(use_a, va, vb)
-    grad_a[:, :4] = np.where(use_a[..., None], ga, 0.0)
-    grad_b[:, :4] = np.where(use_a[..., None], 0.0, gb)
-    if k:
-        e = b - a
-        ee = np.sum(e * e, axis=1)[:, None]
-        to_centre = circles[None, :, :2] - a[:, None, :]
-        s = np.sum(to_centre * e[:, None, :], axis=2) / np.where(ee > 0, ee, 1.0)
-        s = np.where(ee > 0, np.clip(s, 0.0, 1.0), 0.0)
-        diff = a[:, None, :] + s[..., None] * e[:, None, :] - circles[None, :, :2]
-        dist = np.sqrt(diff[..., 0] * diff[..., 0] + diff[..., 1] * diff[..., 1])
-        values[:, 4:] = dist - circles[None, :, 2]
-        unit = np.where((dist > 0.0)[..., None], diff / np.where(dist > 0, dist, 1.0)[..., None],
-                        0.0)
-        grad_a[:, 4:] = (1.0 - s)[..., None] * unit
-        grad_b[:, 4:] = s[..., None] * unit
-    return values, grad_a, grad_b
-
-
-def free_clearance_terms(points, box, circles) -> tuple[np.ndarray, np.ndarray]:
-    """Per-shape signed distances and their gradients, for smooth optimisers.
-
-    The free clearance is the minimum of these terms: four wall terms (distance to each side
-    of the workspace, positive inside) followed by one term per obstacle (distance to the
-    circle, positive outside).
-
-    Returns
-    -------
-    values : numpy.ndarray, shape (N, 4 + k)
-    gradients : numpy.ndarray, shape (N, 4 + k, 2)
-        Gradient of each term with respect to the point. At a circle's centre, where the
-        distance is not differentiable, the gradient is taken as zero.
-    """
-    pts, _ = _as_points(points)
-    box = np.asarray(box, dtype=np.float64)
-    circles = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
-    n, k = pts.shape[0], circles.shape[0]
-    values = np.empty((n, 4 + k))
-    grads = np.zeros((n, 4 + k, 2))
-    values[:, 0] = pts[:, 0] - box[0]
-    values[:, 1] = pts[:, 1] - box[1]
-    values[:, 2] = box[2] - pts[:, 0]
-    values[:, 3] = box[3] - pts[:, 1]
-    grads[:, 0, 0], grads[:, 1, 1], grads[:, 2, 0], grads[:, 3, 1] = 1.0, 1.0, -1.0, -1.0
-    if k:
-        diff = pts[:, None, :] - circles[None, :, :2]
-        dist = np.sqrt(diff[..., 0] * diff[..., 0] + diff[..., 1] * diff[..., 1])
-        values[:, 4:] = dist - circles[None, :, 2]
-        safe = np.where(dist > 0.0, dist, 1.0)
-        grads[:, 4:, :] = np.where((dist > 0.0)[..., None], diff / safe[..., None], 0.0)
-    return values, grads
-
-
-def clearance_terms(points, start, tube, box, circles) -> tuple[np.ndarray, np.ndarray]:
-    """Per-shape terms of the free clearance of the tubes around positions, for optimisers.
-
-    The tube's free clearance (:func:`tube_free_clearance`) is ``min(values) - offset``: the
-    terms are those of the tube's segment (:func:`segment_clearance_terms`; for a ball the
-    point's, :func:`free_clearance_terms`) less the growing part ``slope·||δ||`` of the radius
-    (``δ = p - start``). A smooth optimiser constrains every term ``>= offset`` instead of the
-    non-smooth minimum; the constant ``offset`` stays in the bound because moving it into the
-    terms changes the solver's iterates in their last bits (and with them the results).
-
-    Parameters
-    ----------
-    points : array_like, shape (N, 2)
-        Positions in workspace units.
-    start : array_like, shape (2,)
-        The start's position (the tube's displacements are measured from it).
-    tube : Tube
-        The tube of each point: parts of shape ``(N,)`` (``Tube.at`` of the points' steps).
-    box, circles
-        As for :func:`free_clearance`.
-
-    Returns
-    -------
-    values : numpy.ndarray, shape (N, 4 + k)
-        Four wall terms then one per obstacle, in workspace units.
-    gradients : numpy.ndarray, shape (N, 4 + k, 2)
-        Their gradients with respect to the position. A capsule's ends are affine in ``p``
-        with scalar factors, so its gradient is ``(1 - back)·∂/∂a + (1 + front)·∂/∂b``; the
-        slope adds ``-slope·δ/||δ||``.
-    """
-    pts, _ = _as_points(points)
-    start = np.asarray(start, dtype=np.float64)
-    _, slopes, back, front = (np.asarray(part, dtype=np.float64).reshape(-1, 1) for part in tube)
-    delta = pts - start
-    if np.any(back > 0) or np.any(front > 0):
-        values, grad_a, grad_b = segment_clearance_terms(pts - back * delta, pts + front * delta,
-                                                         box, circles)
-        grads = (1.0 - back)[..., None] * grad_a + (1.0 + front)[..., None] * grad_b
-    else:
-        values, grads = free_clearance_terms(pts, box, circles)
-    if np.any(slopes > 0):
-        dist = np.maximum(np.linalg.norm(delta, axis=1, keepdims=True), 1e-12)
-        values = values - slopes * dist
-        grads = grads - (slopes * delta / dist)[:, None, :]
-    return values, grads
-
-
-def goal_reach(point, start, tube, goal, end: int) -> tuple[float, np.ndarray]:
-    """How far from the goal's centre one end of a tube's segment reaches, less the offset.
-
-    The end ``a = start + λ·δ`` (``λ = 1 - back`` for ``end = 0``, ``1 + front`` for
-    ``end = 1``; ``δ = p - start``) has a ball of radius ``offset + slope·||δ||``, which lies
-    in the goal disc exactly when ``||a - g|| + slope·||δ|| <= r - offset``; the disc is
-    convex, so the whole tube lies in it when both ends do (for a ball they coincide). This
-    is the goal's counterpart of :func:`clearance_terms` for a single position.
-
-    Parameters
-    ----------
-    point, start : numpy.ndarray, shape (2,)
-        The position and the start's position.
-    tube : Tube
-        The tube at the position's step (scalar parts).
-    goal : array_like, shape (3,)
-        The goal disc ``[cx, cy, r]``.
-    end : {0, 1}
-
-    Returns
-    -------
-    reach : float
-        ``||a - g|| + slope·||δ||``, in workspace units.
-    gradient : numpy.ndarray, shape (2,)
-        With respect to the position (norms floored at 1e-12 where they vanish).
-    """
-    factor = 1.0 - float(tube.back) if end == 0 else 1.0 + float(tube.front)
-    slope = float(tube.slopes)
-    from_start = point - start
-    to_goal = start + factor * from_start - np.asarray(goal[:2], dtype=np.float64)
-    n_goal = max(float(np.linalg.norm(to_goal)), 1e-12)
-    n_start = max(float(np.linalg.norm(from_start)), 1e-12)
-    return (n_goal + slope * n_start,
-            factor * to_goal / n_goal + slope * from_start / n_start)
+    return _tube_goal_clearance_batch(pts, start, *parts, goal,
+                                      _region(goal_region)).reshape(shape)

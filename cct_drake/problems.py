@@ -25,53 +25,17 @@ Example
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 import numpy as np
 
 from cct_drake import geometry
+from cct_drake.polygon_distance import PolygonSet
+from cct_drake.shapes import Circle, Polygon, Workspace, random_polygon
 from cct_drake.tube import Tube
 
-
-@dataclass(frozen=True)
-class Workspace:
-    """Axis-aligned workspace rectangle, in workspace units."""
-
-    xmin: float
-    ymin: float
-    xmax: float
-    ymax: float
-
-    def __post_init__(self):
-        if not (self.xmax > self.xmin and self.ymax > self.ymin):
-            raise ValueError(f"workspace must have xmax > xmin and ymax > ymin, got {self}")
-
-    def as_array(self) -> np.ndarray:
-        return np.array([self.xmin, self.ymin, self.xmax, self.ymax], dtype=float)
-
-    @property
-    def width(self) -> float:
-        return self.xmax - self.xmin
-
-    @property
-    def height(self) -> float:
-        return self.ymax - self.ymin
-
-
-@dataclass(frozen=True)
-class Circle:
-    """A closed disc: an obstacle or a goal region."""
-
-    center: tuple[float, float]
-    radius: float
-
-    def __post_init__(self):
-        object.__setattr__(self, "center", (float(self.center[0]), float(self.center[1])))
-        object.__setattr__(self, "radius", float(self.radius))
-        if not self.radius > 0:
-            raise ValueError(f"circle radius must be positive, got {self.radius}")
-
-    def as_array(self) -> np.ndarray:
-        return np.array([self.center[0], self.center[1], self.radius], dtype=float)
+__all__ = ["Circle", "PlanningProblem", "Polygon", "ProblemDistribution", "SamplingError",
+           "Tube", "Workspace", "random_polygon"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,10 +45,10 @@ class PlanningProblem:
     Parameters
     ----------
     workspace : Workspace
-    obstacles : tuple of Circle
+    obstacles : tuple of Circle or Polygon
     x_init : numpy.ndarray, shape (n,)
         Full initial state; its position is read through ``position_indices``.
-    goal : Circle
+    goal : Circle or Polygon
         Goal region in the plane.
     horizon : int
         Largest admissible number of control steps ``H``; a plan has ``T <= H`` steps.
@@ -96,9 +60,9 @@ class PlanningProblem:
     """
 
     workspace: Workspace
-    obstacles: tuple[Circle, ...]
+    obstacles: tuple[Circle | Polygon, ...]
     x_init: np.ndarray
-    goal: Circle
+    goal: Circle | Polygon
     horizon: int
     tube: Tube = field(default=None)
     position_indices: tuple[int, int] = (0, 1)
@@ -118,16 +82,40 @@ class PlanningProblem:
         """Workspace as ``[xmin, ymin, xmax, ymax]``."""
         return self.workspace.as_array()
 
-    @property
+    @cached_property
     def circles(self) -> np.ndarray:
-        """Obstacles as a ``(k, 3)`` array of ``[cx, cy, r]``."""
-        if not self.obstacles:
-            return np.zeros((0, 3))
-        return np.stack([o.as_array() for o in self.obstacles])
+        """The circular obstacles as a ``(k, 3)`` array of ``[cx, cy, r]``."""
+        circles = [o.as_array() for o in self.obstacles if isinstance(o, Circle)]
+        return np.stack(circles) if circles else np.zeros((0, 3))
+
+    @cached_property
+    def polygons(self) -> PolygonSet:
+        """The polygon obstacles as flat arrays (empty in a circle world)."""
+        return PolygonSet.of([o.as_array() for o in self.obstacles if isinstance(o, Polygon)])
 
     @property
     def goal_array(self) -> np.ndarray:
-        return self.goal.as_array()
+        """The goal disc ``[cx, cy, r]`` (a polygon's largest inscribed disc)."""
+        return np.array([*self.goal.center, self.goal.radius], dtype=float)
+
+    @property
+    def goal_region(self) -> np.ndarray | None:
+        """The goal polygon's vertices ``(G, 2)``, or None for a goal disc."""
+        return self.goal.as_array() if isinstance(self.goal, Polygon) else None
+
+    @property
+    def world(self) -> tuple:
+        """The arrays of the free set in the order the compiled clearance takes them:
+        ``box, circles, *polygons, region`` (``region`` ``(0, 2)`` without an outline)."""
+        region = self.workspace.region
+        return (self.box, self.circles, *self.polygons,
+                np.zeros((0, 2)) if region is None else region)
+
+    @property
+    def goal_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """``goal_array, goal polygon ((0, 2) for a disc)`` as the compiled clearance takes."""
+        region = self.goal_region
+        return self.goal_array, np.zeros((0, 2)) if region is None else region
 
     @property
     def start(self) -> np.ndarray:
@@ -186,13 +174,44 @@ class PlanningProblem:
         """
         points = np.asarray(points, dtype=float)
         return geometry.tube_free_clearance(points, self.start, self._tube_of(points, steps),
-                                            self.box, self.circles)
+                                            self.box, self.circles, self.polygons,
+                                            self.workspace.region)
 
     def goal_clearance(self, points, steps=None) -> np.ndarray:
         """Clearance of positions to the (tightened) goal's complement; ``>= 0`` means in goal."""
         points = np.asarray(points, dtype=float)
         return geometry.tube_goal_clearance(points, self.start, self._tube_of(points, steps),
-                                            self.goal_array)
+                                            self.goal_array, self.goal_region)
+
+    def clearance_terms(self, points, tube: Tube, shapes=None) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`geometry.clearance_terms <cct_drake.geometry.clearance_terms>` of positions
+        ``(N, 2)`` with their tubes ``tube`` (parts ``(N,)``) in this world.
+
+        The columns are the four walls, the circles, the polygon obstacles, and the workspace
+        polygon if there is one (:attr:`n_shapes` in all). ``shapes`` (ascending column
+        indices) restricts the evaluation to those columns, computing only them.
+        """
+        k, n_poly = len(self.circles), len(self.polygons)
+        region = self.workspace.region
+        if shapes is None:
+            shapes = np.arange(self.n_shapes)
+        shapes = np.asarray(shapes, dtype=int)
+        circles = shapes[(shapes >= 4) & (shapes < 4 + k)] - 4
+        polygons = shapes[(shapes >= 4 + k) & (shapes < 4 + k + n_poly)] - 4 - k
+        use_region = region is not None and bool(np.any(shapes == 4 + k + n_poly))
+        values, grads = geometry.clearance_terms(
+            points, self.start, tube, self.box, self.circles[circles],
+            self.polygons.subset(polygons) if len(polygons) else None,
+            region if use_region else None)
+        n_more = len(circles) + len(polygons) + use_region
+        columns = np.concatenate([shapes[shapes < 4], 4 + np.arange(n_more)])
+        return values[:, columns], grads[:, columns]
+
+    @property
+    def n_shapes(self) -> int:
+        """The number of clearance terms (:meth:`clearance_terms`)."""
+        return (4 + len(self.circles) + len(self.polygons)
+                + (self.workspace.outline is not None))
 
     def _tube_of(self, points: np.ndarray, steps) -> Tube:
         """The tube of each point at its time step (arrays of shape ``points.shape[:-1]``)."""
@@ -213,7 +232,14 @@ class PlanningProblem:
     def goal_room(self) -> np.ndarray:
         """Per step, the largest goal clearance any position has after tightening, ``(H + 1,)``
         (:meth:`Tube.goal_room <cct_drake.tube.Tube.goal_room>`)."""
-        distance = float(np.linalg.norm(np.asarray(self.goal.center) - self.start))
+        if isinstance(self.goal, Polygon):
+            # every goal point has clearance <= the inscribed radius and lies at least the
+            # start's distance to the polygon from the start
+            import shapely
+
+            distance = shapely.Polygon(self.goal.vertices).distance(shapely.Point(self.start))
+        else:
+            distance = float(np.linalg.norm(np.asarray(self.goal.center) - self.start))
         return self.tube.goal_room(self.goal.radius, distance)
 
     # ------------------------------------------------------------------ trajectories
@@ -234,23 +260,39 @@ class PlanningProblem:
 
     # ------------------------------------------------------------------ serialisation
     def to_dict(self) -> dict:
-        """The JSON form used by ``cct-drake solve``."""
+        """The JSON form used by ``cct-drake solve``: the circles under ``obstacles``, the
+        polygon obstacles' vertex lists under ``polygons``, a workspace polygon under
+        ``workspace_polygon`` and a goal polygon under ``goal.polygon`` when used."""
         ws = self.workspace
-        return {
+        goal = {"center": list(self.goal.center), "radius": self.goal.radius}
+        if isinstance(self.goal, Polygon):
+            goal["polygon"] = [list(v) for v in self.goal.vertices]
+        data = {
             "workspace": [ws.xmin, ws.ymin, ws.xmax, ws.ymax],
-            "obstacles": [[*o.center, o.radius] for o in self.obstacles],
+            "obstacles": [[*o.center, o.radius] for o in self.obstacles
+                          if isinstance(o, Circle)],
+            "polygons": [[list(v) for v in o.vertices] for o in self.obstacles
+                         if isinstance(o, Polygon)],
             "x_init": self.x_init.tolist(),
-            "goal": {"center": list(self.goal.center), "radius": self.goal.radius},
+            "goal": goal,
             "horizon": self.horizon,
         }
+        if ws.outline is not None:
+            data["workspace_polygon"] = [list(v) for v in ws.outline.vertices]
+        return data
 
     @classmethod
     def from_dict(cls, data: dict, position_indices: tuple[int, int] = (0, 1)) -> PlanningProblem:
+        outline = data.get("workspace_polygon")
+        goal = data["goal"]
         return cls(
-            workspace=Workspace(*data["workspace"]),
-            obstacles=tuple(Circle((o[0], o[1]), o[2]) for o in data["obstacles"]),
+            workspace=Workspace(*data["workspace"],
+                                outline=None if outline is None else Polygon(outline)),
+            obstacles=(*(Circle((o[0], o[1]), o[2]) for o in data["obstacles"]),
+                       *(Polygon(v) for v in data.get("polygons", []))),
             x_init=np.asarray(data["x_init"], dtype=float),
-            goal=Circle(tuple(data["goal"]["center"]), data["goal"]["radius"]),
+            goal=(Polygon(goal["polygon"]) if "polygon" in goal
+                  else Circle(tuple(goal["center"]), goal["radius"])),
             horizon=int(data["horizon"]),
             position_indices=position_indices,
         )
@@ -277,6 +319,12 @@ class ProblemDistribution:
     space at least ``min_goal_distance`` from the initial position. The rest of the initial
     state comes from ``initial_state(position, rng)`` (the robot decides, e.g. a random
     heading for the Dubins car).
+
+    Beyond the paper (all off by default, and then drawing the same numbers as before):
+    ``fixed_obstacles`` (a map's, :mod:`cct_drake.maps`) are in every problem besides the
+    random ones; ``n_polygons`` random star-shaped polygons (:func:`random_polygon`) are
+    added after the circles; a ``fixed_goal`` (a map's goal) replaces the goal disc, and the
+    start is then drawn at least ``min_goal_distance`` from its centre.
     """
 
     workspace: Workspace
@@ -286,12 +334,28 @@ class ProblemDistribution:
     min_goal_distance: float
     horizon: int
     max_rejections: int = 10_000
+    fixed_obstacles: tuple[Circle | Polygon, ...] = ()
+    n_polygons: int = 0
+    polygon_vertices: tuple[int, int] = (3, 8)
+    polygon_radius: tuple[float, float] = (1.0, 3.0)
+    fixed_goal: Circle | Polygon | None = None
 
     def _describe(self) -> str:
         ws = self.workspace
         lo, hi = self.obstacle_radius
-        return (f"{self.n_obstacles} obstacles of radius {lo:g}-{hi:g} in a "
+        extra = f" and {len(self.fixed_obstacles)} map obstacles" if self.fixed_obstacles else ""
+        return (f"{self.n_obstacles} obstacles of radius {lo:g}-{hi:g}{extra} in a "
                 f"{ws.width:g} x {ws.height:g} workspace")
+
+    def _obstacles(self, rng: np.random.Generator) -> tuple:
+        ws = self.workspace
+        lo, hi = np.array([ws.xmin, ws.ymin]), np.array([ws.xmax, ws.ymax])
+        centers = rng.uniform(lo, hi, size=(self.n_obstacles, 2))
+        radii = rng.uniform(*self.obstacle_radius, size=self.n_obstacles)
+        circles = tuple(Circle(tuple(c), r) for c, r in zip(centers, radii, strict=True))
+        polygons = tuple(random_polygon(rng, rng.uniform(lo, hi), self.polygon_vertices,
+                                        self.polygon_radius) for _ in range(self.n_polygons))
+        return (*self.fixed_obstacles, *circles, *polygons)
 
     def sample(self, rng: np.random.Generator, initial_state, position_indices=(0, 1)):
         """Draw one problem.
@@ -308,16 +372,13 @@ class ProblemDistribution:
         """
         ws = self.workspace
         lo, hi = np.array([ws.xmin, ws.ymin]), np.array([ws.xmax, ws.ymax])
-        centers = rng.uniform(lo, hi, size=(self.n_obstacles, 2))
-        radii = rng.uniform(*self.obstacle_radius, size=self.n_obstacles)
-        obstacles = tuple(Circle(tuple(c), r) for c, r in zip(centers, radii, strict=True))
-        box = ws.as_array()
-        circles = np.column_stack([centers, radii]) if self.n_obstacles else np.zeros((0, 3))
+        world = PlanningProblem(ws, self._obstacles(rng), np.zeros(2), Circle((0, 0), 1), 1)
 
         def free_point(what, condition=None):
             for _ in range(self.max_rejections):
                 p = rng.uniform(lo, hi)
-                if geometry.free_clearance(p[None], box, circles)[0] > 0 and (
+                if geometry.free_clearance(p[None], *world.world[:2], world.polygons,
+                                           ws.region)[0] > 0 and (
                     condition is None or condition(p)
                 ):
                     return p
@@ -327,14 +388,20 @@ class ProblemDistribution:
                 "min_goal_distance"
             )
 
-        start = free_point("start")
-        goal = free_point(f"goal at least {self.min_goal_distance:g} from the start",
-                          lambda p: np.linalg.norm(p - start) >= self.min_goal_distance)
+        far = f"at least {self.min_goal_distance:g} from the "
+        if self.fixed_goal is None:
+            start = free_point("start")
+            goal = Circle(tuple(free_point(f"goal {far}start", lambda p: np.linalg.norm(
+                p - start) >= self.min_goal_distance)), self.goal_radius)
+        else:
+            goal = self.fixed_goal
+            start = free_point(f"start {far}goal", lambda p: np.linalg.norm(
+                p - np.asarray(goal.center)) >= self.min_goal_distance)
         return PlanningProblem(
             workspace=ws,
-            obstacles=obstacles,
+            obstacles=world.obstacles,
             x_init=initial_state(start, rng),
-            goal=Circle(tuple(goal), self.goal_radius),
+            goal=goal,
             horizon=self.horizon,
             position_indices=position_indices,
         )

@@ -190,15 +190,16 @@ def _first_error(err: ValidationError, data) -> str:
     return f"{loc}: {msg}" if loc else msg
 
 
-def parse_config(data: dict, source: str = "config", model=None):
+def parse_config(data: dict, source: str = "config", model=None, context=None):
     """Validate a config mapping as ``model`` (default :class:`ExperimentConfig`); raise
-    :class:`ConfigError` in one line."""
+    :class:`ConfigError` in one line. ``context`` reaches the validators (``config_dir``:
+    the folder relative paths in the config are read from)."""
     if model is None:
         from cct_drake.config.experiment import ExperimentConfig as model
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: expected a mapping at the top level")
     try:
-        return model.model_validate(data)
+        return model.model_validate(data, context=context)
     except ValidationError as err:
         raise ConfigError(f"{source}: {_first_error(err, data)}") from None
 
@@ -236,7 +237,7 @@ def load_config(path, model=None):
         raise ConfigError(f"{path}: not a text file") from None
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: not valid YAML ({_yaml_problem(err)})") from None
-    return parse_config(data, str(path), model)
+    return parse_config(data, str(path), model, {"config_dir": path.parent})
 
 
 def _yaml_problem(err: yaml.YAMLError) -> str:

@@ -8,9 +8,17 @@ The sections chosen by ``name`` (system, planner, score) are in :mod:`.systems`,
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import AfterValidator, Field, field_validator, model_serializer, model_validator
+from pydantic import (
+    AfterValidator,
+    Field,
+    ValidationInfo,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from cct_drake.bounds import (
     NonNegativeFloat,
@@ -39,8 +47,35 @@ PlannerName = Annotated[str, AfterValidator(_registered_planner)]
 """The name of a registered planner."""
 
 
+class InlineObstacle(Section):
+    """One obstacle of ``problems.obstacles``: ``{polygon: [[x, y], ...]}`` or
+    ``{circle: [cx, cy, r]}``."""
+
+    polygon: list[tuple[float, float]] | None = None
+    circle: tuple[float, float, PositiveFloat] | None = None
+
+    @model_validator(mode="after")
+    def _one_shape(self):
+        if (self.polygon is None) == (self.circle is None):
+            raise ValueError("give exactly one of polygon: [[x, y], ...] or circle: [cx, cy, r]")
+        return self
+
+
+PROBLEM_EXTRAS = {"map": None, "obstacles": None, "n_polygons": 0,
+                  "polygon_vertices": (3, 8), "polygon_radius": (1.0, 3.0)}
+"""Keys beyond the paper's, with their defaults: dumped only when set, so that a circle
+world's config dumps (and its calibrations' identities) as before."""
+
+
 class ProblemsConfig(Section):
-    """The distribution of planning problems (paper Sec. V-A)."""
+    """The distribution of planning problems (paper Sec. V-A).
+
+    Beyond the paper's circle worlds (:mod:`cct_drake.maps`): ``map`` is a GeoJSON or WKT
+    file (a relative path is read from the config file's folder) giving the workspace, fixed
+    obstacles and optionally a fixed goal; ``obstacles`` lists fixed obstacles inline;
+    ``n_polygons`` random star-shaped polygons of ``polygon_vertices`` vertices and size
+    ``polygon_radius`` join the ``n_obstacles`` random circles in every problem.
+    """
 
     workspace: tuple[float, float, float, float] = (0.0, 0.0, 25.0, 25.0)
     n_obstacles: NonNegativeInt = 5
@@ -48,6 +83,11 @@ class ProblemsConfig(Section):
     goal_radius: PositiveFloat = 5.0
     min_goal_distance: NonNegativeFloat = 15.0
     horizon: PositiveInt = 500
+    map: str | None = None
+    obstacles: list[InlineObstacle] | None = None
+    n_polygons: NonNegativeInt = 0
+    polygon_vertices: PositiveIntRange = (3, 8)
+    polygon_radius: PositiveFloatRange = (1.0, 3.0)
 
     @field_validator("workspace")
     @classmethod
@@ -56,8 +96,24 @@ class ProblemsConfig(Section):
             raise ValueError("must be [xmin, ymin, xmax, ymax] with xmax > xmin and ymax > ymin")
         return box
 
+    @field_validator("map")
+    @classmethod
+    def _readable_map(cls, path, info: ValidationInfo):
+        from cct_drake.maps import load_map
+
+        folder = (info.context or {}).get("config_dir")
+        if folder is not None and not Path(path).is_absolute():
+            path = str((Path(folder) / path).resolve())
+        load_map(path)  # a MapError (a ValueError) is this key's one-line error
+        return path
+
     @model_validator(mode="after")
     def _goal_fits(self):
+        if self.map is not None:
+            if "workspace" in self.model_fields_set:
+                raise ValueError("workspace: the map gives the workspace; remove this key")
+            self.world()  # inline obstacles inside the map's workspace
+            return self
         width = self.workspace[2] - self.workspace[0]
         height = self.workspace[3] - self.workspace[1]
         if 2 * self.goal_radius > min(width, height):
@@ -70,7 +126,34 @@ class ProblemsConfig(Section):
                 f"min_goal_distance: {self.min_goal_distance} is not below the workspace "
                 f"diagonal {math.hypot(width, height):.4g}, so no goal can be placed"
             )
+        if self.obstacles is not None:
+            self.world()
         return self
+
+    def world(self):
+        """The fixed world (:class:`cct_drake.maps.World`): the map's or the box, with the
+        inline obstacles added, checked."""
+        from cct_drake.maps import World, check_world, inline_obstacles, load_map
+        from cct_drake.shapes import Workspace
+
+        base = (load_map(self.map) if self.map is not None
+                else World(Workspace(*self.workspace), ()))
+        inline = inline_obstacles([o.model_dump() for o in self.obstacles or []])
+        if not inline:
+            return base
+        named = [(f"map obstacle {i}", o) for i, o in enumerate(base.obstacles)] + inline
+        goal = None if base.goal is None else ("map goal", base.goal)
+        return check_world(base.workspace, named, goal, "problems")
+
+    @model_serializer(mode="wrap")
+    def _dump_set_extras(self, handler):
+        data = handler(self)
+        for key, default in PROBLEM_EXTRAS.items():
+            if data.get(key) == default or data.get(key) == list(default or []):
+                data.pop(key, None)
+        if self.map is not None:  # the map's workspace, not the default box
+            data.pop("workspace", None)
+        return data
 
 
 CALIBRATION_METHODS = ("sup-over-plans", "deployment-matched")

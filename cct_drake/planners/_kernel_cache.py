@@ -20,9 +20,10 @@ need a build step per model, which breaks the one-file story of adding a model. 
 module works for any step function that can be imported by name, a user's own file included.
 
 Numba's cache is keyed by the generated file and does not notice changes in the modules the
-kernel calls, so the file name carries a hash of the template, of :mod:`cct_drake.geometry`,
-of this generator and of the step function's own module: any change of that code gives a new
-file and a fresh compile (stale files are harmless; the directory can be deleted at any time).
+kernel calls, so the file name carries a hash of the template, of :mod:`cct_drake.geometry`
+and :mod:`cct_drake.polygon_distance`, of this generator and of the step function's own
+module: any change of that code gives a new file and a fresh compile (stale files are
+harmless; the directory can be deleted at any time).
 
 The directory is ``$CCT_DRAKE_CACHE_DIR`` if set, else ``cct_drake`` in the user's cache
 directory (``$XDG_CACHE_HOME`` or ``~/.cache``); with its first kernel it gets a ``.gitignore``
@@ -47,7 +48,7 @@ from pathlib import Path
 
 from numba.core import event as numba_event
 
-from cct_drake import geometry
+from cct_drake import geometry, polygon_distance
 from cct_drake.planners import _rrt_kernel
 
 logger = logging.getLogger(__name__)
@@ -136,7 +137,8 @@ def _generated_file(step) -> Path:
     """The generated module of ``step`` (written when missing; the source is deterministic)."""
     module, qualname = step.py_func.__module__, step.py_func.__qualname__
     digest = hashlib.sha256()
-    for source_module in (_rrt_kernel, geometry, sys.modules[__name__], sys.modules[module]):
+    for source_module in (_rrt_kernel, geometry, polygon_distance, sys.modules[__name__],
+                          sys.modules[module]):
         digest.update(Path(inspect.getsourcefile(source_module)).read_bytes())
     stem = f"rrt_{module.replace('.', '_')}_{qualname}_{digest.hexdigest()[:16]}"
     path = cache_dir() / f"{stem}.py"

@@ -113,7 +113,12 @@ def rrt_kernel(
     x_init,
     box,
     circles,
+    vertices,
+    starts,
+    bounds,
+    region,
     goal,
+    goal_region,
     margins,
     slopes,
     back,
@@ -138,9 +143,12 @@ def rrt_kernel(
 ):
     """Grow the tree; return ``(solved, iterations, goal_node, parent, control, hold)``.
 
-    Node 0 is ``x_init``. Node ``k > 0`` was reached from ``parent[k]`` by holding
-    ``control[k]`` for ``hold[k]`` steps. On success ``goal_node`` is the node that lies in the
-    goal (the plan ends there); otherwise it is -1.
+    The world is ``box, circles`` and the polygon obstacles ``vertices, starts, bounds``
+    (:class:`~cct_drake.polygon_distance.PolygonSet`) with the workspace polygon ``region``
+    (``(0, 2)``: none); the goal is the disc ``goal`` (also the goal bias's target) or, when
+    ``goal_region`` has vertices, that polygon. Node 0 is ``x_init``. Node ``k > 0`` was
+    reached from ``parent[k]`` by holding ``control[k]`` for ``hold[k]`` steps. On success
+    ``goal_node`` is the node that lies in the goal (the plan ends there); otherwise it is -1.
     """
     np.random.seed(seed)
     n = x_init.shape[0]
@@ -227,14 +235,15 @@ def rrt_kernel(
             if ok:
                 ok = point_tube_free_clearance(nxt[pos_i], nxt[pos_j], x_init[pos_i],
                                                x_init[pos_j], margins[t], slopes[t], back[t],
-                                               front[t], box, circles) >= 0.0
+                                               front[t], box, circles, vertices, starts,
+                                               bounds, region) >= 0.0
             if not ok:
                 break
             x[:] = nxt
             valid = s + 1
             if goal_every_step and point_tube_goal_clearance(
                     x[pos_i], x[pos_j], x_init[pos_i], x_init[pos_j], margins[t], slopes[t],
-                    back[t], front[t], goal) >= 0.0:
+                    back[t], front[t], goal, goal_region) >= 0.0:
                 reached = True
                 break
         if valid == 0:
@@ -245,7 +254,7 @@ def rrt_kernel(
             t = t0 + valid
             reached = point_tube_goal_clearance(x[pos_i], x[pos_j], x_init[pos_i],
                                                 x_init[pos_j], margins[t], slopes[t], back[t],
-                                                front[t], goal) >= 0.0
+                                                front[t], goal, goal_region) >= 0.0
         k = n_nodes
         states[k] = x
         cell = _cell(x[pos_i], x[pos_j], box)

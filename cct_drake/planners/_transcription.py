@@ -61,20 +61,18 @@ class SegmentGroupConstraint:
     eps : float
         Extra margin added to every clearance and state-bound row (see :meth:`bounds`).
     shapes : numpy.ndarray of int
-        Indices of the constrained clearance terms (0-3 walls, ``4 + i`` obstacle ``i``),
-        ascending; only these shapes are evaluated.
+        Indices of the constrained clearance terms (columns of
+        :meth:`PlanningProblem.clearance_terms
+        <cct_drake.problems.PlanningProblem.clearance_terms>`: walls, circles, polygons, the
+        workspace polygon), ascending; only these shapes are evaluated.
     """
 
     def __init__(self, dynamics: Dynamics, problem: PlanningProblem, k0: int, k1: int,
                  hold_steps: int, eps: float, shapes: np.ndarray):
         self.dynamics = dynamics
         self.k0, self.k1, self.h, self.eps = k0, k1, hold_steps, eps
-        self.box = problem.box
-        shapes = np.asarray(shapes, dtype=int)
-        walls, obstacles = shapes[shapes < 4], shapes[shapes >= 4] - 4
-        self.circles = problem.circles[obstacles]
-        # columns of the active shapes among the terms of the walls and the active obstacles
-        self.columns = np.concatenate([walls, 4 + np.arange(len(obstacles))])
+        self.problem = problem
+        self.shapes = np.asarray(shapes, dtype=int)
         self.pos = list(problem.position_indices)
         self.start = problem.start
         self.tube = problem.tube.at(self.steps().ravel())
@@ -82,7 +80,7 @@ class SegmentGroupConstraint:
                                      | np.isfinite(dynamics.state_upper))
         n, m = dynamics.state_dim, dynamics.control_dim
         self.n, self.m, self.g = n, m, k1 - k0
-        self.n_terms = len(shapes)
+        self.n_terms = len(self.shapes)
         self.n_vars = self.g * (n + m) + n
         self.evaluations = 0
 
@@ -132,9 +130,7 @@ class SegmentGroupConstraint:
             d_states[:, j, :, :n] = dx
             d_states[:, j, :, n:] = du
         points = states[..., self.pos].reshape(-1, 2)
-        terms, grads = geometry.clearance_terms(points, self.start, self.tube, self.box,
-                                                self.circles)
-        terms, grads = terms[:, self.columns], grads[:, self.columns]
+        terms, grads = self.problem.clearance_terms(points, self.tube, self.shapes)
         # d term / d (x_k, u_k) = d term / d p  @  d p / d (x_k, u_k)
         d_pos = d_states[:, :, self.pos, :].reshape(g * h, 2, n + m)
         d_terms = (grads @ d_pos).reshape(g, h * self.n_terms, n + m)
@@ -179,18 +175,38 @@ def near_shapes(problem: PlanningProblem, states: np.ndarray, n_knots: int, hold
 
     Returns
     -------
-    numpy.ndarray of bool, shape (n_groups, 4 + k)
+    numpy.ndarray of bool, shape (n_groups, n_shapes)
+        Columns as :meth:`PlanningProblem.clearance_terms
+        <cct_drake.problems.PlanningProblem.clearance_terms>`.
     """
     n_steps = n_knots * hold_steps
     t = np.arange(1, n_steps + 1)
     points = problem.positions(states[np.minimum(t, len(states) - 1)])
-    terms, _ = geometry.clearance_terms(points, problem.start, problem.tube.at(t), problem.box,
-                                        problem.circles)
+    terms, _ = problem.clearance_terms(points, problem.tube.at(t))
     near = terms < distance + problem.tube.offsets[t][:, None]
     steps_per_group = group * hold_steps
     n_groups = -(-n_knots // group)
     return np.array([near[g * steps_per_group:(g + 1) * steps_per_group].any(axis=0)
                      for g in range(n_groups)])
+
+
+class GoalRegionConstraint:
+    """The terminal tube's least inside distance to a polygon goal
+    (:func:`geometry.goal_region_term`), bounded below by the offset ``m_T`` plus ``eps``."""
+
+    def __init__(self, problem: PlanningProblem, step: int):
+        self.region = problem.goal_region
+        self.start = problem.start
+        self.tube = problem.tube.at(step)
+
+    def evaluate(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The value ``(1,)`` and its gradient ``(1, 2)`` at position ``p``."""
+        value, grad = geometry.goal_region_term(p, self.start, self.tube, self.region)
+        return np.array([value]), grad[None, :]
+
+    def __call__(self, z):
+        """Drake's entry point: float or ``AutoDiffXd`` arrays in, the same kind out."""
+        return drake_call(self.evaluate, z)
 
 
 class GoalConstraint:

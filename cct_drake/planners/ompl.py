@@ -77,6 +77,7 @@ from cct_drake.geometry import point_tube_free_clearance, point_tube_goal_cleara
 from cct_drake.planners.base import Planner, PlanResult
 from cct_drake.planners.rrt import compiled_step_of
 from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
+from cct_drake.polygon_distance import PolygonSet
 from cct_drake.problems import PlanningProblem
 
 TWO_PI = 2 * math.pi
@@ -155,24 +156,27 @@ CONFIGS = (OMPLOptions, OMPLKPIECEOptions, OMPLESTOptions)
 
 
 @nb.njit(cache=True)
-def _free(x, t, x_bounds, tube, start, box, circles, pos_i, pos_j):
+def _free(x, t, x_bounds, tube, start, box, circles, vertices, starts, bounds, region, pos_i,
+          pos_j):
     """Whether state ``x (n,)`` at step ``t`` is within the bounds, the horizon and the
-    tightened free set; ``tube`` is ``(4, H + 1)`` (offsets, slopes, back, front)."""
+    tightened free set; ``tube`` is ``(4, H + 1)`` (offsets, slopes, back, front), the world
+    as :attr:`PlanningProblem.world <cct_drake.problems.PlanningProblem.world>` gives it."""
     if t >= tube.shape[1]:
         return False
     for d in range(x.shape[0]):
         if x[d] < x_bounds[0, d] or x[d] > x_bounds[1, d]:
             return False
     return point_tube_free_clearance(x[pos_i], x[pos_j], start[0], start[1], tube[0, t],
-                                     tube[1, t], tube[2, t], tube[3, t], box, circles) >= 0.0
+                                     tube[1, t], tube[2, t], tube[3, t], box, circles,
+                                     vertices, starts, bounds, region) >= 0.0
 
 
 @nb.njit(cache=True)
-def _goal_gap(px, py, t, tube, start, goal):
+def _goal_gap(px, py, t, tube, start, goal, goal_region):
     """How far the tube at position ``(px, py)`` and step ``t`` is from the tightened goal
     (0 inside it): OMPL's distance to the goal."""
     c = point_tube_goal_clearance(px, py, start[0], start[1], tube[0, t], tube[1, t],
-                                  tube[2, t], tube[3, t], goal)
+                                  tube[2, t], tube[3, t], goal, goal_region)
     return 0.0 if c >= 0.0 else -c
 
 
@@ -188,8 +192,8 @@ class _Search:
         self.i, self.j = i, j
         self.tube = np.ascontiguousarray(np.stack(problem.tube))
         self.start = np.ascontiguousarray(problem.start)
-        self.box, self.circles = problem.box, problem.circles
-        self.goal = problem.goal_array
+        self.world = problem.world
+        self.goal, self.goal_region = problem.goal_arrays
         self.x_bounds = np.stack([dynamics.state_lower, dynamics.state_upper])
         self.wrap = frozenset(int(d) for d in np.flatnonzero(planner.metric.wrap))
         self.x, self.u, self.nxt = np.empty(self.n), np.empty(self.m), np.empty(self.n)
@@ -241,8 +245,8 @@ class _Search:
         values, x = state[0], self.x
         for d in range(self.n):
             x[d] = values[d]
-        return _free(x, int(state[1][0]), self.x_bounds, self.tube, self.start, self.box,
-                     self.circles, self.i, self.j)
+        return _free(x, int(state[1][0]), self.x_bounds, self.tube, self.start, *self.world,
+                     self.i, self.j)
 
     def propagate(self, start, control, duration, result) -> None:
         # OMPL calls this once per propagation step (setPropagationStepSize(dt)), so
@@ -261,7 +265,7 @@ class _Search:
     def goal_gap(self, state) -> float:
         values = state[0]
         return _goal_gap(values[self.i], values[self.j], int(state[1][0]), self.tube,
-                         self.start, self.goal)
+                         self.start, self.goal, self.goal_region)
 
     def release(self) -> None:
         """Drop the OMPL objects. They hold this search's callbacks (and the goal holds the
@@ -372,8 +376,8 @@ class OMPLPlanner(Planner):
         x = np.zeros(self.dynamics.state_dim)
         tube, box = np.zeros((4, 1)), np.array([-1.0, -1.0, 1.0, 1.0])
         _free(x, 0, np.stack([x - 1.0, x + 1.0]), tube, np.zeros(2), box, np.zeros((0, 3)),
-              0, 1)
-        _goal_gap(0.0, 0.0, 0, tube, np.zeros(2), np.array([0.0, 0.0, 1.0]))
+              *PolygonSet.of([]), np.zeros((0, 2)), 0, 1)
+        _goal_gap(0.0, 0.0, 0, tube, np.zeros(2), np.array([0.0, 0.0, 1.0]), np.zeros((0, 2)))
         self.step.function(x, np.zeros(self.dynamics.control_dim), self.step.params, x.copy())
 
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:

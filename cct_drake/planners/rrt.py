@@ -94,7 +94,9 @@ def _compile_for(compiled: CompiledStep, dynamics: Dynamics) -> None:
     with compile_notice(kernel, dynamics.name):
         kernel(
             compiled.params, x0, np.array([-1.0, -1.0, 1.0, 1.0]), np.zeros((0, 3)),
-            np.array([5.0, 5.0, 1.0]), *([np.zeros(2)] * 4), dynamics.control_lower,
+            np.zeros((0, 2)), np.zeros(1, np.int64), np.zeros((0, 3)), np.zeros((0, 2)),
+            np.array([5.0, 5.0, 1.0]), np.zeros((0, 2)), *([np.zeros(2)] * 4),
+            dynamics.control_lower,
             dynamics.control_upper, np.full(n, -np.inf), np.full(n, np.inf), np.zeros(n),
             np.zeros(n), np.ones(n), np.zeros(n, dtype=bool), 0.0, 0, 1, 1, 0.0, 1, 1, False, 0,
         )
@@ -174,7 +176,7 @@ class RRTPlanner(Planner):
         c, d, o = self._compiled, self.dynamics, self.options
         i, j = problem.position_indices
         solved, iterations, goal_node, parent, control, hold = rrt_kernel_for(c.function)(
-            c.params, problem.x_init, problem.box, problem.circles, problem.goal_array,
+            c.params, problem.x_init, *problem.world, *problem.goal_arrays,
             *(part.copy() for part in problem.tube), d.control_lower,
             d.control_upper, d.state_lower, d.state_upper, self.sampler.lower,
             self.sampler.upper, self.metric.weights, self.metric.wrap,

@@ -62,6 +62,7 @@ from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, Solve
 from cct_drake.dynamics import Dynamics
 from cct_drake.planners._transcription import (
     GoalConstraint,
+    GoalRegionConstraint,
     SegmentGroupConstraint,
     near_shapes,
 )
@@ -87,7 +88,7 @@ class TrajoptProgram:
     hold_steps : int
     problem : PlanningProblem
     constraints : list of SegmentGroupConstraint
-    active : numpy.ndarray of bool, shape (n_groups, 4 + k)
+    active : numpy.ndarray of bool, shape (n_groups, n_shapes)
         Constrained shapes per group (see :func:`near_shapes`).
     build_time_s : float
     """
@@ -174,7 +175,7 @@ class TrajoptPlanner(Planner):
               active: np.ndarray | None = None) -> TrajoptProgram:
         """The program for ``problem`` with ``T`` from the guess's length (rounded up to ``h``).
 
-        ``active`` (bool, ``(n_groups, 4 + k)``) chooses the constrained shapes per group;
+        ``active`` (bool, ``(n_groups, n_shapes)``) chooses the constrained shapes per group;
         by default those within ``active_distance`` of the guess.
 
         Raises
@@ -222,7 +223,11 @@ class TrajoptPlanner(Planner):
         p_end = x[n_knots, list(problem.position_indices)]
         goal_radius = problem.tube.goal_radius(problem.goal.radius, n_steps) - o.eps
         ends = problem.tube.segment_ends(n_steps)
-        if ends:
+        if problem.goal_region is not None:
+            prog.AddConstraint(GoalRegionConstraint(problem, n_steps),
+                               [problem.tube.offsets[n_steps] + o.eps], [np.inf], p_end,
+                               description="goal")
+        elif ends:
             for end in ends:
                 prog.AddConstraint(GoalConstraint(problem, n_steps, end), [-np.inf],
                                    [goal_radius], p_end, description="goal")

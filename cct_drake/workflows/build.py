@@ -212,6 +212,10 @@ def dynamics_from_identity(identity: dict) -> Dynamics:
 
 
 def problem_distribution(problems: ProblemsConfig) -> ProblemDistribution:
+    if problems.map is not None or problems.obstacles or problems.n_polygons:
+        from cct_drake.maps import map_distribution
+
+        return map_distribution(problems)
     return ProblemDistribution(
         workspace=Workspace(*problems.workspace),
         n_obstacles=problems.n_obstacles,

@@ -1,0 +1,236 @@
+"""Worlds from files and config: GeoJSON and WKT maps, inline obstacles, checked with shapely.
+
+A *world* (:class:`World`) is a workspace, the obstacles every problem on it has, and
+optionally a fixed goal. It comes from
+
+* a GeoJSON file (``.geojson`` / ``.json``): a ``FeatureCollection`` whose features carry a
+  ``role`` property, ``workspace`` (one Polygon), ``obstacle`` (Polygons, MultiPolygons, or a
+  Point with a ``radius`` property: a circle) or ``goal`` (at most one Polygon, or a Point
+  with a ``radius``); an optional ``name`` property names the feature in errors;
+* a WKT file (any other suffix): one feature per line, ``ROLE: WKT`` (``workspace:
+  POLYGON ((...))``), blank lines and lines starting with ``#`` ignored;
+* a config's inline list ``problems.obstacles: [{polygon: [[x, y], ...]}, {circle: [cx, cy,
+  r]}]``.
+
+Every feature is checked (:func:`check_world`) and a bad one is a one-line
+:class:`MapError` naming it: fewer than 3 vertices, a self-intersecting (invalid) polygon,
+holes, an obstacle not inside the workspace, no free space left, a goal outside the
+workspace or wholly inside obstacles. An axis-aligned rectangular workspace is the plain box
+(the planners' fastest path); any other outline is a workspace polygon.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import shapely
+from shapely import wkt as shapely_wkt
+
+from cct_drake.problems import ProblemDistribution
+from cct_drake.shapes import Circle, Polygon, Workspace
+
+ROLES = ("workspace", "obstacle", "goal")
+
+
+class MapError(ValueError):
+    """A map or inline world that cannot be used; the message is one line naming the feature."""
+
+
+@dataclass(frozen=True)
+class World:
+    """A workspace, its fixed obstacles and optionally a fixed goal."""
+
+    workspace: Workspace
+    obstacles: tuple[Circle | Polygon, ...]
+    goal: Circle | Polygon | None = None
+
+
+def _shape(item: Circle | Polygon):
+    if isinstance(item, Circle):
+        return shapely.Point(item.center).buffer(item.radius, quad_segs=64)
+    return shapely.Polygon(item.vertices)
+
+
+def _polygon(coords, name: str) -> Polygon:
+    """A :class:`Polygon` from a ring of coordinates (closing vertex optional), checked."""
+    ring = []
+    for c in coords:  # repeated vertices (and the closing one) dropped
+        vertex = tuple(map(float, c[:2]))
+        if not ring or vertex != ring[-1]:
+            ring.append(vertex)
+    while len(ring) > 1 and ring[0] == ring[-1]:
+        ring.pop()
+    if len(ring) < 3:
+        raise MapError(f"{name}: a polygon needs at least 3 vertices, got {len(ring)}")
+    shape = shapely.Polygon(ring)
+    if not shape.is_valid:
+        raise MapError(f"{name}: not a simple polygon ({shapely.is_valid_reason(shape)})")
+    if shape.area <= 0:
+        raise MapError(f"{name}: the polygon has no area")
+    return Polygon(tuple(ring))
+
+
+def _from_geometry(geometry, name: str, radius=None) -> list[Circle | Polygon]:
+    """The shapes of one shapely geometry (a MultiPolygon gives several)."""
+    if geometry.geom_type == "Point":
+        if radius is None or not float(radius) > 0:
+            raise MapError(f"{name}: a point feature needs a positive 'radius' (a circle)")
+        return [Circle((geometry.x, geometry.y), float(radius))]
+    if geometry.geom_type == "MultiPolygon":
+        return [s for i, part in enumerate(geometry.geoms)
+                for s in _from_geometry(part, f"{name} part {i}")]
+    if geometry.geom_type != "Polygon":
+        raise MapError(f"{name}: expected a Polygon, MultiPolygon or Point, got "
+                       f"{geometry.geom_type}")
+    if len(geometry.interiors):
+        raise MapError(f"{name}: polygons with holes are not supported (give the hole's "
+                       "content as obstacles)")
+    return [_polygon(geometry.exterior.coords, name)]
+
+
+def _geojson_features(text: str, source: str):
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise MapError(f"{source}: not valid JSON ({err.msg}, line {err.lineno})") from None
+    features = data.get("features") if isinstance(data, dict) else None
+    if not isinstance(features, list):
+        raise MapError(f"{source}: expected a GeoJSON FeatureCollection with 'features'")
+    for i, feature in enumerate(features):
+        props = (feature.get("properties") or {}) if isinstance(feature, dict) else {}
+        name = f"{source}: feature {props.get('name', i)!s}"
+        try:
+            geometry = shapely.geometry.shape(feature["geometry"])
+        except (KeyError, TypeError, ValueError, AttributeError, shapely.errors.GEOSException):
+            raise MapError(f"{name}: no readable GeoJSON geometry") from None
+        yield name, props.get("role"), geometry, props.get("radius")
+
+
+def _wkt_features(text: str, source: str):
+    for line_no, line in enumerate(text.splitlines(), 1):
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        role, sep, body = line.partition(":")
+        name = f"{source}: line {line_no}"
+        if not sep:
+            raise MapError(f"{name}: expected 'ROLE: WKT' with ROLE one of {list(ROLES)}")
+        try:
+            geometry = shapely_wkt.loads(body)
+        except shapely.errors.GEOSException:
+            raise MapError(f"{name}: not valid WKT") from None
+        yield name, role.strip(), geometry, None
+
+
+def load_map(path) -> World:
+    """Read and check a GeoJSON or WKT map (see the module).
+
+    Raises
+    ------
+    MapError
+        Unreadable file, unknown role, a bad feature (named), or a world with no free space.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as err:
+        raise MapError(f"{path}: cannot read the map ({getattr(err, 'strerror', None) or err})"
+                       ) from None
+    reader = _geojson_features if path.suffix.lower() in (".geojson", ".json") else _wkt_features
+    parts = {role: [] for role in ROLES}
+    for name, role, geometry, radius in reader(text, str(path)):
+        if role not in ROLES:
+            raise MapError(f"{name}: role must be one of {list(ROLES)}, got {role!r}")
+        parts[role] += [(name, s) for s in _from_geometry(geometry, name, radius)]
+    if len(parts["workspace"]) != 1 or not isinstance(parts["workspace"][0][1], Polygon):
+        raise MapError(f"{path}: needs exactly one workspace polygon, got "
+                       f"{len(parts['workspace'])}")
+    if len(parts["goal"]) > 1:
+        raise MapError(f"{path}: at most one goal, got {len(parts['goal'])}")
+    goal = parts["goal"][0] if parts["goal"] else None
+    return check_world(_workspace(parts["workspace"][0][1]), parts["obstacle"], goal,
+                       str(path))
+
+
+def _workspace(outline: Polygon) -> Workspace:
+    """The box when ``outline`` is an axis-aligned rectangle, else the outline in its box."""
+    workspace = Workspace.of_polygon(outline)
+    box = shapely.box(workspace.xmin, workspace.ymin, workspace.xmax, workspace.ymax)
+    if _shape(outline).symmetric_difference(box).area <= 1e-12 * box.area:
+        return Workspace(workspace.xmin, workspace.ymin, workspace.xmax, workspace.ymax)
+    return workspace
+
+
+def inline_obstacles(items, source: str = "problems.obstacles") -> list:
+    """``(name, shape)`` of a config's inline list ``[{polygon: [...]}, {circle: [...]}]``."""
+    out = []
+    for i, item in enumerate(items):
+        name = f"{source}[{i}]"
+        if item.get("polygon") is not None:
+            out.append((name, _polygon(item["polygon"], name)))
+        else:
+            cx, cy, r = item["circle"]
+            if not r > 0:
+                raise MapError(f"{name}: circle radius must be positive, got {r}")
+            out.append((name, Circle((cx, cy), r)))
+    return out
+
+
+def check_world(workspace: Workspace, obstacles, goal=None, source: str = "map") -> World:
+    """The :class:`World` of named shapes ``[(name, shape), ...]``, checked with shapely.
+
+    Raises
+    ------
+    MapError
+        An obstacle not inside the workspace, no free space, or a goal outside the workspace
+        or wholly inside obstacles (naming the feature).
+    """
+    outline = (_shape(workspace.outline) if workspace.outline is not None
+               else shapely.box(workspace.xmin, workspace.ymin, workspace.xmax, workspace.ymax))
+    for name, shape in obstacles:
+        if not outline.covers(_shape(shape)):
+            raise MapError(f"{name}: the obstacle is not inside the workspace")
+    blocked = shapely.union_all([_shape(s) for _, s in obstacles])
+    free = outline.difference(blocked)
+    if free.area <= 1e-9 * outline.area:
+        raise MapError(f"{source}: the obstacles leave no free space")
+    if goal is not None:
+        name, shape = goal
+        if not outline.covers(_shape(shape)):
+            raise MapError(f"{name}: the goal is not inside the workspace")
+        if _shape(shape).intersection(free).area <= 1e-9 * _shape(shape).area:
+            raise MapError(f"{name}: the goal lies inside obstacles (no free part)")
+        goal = shape
+    return World(workspace, tuple(s for _, s in obstacles), goal)
+
+
+def free_area(world: World) -> float:
+    """The area of the world's free space (for benchmarks comparing worlds)."""
+    ws = world.workspace
+    outline = (_shape(ws.outline) if ws.outline is not None
+               else shapely.box(ws.xmin, ws.ymin, ws.xmax, ws.ymax))
+    return float(outline.difference(shapely.union_all([_shape(s) for s in world.obstacles]))
+                 .area)
+
+
+def map_distribution(problems) -> ProblemDistribution:
+    """The distribution of a ``problems`` config section with a map, inline obstacles or
+    random polygons: the paper's start and goal sampling on the fixed world
+    (:meth:`ProblemsConfig.world <cct_drake.config.experiment.ProblemsConfig.world>`), with
+    the section's random circles and polygons added in every problem."""
+    world = problems.world()
+    return ProblemDistribution(
+        workspace=world.workspace,
+        n_obstacles=problems.n_obstacles,
+        obstacle_radius=tuple(problems.obstacle_radius),
+        goal_radius=problems.goal_radius,
+        min_goal_distance=problems.min_goal_distance,
+        horizon=problems.horizon,
+        fixed_obstacles=world.obstacles,
+        n_polygons=problems.n_polygons,
+        polygon_vertices=tuple(problems.polygon_vertices),
+        polygon_radius=tuple(problems.polygon_radius),
+        fixed_goal=world.goal,
+    )

@@ -1,0 +1,39 @@
+# The paper's method and auto on a polygon map: a 40 x 25 warehouse hall: eight shelves in two rows, an L-shaped desk and a pillar (experiments/maps/warehouse.geojson).
+# Starts uniform in the free space, goal discs (radius 3.0) centred uniformly in the free space
+# at least 20.0 from the start (the paper's sampling on a fixed world); the paper's nominal
+# car, the paper's 5 % slowdown and a turn-rate gain error (3 % less turn than commanded), as
+# in dubins_mismatches.yaml. Checked by experiments/map_guarantee.py:
+#   cct-drake experiment experiments/configs/map_warehouse.yaml --out runs/map_warehouse
+#   python experiments/map_guarantee.py runs/map_warehouse
+seed: 0
+system:
+  name: dubins
+  dt: 0.1
+  speed: 1.0
+  max_turn_rate: 1.0
+  betas: [0.05]
+  true_systems:
+    - {label: gain=0.97, turn_gain: 0.97}
+problems:
+  map: ../maps/warehouse.geojson
+  n_obstacles: 0
+  goal_radius: 3.0
+  min_goal_distance: 20.0
+  horizon: 600
+planner:
+  name: rrt
+  max_iterations: 3000
+  goal_bias: 0.05
+  hold_steps: [1, 20]
+calibration:
+  n_problems: 60
+  plans_per_problem: 5
+  score:
+    - full-state
+    - position
+    - {name: displacement-normalized, norm: position}
+    - {name: auto, fit_fraction: 0.3}
+evaluation:
+  n_problems: 60
+  alphas: [0.5, 0.3, 0.1]
+  baseline: false
