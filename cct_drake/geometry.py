@@ -72,11 +72,14 @@ __all__ = ["PolygonSet", "clearance_terms", "free_clearance", "free_clearance_te
 
 
 @nb.njit(cache=True, inline="always")
-def point_free_clearance(px, py, box, circles, vertices, starts, bounds, region):
+def point_free_clearance(px, py, box, circles, vertices, starts, bounds, region, cap):
     """Distance of point ``(px, py)`` to the boundary of the free set (negative if not free).
 
     ``vertices, starts, bounds`` are the polygon obstacles (:class:`PolygonSet`), ``region``
-    the workspace polygon's vertices (``(0, 2)``: the box alone).
+    the workspace polygon's vertices (``(0, 2)``: the box alone). ``cap`` (``inf`` for the
+    exact value) lets the polygons be skipped once the answer is known to reach it: the
+    value is exact below ``cap`` and at least ``cap`` otherwise
+    (:func:`~cct_drake.polygon_distance.point_polygons_clearance`).
     """
     c = min(px - box[0], py - box[1], box[2] - px, box[3] - py)
     for i in range(circles.shape[0]):
@@ -85,7 +88,7 @@ def point_free_clearance(px, py, box, circles, vertices, starts, bounds, region)
         d = np.sqrt(dx * dx + dy * dy) - circles[i, 2]
         if d < c:
             c = d
-    c = point_polygons_clearance(px, py, c, vertices, starts, bounds)
+    c = point_polygons_clearance(px, py, c, cap, vertices, starts, bounds)
     if region.shape[0] > 0:
         c = min(c, -point_polygon_distance(px, py, region, 0, region.shape[0]))
     return c
@@ -104,7 +107,7 @@ def point_goal_clearance(px, py, goal, goal_region):
 
 @nb.njit(cache=True, inline="always")
 def point_segment_free_clearance(ax, ay, bx, by, box, circles, vertices, starts, bounds,
-                                 region):
+                                 region, cap):
     """Least free clearance over the segment from ``(ax, ay)`` to ``(bx, by)``."""
     c = min(ax - box[0], ay - box[1], box[2] - ax, box[3] - ay,
             bx - box[0], by - box[1], box[2] - bx, box[3] - by)
@@ -120,7 +123,7 @@ def point_segment_free_clearance(ax, ay, bx, by, box, circles, vertices, starts,
         d = np.sqrt(dx * dx + dy * dy) - circles[i, 2]
         if d < c:
             c = d
-    c = segment_polygons_clearance(ax, ay, bx, by, c, vertices, starts, bounds)
+    c = segment_polygons_clearance(ax, ay, bx, by, c, cap, vertices, starts, bounds)
     if region.shape[0] > 0:
         c = min(c, segment_polygon_term(ax, ay, bx, by, region, 0, region.shape[0], -1.0)[0])
     return c
@@ -147,13 +150,16 @@ def point_tube_radius(dx, dy, offset, slope):
 
 @nb.njit(cache=True, inline="always")
 def point_tube_free_clearance(px, py, sx, sy, offset, slope, back, front, box, circles,
-                              vertices, starts, bounds, region):
+                              vertices, starts, bounds, region, cap):
     """Free clearance of the tube around one state, less its radius (``>= 0``: inside).
 
     The tube of :class:`~cct_drake.problems.Tube` at position ``(px, py)`` with start
     ``(sx, sy)``: balls of radius ``offset + slope·||δ||`` on the segment from ``p - back·δ`` to
     ``p + front·δ``, ``δ = p - s``. This is the one definition the RRT kernel and the
-    batched checks (certificate, evaluation, plan verification) share.
+    batched checks (certificate, evaluation, plan verification) share: the batched ones pass
+    ``cap = inf`` (the exact value), the planners, which only ask whether it is ``>= 0``,
+    pass ``cap = 0`` (the value is then exact below 0 and ``>= 0`` otherwise, the same
+    answer, with far polygons skipped).
     """
     dx = px - sx
     dy = py - sy
@@ -161,8 +167,9 @@ def point_tube_free_clearance(px, py, sx, sy, offset, slope, back, front, box, c
     if back > 0.0 or front > 0.0:
         return point_segment_free_clearance(px - back * dx, py - back * dy, px + front * dx,
                                             py + front * dy, box, circles, vertices,
-                                            starts, bounds, region) - radius
-    return point_free_clearance(px, py, box, circles, vertices, starts, bounds, region) - radius
+                                            starts, bounds, region, cap + radius) - radius
+    return point_free_clearance(px, py, box, circles, vertices, starts, bounds, region,
+                                cap + radius) - radius
 
 
 @nb.njit(cache=True, inline="always")
@@ -184,7 +191,7 @@ def _tube_free_clearance_batch(points, start, offsets, slopes, back, front, box,
     for i in range(points.shape[0]):
         out[i] = point_tube_free_clearance(points[i, 0], points[i, 1], start[0], start[1],
                                            offsets[i], slopes[i], back[i], front[i], box,
-                                           circles, vertices, starts, bounds, region)
+                                           circles, vertices, starts, bounds, region, np.inf)
     return out
 
 
@@ -204,7 +211,7 @@ def _free_clearance_batch(points, box, circles, vertices, starts, bounds, region
     out = np.empty(points.shape[0])
     for i in range(points.shape[0]):
         out[i] = point_free_clearance(points[i, 0], points[i, 1], box, circles, vertices,
-                                      starts, bounds, region)
+                                      starts, bounds, region, np.inf)
     return out
 
 

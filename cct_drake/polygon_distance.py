@@ -237,27 +237,36 @@ def segment_polygon_term(ax, ay, bx, by, vertices, lo, hi, sign):
 
 
 @nb.njit(cache=True, inline="always")
-def point_polygons_clearance(px, py, c, vertices, starts, bounds):
-    """``min(c, least signed distance of p to the polygons)``, skipping polygons whose
-    bounding disc is farther than ``c`` (exact: such a polygon's distance is >= ``c``)."""
+def point_polygons_clearance(px, py, c, cap, vertices, starts, bounds):
+    """``min(c, least signed distance of p to the polygons)`` where that is below ``cap``,
+    else a value ``>= cap``.
+
+    A polygon whose bounding disc lies farther than ``min(c, cap)`` and the polygons seen so
+    far is skipped: its distance is at least that. With ``cap = inf`` the value is exact; a
+    caller that only asks whether the clearance reaches ``r`` passes ``cap = r`` and gets the
+    same answer while skipping nearly every polygon.
+    """
+    bound = min(c, cap)
     for i in range(starts.shape[0] - 1):
         dx = px - bounds[i, 0]
         dy = py - bounds[i, 1]
         far = np.sqrt(dx * dx + dy * dy) - bounds[i, 2]
-        if far > 0.0 and far >= c:
+        if far > 0.0 and far >= bound:
             continue
         d = point_polygon_distance(px, py, vertices, starts[i], starts[i + 1])
         if d < c:
             c = d
+            bound = min(bound, d)
     return c
 
 
 @nb.njit(cache=True, inline="always")
-def segment_polygons_clearance(ax, ay, bx, by, c, vertices, starts, bounds):
-    """``min(c, least signed distance of the segment to the polygons)``, skipping far ones."""
+def segment_polygons_clearance(ax, ay, bx, by, c, cap, vertices, starts, bounds):
+    """:func:`point_polygons_clearance` of the segment ``[a, b]``."""
     ex = bx - ax
     ey = by - ay
     ee = ex * ex + ey * ey
+    bound = min(c, cap)
     for i in range(starts.shape[0] - 1):
         s = 0.0
         if ee > 0.0:
@@ -265,11 +274,12 @@ def segment_polygons_clearance(ax, ay, bx, by, c, vertices, starts, bounds):
         dx = ax + s * ex - bounds[i, 0]
         dy = ay + s * ey - bounds[i, 1]
         far = np.sqrt(dx * dx + dy * dy) - bounds[i, 2]
-        if far > 0.0 and far >= c:
+        if far > 0.0 and far >= bound:
             continue
         d = segment_polygon_term(ax, ay, bx, by, vertices, starts[i], starts[i + 1], 1.0)[0]
         if d < c:
             c = d
+            bound = min(bound, d)
     return c
 
 

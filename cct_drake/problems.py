@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -183,29 +184,34 @@ class PlanningProblem:
         return geometry.tube_goal_clearance(points, self.start, self._tube_of(points, steps),
                                             self.goal_array, self.goal_region)
 
-    def clearance_terms(self, points, tube: Tube, shapes=None) -> tuple[np.ndarray, np.ndarray]:
+    def clearance_terms(self, points, tube: Tube, shapes: ShapeSelection | None = None
+                        ) -> tuple[np.ndarray, np.ndarray]:
         """:func:`geometry.clearance_terms <cct_drake.geometry.clearance_terms>` of positions
         ``(N, 2)`` with their tubes ``tube`` (parts ``(N,)``) in this world.
 
         The columns are the four walls, the circles, the polygon obstacles, and the workspace
-        polygon if there is one (:attr:`n_shapes` in all). ``shapes`` (ascending column
-        indices) restricts the evaluation to those columns, computing only them.
+        polygon if there is one (:attr:`n_shapes` in all); a selection of them
+        (:meth:`select`) computes only those.
         """
+        shapes = self.select() if shapes is None else shapes
+        values, grads = geometry.clearance_terms(points, self.start, tube, self.box,
+                                                 shapes.circles, shapes.polygons, shapes.region)
+        return values[:, shapes.columns], grads[:, shapes.columns]
+
+    def select(self, shapes=None) -> ShapeSelection:
+        """The shapes of :meth:`clearance_terms`' columns ``shapes`` (ascending; all by
+        default), made once for repeated evaluation."""
         k, n_poly = len(self.circles), len(self.polygons)
-        region = self.workspace.region
-        if shapes is None:
-            shapes = np.arange(self.n_shapes)
-        shapes = np.asarray(shapes, dtype=int)
+        shapes = np.arange(self.n_shapes) if shapes is None else np.asarray(shapes, dtype=int)
         circles = shapes[(shapes >= 4) & (shapes < 4 + k)] - 4
         polygons = shapes[(shapes >= 4 + k) & (shapes < 4 + k + n_poly)] - 4 - k
+        region = self.workspace.region
         use_region = region is not None and bool(np.any(shapes == 4 + k + n_poly))
-        values, grads = geometry.clearance_terms(
-            points, self.start, tube, self.box, self.circles[circles],
-            self.polygons.subset(polygons) if len(polygons) else None,
-            region if use_region else None)
         n_more = len(circles) + len(polygons) + use_region
-        columns = np.concatenate([shapes[shapes < 4], 4 + np.arange(n_more)])
-        return values[:, columns], grads[:, columns]
+        return ShapeSelection(self.circles[circles],
+                              self.polygons.subset(polygons) if len(polygons) else None,
+                              region if use_region else None,
+                              np.concatenate([shapes[shapes < 4], 4 + np.arange(n_more)]))
 
     @property
     def n_shapes(self) -> int:
@@ -304,6 +310,16 @@ class PlanningProblem:
             f"x_init={np.round(self.x_init, 3).tolist()}, goal=({self.goal.center[0]:.3g}, "
             f"{self.goal.center[1]:.3g}, r={self.goal.radius:.3g}), H={self.horizon}{tight})"
         )
+
+
+class ShapeSelection(NamedTuple):
+    """Some of a problem's shapes, as :func:`geometry.clearance_terms
+    <cct_drake.geometry.clearance_terms>` takes them, and the columns of its walls kept."""
+
+    circles: np.ndarray
+    polygons: PolygonSet | None
+    region: np.ndarray | None
+    columns: np.ndarray
 
 
 class SamplingError(ValueError):

@@ -14,8 +14,10 @@ from matplotlib.patches import Circle as CirclePatch
 from matplotlib.patches import Polygon, Rectangle
 
 from cct_drake.problems import PlanningProblem
+from cct_drake.problems import Polygon as ProblemPolygon
 from cct_drake.stats import FEW_PLANS, wilson_interval
 from cct_drake.tube import Tube
+from cct_drake.viz_polygons import plot_polygons
 
 TIGHT_STYLE = {"fill": False, "linestyle": "--", "linewidth": 1.0}
 TUBE_STYLE = {"color": "tab:blue", "alpha": 0.08, "lw": 0}
@@ -40,12 +42,14 @@ def plot_problem(problem: PlanningProblem, ax=None, margin: float | None = None)
     margin = float(problem.tube.offsets.max()) if margin is None else margin
     ax.add_patch(Rectangle((ws.xmin, ws.ymin), ws.width, ws.height, fill=False, color="k",
                            gid=WORKSPACE_GID))
-    for i, obs in enumerate(problem.obstacles):
+    for i, obs in enumerate(_circles(problem)):
         ax.add_patch(CirclePatch(obs.center, obs.radius, color="0.35", zorder=2,
                                  label="obstacle" if i == 0 else None))
     goal = problem.goal
-    _clip_to_workspace(ax, CirclePatch(goal.center, goal.radius, color="tab:green", alpha=0.25,
-                                       label="goal"))
+    if not isinstance(goal, ProblemPolygon):
+        _clip_to_workspace(ax, CirclePatch(goal.center, goal.radius, color="tab:green",
+                                           alpha=0.25, label="goal"))
+    plot_polygons(problem, ax, margin, f"tightened by {margin:.3g}")
     if margin > 0:
         _plot_tightened(problem, ax, margin, f"tightened by {margin:.3g}")
     start = problem.positions(problem.x_init)
@@ -59,6 +63,11 @@ def plot_problem(problem: PlanningProblem, ax=None, margin: float | None = None)
     return fig
 
 
+def _circles(problem: PlanningProblem) -> list:
+    """The circular obstacles (the polygons are :func:`plot_polygons`')."""
+    return [o for o in problem.obstacles if not isinstance(o, ProblemPolygon)]
+
+
 def _clip_to_workspace(ax, patch) -> None:
     """Add ``patch`` drawn only inside the workspace (the rectangle :func:`plot_problem`
     drew)."""
@@ -70,13 +79,13 @@ def _plot_tightened(problem: PlanningProblem, ax, margin: float, label: str) -> 
     """The free and goal sets shrunk by ``margin``: dashed red walls and obstacles, a dashed
     green goal."""
     ws, goal = problem.workspace, problem.goal
-    if ws.width > 2 * margin and ws.height > 2 * margin:
+    if ws.outline is None and ws.width > 2 * margin and ws.height > 2 * margin:
         ax.add_patch(Rectangle((ws.xmin + margin, ws.ymin + margin), ws.width - 2 * margin,
                                ws.height - 2 * margin, color="tab:red", **TIGHT_STYLE))
-    for i, obs in enumerate(problem.obstacles):
+    for i, obs in enumerate(_circles(problem)):
         ax.add_patch(CirclePatch(obs.center, obs.radius + margin, color="tab:red",
                                  label=label if i == 0 else None, **TIGHT_STYLE))
-    if goal.radius > margin:
+    if goal.radius > margin and not isinstance(goal, ProblemPolygon):
         _clip_to_workspace(ax, CirclePatch(goal.center, goal.radius - margin, color="tab:green",
                                            label="tightened goal", **TIGHT_STYLE))
 

@@ -225,3 +225,39 @@ def test_circle_world_config_dumps_as_before():
     assert set(cfg.problems.model_dump(mode="json")) == {
         "workspace", "n_obstacles", "obstacle_radius", "goal_radius", "min_goal_distance",
         "horizon"}
+
+
+def test_picture_draws_polygons_and_their_tightened_sets():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.patches import Polygon as PolygonPatch
+
+    from cct_drake import viz
+
+    problem = _polygon_problem(Polygon(((18, 7), (23, 7), (23, 13), (18, 13))))
+    fig = viz.plot_problem(problem.tightened(0.5))
+    patches = [p for p in fig.axes[0].patches if isinstance(p, PolygonPatch)]
+    # wall, its inflated outline, the workspace outline and its erosion, the goal and its erosion
+    assert len(patches) == 6
+    labels = {p.get_label() for p in patches}
+    assert {"polygon obstacle", "workspace", "goal", "tightened goal"} <= labels
+
+
+@pytest.mark.parametrize("tube", [(0.0, 0.0, 0.0, 0.0), (0.1, 0.05, 0.3, 0.1)],
+                         ids=["ball", "sloped-capsule"])
+def test_trajopt_polygon_constraint_jacobian_matches_finite_differences(tube, car):
+    from cct_drake.planners._transcription import SegmentGroupConstraint
+    from cct_drake.tube import Tube
+
+    problem = _polygon_problem(Polygon(((18, 7), (23, 7), (23, 13), (18, 13)))).tightened(
+        Tube(*tube))
+    con = SegmentGroupConstraint(car, problem, 2, 5, 10, 1e-3, np.arange(problem.n_shapes))
+    z = np.random.default_rng(0).uniform(2.0, 20.0, con.n_vars)
+    values, jac = con.evaluate(z)
+    step = 1e-6
+    numeric = np.stack([(con.evaluate(z + step * e)[0] - values) / step
+                        for e in np.eye(con.n_vars)], axis=1)
+    # the least distance to a polygon has kinks where two features tie: allow a few rows
+    rows_ok = np.all(np.abs(jac - numeric) < 1e-4, axis=1)
+    assert rows_ok.mean() > 0.97

@@ -14,6 +14,7 @@ from typing import Annotated, Literal
 from pydantic import (
     AfterValidator,
     Field,
+    PrivateAttr,
     ValidationInfo,
     field_validator,
     model_serializer,
@@ -96,19 +97,22 @@ class ProblemsConfig(Section):
             raise ValueError("must be [xmin, ymin, xmax, ymax] with xmax > xmin and ymax > ymin")
         return box
 
+    _config_dir: str | None = PrivateAttr(default=None)
+
     @field_validator("map")
     @classmethod
     def _readable_map(cls, path, info: ValidationInfo):
         from cct_drake.maps import load_map
 
-        folder = (info.context or {}).get("config_dir")
-        if folder is not None and not Path(path).is_absolute():
-            path = str((Path(folder) / path).resolve())
-        load_map(path)  # a MapError (a ValueError) is this key's one-line error
+        load_map(_resolved(path, info.context))  # a MapError is this key's one-line error
         return path
 
     @model_validator(mode="after")
-    def _goal_fits(self):
+    def _goal_fits(self, info: ValidationInfo):
+        # the dump keeps the path as written; the folder it is read from stays with the config
+        folder = (info.context or {}).get("config_dir")
+        object.__setattr__(self, "_config_dir",
+                           None if folder is None else str(Path(folder).resolve()))
         if self.map is not None:
             if "workspace" in self.model_fields_set:
                 raise ValueError("workspace: the map gives the workspace; remove this key")
@@ -136,7 +140,7 @@ class ProblemsConfig(Section):
         from cct_drake.maps import World, check_world, inline_obstacles, load_map
         from cct_drake.shapes import Workspace
 
-        base = (load_map(self.map) if self.map is not None
+        base = (load_map(self.map_file()) if self.map is not None
                 else World(Workspace(*self.workspace), ()))
         inline = inline_obstacles([o.model_dump() for o in self.obstacles or []])
         if not inline:
@@ -144,6 +148,14 @@ class ProblemsConfig(Section):
         named = [(f"map obstacle {i}", o) for i, o in enumerate(base.obstacles)] + inline
         goal = None if base.goal is None else ("map goal", base.goal)
         return check_world(base.workspace, named, goal, "problems")
+
+    def map_file(self) -> str | None:
+        """The map's path, a relative one taken from the config file's folder."""
+        return None if self.map is None else _resolved(self.map, self.context())
+
+    def context(self) -> dict | None:
+        """The validation context this section was read with (the config's folder)."""
+        return None if self._config_dir is None else {"config_dir": self._config_dir}
 
     @model_serializer(mode="wrap")
     def _dump_set_extras(self, handler):
@@ -154,6 +166,14 @@ class ProblemsConfig(Section):
         if self.map is not None:  # the map's workspace, not the default box
             data.pop("workspace", None)
         return data
+
+
+def _resolved(path: str, context: dict | None) -> str:
+    """``path``, read from the context's ``config_dir`` when relative."""
+    folder = (context or {}).get("config_dir")
+    if folder is None or Path(path).is_absolute():
+        return path
+    return str(Path(folder) / path)
 
 
 CALIBRATION_METHODS = ("sup-over-plans", "deployment-matched")
@@ -314,7 +334,8 @@ class ExperimentConfig(Section):
         >>> cfg.updated({"calibration": {"n_problems": 20}}).calibration.n_problems
         20
         """
-        return parse_config(_deep_merge(self.model_dump(mode="json"), changes), "updated config")
+        return parse_config(_deep_merge(self.model_dump(mode="json"), changes), "updated config",
+                            context=self.problems.context())
 
 
 def _deep_merge(base: dict, changes: dict) -> dict:

@@ -236,7 +236,7 @@ def rrt_kernel(
                 ok = point_tube_free_clearance(nxt[pos_i], nxt[pos_j], x_init[pos_i],
                                                x_init[pos_j], margins[t], slopes[t], back[t],
                                                front[t], box, circles, vertices, starts,
-                                               bounds, region) >= 0.0
+                                               bounds, region, 0.0) >= 0.0
             if not ok:
                 break
             x[:] = nxt

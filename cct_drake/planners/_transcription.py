@@ -72,7 +72,7 @@ class SegmentGroupConstraint:
         self.dynamics = dynamics
         self.k0, self.k1, self.h, self.eps = k0, k1, hold_steps, eps
         self.problem = problem
-        self.shapes = np.asarray(shapes, dtype=int)
+        self.shapes = problem.select(shapes)
         self.pos = list(problem.position_indices)
         self.start = problem.start
         self.tube = problem.tube.at(self.steps().ravel())
@@ -80,7 +80,7 @@ class SegmentGroupConstraint:
                                      | np.isfinite(dynamics.state_upper))
         n, m = dynamics.state_dim, dynamics.control_dim
         self.n, self.m, self.g = n, m, k1 - k0
-        self.n_terms = len(self.shapes)
+        self.n_terms = len(shapes)
         self.n_vars = self.g * (n + m) + n
         self.evaluations = 0
 

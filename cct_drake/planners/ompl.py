@@ -168,7 +168,7 @@ def _free(x, t, x_bounds, tube, start, box, circles, vertices, starts, bounds, r
             return False
     return point_tube_free_clearance(x[pos_i], x[pos_j], start[0], start[1], tube[0, t],
                                      tube[1, t], tube[2, t], tube[3, t], box, circles,
-                                     vertices, starts, bounds, region) >= 0.0
+                                     vertices, starts, bounds, region, 0.0) >= 0.0
 
 
 @nb.njit(cache=True)

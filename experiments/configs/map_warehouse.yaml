@@ -1,10 +1,12 @@
-# The paper's method and auto on a polygon map: a 40 x 25 warehouse hall: eight shelves in two rows, an L-shaped desk and a pillar (experiments/maps/warehouse.geojson).
+# The paper's method and auto on a polygon map: a 40 x 25 warehouse hall with eight shelves
+# in two rows, an L-shaped desk and a pillar (experiments/maps/warehouse.geojson).
 # Starts uniform in the free space, goal discs (radius 3.0) centred uniformly in the free space
 # at least 20.0 from the start (the paper's sampling on a fixed world); the paper's nominal
-# car, the paper's 5 % slowdown and a turn-rate gain error (3 % less turn than commanded), as
-# in dubins_mismatches.yaml. Checked by experiments/map_guarantee.py:
+# car, the paper's 5 % slowdown, a turn-rate gain error (3 % less turn than commanded) and a
+# heading drift of 0.003 rad/s, as in dubins_mismatches.yaml.
+# Checked (with the other map) by experiments/map_guarantee.py:
 #   cct-drake experiment experiments/configs/map_warehouse.yaml --out runs/map_warehouse
-#   python experiments/map_guarantee.py runs/map_warehouse
+#   python experiments/map_guarantee.py --out runs/map_guarantee
 seed: 0
 system:
   name: dubins
@@ -14,6 +16,7 @@ system:
   betas: [0.05]
   true_systems:
     - {label: gain=0.97, turn_gain: 0.97}
+    - {label: drift=0.003, heading_drift: 0.003}
 problems:
   map: ../maps/warehouse.geojson
   n_obstacles: 0
