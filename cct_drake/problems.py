@@ -266,9 +266,10 @@ class PlanningProblem:
 
     # ------------------------------------------------------------------ serialisation
     def to_dict(self) -> dict:
-        """The JSON form used by ``cct-drake solve``: the circles under ``obstacles``, the
-        polygon obstacles' vertex lists under ``polygons``, a workspace polygon under
-        ``workspace_polygon`` and a goal polygon under ``goal.polygon`` when used."""
+        """The JSON form used by ``cct-drake solve``: the circles under ``obstacles``; where
+        used, the polygon obstacles' vertex lists under ``polygons``, a workspace polygon
+        under ``workspace_polygon`` and a goal polygon under ``goal.polygon`` (a circle
+        world's document is as before)."""
         ws = self.workspace
         goal = {"center": list(self.goal.center), "radius": self.goal.radius}
         if isinstance(self.goal, Polygon):
@@ -277,12 +278,14 @@ class PlanningProblem:
             "workspace": [ws.xmin, ws.ymin, ws.xmax, ws.ymax],
             "obstacles": [[*o.center, o.radius] for o in self.obstacles
                           if isinstance(o, Circle)],
-            "polygons": [[list(v) for v in o.vertices] for o in self.obstacles
-                         if isinstance(o, Polygon)],
             "x_init": self.x_init.tolist(),
             "goal": goal,
             "horizon": self.horizon,
         }
+        polygons = [[list(v) for v in o.vertices] for o in self.obstacles
+                    if isinstance(o, Polygon)]
+        if polygons:
+            data["polygons"] = polygons
         if ws.outline is not None:
             data["workspace_polygon"] = [list(v) for v in ws.outline.vertices]
         return data

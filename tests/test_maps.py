@@ -2,6 +2,7 @@
 
 import json
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -261,3 +262,30 @@ def test_trajopt_polygon_constraint_jacobian_matches_finite_differences(tube, ca
     # the least distance to a polygon has kinks where two features tie: allow a few rows
     rows_ok = np.all(np.abs(jac - numeric) < 1e-4, axis=1)
     assert rows_ok.mean() > 0.97
+
+
+@pytest.mark.slow
+def test_cli_solve_on_a_map_writes_polygons_and_a_picture(tmp_path):
+    from typer.testing import CliRunner
+
+    from cct_drake.cli import app
+
+    config = tmp_path / "map.yaml"
+    config.write_text(
+        "system: {name: dubins, betas: [0.05]}\n"
+        f"problems: {{map: {Path(MAPS['corridor']).resolve()}, n_obstacles: 0,"
+        " goal_radius: 2.5, min_goal_distance: 12.0, horizon: 600}\n"
+        "planner: {name: rrt, max_iterations: 5000}\n"
+        "calibration: {n_problems: 12, plans_per_problem: 2}\n")
+    out_json, out_png = tmp_path / "solve.json", tmp_path / "solve.png"
+    result = CliRunner().invoke(app, ["solve", str(config), "--problem", "1", "--alpha", "0.5",
+                                      "--json", str(out_json), "--plot", str(out_png),
+                                      "--workers", "1"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads(out_json.read_text())
+    assert len(doc["problem"]["polygons"]) == 3 and len(doc["problem"]["workspace_polygon"]) == 6
+    problem = PlanningProblem.from_dict(doc["problem"])
+    if doc["certified"]:
+        radii = np.full(len(doc["nominal_states"]), doc["q"])
+        assert _balls_pass_shapely(problem, np.array(doc["nominal_states"]), radii)
+    assert out_png.stat().st_size > 10_000
