@@ -16,7 +16,8 @@ are
 * terminal: ``||p_T - g||^2 <= (r_g - m_T - eps)^2`` when the tube at ``T`` is one ball of
   radius ``m_T`` (a convex quadratic constraint), else, for each end of the tube's segment,
   its reach from the goal's centre (:func:`~cct_drake.geometry.goal_reach`) ``<= r_g - m_T -
-  eps``.
+  eps``; for a goal polygon, the tube's least inside distance to it
+  (:func:`~cct_drake.geometry.goal_region_term`) ``>= m_T + eps``.
 
 ``eps`` (default 1e-3 workspace units) is a small extra margin over the problem's own: solvers
 return points that violate constraints by up to their feasibility tolerance (SNOPT ~1e-5), and
@@ -220,22 +221,7 @@ class TrajoptPlanner(Planner):
             prog.AddConstraint(con, lower, upper, variables,
                                description=f"segments {k0}-{k1 - 1}")
             constraints.append(con)
-        p_end = x[n_knots, list(problem.position_indices)]
-        goal_radius = problem.tube.goal_radius(problem.goal.radius, n_steps) - o.eps
-        ends = problem.tube.segment_ends(n_steps)
-        if problem.goal_region is not None:
-            prog.AddConstraint(GoalRegionConstraint(problem, n_steps),
-                               [problem.tube.offsets[n_steps] + o.eps], [np.inf], p_end,
-                               description="goal")
-        elif ends:
-            for end in ends:
-                prog.AddConstraint(GoalConstraint(problem, n_steps, end), [-np.inf],
-                                   [goal_radius], p_end, description="goal")
-        else:
-            # ||p_T - g||^2 <= r^2, as 0.5 p' (2I) p - 2 g'p <= r^2 - g'g
-            g = np.asarray(problem.goal.center)
-            prog.AddQuadraticConstraint(2 * np.eye(2), -2 * g, -np.inf,
-                                        goal_radius**2 - g @ g, p_end)
+        _add_goal(prog, problem, n_steps, x[n_knots, list(problem.position_indices)], o.eps)
         if o.cost == "control-effort":
             prog.AddQuadraticCost(2 * h * d.dt * np.eye(n_knots * m), np.zeros(n_knots * m),
                                   u.ravel(), is_convex=True)
@@ -418,6 +404,26 @@ class TrajoptPlanner(Planner):
         guess = InitialGuess(np.repeat(x_init[None], horizon + 1, axis=0),
                              np.repeat(d.control_mid[None], horizon, axis=0))
         self.plan_from(problem, guess)
+
+
+def _add_goal(prog: MathematicalProgram, problem: PlanningProblem, n_steps: int, p_end,
+              eps: float) -> None:
+    """The terminal constraint: the tube at ``T`` inside the goal, ``eps`` to spare."""
+    goal_radius = problem.tube.goal_radius(problem.goal.radius, n_steps) - eps
+    ends = problem.tube.segment_ends(n_steps)
+    if problem.goal_region is not None:
+        prog.AddConstraint(GoalRegionConstraint(problem, n_steps),
+                           [problem.tube.offsets[n_steps] + eps], [np.inf], p_end,
+                           description="goal")
+    elif ends:
+        for end in ends:
+            prog.AddConstraint(GoalConstraint(problem, n_steps, end), [-np.inf],
+                               [goal_radius], p_end, description="goal")
+    else:
+        # ||p_T - g||^2 <= r^2, as 0.5 p' (2I) p - 2 g'p <= r^2 - g'g
+        g = np.asarray(problem.goal.center)
+        prog.AddQuadraticConstraint(2 * np.eye(2), -2 * g, -np.inf,
+                                    goal_radius**2 - g @ g, p_end)
 
 
 def _polyline_length(z):
