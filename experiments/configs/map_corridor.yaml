@@ -2,7 +2,7 @@
 # obstacle whose teeth form corridors 3 wide, a U-shaped obstacle and a block
 # (experiments/maps/corridor.wkt).
 # Starts uniform in the free space, goal discs (radius 2.5) centred uniformly in the free space
-# at least 12.0 from the start (the paper's sampling on a fixed world); the paper's nominal
+# at least 10.0 from the start (the paper's sampling on a fixed world); the paper's nominal
 # car, the paper's 5 % slowdown, a turn-rate gain error (3 % less turn than commanded) and a
 # heading drift of 0.003 rad/s, as in dubins_mismatches.yaml.
 # Checked (with the other map) by experiments/map_guarantee.py:
@@ -22,7 +22,7 @@ problems:
   map: ../maps/corridor.wkt
   n_obstacles: 0
   goal_radius: 2.5
-  min_goal_distance: 12.0
+  min_goal_distance: 10.0
   horizon: 600
 planner:
   name: rrt

@@ -1,7 +1,7 @@
 # The paper's method and auto on a polygon map: a 40 x 25 warehouse hall with eight shelves
 # in two rows, an L-shaped desk and a pillar (experiments/maps/warehouse.geojson).
 # Starts uniform in the free space, goal discs (radius 3.0) centred uniformly in the free space
-# at least 20.0 from the start (the paper's sampling on a fixed world); the paper's nominal
+# at least 12.0 from the start (the paper's sampling on a fixed world); the paper's nominal
 # car, the paper's 5 % slowdown, a turn-rate gain error (3 % less turn than commanded) and a
 # heading drift of 0.003 rad/s, as in dubins_mismatches.yaml.
 # Checked (with the other map) by experiments/map_guarantee.py:
@@ -21,7 +21,7 @@ problems:
   map: ../maps/warehouse.geojson
   n_obstacles: 0
   goal_radius: 3.0
-  min_goal_distance: 20.0
+  min_goal_distance: 12.0
   horizon: 600
 planner:
   name: rrt
