@@ -1,7 +1,9 @@
 """Speed on polygon maps: the RRT on polygons against circles and against OMPL, rrt+trajopt.
 
-    python experiments/bench_maps.py                      # the figures of docs/maps.md
+    OPENBLAS_NUM_THREADS=1 python experiments/bench_maps.py     # the figures of docs/maps.md
     python experiments/bench_maps.py --problems 20 --ompl-problems 5
+
+(One BLAS thread: the timed calls run in one thread, whose CPU time is what is measured.)
 
 The polygon world is 20 random star-shaped polygons of 3-8 vertices
 (:func:`cct_drake.problems.random_polygon`, seed 0) in the paper's 25 x 25 workspace; the
@@ -11,22 +13,24 @@ area equals the polygon world's (shapely areas, to 0.1 %). On each world the sam
 least 15 away; pairs free in both worlds) are tightened by ``--margin`` and planned on with
 the Dubins car:
 
-* ``rrt``: median time to solution over the solved problems, on both worlds (target: the
-  polygon world's within 2x of the circle world's);
+* ``rrt``: median time to solution over the solved problems, on both worlds, calls
+  alternating between them (target: the polygon world's within 2x of the circle world's);
 * ``ompl-rrt`` on the polygon world (the first ``--ompl-problems`` problems), the same
   compiled validity checker (:func:`cct_drake.planners.ompl._free`, the RRT's clearance),
   budget, control durations and goal bias: its median time to solution over ours on the
   problems both solved (target >= 10x);
-* ``rrt+trajopt`` on the polygon world: median planning time (target <= 0.2 s).
+* ``rrt+trajopt``: median planning time on both worlds (target on polygons: <= 0.2 s).
 
-Planners are warmed up (compiled, solver loaded) before timing. Timings on a shared machine
-are noisy; the script prints the CPU load it saw.
+Times are CPU seconds of the planner calls (:func:`times`), so that other jobs on a shared
+machine change them little; planners are warmed up (compiled, solver loaded) before timing.
+The script prints the load average it saw.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import time
 
 import numpy as np
 import shapely
@@ -80,12 +84,30 @@ def problem_pairs(worlds, n: int, car, seed: int = 1):
 
 
 def times(planner, problems, margin: float, seed: int = 0):
-    """Planning times ``(n,)`` with NaN where the planner found nothing."""
+    """CPU seconds of each planner call ``(n,)`` (the calling thread's), NaN where it found
+    nothing.
+
+    CPU time rather than wall time: on a machine shared with other jobs the wall time of a
+    call depends on when it ran, the CPU time much less. Every planner here (our RRT,
+    OMPL's, SNOPT) runs in the calling thread; the call covers what ``planning_time_s``
+    covers (search and the plan's verification) and the tightening.
+    """
     out = []
     for i, problem in enumerate(problems):
+        start = time.thread_time()
         result = planner.plan(problem.tightened(margin), np.random.default_rng(seed + i))
-        out.append(result.planning_time_s if result.found else np.nan)
+        spent = time.thread_time() - start
+        out.append(spent if result.found else np.nan)
     return np.array(out)
+
+
+def interleaved(planner, first, second, margin: float):
+    """:func:`times` of two problem lists, alternating calls so both see the same load."""
+    a, b = [], []
+    for i, (p, q) in enumerate(zip(first, second, strict=True)):
+        a.append(times(planner, [p], margin, seed=i)[0])
+        b.append(times(planner, [q], margin, seed=i)[0])
+    return np.array(a), np.array(b)
 
 
 def main() -> None:
@@ -108,7 +130,7 @@ def main() -> None:
         return build.make_planner(cfg.planner_named(name), car)
 
     rrt = planner("rrt")
-    t_poly, t_circ = times(rrt, on_polygons, args.margin), times(rrt, on_circles, args.margin)
+    t_poly, t_circ = interleaved(rrt, on_polygons, on_circles, args.margin)
     med_poly, med_circ = np.nanmedian(t_poly), np.nanmedian(t_circ)
     print(f"rrt: polygons median {1e3 * med_poly:.2f} ms (solved {np.mean(~np.isnan(t_poly)):.2f}),"
           f" circles {1e3 * med_circ:.2f} ms (solved {np.mean(~np.isnan(t_circ)):.2f}); "
@@ -125,9 +147,11 @@ def main() -> None:
               f"{np.mean(~np.isnan(t_ompl)):.2f} of {k}); over ours on the {int(both.sum())} "
               f"both solved: {np.median(t_ompl[both]) / np.median(t_poly[:k][both]):.1f}x "
               f"(target >= 10)")
-    t_seeded = times(planner("rrt+trajopt"), on_polygons, args.margin)
-    print(f"rrt+trajopt on polygons: median {np.nanmedian(t_seeded):.3f} s (solved "
-          f"{np.mean(~np.isnan(t_seeded)):.2f}; target <= 0.2 s)")
+    t_seeded, t_seeded_circ = interleaved(planner("rrt+trajopt"), on_polygons, on_circles,
+                                          args.margin)
+    print(f"rrt+trajopt: polygons median {np.nanmedian(t_seeded):.3f} s (solved "
+          f"{np.mean(~np.isnan(t_seeded)):.2f}; target <= 0.2 s), circles "
+          f"{np.nanmedian(t_seeded_circ):.3f} s (solved {np.mean(~np.isnan(t_seeded_circ)):.2f})")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
 
