@@ -1,8 +1,10 @@
 """Planning problems, their tightening, and the paper's distribution of problems.
 
 A planning problem (paper Sec. II) is ``M = (X, X_free, x_init, X_goal, H)``. Here the free and
-goal sets are cylinders over planar sets of positions: a workspace rectangle minus circular
-obstacles, and a goal disc. Tightening (eq. ``tightened-sets``) keeps the geometry and attaches a
+goal sets are cylinders over planar sets of positions: a workspace rectangle (the paper's; or a
+polygon in it) minus circular (the paper's) and polygonal obstacles, and a goal disc (or
+polygon; the shapes are in :mod:`cct_drake.shapes`, worlds from files in
+:mod:`cct_drake.maps`). Tightening (eq. ``tightened-sets``) keeps the geometry and attaches a
 *tube* (:class:`~cct_drake.tube.Tube`, defined in :mod:`cct_drake.tube`) to every state: a state
 is free in the tightened problem when its tube (per-step balls, optionally growing with the
 distance from the start or reaching along it as a capsule) lies in the original free set, i.e.
