@@ -289,3 +289,25 @@ def test_cli_solve_on_a_map_writes_polygons_and_a_picture(tmp_path):
         radii = np.full(len(doc["nominal_states"]), doc["q"])
         assert _balls_pass_shapely(problem, np.array(doc["nominal_states"]), radii)
     assert out_png.stat().st_size > 10_000
+
+
+def test_an_edited_map_at_the_same_path_is_another_identity(tmp_path):
+    """A map is named by its path; calibrations and stores are bound to its bytes."""
+    from cct_drake.workflows.store import config_hash
+
+    path = tmp_path / "world.wkt"
+    path.write_text("workspace: POLYGON ((0 0, 10 0, 10 10, 0 10, 0 0))\n"
+                    "obstacle: POLYGON ((2 2, 4 2, 3 5, 2 2))\n")
+    config = tmp_path / "config.yaml"
+    config.write_text("system: {name: dubins, betas: [0.05]}\nproblems:\n  map: world.wkt\n"
+                      "  n_obstacles: 0\n  goal_radius: 1.0\n  min_goal_distance: 5.0\n")
+    before = load_config(config)
+    identity, key = build.problems_identity(before.problems), config_hash(before)
+    assert identity["map_sha256"] and identity["map"] == "world.wkt"
+    path.write_text(path.read_text().replace("3 5", "3 6"))  # the same path, another world
+    after = load_config(config)
+    assert after.problems.model_dump() == before.problems.model_dump()  # the dump cannot tell
+    assert build.problems_identity(after.problems)["map_sha256"] != identity["map_sha256"]
+    assert config_hash(after) != key
+    circles = load_config("experiments/configs/dubins_quick.yaml").problems
+    assert build.problems_identity(circles) == circles.model_dump(mode="json")

@@ -311,11 +311,21 @@ def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: Sco
     return {
         "true_system": system.dynamics.identity(),
         "nominal_model": nominal.identity(),
-        "problems": config.problems.model_dump(mode="json"),
+        "problems": problems_identity(config.problems),
         "planner": [dump_registered(p) for p in planners],
         "score": dump_registered(spec),
         "method": method,
     }
+
+
+def problems_identity(problems) -> dict:
+    """The problem distribution's dump, with the SHA-256 of its map file's bytes when it reads
+    one: the config names a map by its path only, and an edited map at the same path must not
+    pass for the one a calibration or a stored run was made on."""
+    dump = problems.model_dump(mode="json")
+    if problems.map is not None:
+        dump["map_sha256"] = file_sha256(problems.map_file())
+    return dump
 
 
 def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningProblem:

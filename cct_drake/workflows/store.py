@@ -114,11 +114,12 @@ def config_hash(config: ExperimentConfig, sections: tuple[str, ...] | None = Non
     The version is part of the hash because results of the same config may change when the
     code does; the nominal model's identity (for a learned model, the hash of its
     checkpoint's bytes) because the config names a checkpoint by its path only, and a
-    retrained checkpoint at the same path must not resume an old run.
+    retrained checkpoint at the same path must not resume an old run; likewise a map file's
+    hash (:func:`~cct_drake.workflows.build.problems_identity`).
     """
-    from cct_drake.workflows.build import nominal_model
+    from cct_drake.workflows.build import nominal_model, problems_identity
 
-    data = config.model_dump(mode="json")
+    data = {**config.model_dump(mode="json"), "problems": problems_identity(config.problems)}
     if sections is not None:
         data = {k: data[k] for k in sections}
     text = json.dumps({"config": data, "nominal_model": nominal_model(config.system).identity(),
