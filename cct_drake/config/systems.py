@@ -55,10 +55,13 @@ class DubinsMismatchConfig(_DubinsMismatch):
         return data
 
     def default_label(self) -> str:
-        nominal = DubinsMismatchConfig()
+        """``gain=0.8_noise=0.05``: every field off the nominal car's, the clip only where it
+        is not the default three ``noise_std``."""
         names = dict(zip(MISMATCHES, ("beta", "gain", "drift", "noise", "clip"), strict=True))
+        nominal = DubinsMismatchConfig().model_dump()
+        nominal["noise_clip"] = default_noise_clip(self.noise_std)
         parts = [f"{short}={getattr(self, key):g}" for key, short in names.items()
-                 if getattr(self, key) != getattr(nominal, key)]
+                 if getattr(self, key) != nominal[key]]
         return "_".join(parts) or "nominal"
 
 
