@@ -13,6 +13,7 @@ from cct_drake.config import ExperimentConfig
 
 
 def _pac(delta: float | None) -> str:
+    """The PAC quantile's part of a caption (none for the paper's quantile)."""
     return "" if delta is None else f", PAC δ={delta:g}"
 
 

@@ -53,6 +53,7 @@ def coverage_interval(summary: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _interval_text(low: np.ndarray, high: np.ndarray) -> list[str]:
+    """Each interval as ``low–high``, or ``–`` without plans."""
     return [f"{lo:.2f}–{hi:.2f}" if np.isfinite(lo) else "–"
             for lo, hi in zip(low, high, strict=True)]
 
