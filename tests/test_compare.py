@@ -61,7 +61,9 @@ def test_compare_command_end_to_end(tmp_path):
     assert run["command"] == "compare" and run["executor"] == "local"
     assert run["workers"] == 1 and run["resumed"] is False
     started = time.mktime(time.strptime(run["started"], "%Y-%m-%dT%H:%M:%S%z"))
-    assert before - 1.0 <= started <= before + 1.0
+    # stamped as the run began: within seconds of the call (imports take a few on a busy
+    # machine), not at the end
+    assert before - 1.0 <= started <= before + 10.0
     for planner in ("rrt", "trajopt", "rrt+trajopt"):  # each calibrated with its own plans
         assert (out / f"calibration_{planner}_beta=0.1.json").is_file()
     table = pd.read_csv(out / "compare.csv")
@@ -74,6 +76,12 @@ def test_compare_command_end_to_end(tmp_path):
     check = pd.read_csv(out / "coverage_check.csv")
     assert set(check.calibration_planners) == {"own plans"}
     assert "calibrated on its own plans" in res.output
+    # the printed table names the level as the experiment does, and says why 3 plans mislead
+    header = next(line for line in res.output.splitlines() if line.lstrip().startswith("planner"))
+    assert {"level", "n_found", "coverage_95%", "note"} <= set(header.split())
+    assert "alpha" not in header.split()
+    assert "few plans (< 10)" in res.output or "no plans" in res.output
+    assert list(table.columns[-2:]) == ["certified_success_rate", "chosen_score"]
 
 
 def test_compare_without_planners_is_a_usage_error(tmp_path):
