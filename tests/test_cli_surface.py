@@ -151,11 +151,11 @@ def test_planner_help_names_every_registered_planner_with_the_ompl_ones(command)
     assert {"ompl-rrt", "ompl-kpiece", "ompl-est"} <= set(named)
 
 
-def test_beta_default_is_described_the_same_in_the_help_and_the_readme():
+def test_beta_default_is_described_the_same_in_the_help_and_the_cli_docs():
     help_text = " ".join(_run("solve", "--help").split())
-    readme = " ".join((CONFIGS.parents[1] / "README.md").read_text().split())
+    docs = " ".join((CONFIGS.parents[1] / "docs" / "cli.md").read_text().split())
     assert f"(default: {BETA_DEFAULT})" in help_text
-    assert f"(default: {BETA_DEFAULT})" in readme
+    assert f"(default: {BETA_DEFAULT})" in docs
 
 
 def test_torch_is_an_extra_that_only_training_needs():

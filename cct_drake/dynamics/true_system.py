@@ -4,8 +4,8 @@ A true system is whatever a plan's controls are executed on to see what the robo
 does: the package's own simulated mismatches (every :class:`~cct_drake.dynamics.Dynamics`
 implements it, by its rollout), a simulator of the user's own plugged in by import path
 (``true_systems: [{name: python, entry: "my_pkg.sim:make", options: {...}}]``,
-:mod:`cct_drake.workflows.plugin_systems`), or a robot, whose executions are recorded instead
-(:mod:`cct_drake.workflows.recorded`).
+:func:`cct_drake.workflows.systems.plugin_true_systems`), or a robot, whose executions
+are recorded instead (:mod:`cct_drake.workflows.recorded`).
 """
 
 from __future__ import annotations

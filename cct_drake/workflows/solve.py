@@ -11,17 +11,19 @@ from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration, CalibrationDiagnostics, diagnose, max_certified_level
 from cct_drake.planners import PlanResult
 from cct_drake.problems import PlanningProblem
-from cct_drake.workflows import build, plugin_systems
+from cct_drake.workflows import build
 from cct_drake.workflows import recorded_system as recorded
 from cct_drake.workflows.evaluate import PlanEvaluation, plan_at_level
 from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.systems import (
+    PYTHON,
     TrueSystem,
     beta_unknown,
     select_by_beta,
     system_by_id,
     true_systems,
 )
+from cct_drake.workflows.systems import from_identity as plugin_from_identity
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,15 +189,16 @@ def select_system(config: ExperimentConfig, beta: float | None,
 
 def _true_system_of(cal, config: ExperimentConfig) -> TrueSystem:
     """The true system a calibration's identity names: one of the package's, a simulator
-    plugged in by import path (:mod:`cct_drake.workflows.plugin_systems`), or the robot of a
-    recorded calibration (:mod:`cct_drake.workflows.recorded_system`), which cannot execute."""
+    plugged in by import path (:func:`~cct_drake.workflows.systems.plugin_true_systems`), or
+    the robot of a recorded calibration (:mod:`cct_drake.workflows.recorded_system`), which
+    cannot execute."""
     identity = cal.identity["true_system"]
     if recorded.is_recorded(identity):
         return recorded.from_identity(identity)
     draws = cal.identity.get("method", {}).get("noise_draws_per_plan", 1)
-    if identity.get("name") == plugin_systems.PYTHON:
-        return plugin_systems.from_identity(cal.label, identity,
-                                            build.nominal_model(config.system), draws)
+    if identity.get("name") == PYTHON:
+        return plugin_from_identity(cal.label, identity, build.nominal_model(config.system),
+                                    draws)
     dynamics = build.dynamics_from_identity(identity)
     true_beta = getattr(getattr(dynamics, "params", None), "beta", None)  # a plug-in: no params
     return TrueSystem(cal.label, true_beta, dynamics, draws)
