@@ -574,7 +574,10 @@ def reproduce(
     pd.concat(summaries.values(), ignore_index=True).to_csv(out / "summary.csv", index=False)
     if spreads:
         draws_table(spreads).to_csv(out / "summary_draws.csv", index=False)
-    fig = reproduction_figure(summaries)
+    from cct_drake.workflows.captions import config_caption
+
+    fig = reproduction_figure(summaries, {name: config_caption(config)
+                                          for name, _, config in configs_loaded})
     fig.savefig(out / "figure.png", dpi=150)
     fig.savefig(out / "figure.pdf")
     (out / "report.md").write_text(report_markdown(summaries, missing, runs,

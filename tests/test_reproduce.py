@@ -140,3 +140,20 @@ def test_reproduce_with_draws_reports_the_mean_and_spread_over_calibration_draws
     assert spread.draws.iloc[0] == 3
     assert spread.q_std.iloc[0] == pytest.approx(np.std([f.q.iloc[0] for f in per_draw], ddof=1))
     assert "Across calibration draws" in (out / "report.md").read_text()
+
+
+def test_the_reproduction_figure_names_the_score_method_and_calibration_size():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from cct_drake.workflows.captions import config_caption
+    from cct_drake.workflows.reproduce import CASE_STUDIES, reproduction_figure
+
+    name = CASE_STUDIES[0][0]
+    summary = _summary([0.05], coverage=[[0.5, 0.7, 0.95]], success=[[0.9, 0.85, 0.8]],
+                       completion=[[0.5, 0.7, 0.95]], baseline=[[0.4, 0.4, 0.4]])
+    caption = config_caption(load_config(CONFIGS / "dubins.yaml"))
+    fig = reproduction_figure({name: summary.assign(score="full-state")}, {name: caption})
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert any(t.startswith(name) and "full-state score" in t and
+               "sup-over-plans, 100 calibration problems" in t for t in titles), titles

@@ -303,11 +303,13 @@ def report_markdown(summaries: dict[str, pd.DataFrame], missing: list[tuple[str,
     return "\n".join(lines) + "\n"
 
 
-def reproduction_figure(summaries: dict[str, pd.DataFrame]):
+def reproduction_figure(summaries: dict[str, pd.DataFrame], captions: dict[str, str] | None = None):
     """The paper's Figure: one column per case study of :data:`CASE_STUDIES`, 3 rows.
 
-    A case study that was not run keeps its column, marked as such, so the layout is the
-    paper's whatever ran.
+    ``captions`` (case study -> method and calibration size,
+    :func:`~cct_drake.workflows.captions.config_caption`) go into each column's title beside
+    the score it shows. A case study that was not run keeps its column, marked as such, so the
+    layout is the paper's whatever ran.
     """
     import matplotlib.pyplot as plt
 
@@ -318,7 +320,12 @@ def reproduction_figure(summaries: dict[str, pd.DataFrame]):
                              sharex="col")
     for c, name in enumerate(names):
         if name in summaries:
-            plot_summary_column(paper_rows(summaries[name]), axes[:, c], title=name)
+            rows = paper_rows(summaries[name])
+            title = name
+            if captions and name in captions:
+                score = rows.score.iloc[0] if "score" in rows else "full-state"
+                title = f"{name}\n{score} score, {captions[name]}"
+            plot_summary_column(rows, axes[:, c], title=title)
         else:
             axes[0, c].set_title(f"{name} (not run)")
             for ax in axes[:, c]:
