@@ -10,7 +10,8 @@ the README's "Extending".
 
 The built-in systems, planners and scores are registered by :mod:`cct_drake.workflows.build`
 (where their ``build`` functions live), imported on the first look-up; the executors by
-:mod:`cct_drake.workflows.executors`.
+:mod:`cct_drake.workflows.executors`; the tracking laws (``execution.controller``) by
+:mod:`cct_drake.controllers`.
 """
 
 from __future__ import annotations
@@ -117,3 +118,4 @@ SYSTEMS = Registry("system", builtins="cct_drake.workflows.build")
 PLANNERS = Registry("planner", builtins="cct_drake.workflows.build")
 SCORES = Registry("score", builtins="cct_drake.workflows.build")
 EXECUTORS = Registry("executor", builtins="cct_drake.workflows.executors")
+CONTROLLERS = Registry("controller", builtins="cct_drake.controllers")

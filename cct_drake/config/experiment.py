@@ -22,6 +22,7 @@ from cct_drake.bounds import (
     Probability,
 )
 from cct_drake.config.base import ConfigError, Section, parse_config
+from cct_drake.config.execution import ExecutionSection, default_execution, is_open_loop
 from cct_drake.config.planners import PlannerConfig
 from cct_drake.config.scores import FullStateScoreConfig, ScoreSection
 from cct_drake.config.systems import QuadrotorDynamicsConfig, SystemConfig
@@ -193,7 +194,8 @@ class ComparisonConfig(Section):
 
 
 class ExperimentConfig(Section):
-    """A whole experiment: system, problems, planner, calibration, evaluation."""
+    """A whole experiment: system, problems, planner, calibration, evaluation, and the
+    execution (open loop by default)."""
 
     seed: NonNegativeInt = 0
     system: SystemConfig
@@ -204,6 +206,17 @@ class ExperimentConfig(Section):
     planners: list[PlannerConfig] = Field(default_factory=list)
     """Planners compared by ``cct-drake compare`` and selectable by ``solve --planner``."""
     comparison: ComparisonConfig = ComparisonConfig()
+    execution: ExecutionSection = Field(default_factory=default_execution)
+    """The tracking law plans are executed under, in calibration and deployment alike
+    (:mod:`cct_drake.config.execution`)."""
+
+    @model_serializer(mode="wrap")
+    def _dump_closed_loop_only(self, handler):
+        # The paper's open-loop execution dumps and hashes as configs did before the section.
+        data = handler(self)
+        if is_open_loop(self.execution):
+            data.pop("execution", None)
+        return data
 
     @model_validator(mode="after")
     def _unique_planners(self):
