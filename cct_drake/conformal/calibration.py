@@ -27,14 +27,37 @@ its scores come from (``problem_indices``) and refuses a score fitted on any of 
 displacement-normalized score's tube ``r_t = q_α·(floor + ||p̂_t - p_init||)`` depends on the
 plan's own nominal trajectory, and the certificate checks it there.
 
+Closed-loop execution
+---------------------
+Nothing above asks the plan to be executed open loop. With a tracking law (the config's
+``execution`` section, :mod:`cct_drake.controllers`) a plan ``(ū, x̂)``, ``x̂`` the nominal
+model's rollout of ``ū``, is executed as ``u_t = sat(ū_t + K_t (x_t - x̂_t))``, the gains
+``K_t`` computed from the nominal model along ``x̂`` alone. The law is fixed before
+calibration (it is part of the config, and a function of the nominal model and the plan
+only), so the map from a plan to its true trajectory is again one fixed, unknown map — the
+true system composed with the law — and the calibration problems' and a test problem's scores,
+computed the same way under that same map, are exchangeable as before. The guarantee then
+reads with "executed under the law" for "executed": with probability at least ``1 - α``
+(jointly over the calibration and the test problem; with ``pac_delta`` as stated above) the
+*closed-loop* true trajectory stays within the tube around ``x̂``, and a certified plan
+completes its task when tracked by that law. The tube is around the same nominal trajectory
+``x̂`` as open loop; the feedback only makes the deviations, and so ``q_α``, smaller.
+
+It does not cover a law other than the one the calibration's plans were executed under: other
+weights, another controller, open loop after a closed-loop calibration or the reverse, or a
+law retuned after looking at the calibration or test problems (it is then no longer fixed
+independently of them). A calibration records its law (``identity["execution"]``, absent for
+open loop) and :meth:`Calibration.check` refuses one made under another law in one line.
+
 What a calibration is bound to
 ------------------------------
 A radius is only valid for what it was measured on. A calibration therefore records its
 *identity* (:attr:`Calibration.identity`): the true system (name and every parameter), the
 nominal model (for a learned model, a hash of the checkpoint's bytes), the problem
 distribution, the planner and options that made the calibration plans, the score with its
-fitted shape, and the method. :meth:`Calibration.check` compares it with what a caller is
-about to certify and raises :class:`CalibrationMismatch`, naming the first differing field;
+fitted shape, the method, and the tracking law the plans were executed under unless open loop.
+:meth:`Calibration.check` compares it with what a caller is about to certify and raises
+:class:`CalibrationMismatch`, naming the first differing field;
 :meth:`Calibration.check_planner` compares a planner with the recorded ones (in the form of
 :func:`planner_identity`, so that a built planner and its config section compare equal).
 :meth:`Calibration.certify` checks the nominal model itself, and the planner where the method
@@ -125,6 +148,18 @@ def identity_mismatch(recorded: dict, expected: dict, prefix: str = "",
     return None
 
 
+def execution_mismatch(recorded: dict | None, expected: dict | None) -> str | None:
+    """How the tracking law a calibration's plans were executed under differs from the one
+    expected (None: open loop, the paper's), or None when they agree. Compared both ways: a
+    radius measured under one law says nothing of executions under another."""
+    if same_identity(recorded, expected):
+        return None
+    def law(identity):
+        return "open-loop" if identity is None else identity
+    return (f"execution: {law(recorded)!r} in the calibration, {law(expected)!r} expected; "
+            "calibrate under the execution the plans are deployed with")
+
+
 def planner_identity(planner) -> dict:
     """A planner in the form in which two planners compare equal exactly when they are built
     alike: its config section's mapping (``identity["planner"]`` entries), ``name`` first.
@@ -200,7 +235,10 @@ class BoundCalibration:
         checked for a calibration without identity)."""
         if not self.identity:
             return
-        found = identity_mismatch(self.identity, expected)
+        found = None
+        if "method" in expected:  # a whole identity: the tracking law is compared both ways
+            found = execution_mismatch(self.identity.get("execution"), expected.get("execution"))
+        found = found or identity_mismatch(self.identity, expected)
         if not found and isinstance(expected.get("method"), dict):
             # an option of the method recorded but not expected (a PAC quantile) differs too
             found = identity_mismatch(self.identity.get("method", {}), expected["method"],

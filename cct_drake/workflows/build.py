@@ -34,6 +34,7 @@ from cct_drake.config import (
 from cct_drake.config.base import dump_registered
 from cct_drake.conformal import Score, score_class
 from cct_drake.conformal.scores import Measure
+from cct_drake.controllers import TrackingLaw
 from cct_drake.dynamics import (
     Dubins,
     DubinsParams,
@@ -46,7 +47,7 @@ from cct_drake.dynamics import (
 from cct_drake.planners import Planner, RRTOptions, RRTPlanner
 from cct_drake.planners import ompl as ompl_planners
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
-from cct_drake.registry import PLANNERS, SCORES, SYSTEMS, Kind, SystemKind
+from cct_drake.registry import CONTROLLERS, PLANNERS, SCORES, SYSTEMS, Kind, SystemKind
 from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.systems import (  # noqa: F401 (TrueSystem, true_systems re-exported)
     TrueSystem,
@@ -256,6 +257,12 @@ def _rrt_trajopt(config: RRTTrajoptConfig, dynamics: Dynamics) -> Planner:
     return SeededPlanner(_rrt(config.rrt, dynamics), TrajoptPlanner(dynamics, config.trajopt))
 
 
+def tracking_law(config: ExperimentConfig, nominal: Dynamics) -> TrackingLaw:
+    """The law plans are executed under (the ``execution`` section, built by its registered
+    controller on the nominal model)."""
+    return CONTROLLERS.get(config.execution.name).build(config.execution, nominal)
+
+
 def deviation_score(spec: ScoreConfig, dynamics: Dynamics
                     ) -> Measure:
     """What a problem's envelope collects for ``spec``, before a fitted time profile or capsule
@@ -289,7 +296,8 @@ def make_score(
 def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: ScoreConfig,
                          planners: list[PlannerConfig], nominal: Dynamics) -> dict:
     """What a calibration of ``config`` on ``system`` under ``spec`` depends on, made with the
-    plans of ``planners`` (:attr:`cct_drake.conformal.Calibration.identity`)."""
+    plans of ``planners`` (:attr:`cct_drake.conformal.Calibration.identity`), and the tracking
+    law its plans were executed under unless that is open loop."""
     cal = config.calibration
     method = {"name": cal.method, "unplanned": cal.unplanned,
               "noise_draws_per_plan": system.draws}
@@ -301,7 +309,7 @@ def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: Sco
                       pilot_margin=cal.pilot_margin)
     if cal.pac_delta is not None:
         method["pac_delta"] = cal.pac_delta
-    return {
+    identity = {
         "true_system": system.dynamics.identity(),
         "nominal_model": nominal.identity(),
         "problems": config.problems.model_dump(mode="json"),
@@ -309,6 +317,10 @@ def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: Sco
         "score": dump_registered(spec),
         "method": method,
     }
+    law = tracking_law(config, nominal)
+    if law.closed_loop:  # open loop (the paper's) is recorded by its absence, as before
+        identity["execution"] = law.identity()
+    return identity
 
 
 def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningProblem:

@@ -1,16 +1,17 @@
 """Building a calibration set: plan on calibration problems, execute on the true systems.
 
-For each of ``n_problems`` calibration problems, drawn independently of the test problems,
-the planner is run on the *original* problem until it has returned ``plans_per_problem``
-nominally feasible plans (or ``max_attempts_per_problem`` calls were made). Each plan is
-executed on every true system and the problem's score is the largest deviation over its plans
-and time steps (paper eq. ``ideal-score`` approximated as in Rem. ``practical-score``). A
-stochastic true system executes each plan ``draws`` times, each with its own noise stream, and
-the maximum runs over the draws too (Rem. ``stochastic-dynamics``). A problem on which no
-plan was found is left out of the quantile or scores ``+inf`` (``calibration.unplanned``, see
-:mod:`cct_drake.conformal.calibration`); how many such problems there were is recorded in the
-metadata. A deterministic planner (trajectory optimization from a fixed seed) returns the same
-plan at every attempt, so it is asked once.
+For each of ``n_problems`` calibration problems, drawn independently of the test problems, the
+planner is run on the *original* problem until it has returned ``plans_per_problem`` nominally
+feasible plans (or ``max_attempts_per_problem`` calls were made). Each plan is executed on
+every true system, under the config's tracking law (``execution``: open loop, the paper's, by
+default; :mod:`cct_drake.controllers`), and the problem's score is the largest deviation over
+its plans and time steps (paper eq. ``ideal-score`` approximated as in Rem.
+``practical-score``). A stochastic true system executes each plan ``draws`` times, each with
+its own noise stream, and the maximum runs over the draws too (Rem. ``stochastic-dynamics``). A
+problem on which no plan was found is left out of the quantile or scores ``+inf``
+(``calibration.unplanned``, see :mod:`cct_drake.conformal.calibration`); how many such problems
+there were is recorded in the metadata. A deterministic planner (trajectory optimization from a
+fixed seed) returns the same plan at every attempt, so it is asked once.
 
 This module is the paper's ``sup-over-plans`` method; ``deployment-matched`` lives in
 :mod:`cct_drake.workflows.matched` and starts from the scores computed here.
@@ -34,6 +35,7 @@ import numpy as np
 import cct_drake
 from cct_drake.config import ExperimentConfig, ScoreConfig, candidate_key, measured_scores
 from cct_drake.conformal import Calibration, LevelwiseCalibration
+from cct_drake.controllers import execute
 from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
@@ -100,17 +102,19 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
     cal = config.calibration
     plans = collect_plans(planner, problem, config.seed, index, cal.plans_per_problem,
                           cal.attempts)
-    nominal_runs = [nominal.rollout(problem.x_init, controls) for controls in plans]
+    law = build.tracking_law(config, nominal)
+    # each plan's gains are computed once, before any execution, and serve every true system
+    tracked = [law.track(controls, x_init=problem.x_init) for controls in plans]
     envelopes = {}
     for s, system in enumerate(true_systems(config.system)):
         env = {name: measure.empty_envelope(problem.horizon + 1)
                for name, measure in measures.items()}
-        for p, (controls, nominal_states) in enumerate(zip(plans, nominal_runs, strict=True)):
+        for p, plan in enumerate(tracked):
             for d in range(system.draws):
                 rng = task_rng(config.seed, "calibration", index, "execute", s, p, d)
-                true_states = system.dynamics.rollout(problem.x_init, controls, rng)
+                true_states = execute(system.dynamics, plan, problem.x_init, rng)
                 for name, measure in measures.items():
-                    dev = measure.normalized_deviations(nominal_states, true_states)
+                    dev = measure.normalized_deviations(plan.nominal_states, true_states)
                     part = env[name][..., : dev.shape[-1]]
                     np.maximum(part, dev, out=part)
         envelopes[system.label] = env

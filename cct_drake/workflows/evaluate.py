@@ -1,4 +1,8 @@
-"""Executing a plan on the true system and scoring the outcome (paper Sec. V metrics)."""
+"""Executing a plan on the true system and scoring the outcome (paper Sec. V metrics).
+
+A plan is executed under a tracking law (:mod:`cct_drake.controllers`); without one it is
+executed open loop, the paper's execution.
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cct_drake.conformal import Calibration, Certificate
+from cct_drake.controllers import TrackingLaw, execute
 from cct_drake.dynamics import Dynamics
 from cct_drake.planners import Planner, PlanResult, PlanStatus
 from cct_drake.problems import PlanningProblem
@@ -46,6 +51,7 @@ def evaluate_plan(
     true_states: np.ndarray | None = None,
     within_state_bounds: bool = False,
     planner: Planner | None = None,
+    law: TrackingLaw | None = None,
 ) -> PlanEvaluation:
     """Certify ``plan`` at level ``alpha``, execute it on ``true_system`` and judge it.
 
@@ -55,14 +61,19 @@ def evaluate_plan(
     ends in the goal; with ``within_state_bounds`` it must also stay within the state bounds
     (``evaluation.task_within_state_bounds``). ``planner`` made the plan: a
     deployment-matched calibration certifies only its own planner's plans and needs it
-    (:meth:`~cct_drake.conformal.calibration.BoundCalibration.certify`).
+    (:meth:`~cct_drake.conformal.calibration.BoundCalibration.certify`). ``law`` is the
+    tracking law the plan is executed under (None: open loop); it must be the one the
+    calibration's plans were executed under.
     """
     if not plan.found:
         raise ValueError("only found plans can be evaluated")
     original = problem.original()
     certificate = calibration.certify(plan.controls, original, nominal, alpha, planner)
-    if true_states is None:
+    if true_states is None and law is None:
         true_states = true_system.rollout(original.x_init, plan.controls, rng)
+    elif true_states is None:
+        tracked = law.track(plan.controls, certificate.nominal_states)
+        true_states = execute(true_system, tracked, original.x_init, rng)
     return PlanEvaluation(
         certificate=certificate,
         true_states=true_states,
@@ -94,12 +105,13 @@ def plan_at_level(
     plan_rng: np.random.Generator,
     execute_rng: np.random.Generator,
     within_state_bounds: bool = False,
+    law: TrackingLaw | None = None,
 ) -> LevelOutcome:
     """Tighten ``problem`` at level ``alpha``, plan on it, and judge a returned plan.
 
     An infinite radius (too few calibration scores, or the quantile on an unplanned problem's
     infinite score) is not certifiable at this level: it is reported as an infeasible plan,
-    never as a certified one.
+    never as a certified one. A returned plan is executed under ``law`` (None: open loop).
     """
     q, q_tightened = calibration.q(alpha), calibration.tightening_q(alpha)
     if math.isinf(q) or math.isinf(q_tightened):
@@ -111,7 +123,7 @@ def plan_at_level(
     if plan.found:
         evaluation = evaluate_plan(plan, problem, nominal, true_system, calibration, alpha,
                                    execute_rng, within_state_bounds=within_state_bounds,
-                                   planner=planner)
+                                   planner=planner, law=law)
     return LevelOutcome(q, plan, evaluation, q_tightened)
 
 

@@ -39,6 +39,7 @@ from cct_drake.config import AutoScoreConfig, ExperimentConfig, candidate_key, o
 from cct_drake.conformal import LevelwiseCalibration, MatchedCalibration, MatchedLevel, Score
 from cct_drake.conformal.levels import level_key
 from cct_drake.conformal.quantile import conformal_quantile
+from cct_drake.controllers import execute
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibration_keys, calibration_metadata, score_problems
 from cct_drake.workflows.executors import Executor
@@ -66,6 +67,7 @@ def deployed_scores(config: ExperimentConfig, scores: dict[Key, Score],
     """
     nominal = build.nominal_model(config.system)
     planner = build.make_planner(config.planner, nominal)
+    law = build.tracking_law(config, nominal)
     problem = build.sample_problem(config, "calibration", index)
     systems = {s.label: (i, s) for i, s in enumerate(build.true_systems(config.system))}
     names = [spec.name for spec in config.calibration.score]
@@ -84,12 +86,13 @@ def deployed_scores(config: ExperimentConfig, scores: dict[Key, Score],
             if not plan.found:
                 row.append(None)
                 continue
-            nominal_states = plan.nominal_states  # the planner's own nominal re-rollout
+            # the planner's own nominal re-rollout, tracked under the config's law
+            tracked = law.track(plan.controls, plan.nominal_states)
             worst = 0.0
             for d in range(system.draws):
                 rng = task_rng(config.seed, "calibration", index, purpose, round_, s, c, a, 1 + d)
-                true_states = system.dynamics.rollout(problem.x_init, plan.controls, rng)
-                worst = max(worst, score.score(nominal_states, true_states))
+                true_states = execute(system.dynamics, tracked, problem.x_init, rng)
+                worst = max(worst, score.score(tracked.nominal_states, true_states))
             row.append(worst)
         out[_code(key)] = row
     return out

@@ -8,7 +8,8 @@ of a test problem plans with the same seed (a paired comparison of planners and 
 planner's and the execution's seeds depend on the problem, the true system and the level
 only. The optional nominal baseline plans once per test problem and planner on the original
 problem with the same budget, and is judged at every level; its rows carry the planner's name
-after :data:`BASELINE_PREFIX`.
+after :data:`BASELINE_PREFIX`. Every plan, the baseline's too, is executed under the config's
+tracking law (``execution``; open loop by default).
 
 :func:`run_grid` produces every row and summary field; the experiment
 (:mod:`cct_drake.workflows.experiment`) and the planner comparison
@@ -26,6 +27,7 @@ import pandas as pd
 
 from cct_drake.config import ExperimentConfig, PlannerConfig
 from cct_drake.conformal import Calibration
+from cct_drake.controllers import execute
 from cct_drake.planners import PlanResult, PlanStatus
 from cct_drake.stats import FEW_PLANS, wilson_interval
 from cct_drake.workflows import build
@@ -135,6 +137,7 @@ def run_problem(config: ExperimentConfig, grid: Grid,
     systems = build.true_systems(config.system)
     seed, alphas = config.seed, config.evaluation.alphas
     bounds = config.evaluation.task_within_state_bounds
+    law = build.tracking_law(config, nominal)  # the calibration's law, for plan and baseline
     rows = []
     for entry in grid.planners:
         planner = build.make_planner(entry.config, nominal)
@@ -144,8 +147,9 @@ def run_problem(config: ExperimentConfig, grid: Grid,
             baseline = planner.plan(problem, task_rng(seed, "test", index, "baseline"))
         # The baseline's execution on each true system depends on neither level nor score.
         if baseline is not None and baseline.found:
-            baseline_runs = {s: system.dynamics.rollout(
-                problem.x_init, baseline.controls,
+            tracked = law.track(baseline.controls, x_init=problem.x_init)
+            baseline_runs = {s: execute(
+                system.dynamics, tracked, problem.x_init,
                 task_rng(seed, "test", index, "execute-baseline", s))
                 for s, system in enumerate(systems)}
         for (s, system), score in itertools.product(enumerate(systems), grid.scores):
@@ -153,7 +157,8 @@ def run_problem(config: ExperimentConfig, grid: Grid,
             for a, alpha in enumerate(alphas):
                 outcome = plan_at_level(planner, problem, nominal, system.dynamics, cal, alpha,
                                         task_rng(seed, "test", index, "plan", s, a),
-                                        task_rng(seed, "test", index, "execute", s, a), bounds)
+                                        task_rng(seed, "test", index, "execute", s, a), bounds,
+                                        law)
                 rows.append(_row(nominal, system, score, alpha, index, label, outcome.plan,
                                  outcome.q, outcome.evaluation, outcome.q_tightened, problem))
                 if baseline is None:

@@ -32,6 +32,8 @@ class SolveReport:
     max_certified_level: float | None = None
     """Highest ``1 - α`` at which the plan is certified (None: at none, or no plan)."""
     diagnostics: CalibrationDiagnostics | None = None
+    execution: dict | None = None
+    """The tracking law the plan was executed under (its identity; None: open loop)."""
 
     def to_dict(self) -> dict:
         """The JSON document of ``cct-drake solve --json``."""
@@ -58,6 +60,7 @@ class SolveReport:
             "planning_time_s": self.plan.planning_time_s,
             "iterations": self.plan.iterations,
             "planner_info": {k: v for k, v in self.plan.info.items() if _jsonable(v)},
+            "execution": self.execution or {"controller": "open-loop"},
         }
 
     def summary(self) -> str:
@@ -77,6 +80,8 @@ class SolveReport:
             lines.append("highest certified level 1-alpha: "
                          + ("none" if level is None else f"{level:.3g}"))
             lines.append(f"true system: covered={ev.covered}, task_completed={ev.task_completed}")
+            if self.execution is not None:
+                lines.append(f"executed under {self.execution['controller']} feedback")
         elif self.plan.info.get("reason"):
             lines.append(f"reason: {self.plan.info['reason']}")
         return "\n".join(lines)
@@ -168,10 +173,11 @@ def solve_problem(
     nominal = build.nominal_model(config.system)
     planner = planner or build.make_planner(config.planner, nominal)
     problem = build.sample_problem(config, "test", index)
+    law = build.tracking_law(config, nominal)
     outcome = plan_at_level(planner, problem, nominal, system.dynamics, calibration, alpha,
                             task_rng(config.seed, "test", index, "plan"),
                             task_rng(config.seed, "test", index, "execute"),
-                            config.evaluation.task_within_state_bounds)
+                            config.evaluation.task_within_state_bounds, law)
     plan = outcome.plan
     level = None
     if plan.found:
@@ -179,4 +185,5 @@ def solve_problem(
         if calibration.plans_of_its_planner and outcome.evaluation.certificate.certified:
             level = round(1 - alpha, 10)  # deployment-matched: this plan's level only
     return SolveReport(problem, system, nominal.name, nominal.dt, alpha, outcome.q, plan,
-                       outcome.evaluation, level, diagnose(calibration, alpha))
+                       outcome.evaluation, level, diagnose(calibration, alpha),
+                       law.identity() if law.closed_loop else None)

@@ -14,7 +14,8 @@ Why SQLite (the standard library's ``sqlite3``) in WAL mode, one transaction per
 
 Keys are hashes of the config sections a phase depends on (:func:`config_hash`), so a result
 is never read back for a config it was not computed from. Calibration tasks depend on
-``seed, system, problems, planner, calibration`` (:func:`calibration_key`): the same
+``seed, system, problems, planner, calibration`` and a closed-loop ``execution``
+(:func:`calibration_key`): the same
 calibration set is reused by every experiment sharing those sections (a cache), and recomputed
 as soon as one of them changes. A *run* (one ``--out`` directory) is bound to the hash of its
 whole resolved config and to the command that made it (:meth:`ResultStore.bind_run`);
@@ -40,7 +41,7 @@ import cct_drake
 from cct_drake.config import ExperimentConfig
 
 SCHEMA_VERSION = 1
-CALIBRATION_SECTIONS = ("seed", "system", "problems", "planner", "calibration")
+CALIBRATION_SECTIONS = ("seed", "system", "problems", "planner", "calibration", "execution")
 
 
 class StoreMismatch(ValueError):
@@ -68,7 +69,7 @@ def config_hash(config: ExperimentConfig, sections: tuple[str, ...] | None = Non
 
     data = config.model_dump(mode="json")
     if sections is not None:
-        data = {k: data[k] for k in sections}
+        data = {k: data[k] for k in sections if k in data}  # an omitted default is absent
     text = json.dumps({"config": data, "nominal_model": nominal_model(config.system).identity(),
                        "version": cct_drake.__version__}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()
