@@ -7,12 +7,13 @@ its nominal model (:mod:`cct_drake.workflows.build`).
 from __future__ import annotations
 
 from dataclasses import fields
-from typing import ClassVar, get_type_hints
+from typing import ClassVar, Literal, get_type_hints
 
-from pydantic import Field, create_model, model_validator
+from pydantic import Field, create_model, model_serializer, model_validator
 
 from cct_drake.bounds import Fraction, PositiveInt
 from cct_drake.config.base import Section, registered
+from cct_drake.dynamics.drake_quadrotor import DrakeQuadrotorParams
 from cct_drake.dynamics.dubins import DubinsParams
 from cct_drake.dynamics.quadrotor import QuadrotorParams
 from cct_drake.registry import SYSTEMS
@@ -94,6 +95,30 @@ QuadrotorDynamicsConfig = create_model(
 )
 
 
+_DrakeOptions = create_model("_DrakeOptions", __base__=Section, **params_fields(
+    DrakeQuadrotorParams, [f.name for f in fields(DrakeQuadrotorParams)]))
+
+
+class QuadrotorTrueSystemConfig(_DrakeOptions):
+    """One true quadrotor: the package's noisy equations (``simulator: analytic``, the
+    paper's) or the vehicle simulated by Drake (``simulator: drake``,
+    :mod:`cct_drake.dynamics.drake_quadrotor`, whose options are
+    :class:`~cct_drake.dynamics.drake_quadrotor.DrakeQuadrotorParams`' fields, read from it).
+    Both take the section's dynamics parameters and disturbance. ``label`` names its rows."""
+
+    label: str
+    simulator: Literal["analytic", "drake"] = "analytic"
+
+    @model_validator(mode="after")
+    def _drake_options_for_drake(self):
+        if self.simulator == "analytic":
+            foreign = sorted(self.model_fields_set & set(_DrakeOptions.model_fields))
+            if foreign:
+                raise ValueError(f"{foreign[0]}: only a true system with simulator: drake "
+                                 "takes this option")
+        return self
+
+
 class QuadrotorSystemConfig(QuadrotorDynamicsConfig):
     """The planar quadrotor case study (paper Sec. V-A (ii)): one stochastic true system.
 
@@ -101,12 +126,29 @@ class QuadrotorSystemConfig(QuadrotorDynamicsConfig):
     ``cct-drake train-nominal`` (relative paths are taken from the working directory), the
     checkpoint shipped in ``cct_drake/data`` when omitted, or ``analytic`` for the noiseless
     equations themselves. Each calibration plan is executed ``noise_draws_per_plan`` times on
-    the true system (Rem. stochastic-dynamics).
+    the true system (Rem. stochastic-dynamics). ``true_systems`` replaces the paper's one true
+    system (labelled ``quadrotor``) by a list (:class:`QuadrotorTrueSystemConfig`: the
+    equations, or the vehicle simulated by Drake); omitted, it dumps as configs did before.
     """
 
     name: ClassVar[str] = "quadrotor"
     nominal_model: str | None = None
     noise_draws_per_plan: PositiveInt = 1
+    true_systems: list[QuadrotorTrueSystemConfig] | None = Field(default=None, min_length=1)
+
+    @model_validator(mode="after")
+    def _unique_labels(self):
+        labels = [t.label for t in self.true_systems or ()]
+        if len(set(labels)) != len(labels):
+            raise ValueError(f"true_systems: labels must be unique, got {labels}")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _dump_given_systems_only(self, handler):
+        data = handler(self)
+        if self.true_systems is None:
+            data.pop("true_systems", None)
+        return data
 
 
 SystemConfig = registered(SYSTEMS)

@@ -79,24 +79,22 @@ def execute(dynamics: Dynamics, plan: TrackingPlan, x_init: np.ndarray,
 
     Open loop (``plan.gains`` None) this is ``dynamics.rollout(x_init, plan.controls, rng)``;
     closed loop each step feeds back the tracking error (:meth:`TrackingPlan.unsaturated`,
-    clipped) and draws the disturbance from ``rng`` as ``rollout`` does. ``saturated``, if
+    clipped) and draws the disturbance from ``rng`` as ``rollout`` does
+    (:meth:`~cct_drake.dynamics.Dynamics.run_policy`). ``saturated``, if
     given, receives per step whether the clip changed a control (for the benchmark's saturation
     count).
     """
     if plan.gains is None:
         return dynamics.rollout(x_init, plan.controls, rng)
-    if dynamics.stochastic and rng is None:
-        raise ValueError(f"{dynamics.name} is stochastic: executing a plan needs an rng")
-    horizon = plan.controls.shape[0]
-    states = np.empty((horizon + 1, dynamics.state_dim))
-    states[0] = x_init
-    for t in range(horizon):
-        raw = plan.unsaturated(t, states[t : t + 1])
+
+    def policy(t, states):
+        raw = plan.unsaturated(t, states)
         u = plan.saturate(raw)
         if saturated is not None:
             saturated.append(bool(np.any(u != raw)))
-        states[t + 1] = dynamics.step(states[t : t + 1], u, rng)[0]
-    return states
+        return u
+
+    return dynamics.run_policy(x_init, policy, plan.controls.shape[0], rng)
 
 
 class TrackingLaw(abc.ABC):

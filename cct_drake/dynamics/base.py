@@ -156,6 +156,35 @@ class Dynamics(abc.ABC):
             states[:, t + 1] = self.step(states[:, t], controls[:, t], rng)
         return states[0] if single else states
 
+    def run_policy(self, x0, policy, horizon: int, rng: np.random.Generator | None = None
+                   ) -> np.ndarray:
+        """One execution whose control at step ``t`` is ``policy(t, x_t)``, a feedback law.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+        policy : callable
+            ``policy(t, states (1, n)) -> controls (1, m)``.
+        horizon : int
+            Steps ``T``.
+        rng : numpy.random.Generator, optional
+            As for :meth:`rollout`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (T + 1, n)
+
+        A model whose state is more than the package's (a simulated system with rotor states)
+        overrides it, as it overrides :meth:`rollout`.
+        """
+        if self.stochastic and rng is None:
+            raise ValueError(f"{self.name} is stochastic: executing a plan needs an rng")
+        states = np.empty((horizon + 1, self.state_dim))
+        states[0] = x0
+        for t in range(horizon):
+            states[t + 1] = self.step(states[t : t + 1], policy(t, states[t : t + 1]), rng)[0]
+        return states
+
     def step_with_jacobians(self, states: np.ndarray, controls: np.ndarray):
         """Next states and Jacobians for a batch of steps.
 

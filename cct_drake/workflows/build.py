@@ -36,6 +36,8 @@ from cct_drake.conformal import Score, score_class
 from cct_drake.conformal.scores import Measure
 from cct_drake.controllers import TrackingLaw
 from cct_drake.dynamics import (
+    DrakeQuadrotor,
+    DrakeQuadrotorParams,
     Dubins,
     DubinsParams,
     Dynamics,
@@ -82,9 +84,29 @@ def _dubins_true_systems(system: DubinsSystemConfig) -> list[TrueSystem]:
 
 
 def _quadrotor_true_systems(system: QuadrotorSystemConfig) -> list[TrueSystem]:
-    """The noisy quadrotor (paper Sec. V-A (ii))."""
-    true = PlanarQuadrotor(quadrotor_params(system, stochastic=True))
-    return [TrueSystem("quadrotor", None, true, system.noise_draws_per_plan)]
+    """The noisy quadrotor (paper Sec. V-A (ii)), or the ``true_systems`` listed: the
+    equations or the vehicle simulated by Drake."""
+    params = quadrotor_params(system, stochastic=True)
+    if system.true_systems is None:
+        return [TrueSystem("quadrotor", None, PlanarQuadrotor(params),
+                           system.noise_draws_per_plan)]
+    systems = []
+    for spec in system.true_systems:
+        true = PlanarQuadrotor(params)
+        if spec.simulator == "drake":
+            options = spec.model_dump(include=set(DrakeQuadrotorParams.__dataclass_fields__))
+            true = DrakeQuadrotor(params, DrakeQuadrotorParams(**options))
+        systems.append(TrueSystem(spec.label, None, true, system.noise_draws_per_plan))
+    return systems
+
+
+def _quadrotor_from_identity(params: dict) -> Dynamics:
+    """The true quadrotor of a calibration's identity (the equations, or Drake's vehicle)."""
+    params = dict(params)
+    if params.pop("simulator", None) != "drake":
+        return PlanarQuadrotor(QuadrotorParams(**params))
+    drake = {k: params.pop(k) for k in DrakeQuadrotorParams.__dataclass_fields__ if k in params}
+    return DrakeQuadrotor(QuadrotorParams(**params), DrakeQuadrotorParams(**drake))
 
 
 def _quadrotor_nominal(system: QuadrotorSystemConfig) -> Dynamics:
@@ -335,7 +357,7 @@ def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningP
 SYSTEMS.register(SystemKind(DubinsSystemConfig, _dubins_nominal, _dubins_true_systems,
                             lambda params: Dubins(DubinsParams(**params))))
 SYSTEMS.register(SystemKind(QuadrotorSystemConfig, _quadrotor_nominal, _quadrotor_true_systems,
-                            lambda params: PlanarQuadrotor(QuadrotorParams(**params))))
+                            _quadrotor_from_identity))
 PLANNERS.register(Kind(RRTOptions, _rrt))
 PLANNERS.register(Kind(TrajoptConfig, _trajopt))
 PLANNERS.register(Kind(RRTTrajoptConfig, _rrt_trajopt))
