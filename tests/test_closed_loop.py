@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from typer.testing import CliRunner
@@ -15,6 +16,7 @@ from cct_drake.conformal import CalibrationMismatch
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate_scores
 from cct_drake.workflows.compare import run_comparison
+from cct_drake.workflows.evaluate import evaluate_plan
 from cct_drake.workflows.experiment import run_experiment
 from cct_drake.workflows.solve import solve_problem
 from cct_drake.workflows.store import calibration_key, config_hash
@@ -78,6 +80,14 @@ def test_a_calibration_under_one_law_is_refused_for_another(calibrations):
         assert "\n" not in str(err.value)
     closed.check(_identity(closed_config))
     opened.check(_identity(open_config))
+    # a library caller evaluating a plan under another law is refused as well
+    config = parse_config(SMALL)
+    nominal = build.nominal_model(config.system)
+    problem = build.sample_problem(config, "test", 0)
+    plan = build.make_planner(config.planner, nominal).plan(problem, np.random.default_rng(0))
+    true = build.true_systems(config.system)[0].dynamics
+    with pytest.raises(CalibrationMismatch, match="execution: "):
+        evaluate_plan(plan, problem, nominal, true, closed, 0.5, np.random.default_rng(0))
 
 
 @pytest.mark.slow

@@ -246,6 +246,15 @@ class BoundCalibration:
         if found:
             raise CalibrationMismatch(f"calibration mismatch: {found}")
 
+    def check_execution(self, execution: dict | None) -> None:
+        """Raise :class:`CalibrationMismatch` unless the plans are executed under the law the
+        calibration's were (``execution``: the law's identity, None for open loop; nothing is
+        checked for a calibration without identity)."""
+        found = execution_mismatch(self.identity.get("execution"), execution) \
+            if self.identity else None
+        if found:
+            raise CalibrationMismatch(f"calibration mismatch: {found}")
+
     def check_nominal(self, nominal: Dynamics) -> None:
         """Raise :class:`CalibrationMismatch` if ``nominal`` is not the calibration's model."""
         self.check({"nominal_model": nominal.identity()})

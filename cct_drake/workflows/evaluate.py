@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cct_drake.conformal import Calibration, Certificate
-from cct_drake.controllers import TrackingLaw, execute
+from cct_drake.controllers import OpenLoop, TrackingLaw, execute
 from cct_drake.dynamics import Dynamics
 from cct_drake.planners import Planner, PlanResult, PlanStatus
 from cct_drake.problems import PlanningProblem
@@ -62,16 +62,16 @@ def evaluate_plan(
     (``evaluation.task_within_state_bounds``). ``planner`` made the plan: a
     deployment-matched calibration certifies only its own planner's plans and needs it
     (:meth:`~cct_drake.conformal.calibration.BoundCalibration.certify`). ``law`` is the
-    tracking law the plan is executed under (None: open loop); it must be the one the
-    calibration's plans were executed under.
+    tracking law the plan is executed under (None: open loop); a calibration made under
+    another law is refused (:class:`~cct_drake.conformal.CalibrationMismatch`).
     """
     if not plan.found:
         raise ValueError("only found plans can be evaluated")
     original = problem.original()
     certificate = calibration.certify(plan.controls, original, nominal, alpha, planner)
-    if true_states is None and law is None:
-        true_states = true_system.rollout(original.x_init, plan.controls, rng)
-    elif true_states is None:
+    law = law or OpenLoop(nominal)
+    calibration.check_execution(law.identity() if law.closed_loop else None)
+    if true_states is None:
         tracked = law.track(plan.controls, certificate.nominal_states)
         true_states = execute(true_system, tracked, original.x_init, rng)
     return PlanEvaluation(

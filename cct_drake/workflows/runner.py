@@ -167,7 +167,8 @@ def run_problem(config: ExperimentConfig, grid: Grid,
                 if baseline.found:
                     base_eval = evaluate_plan(baseline, problem, nominal, system.dynamics, cal,
                                               alpha, true_states=baseline_runs[s],
-                                              within_state_bounds=bounds, planner=planner)
+                                              within_state_bounds=bounds, planner=planner,
+                                              law=law)
                 rows.append(_row(nominal, system, score, alpha, index,
                                  BASELINE_PREFIX + label, baseline, outcome.q, base_eval, 0.0,
                                  problem))
