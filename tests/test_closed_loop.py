@@ -144,3 +144,19 @@ def test_solve_refuses_an_open_loop_calibration_file_for_a_closed_loop_config(tm
     assert "execution: 'open-loop' in the calibration" in result.output
     assert len(result.output.strip().splitlines()) == 1
     json.loads(calibration.read_text())  # the file given is read, never written
+
+
+@pytest.mark.slow
+def test_reproduce_runs_a_closed_loop_configs_folder(tmp_path):
+    configs = tmp_path / "configs"
+    configs.mkdir()
+    (configs / "dubins.yaml").write_text(yaml.safe_dump({
+        "seed": 1, "system": {"name": "dubins", "betas": [0.1]}, "problems": {"horizon": 400},
+        "calibration": {"n_problems": 4, "plans_per_problem": 1},
+        "evaluation": {"n_problems": 3, "alphas": [0.5]}, "execution": LQR}))
+    out = tmp_path / "out"
+    result = CliRunner().invoke(app, ["reproduce", "--out", str(out), "--configs", str(configs),
+                                      "--quiet", "--workers", "1"])
+    assert result.exit_code == 0, result.output
+    recorded = json.loads((out / "dubins" / "calibration_beta=0.1.json").read_text())
+    assert recorded["calibrations"][0]["identity"]["execution"]["controller"] == "lqr"
