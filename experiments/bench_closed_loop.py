@@ -10,7 +10,8 @@ the paper's Δt = 0.001 s quadrotor with LQR tracking)::
    full horizon (held random controls), median of ``--repeats`` calls.
 2. **Calibration.** ``calibrate_scores`` on the first ``--problems`` calibration problems,
    one process, open loop and under the config's law (the same plans: the planner's seeds do
-   not depend on the law); wall and CPU time and their ratio.
+   not depend on the law), after an untimed one-problem calibration; wall and CPU time and
+   their ratio (on a loaded machine the CPU ratio is the one to read).
 3. **Tracking.** Along the RRT plans of those problems (one each): the largest full-state
    deviation on the true system open and closed loop (one noise draw), the closed loop's on
    the noiseless analytic system (the nominal model's own error, a floor no feedback removes),
@@ -61,6 +62,10 @@ def bench_calibration(config, n_problems: int) -> dict:
     data = small.model_dump(mode="json")
     del data["execution"]  # the default: open loop
     out = {}
+    # untimed first: loading the compiled kernels and the network once per process would
+    # otherwise be charged to whichever calibration runs first
+    calibrate_scores(config.updated({"calibration": {"n_problems": 1}}), workers=1,
+                     progress=False)
     for name, cfg in (("open-loop", parse_config(data)), (config.execution.name, small)):
         wall, cpu = time.perf_counter(), time.process_time()
         calibrate_scores(cfg, workers=1, progress=False)
