@@ -120,10 +120,10 @@ class TrackingLaw(abc.ABC):
         controls = np.asarray(controls, dtype=float)
         if nominal_states is None:
             nominal_states = self.nominal.rollout(x_init, controls)
-        n = self.nominal
+        model = self.nominal
         return TrackingPlan(controls, np.asarray(nominal_states, dtype=float),
-                            self.gains(controls, nominal_states), n.control_lower,
-                            n.control_upper, tuple(n.angle_indices))
+                            self.gains(controls, nominal_states), model.control_lower,
+                            model.control_upper, tuple(model.angle_indices))
 
     @property
     def closed_loop(self) -> bool:
