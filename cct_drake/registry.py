@@ -11,7 +11,8 @@ how-to, and the files a built-in kind still touches.
 
 The built-in systems, planners and scores are registered by :mod:`cct_drake.workflows.build`
 (where their ``build`` functions live), imported on the first look-up; the executors by
-:mod:`cct_drake.workflows.executors`. Installed plug-ins (the entry-point group
+:mod:`cct_drake.workflows.executors`; the tracking laws (``execution.controller``) by
+:mod:`cct_drake.controllers`. Installed plug-ins (the entry-point group
 ``cct_drake.plugins``, :mod:`cct_drake.plugins`) are imported the first time a name the
 built-ins do not have is looked up, or the names are listed: a config of built-in kinds
 imports none.
@@ -126,3 +127,4 @@ SYSTEMS = Registry("system", builtins="cct_drake.workflows.build")
 PLANNERS = Registry("planner", builtins="cct_drake.workflows.build")
 SCORES = Registry("score", builtins="cct_drake.workflows.build")
 EXECUTORS = Registry("executor", builtins="cct_drake.workflows.executors")
+CONTROLLERS = Registry("controller", builtins="cct_drake.controllers")

@@ -382,3 +382,44 @@ def test_record_options_go_together_and_refuse_a_store(setup, tmp_path):
         result = _run("calibrate", setup.config_path, *args, "--out", tmp_path / "cal.json")
         assert result.exit_code == 2 and message in result.stderr, result.output
     assert not store.exists() and not (tmp_path / "cal.json").exists()
+
+
+def test_a_closed_loop_export_carries_the_gains_a_robot_tracks_with(tmp_path):
+    """Under ``execution: lqr`` each exported plan carries its gains, bounds and angle indices;
+    a robot that applies u = clip(ū + K (x − x̂), bounds) with them, written here from the JSON
+    alone, gives through the file the calibration ``calibrate`` makes under the same law."""
+    data = {**CONFIG, "execution": {"controller": "lqr"},
+            "system": {**CONFIG["system"], "true_systems": [], "noise_draws_per_plan": 1},
+            "calibration": {**CONFIG["calibration"], "score": ["full-state", "position"]}}
+    path = tmp_path / "config.yaml"
+    path.write_text(yaml.safe_dump(data))
+    config = load_config(path)
+    export = tmp_path / "export"
+    write_export(export, config, export_plans(config, workers=1, progress=False))
+    lines = [json.loads(t) for t in (export / "plans.jsonl").read_text().splitlines()]
+    solved = [line for line in lines if line["controls"] is not None]
+    assert solved and all(line["execution"]["controller"] == "lqr" for line in solved)
+    from cct_drake.workflows.systems import system_by_id, true_systems
+
+    true = system_by_id(true_systems(config.system), "beta=0.1").dynamics  # deterministic
+    records = []
+    for line in solved:
+        gains, ubar = np.asarray(line["gains"]), np.asarray(line["controls"])
+        xhat, lo, hi = (np.asarray(line[k]) for k in ("nominal_states", "control_lower",
+                                                        "control_upper"))
+        x = [np.asarray(line["x_init"], dtype=float)]
+        for t in range(len(ubar)):
+            error = x[-1] - xhat[t]
+            for i in line["angle_indices"]:
+                error[i] = (error[i] + np.pi) % (2 * np.pi) - np.pi
+            u = np.clip(ubar[t] + gains[t] @ error, lo, hi)
+            x.append(true.step(x[-1][None], u[None])[0])
+        records.append({"plan_id": line["plan_id"], "states": np.asarray(x).tolist()})
+    executions = _jsonl(tmp_path / "executions.jsonl", records)
+    recorded = calibrate_recorded(config, export, executions)
+    simulated = calibrate_scores(config, workers=1, progress=False)
+    for score in ("full-state", "position"):
+        rec = next(c for key, c in recorded.items() if key[1] == score)
+        sim = simulated["beta=0.1", score]
+        np.testing.assert_allclose(rec.scores, sim.scores, rtol=1e-9, atol=1e-12)
+        assert rec.identity["execution"] == sim.identity["execution"]

@@ -35,7 +35,10 @@ from cct_drake.config import (
 from cct_drake.config.base import dump_registered
 from cct_drake.conformal import Score, score_class
 from cct_drake.conformal.scores import Measure
+from cct_drake.controllers import TrackingLaw
 from cct_drake.dynamics import (
+    DrakeQuadrotor,
+    DrakeQuadrotorParams,
     Dubins,
     DubinsParams,
     Dynamics,
@@ -47,7 +50,7 @@ from cct_drake.dynamics import (
 from cct_drake.planners import Planner, RRTOptions, RRTPlanner
 from cct_drake.planners import ompl as ompl_planners
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
-from cct_drake.registry import PLANNERS, SCORES, SYSTEMS, Kind, SystemKind
+from cct_drake.registry import CONTROLLERS, PLANNERS, SCORES, SYSTEMS, Kind, SystemKind
 from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.systems import (  # noqa: F401 (TrueSystem, true_systems re-exported)
     TrueSystem,
@@ -84,9 +87,31 @@ def _dubins_true_systems(system: DubinsSystemConfig) -> list[TrueSystem]:
 
 
 def _quadrotor_true_systems(system: QuadrotorSystemConfig) -> list[TrueSystem]:
-    """The noisy quadrotor (paper Sec. V-A (ii))."""
-    true = PlanarQuadrotor(quadrotor_params(system, stochastic=True))
-    return [TrueSystem("quadrotor", None, true, system.noise_draws_per_plan)]
+    """The noisy quadrotor (paper Sec. V-A (ii)), or the ``true_systems`` listed: the
+    equations or the vehicle simulated by Drake."""
+    params = quadrotor_params(system, stochastic=True)
+    own = [spec for spec in system.true_systems or ()  # python entries: plugged in later
+           if not isinstance(spec, PythonTrueSystemConfig)]
+    if not own:
+        return [TrueSystem("quadrotor", None, PlanarQuadrotor(params),
+                           system.noise_draws_per_plan)]
+    systems = []
+    for spec in own:
+        true = PlanarQuadrotor(params)
+        if spec.simulator == "drake":
+            options = spec.model_dump(include=set(DrakeQuadrotorParams.__dataclass_fields__))
+            true = DrakeQuadrotor(params, DrakeQuadrotorParams(**options))
+        systems.append(TrueSystem(spec.label, None, true, system.noise_draws_per_plan))
+    return systems
+
+
+def _quadrotor_from_identity(params: dict) -> Dynamics:
+    """The true quadrotor of a calibration's identity (the equations, or Drake's vehicle)."""
+    params = dict(params)
+    if params.pop("simulator", None) != "drake":
+        return PlanarQuadrotor(QuadrotorParams(**params))
+    drake = {k: params.pop(k) for k in DrakeQuadrotorParams.__dataclass_fields__ if k in params}
+    return DrakeQuadrotor(QuadrotorParams(**params), DrakeQuadrotorParams(**drake))
 
 
 def _quadrotor_nominal(system: QuadrotorSystemConfig) -> Dynamics:
@@ -263,6 +288,12 @@ def _rrt_trajopt(config: RRTTrajoptConfig, dynamics: Dynamics) -> Planner:
     return SeededPlanner(_rrt(config.rrt, dynamics), TrajoptPlanner(dynamics, config.trajopt))
 
 
+def tracking_law(config: ExperimentConfig, nominal: Dynamics) -> TrackingLaw:
+    """The law plans are executed under (the ``execution`` section, built by its registered
+    controller on the nominal model)."""
+    return CONTROLLERS.get(config.execution.name).build(config.execution, nominal)
+
+
 def deviation_score(spec: ScoreConfig, dynamics: Dynamics
                     ) -> Measure:
     """What a problem's envelope collects for ``spec``, before a fitted time profile or capsule
@@ -296,7 +327,8 @@ def make_score(
 def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: ScoreConfig,
                          planners: list[PlannerConfig], nominal: Dynamics) -> dict:
     """What a calibration of ``config`` on ``system`` under ``spec`` depends on, made with the
-    plans of ``planners`` (:attr:`cct_drake.conformal.Calibration.identity`)."""
+    plans of ``planners`` (:attr:`cct_drake.conformal.Calibration.identity`), and the tracking
+    law its plans were executed under unless that is open loop."""
     cal = config.calibration
     method = {"name": cal.method, "unplanned": cal.unplanned,
               "noise_draws_per_plan": system.draws}
@@ -308,7 +340,7 @@ def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: Sco
                       pilot_margin=cal.pilot_margin)
     if cal.pac_delta is not None:
         method["pac_delta"] = cal.pac_delta
-    return {
+    identity = {
         "true_system": system.dynamics.identity(),
         "nominal_model": nominal.identity(),
         "problems": problems_identity(config.problems),
@@ -316,6 +348,10 @@ def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: Sco
         "score": dump_registered(spec),
         "method": method,
     }
+    law = tracking_law(config, nominal)
+    if law.closed_loop:  # open loop (the paper's) is recorded by its absence, as before
+        identity["execution"] = law.identity()
+    return identity
 
 
 def problems_identity(problems) -> dict:
@@ -340,7 +376,7 @@ def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningP
 SYSTEMS.register(SystemKind(DubinsSystemConfig, _dubins_nominal, _dubins_true_systems,
                             lambda params: Dubins(DubinsParams(**params))))
 SYSTEMS.register(SystemKind(QuadrotorSystemConfig, _quadrotor_nominal, _quadrotor_true_systems,
-                            lambda params: PlanarQuadrotor(QuadrotorParams(**params))))
+                            _quadrotor_from_identity))
 PLANNERS.register(Kind(RRTOptions, _rrt))
 PLANNERS.register(Kind(TrajoptConfig, _trajopt))
 PLANNERS.register(Kind(RRTTrajoptConfig, _rrt_trajopt))

@@ -9,13 +9,15 @@ system.
 ``plans.jsonl`` holds one JSON object per plan: ``plan_id`` (``"p{problem}-{plan}"``),
 ``problem_index``, ``plan_index``, ``problem`` (as ``solve --json`` gives it), ``dt``,
 ``x_init``, ``controls`` (``T × m``), ``nominal_states`` (``(T + 1) × n``), ``state_names``,
-``control_names``. A problem on which the planner found no plan is one line with
-``plan_index`` 0 and ``controls`` and ``nominal_states`` null: it is left out of the quantile
-(or scores ``+inf`` under ``calibration.unplanned: infinite``) and counted, as in
-``calibrate``. ``manifest.json`` holds the resolved config, the identity the calibration will
-be bound to, the package version and the SHA-256 of ``plans.jsonl``. ``plans.npz`` holds the
-same numbers in binary, so that reading an export back (:func:`read_export`, which checks both
-files' hashes and that the config agrees) parses no numbers from text.
+``control_names``; under a closed-loop ``execution`` law also ``execution`` (the law),
+``gains`` (``T × m × n``), ``control_lower``, ``control_upper`` and ``angle_indices``, so that
+the robot tracks the plan as calibration assumes. A problem on which the planner found no plan
+is one line with ``plan_index`` 0 and ``controls`` and ``nominal_states`` null: it is left out
+of the quantile (or scores ``+inf`` under ``calibration.unplanned: infinite``) and counted, as
+in ``calibrate``. ``manifest.json`` holds the resolved config, the identity the calibration
+will be bound to, the package version and the SHA-256 of ``plans.jsonl``. ``plans.npz`` holds
+the same numbers in binary, so that reading an export back (:func:`read_export`, which checks
+both files' hashes and that the config agrees) parses no numbers from text.
 """
 
 from __future__ import annotations
@@ -64,10 +66,26 @@ def problem_records(config: ExperimentConfig, index: int) -> list[dict]:
     if not plans:
         return [{"plan_id": plan_id(index, 0), "plan_index": 0, **common, "controls": None,
                  "nominal_states": None}]
-    return [{"plan_id": plan_id(index, k), "plan_index": k, **common,
-             "controls": controls.tolist(),
-             "nominal_states": nominal.rollout(problem.x_init, controls).tolist()}
-            for k, controls in enumerate(plans)]
+    law = build.tracking_law(config, nominal)
+    lines = []
+    for k, controls in enumerate(plans):
+        tracked = law.track(controls, x_init=problem.x_init)
+        line = {"plan_id": plan_id(index, k), "plan_index": k, **common,
+                "controls": controls.tolist(), "nominal_states": tracked.nominal_states.tolist()}
+        if law.closed_loop:
+            line.update(_feedback(law, tracked))
+        lines.append(line)
+    return lines
+
+
+def _feedback(law, tracked) -> dict:
+    """What a robot needs to execute a plan under a closed-loop law as calibration assumes:
+    ``u_t = clip(ū_t + K_t (x_t − x̂_t), control_lower, control_upper)``, the error's
+    ``angle_indices`` wrapped to [−π, π) (:mod:`cct_drake.controllers`)."""
+    return {"execution": law.identity(), "gains": tracked.gains.tolist(),
+            "control_lower": tracked.control_lower.tolist(),
+            "control_upper": tracked.control_upper.tolist(),
+            "angle_indices": [int(i) for i in tracked.angle_indices]}
 
 
 def plan_id(problem_index: int, plan_index: int) -> str:

@@ -43,6 +43,8 @@ class SolveReport:
     diagnostics: CalibrationDiagnostics | None = None
     tube_radii: dict | None = None
     """Per score, the tube's position radius at every step (:mod:`plan_certificate`)."""
+    execution: dict | None = None
+    """The tracking law the plan was executed under (its identity; None: open loop)."""
 
     def to_dict(self) -> dict:
         """The JSON document of ``cct-drake solve --json``."""
@@ -70,6 +72,7 @@ class SolveReport:
             "iterations": self.plan.iterations,
             "planner_info": {k: v for k, v in self.plan.info.items() if _jsonable(v)},
             "tube_radii": self.tube_radii,
+            "execution": self.execution or {"controller": "open-loop"},
         }
 
     def summary(self) -> str:
@@ -91,6 +94,8 @@ class SolveReport:
             lines.append("true system: not executed (a recorded calibration)"
                          if ev.true_states is None else
                          f"true system: covered={ev.covered}, task_completed={ev.task_completed}")
+            if self.execution is not None:
+                lines.append(f"executed under {self.execution['controller']} feedback")
         elif self.plan.info.get("reason"):
             lines.append(f"reason: {self.plan.info['reason']}")
         return "\n".join(lines)
@@ -222,12 +227,13 @@ def solve_problem(
     nominal = build.nominal_model(config.system)
     planner = planner or build.make_planner(config.planner, nominal)
     problem = build.sample_problem(config, "test", index)
+    law = build.tracking_law(config, nominal)
     executes = system.label != recorded.RECORDED  # a record cannot execute a new plan
     outcome = plan_at_level(planner, problem, nominal, system.dynamics if executes else None,
                             calibration, alpha,
                             task_rng(config.seed, "test", index, "plan"),
                             task_rng(config.seed, "test", index, "execute"),
-                            config.evaluation.task_within_state_bounds)
+                            config.evaluation.task_within_state_bounds, law)
     plan = outcome.plan
     level = None
     if plan.found:
@@ -235,4 +241,5 @@ def solve_problem(
         if calibration.plans_of_its_planner and outcome.evaluation.certificate.certified:
             level = round(1 - alpha, 10)  # deployment-matched: this plan's level only
     return SolveReport(problem, system, nominal.name, nominal.dt, alpha, outcome.q, plan,
-                       outcome.evaluation, level, diagnose(calibration, alpha))
+                       outcome.evaluation, level, diagnose(calibration, alpha),
+                       law.identity() if law.closed_loop else None)

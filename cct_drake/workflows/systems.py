@@ -166,7 +166,7 @@ class PluginDynamics:
 
 def plugin_true_systems(system) -> list[TrueSystem]:
     """The ``name: python`` entries of a system section's ``true_systems``, built."""
-    specs = [s for s in getattr(system, "true_systems", [])
+    specs = [s for s in getattr(system, "true_systems", None) or ()
              if isinstance(s, PythonTrueSystemConfig)]
     if not specs:
         return []
