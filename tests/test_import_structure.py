@@ -123,7 +123,8 @@ def test_the_graph_reader_sees_every_kind_of_import(tmp_path):
 
 TODAYS_CIRCLES = [
     ["cct_drake.config.base", "cct_drake.config.experiment", "cct_drake.config.planners",
-     "cct_drake.config.scores", "cct_drake.config.systems", "cct_drake.config.true_systems"],
+     "cct_drake.config.scores", "cct_drake.config.systems", "cct_drake.config.true_systems",
+     "cct_drake.config.execution"],
     ["cct_drake.conformal.calibration", "cct_drake.conformal.levels",
      "cct_drake.conformal.matched", "cct_drake.conformal.per_level"],
     ["cct_drake.workflows.calibrate", "cct_drake.workflows.matched"],
@@ -131,7 +132,7 @@ TODAYS_CIRCLES = [
 """The circles of today's package, each closed by an import inside a function:
 ``config.base.load_config`` imports ``config.experiment`` (which imports ``config.base``; every
 section module that takes ``Section`` from ``config.base`` is on this circle, the plug-in true
-systems' ``config.true_systems`` too);
+systems' ``config.true_systems`` and the execution section's ``config.execution`` too);
 ``conformal.calibration``'s file reader imports ``matched`` and ``per_level`` (which import
 ``calibration``; ``levels`` imports ``CalibrationMismatch`` from it); ``workflows.calibrate``
 imports ``workflows.matched`` (which imports ``calibrate``'s problem scoring). Issue 23 items

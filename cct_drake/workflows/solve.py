@@ -242,4 +242,4 @@ def solve_problem(
             level = round(1 - alpha, 10)  # deployment-matched: this plan's level only
     return SolveReport(problem, system, nominal.name, nominal.dt, alpha, outcome.q, plan,
                        outcome.evaluation, level, diagnose(calibration, alpha),
-                       law.identity() if law.closed_loop else None)
+                       execution=law.identity() if law.closed_loop else None)
