@@ -146,8 +146,9 @@ def test_no_import_circle_beyond_todays():
 
 
 @pytest.mark.xfail(strict=True, reason="today's three circles (TODAYS_CIRCLES) close through "
-                   "config/base.py, conformal/calibration.py and workflows/calibrate.py, which "
-                   "are being edited elsewhere (issue 23 items 3 and 4)")
+                   "config/base.py, conformal/calibration.py and workflows/calibrate.py: the "
+                   "calibration split and the methods table of issue 23 (items 3 and 4) are "
+                   "not done yet")
 def test_the_package_has_no_import_circles():
     found = package_circles()
     assert found == [], "import circles: " + "; ".join(" <-> ".join(c) for c in found)
@@ -165,8 +166,7 @@ print(json.dumps(sorted({{m.split(".")[1] for m in sys.modules
 @pytest.mark.xfail(strict=True, reason="the registries' built-ins are registered by "
                    "cct_drake.workflows.build (which imports cct_drake.conformal), imported on "
                    "the first look-up: the config classes must register apart from their "
-                   "builders, an edit of workflows/build.py, which is being edited elsewhere "
-                   "(issue 23 item 1)")
+                   "builders, registered where they are defined (issue 23 item 1, not done yet)")
 def test_reading_a_config_imports_neither_the_workflows_nor_the_conformal_module():
     run = subprocess.run([sys.executable, "-c", LOAD_A_CONFIG], capture_output=True, text=True,
                          check=True, cwd=ROOT)
