@@ -15,44 +15,14 @@ from pathlib import Path
 
 import pytest
 import yaml
+from cli_helpers import CONFIGS, QUICK, TINY, config_file, fails
 from typer.testing import CliRunner
 
 from cct_drake.cli import app
 from cct_drake.conformal.quantile import conformal_rank, min_calibration_size
 from cct_drake.workflows.store import NotAStore, Phase, ResultStore
 
-CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
-QUICK = CONFIGS / "dubins_quick.yaml"
 CALIBRATION = CONFIGS.parent / "calibrations" / "dubins_beta=0.1.json"
-PYTHON_NOISE = re.compile(r"Traceback|[A-Z]\w*(Error|Exception):|\[Errno")
-TINY = {"calibration": {"n_problems": 4, "plans_per_problem": 2},
-        "evaluation": {"n_problems": 3, "alphas": [0.5]}}
-
-
-def _yaml(tmp_path: Path, changes: dict, name: str = "c.yaml", base: Path = QUICK) -> Path:
-    data = yaml.safe_load(base.read_text())
-    for section, values in changes.items():
-        if isinstance(values, dict):
-            data.setdefault(section, {}).update(values)
-        else:
-            data[section] = values
-    path = tmp_path / name
-    path.write_text(yaml.safe_dump(data))
-    return path
-
-
-def fails(args, code: int = 2, after_warnings: bool = False) -> str:
-    """Run the CLI; assert exit ``code`` and one clean line on stderr (``after_warnings``:
-    the last, after the run's calibration warnings); return that line."""
-    result = CliRunner().invoke(app, [str(a) for a in args])
-    assert result.exit_code == code, (result.exit_code, result.output)
-    lines = result.stderr.strip().splitlines()
-    if after_warnings:
-        assert all(line.startswith("calibration ") for line in lines[:-1]), result.stderr
-        lines = lines[-1:]
-    assert len(lines) == 1, result.stderr
-    assert not PYTHON_NOISE.search(lines[0]), lines[0]
-    return lines[0]
 
 
 # ----------------------------------------------------------------- A5: --alpha 1e-30
@@ -80,7 +50,7 @@ def test_a_tiny_alpha_answers_at_once():
 
 
 def test_solve_at_a_tiny_alpha_is_one_line_in_under_a_second(tmp_path):
-    config = _yaml(tmp_path, TINY)
+    config = config_file(tmp_path, TINY)
     start = time.perf_counter()
     line = fails(["solve", config, "--problem", "0", "--alpha", "1e-30", "--quiet"])
     assert time.perf_counter() - start < 1.0
@@ -93,7 +63,7 @@ def test_solve_at_a_tiny_alpha_is_one_line_in_under_a_second(tmp_path):
 
 @pytest.mark.parametrize("section", ["calibration", "evaluation"])
 def test_a_huge_problem_count_is_refused_at_load_with_the_bound(tmp_path, section):
-    config = _yaml(tmp_path, {section: {"n_problems": 10**12}})
+    config = config_file(tmp_path, {section: {"n_problems": 10**12}})
     start = time.perf_counter()
     line = fails(["calibrate", config, "--out", tmp_path / "cal.json", "--quiet"])
     assert time.perf_counter() - start < 5
@@ -113,7 +83,7 @@ def _store_tasks(path: Path) -> int:
 def test_a_full_disk_during_a_run_keeps_the_store_and_says_to_resume(tmp_path, monkeypatch):
     """SQLite's own "database or disk is full", made real by capping the store's pages once
     two tasks are stored."""
-    config = _yaml(tmp_path, TINY)
+    config = config_file(tmp_path, TINY)
     out = tmp_path / "run"
     put, stored = Phase.put, []
 
@@ -152,7 +122,7 @@ def test_a_full_disk_while_writing_a_table_names_the_file(tmp_path, monkeypatch)
 
     monkeypatch.setattr(RunDirectory, "write_table", full)
     out = tmp_path / "run"
-    line = fails(["experiment", _yaml(tmp_path, TINY), "--out", out, "--quiet",
+    line = fails(["experiment", config_file(tmp_path, TINY), "--out", out, "--quiet",
                   "--workers", "1"], after_warnings=True)
     assert f"({out / 'results.csv'}): free space, then rerun with --resume" in line
     assert _store_tasks(out / "store.sqlite") > 0
@@ -192,7 +162,7 @@ def test_a_file_that_is_not_a_store_is_named_so_and_left_alone(tmp_path, option,
     path = mine / source.name
     shutil.copy(source, path)
     before = _fingerprint(mine)
-    config = _yaml(tmp_path, TINY)
+    config = config_file(tmp_path, TINY)
     if option == "--cache":
         args = ["experiment", config, "--out", tmp_path / "run", "--cache", path]
     else:
@@ -229,7 +199,7 @@ def _live_tasks(path: Path) -> int:
 
 @pytest.mark.slow
 def test_sigterm_is_the_ctrl_c_line_with_exit_143_and_keeps_the_store(tmp_path):
-    config = _yaml(tmp_path, {"calibration": {"n_problems": 400, "plans_per_problem": 2},
+    config = config_file(tmp_path, {"calibration": {"n_problems": 400, "plans_per_problem": 2},
                               "evaluation": {"n_problems": 4, "alphas": [0.5]}})
     out = tmp_path / "run"
     run = subprocess.Popen([sys.executable, "-m", "cct_drake.cli", "experiment", str(config),
@@ -256,7 +226,7 @@ def _mine(tmp_path: Path) -> dict:
     """A config, a calibration file and a store of the user's, in their own folder."""
     mine = tmp_path / "mine"
     mine.mkdir()
-    config = _yaml(mine, TINY, "c.yaml")
+    config = config_file(mine, TINY, "c.yaml")
     calibration = mine / "cal.json"
     shutil.copy(CALIBRATION, calibration)
     store = mine / "store.sqlite"
@@ -308,7 +278,7 @@ def test_an_output_that_is_an_input_under_another_spelling_is_refused(tmp_path, 
     monkeypatch.chdir(paths["mine"])
     line = fails(["calibrate", "c.yaml", "--out", "./sub/../link.yaml"])
     assert "is also the config (CONFIG)" in line
-    assert paths["config"].read_text() == _yaml(tmp_path, TINY, "again.yaml").read_text()
+    assert paths["config"].read_text() == config_file(tmp_path, TINY, "again.yaml").read_text()
 
 
 @pytest.mark.parametrize("command, extra, role", [
@@ -320,10 +290,10 @@ def test_a_result_directory_that_would_overwrite_an_input_is_refused(tmp_path, c
                                                                      role):
     out = tmp_path / "run"
     out.mkdir()
-    config = _yaml(out, {**TINY, "planners": [{"name": "rrt"}]}, "config.yaml")
+    config = config_file(out, {**TINY, "planners": [{"name": "rrt"}]}, "config.yaml")
     if extra:
         shutil.copy(_mine(tmp_path)["store"], out / "store.sqlite")
-        config = _yaml(tmp_path, TINY)
+        config = config_file(tmp_path, TINY)
     before = _fingerprint(out)
     line = fails([command, config, "--out", out, "--resume" if extra else "--quiet",
                   *[a.format(out=out) for a in extra]])
@@ -345,7 +315,8 @@ def test_resuming_from_the_runs_own_config_copy_is_allowed(tmp_path):
     """The run rewrites its config.yaml with the same resolved config: not an input lost."""
     out = tmp_path / "run"
     args = ["--out", str(out), "--quiet", "--workers", "1"]
-    assert CliRunner().invoke(app, ["experiment", str(_yaml(tmp_path, TINY)), *args]).exit_code == 0
+    config = config_file(tmp_path, TINY)
+    assert CliRunner().invoke(app, ["experiment", str(config), *args]).exit_code == 0
     copy = (out / "config.yaml").read_text()
     again = CliRunner().invoke(app, ["experiment", str(out / "config.yaml"), *args, "--resume"])
     assert again.exit_code == 0, again.output
@@ -361,7 +332,7 @@ def test_a_directory_of_user_files_is_refused_unless_forced(tmp_path, command):
     out.mkdir()
     (out / "summary.csv").write_text("my,own\n1,2\n")
     (out / "notes.txt").write_text("keep me")
-    config = _yaml(tmp_path, {**TINY, "planners": [{"name": "rrt"}]})
+    config = config_file(tmp_path, {**TINY, "planners": [{"name": "rrt"}]})
     args = (["reproduce", "--configs", tmp_path / "none"] if command == "reproduce"
             else [command, config])
     before = _fingerprint(out)
@@ -379,7 +350,7 @@ def test_force_writes_a_run_among_the_users_files(tmp_path):
     out = tmp_path / "mine"
     out.mkdir()
     (out / "notes.txt").write_text("keep me")
-    result = CliRunner().invoke(app, ["experiment", str(_yaml(tmp_path, TINY)), "--out",
+    result = CliRunner().invoke(app, ["experiment", str(config_file(tmp_path, TINY)), "--out",
                                       str(out), "--quiet", "--workers", "1", "--force"])
     assert result.exit_code == 0, result.output
     assert (out / "notes.txt").read_text() == "keep me"
@@ -418,7 +389,7 @@ def test_an_ompl_planner_without_ompl_is_one_line_with_the_install_command(
         changes = {"planners": [{"name": "ompl-est"}]}
     else:
         changes = {"planner": {"name": "ompl-rrt"}}
-    config = _yaml(tmp_path, {**TINY, **changes})
+    config = config_file(tmp_path, {**TINY, **changes})
     out = tmp_path / ("cal.json" if command == "calibrate" else "run")
     args = {"solve": ["solve", config, "--problem", "0", "--alpha", "0.5"],
             "solve --planner": ["solve", config, "--problem", "0", "--alpha", "0.5",
@@ -448,7 +419,7 @@ def test_resume_with_another_config_names_the_first_key_that_differs(tmp_path, c
                                                                      difference):
     from cct_drake.config import load_config
 
-    first = _yaml(tmp_path, {**TINY, "seed": 0})
+    first = config_file(tmp_path, {**TINY, "seed": 0})
     out = tmp_path / "run"
     with ResultStore(out / "store.sqlite") as store:
         store.bind_run(load_config(first), "experiment")
@@ -469,7 +440,7 @@ def test_resume_with_another_config_names_the_first_key_that_differs(tmp_path, c
 def test_resume_with_the_same_config_of_another_version_says_so(tmp_path, monkeypatch):
     from cct_drake.config import load_config
 
-    config = _yaml(tmp_path, TINY)
+    config = config_file(tmp_path, TINY)
     out = tmp_path / "run"
     with ResultStore(out / "store.sqlite") as store:
         store.bind_run(load_config(config), "experiment")
@@ -508,7 +479,7 @@ def test_a_dubins_beta_that_is_not_there_names_the_labels_too():
 
 
 def test_true_system_chooses_the_system_solve_executes(tmp_path):
-    config = _yaml(tmp_path, TINY)
+    config = config_file(tmp_path, TINY)
     result = CliRunner().invoke(app, ["solve", str(config), "--problem", "0", "--alpha", "0.5",
                                       "--true-system", "beta=0.15", "--quiet", "--workers",
                                       "1", "--json", str(tmp_path / "s.json")])

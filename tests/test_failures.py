@@ -11,41 +11,12 @@ import time
 from pathlib import Path
 
 import pytest
-import yaml
-from typer.testing import CliRunner
+from cli_helpers import CONFIGS, QUICK, TINY, config_file, fails
 
-from cct_drake.cli import app
 from cct_drake.config import load_config
 from cct_drake.workflows.store import ResultStore
 
-CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
-QUICK = CONFIGS / "dubins_quick.yaml"
 TRAIN = CONFIGS / "train_quadrotor_nominal.yaml"
-PYTHON_NOISE = re.compile(r"Traceback|[A-Z]\w*(Error|Exception):|\[Errno")
-TINY = {"calibration": {"n_problems": 4, "plans_per_problem": 2},
-        "evaluation": {"n_problems": 3, "alphas": [0.5]}}
-
-
-def _yaml(tmp_path: Path, changes: dict, name: str = "c.yaml", base: Path = QUICK) -> Path:
-    data = yaml.safe_load(base.read_text())
-    for section, values in changes.items():
-        if isinstance(values, dict):
-            data.setdefault(section, {}).update(values)
-        else:
-            data[section] = values
-    path = tmp_path / name
-    path.write_text(yaml.safe_dump(data))
-    return path
-
-
-def fails(args, code: int = 2) -> str:
-    """Run the CLI; assert exit ``code`` and one clean line on stderr; return that line."""
-    result = CliRunner().invoke(app, [str(a) for a in args])
-    assert result.exit_code == code, (result.exit_code, result.output)
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert not PYTHON_NOISE.search(lines[0]), lines[0]
-    return lines[0]
 
 
 @pytest.mark.parametrize("problems, what", [
@@ -57,7 +28,7 @@ def fails(args, code: int = 2) -> str:
 @pytest.mark.parametrize("command", ["experiment", "compare", "calibrate"])
 def test_an_unsampleable_distribution_is_refused_before_any_work(tmp_path, problems, what,
                                                                 command):
-    config = _yaml(tmp_path, {**TINY, "problems": problems,
+    config = config_file(tmp_path, {**TINY, "problems": problems,
                               "planners": [{"name": "rrt"}]})
     out = tmp_path / ("cal.json" if command == "calibrate" else "run")
     line = fails([command, config, "--out", out, "--quiet"])
@@ -67,7 +38,7 @@ def test_an_unsampleable_distribution_is_refused_before_any_work(tmp_path, probl
 
 def test_a_failed_run_leaves_nothing_that_blocks_a_rerun(tmp_path):
     out = tmp_path / "run"
-    config = _yaml(tmp_path, TINY)  # no planners list: compare has nothing to compare
+    config = config_file(tmp_path, TINY)  # no planners list: compare has nothing to compare
     first = fails(["compare", config, "--out", out, "--quiet", "--workers", "1"])
     assert "lists no planners" in first
     assert not out.exists()
@@ -78,7 +49,7 @@ def test_a_failed_run_leaves_nothing_that_blocks_a_rerun(tmp_path):
                                                  ("compare", "experiment")])
 def test_a_directory_is_resumed_only_by_the_command_that_made_it(tmp_path, made_by,
                                                                 resumed_by):
-    config = _yaml(tmp_path, {**TINY, "planners": [{"name": "rrt"}]})
+    config = config_file(tmp_path, {**TINY, "planners": [{"name": "rrt"}]})
     out = tmp_path / "run"
     with ResultStore(out / "store.sqlite") as store:
         store.bind_run(load_config(config), made_by)
@@ -88,7 +59,7 @@ def test_a_directory_is_resumed_only_by_the_command_that_made_it(tmp_path, made_
 
 
 def test_a_live_run_is_named_with_its_pid(tmp_path):
-    config = _yaml(tmp_path, TINY)
+    config = config_file(tmp_path, TINY)
     out = tmp_path / "run"
     holder = ResultStore(out / "store.sqlite")
     holder.bind_run(load_config(config), "experiment")
@@ -151,7 +122,7 @@ def _filled_store(path: Path) -> None:
 @pytest.mark.parametrize("how", ["empty", "zeroed", "truncated", "garbage"])
 @pytest.mark.parametrize("option", ["--out", "--cache", "--store"])
 def test_a_damaged_store_is_one_line_that_says_how_to_start_over(tmp_path, how, option):
-    config = _yaml(tmp_path, TINY)
+    config = config_file(tmp_path, TINY)
     store = tmp_path / "run" / "store.sqlite"
     _filled_store(store)
     _damage(store, how)
@@ -214,7 +185,7 @@ def _stored_tasks(path: Path) -> int:
 
 @pytest.mark.slow
 def test_ctrl_c_is_one_line_exit_130_and_the_store_resumes(tmp_path):
-    config = _yaml(tmp_path, {"calibration": {"n_problems": 400, "plans_per_problem": 2},
+    config = config_file(tmp_path, {"calibration": {"n_problems": 400, "plans_per_problem": 2},
                               "evaluation": {"n_problems": 4, "alphas": [0.5]}})
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "cct_drake.cli", "experiment", str(config), "--out", str(out),
