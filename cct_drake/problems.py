@@ -27,7 +27,7 @@ Example
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -94,7 +94,7 @@ class PlanningProblem:
     @cached_property
     def polygons(self) -> PolygonSet:
         """The polygon obstacles as flat arrays (empty in a circle world)."""
-        return PolygonSet.of([o.as_array() for o in self.obstacles if isinstance(o, Polygon)])
+        return _polygon_set(tuple(o for o in self.obstacles if isinstance(o, Polygon)))
 
     @property
     def goal_array(self) -> np.ndarray:
@@ -315,6 +315,14 @@ class PlanningProblem:
             f"x_init={np.round(self.x_init, 3).tolist()}, goal=({self.goal.center[0]:.3g}, "
             f"{self.goal.center[1]:.3g}, r={self.goal.radius:.3g}), H={self.horizon}{tight})"
         )
+
+
+@lru_cache(maxsize=64)
+def _polygon_set(polygons: tuple[Polygon, ...]) -> PolygonSet:
+    """The :class:`PolygonSet` of ``polygons``, made once per world: every tightened copy of
+    a problem (one per planner call) would otherwise rebuild it (about 0.5 ms for 20
+    polygons, a quarter of the RRT's search on them). Its arrays are read, never written."""
+    return PolygonSet.of([o.as_array() for o in polygons])
 
 
 class ShapeSelection(NamedTuple):

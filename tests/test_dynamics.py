@@ -41,6 +41,24 @@ def test_batched_rollout_matches_single():
         np.testing.assert_array_equal(batch[b], car.rollout(np.zeros(3), controls[b]))
 
 
+@pytest.mark.parametrize("params", [DubinsParams(), DubinsParams(beta=0.2, dt=0.05),
+                                    DubinsParams(turn_gain=0.8, heading_drift=0.05)])
+def test_rollout_is_the_step_loop_bit_for_bit(params):
+    """The noiseless car's rollout runs over whole trajectories (``_rollout_in_time``); its
+    states must equal the per-step loop's exactly (circle-world tables depend on them)."""
+    car = Dubins(params)
+    rng = np.random.default_rng(11)
+    for horizon in (0, 1, 7, 250):
+        x0 = np.column_stack([rng.uniform(0, 25, (3, 2)), rng.uniform(-10, 10, 3)])
+        controls = rng.uniform(-2, 2, (3, horizon, 1))
+        loop = np.empty((3, horizon + 1, 3))
+        loop[:, 0] = x0
+        for t in range(horizon):
+            loop[:, t + 1] = car.step(loop[:, t], controls[:, t])
+        assert np.array_equal(car.rollout(x0, controls), loop)
+        assert np.array_equal(car.rollout(x0[1], controls[1]), loop[1])
+
+
 def test_jacobians_match_finite_differences():
     rng = np.random.default_rng(1)
     car = Dubins()

@@ -156,9 +156,18 @@ class Dynamics(abc.ABC):
         batch, horizon = controls.shape[:2]
         states = np.empty((batch, horizon + 1, self.state_dim))
         states[:, 0] = np.broadcast_to(np.asarray(x0, dtype=float), (batch, self.state_dim))
-        for t in range(horizon):
-            states[:, t + 1] = self.step(states[:, t], controls[:, t], rng)
+        if self.stochastic or not self._rollout_in_time(states, controls):
+            for t in range(horizon):
+                states[:, t + 1] = self.step(states[:, t], controls[:, t], rng)
         return states[0] if single else states
+
+    def _rollout_in_time(self, states: np.ndarray, controls: np.ndarray) -> bool:
+        """Fill ``states[:, 1:]`` ``(B, T, n)`` from ``states[:, 0]`` and ``controls``
+        ``(B, T, m)`` with whole-trajectory numpy operations, bit for bit what the per-step
+        loop of :meth:`rollout` gives, and return True; or return False (the default) and
+        leave it to the loop. Called for deterministic models only. A model overrides it
+        where a step loop of one-row numpy calls is the cost (a plan's verification)."""
+        return False
 
     def execute(self, controls, x_init, rng: np.random.Generator | None = None) -> np.ndarray:
         """The :class:`~cct_drake.dynamics.true_system.TrueSystem` interface: a model executes
