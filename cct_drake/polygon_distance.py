@@ -115,8 +115,35 @@ def point_polygon_closest(px, py, vertices, lo, hi):
 
 @nb.njit(cache=True)
 def point_polygon_distance(px, py, vertices, lo, hi):
-    """Signed distance of ``p`` to polygon ``lo:hi`` (negative inside, 0 on the boundary)."""
-    return point_polygon_closest(px, py, vertices, lo, hi)[0]
+    """Signed distance of ``p`` to polygon ``lo:hi`` (negative inside, 0 on the boundary).
+
+    The value of :func:`point_polygon_closest`, bit for bit, with one square root instead of
+    one per edge: the least squared edge distance is taken first, and as the square root is
+    correctly rounded and monotone, the root of the least is the least of the roots. (The
+    clearance's hot path: the RRT calls it for every polygon near every propagated state.)
+    """
+    best = np.inf
+    inside = False
+    j = hi - 1
+    for i in range(lo, hi):
+        ax, ay = vertices[j, 0], vertices[j, 1]
+        bx, by = vertices[i, 0], vertices[i, 1]
+        if (ay > py) != (by > py) and px < ax + (py - ay) * (bx - ax) / (by - ay):
+            inside = not inside
+        ex = bx - ax
+        ey = by - ay
+        ee = ex * ex + ey * ey
+        s = 0.0
+        if ee > 0.0:
+            s = min(max(((px - ax) * ex + (py - ay) * ey) / ee, 0.0), 1.0)
+        dx = px - (ax + s * ex)
+        dy = py - (ay + s * ey)
+        d2 = dx * dx + dy * dy
+        if d2 < best:
+            best = d2
+        j = i
+    best = np.sqrt(best)
+    return -best if inside and best > 0.0 else best
 
 
 @nb.njit(cache=True)
