@@ -120,6 +120,27 @@ def test_far_polygons_skipped_exactly():
     np.testing.assert_array_equal(together, alone)
 
 
+@pytest.mark.parametrize("front", [0.0, 0.4])
+def test_capped_clearance_decides_as_the_exact_one(front):
+    """The planners' clearance (``cap = 0``: far polygons skipped by the squared bounding-disc
+    test) says ``>= 0`` exactly where the exact value does, and equals it below 0; points
+    and capsules (``front > 0``) near, on and inside random polygons."""
+    rng = np.random.default_rng(9)
+    rings = [r + rng.uniform(-15, 15, 2) for r in _random_rings(rng, 15)]
+    world = (np.array([-20.0, -20.0, 20.0, 20.0]), np.zeros((0, 3)), *PolygonSet.of(rings),
+             np.zeros((0, 2)))
+    points = np.concatenate([rng.uniform(-19, 19, size=(3000, 2))]
+                            + [_probe_points(rng, r) for r in rings])
+    for p in points:
+        radius = rng.uniform(0.0, 1.5)
+        args = (p[0], p[1], 0.0, 0.0, radius, 0.0, 0.0, front, *world)
+        capped = geometry.point_tube_free_clearance(*args, 0.0)
+        exact = geometry.point_tube_free_clearance(*args, np.inf)
+        assert (capped >= 0.0) == (exact >= 0.0)
+        if exact < 0.0:
+            assert capped == exact
+
+
 def test_capsule_tube_uses_exact_segment_clearance():
     """A capsule tube's free clearance on a polygon world is shapely's buffered check."""
     rng = np.random.default_rng(5)
