@@ -113,7 +113,9 @@ def interleaved(planner, first, second, margin: float):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--problems", type=int, default=60)
-    parser.add_argument("--ompl-problems", type=int, default=15)
+    # all 60 by default: OMPL's calls are ~15 ms each, and a 15-problem median swung
+    # between 8.9x and 13.5x in two runs a minute apart
+    parser.add_argument("--ompl-problems", type=int, default=60)
     parser.add_argument("--margin", type=float, default=0.5)
     args = parser.parse_args()
     car = Dubins()
