@@ -79,8 +79,8 @@ class PolygonSet(NamedTuple):
 
 
 @nb.njit(cache=True, inline="always")
-def _edge_closest(px, py, ax, ay, bx, by):
-    """Closest point of the segment ``[a, b]`` to ``p`` and its distance."""
+def _edge_closest_squared(px, py, ax, ay, bx, by):
+    """Closest point of the segment ``[a, b]`` to ``p`` and its squared distance."""
     ex = bx - ax
     ey = by - ay
     ee = ex * ex + ey * ey
@@ -91,7 +91,14 @@ def _edge_closest(px, py, ax, ay, bx, by):
     cy = ay + s * ey
     dx = px - cx
     dy = py - cy
-    return np.sqrt(dx * dx + dy * dy), cx, cy
+    return dx * dx + dy * dy, cx, cy
+
+
+@nb.njit(cache=True, inline="always")
+def _edge_closest(px, py, ax, ay, bx, by):
+    """Closest point of the segment ``[a, b]`` to ``p`` and its distance."""
+    d2, cx, cy = _edge_closest_squared(px, py, ax, ay, bx, by)
+    return np.sqrt(d2), cx, cy
 
 
 @nb.njit(cache=True)
@@ -130,15 +137,7 @@ def point_polygon_distance(px, py, vertices, lo, hi):
         bx, by = vertices[i, 0], vertices[i, 1]
         if (ay > py) != (by > py) and px < ax + (py - ay) * (bx - ax) / (by - ay):
             inside = not inside
-        ex = bx - ax
-        ey = by - ay
-        ee = ex * ex + ey * ey
-        s = 0.0
-        if ee > 0.0:
-            s = min(max(((px - ax) * ex + (py - ay) * ey) / ee, 0.0), 1.0)
-        dx = px - (ax + s * ex)
-        dy = py - (ay + s * ey)
-        d2 = dx * dx + dy * dy
+        d2 = _edge_closest_squared(px, py, ax, ay, bx, by)[0]
         if d2 < best:
             best = d2
         j = i

@@ -5,7 +5,12 @@ import pytest
 import shapely
 
 from cct_drake import geometry
-from cct_drake.polygon_distance import PolygonSet, polygon_terms
+from cct_drake.polygon_distance import (
+    PolygonSet,
+    point_polygon_closest,
+    point_polygon_distance,
+    polygon_terms,
+)
 from cct_drake.problems import Circle, PlanningProblem, Polygon, Workspace, random_polygon
 from cct_drake.tube import Tube
 
@@ -49,6 +54,15 @@ def test_point_signed_distance_matches_shapely():
         theirs = np.array([_signed(poly, p) for p in points])
         np.testing.assert_allclose(ours, theirs, atol=TOL, rtol=0)
         assert np.all(np.abs(ours[-2 * len(ring):]) < TOL)  # vertices and edge points: 0
+
+
+def test_point_distance_is_the_closest_features_bit_for_bit():
+    """The one-root distance (the clearance's) equals the closest-feature form's value."""
+    rng = np.random.default_rng(7)
+    for ring in _random_rings(rng, 9):
+        for p in _probe_points(rng, ring):
+            assert (point_polygon_distance(p[0], p[1], ring, 0, len(ring))
+                    == point_polygon_closest(p[0], p[1], ring, 0, len(ring))[0])
 
 
 def _segments(rng, ring):

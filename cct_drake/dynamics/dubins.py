@@ -144,13 +144,14 @@ class Dubins(Dynamics):
         return out
 
     def _rollout_in_time(self, states, controls):
-        """The noiseless car's rollout in four numpy calls (:meth:`Dynamics.rollout`).
+        """The noiseless car's rollout by numpy calls over whole trajectories
+        (:meth:`Dynamics.rollout`).
 
         The step's heading update and, given the headings, its position updates are running
         sums: ``np.add.accumulate`` adds the same increments (computed by the same
         expressions as :func:`_dubins_step`) in the same order as the step loop, so the
-        states are identical to the loop's, bit for bit, while a 250-step plan's
-        verification takes about 0.05 ms instead of 3 ms. A subclass with its own
+        states are identical to the loop's, bit for bit, while a 250-step rollout (every
+        plan's verification does one) takes about 0.05 ms instead of 3 ms. A subclass with its own
         :meth:`step` keeps the loop.
         """
         if type(self).step is not Dubins.step:
