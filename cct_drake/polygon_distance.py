@@ -79,8 +79,8 @@ class PolygonSet(NamedTuple):
 
 
 @nb.njit(cache=True, inline="always")
-def _edge_closest(px, py, ax, ay, bx, by):
-    """Closest point of the segment ``[a, b]`` to ``p`` and its distance."""
+def _edge_closest_squared(px, py, ax, ay, bx, by):
+    """Closest point of the segment ``[a, b]`` to ``p`` and its squared distance."""
     ex = bx - ax
     ey = by - ay
     ee = ex * ex + ey * ey
@@ -91,7 +91,14 @@ def _edge_closest(px, py, ax, ay, bx, by):
     cy = ay + s * ey
     dx = px - cx
     dy = py - cy
-    return np.sqrt(dx * dx + dy * dy), cx, cy
+    return dx * dx + dy * dy, cx, cy
+
+
+@nb.njit(cache=True, inline="always")
+def _edge_closest(px, py, ax, ay, bx, by):
+    """Closest point of the segment ``[a, b]`` to ``p`` and its distance."""
+    d2, cx, cy = _edge_closest_squared(px, py, ax, ay, bx, by)
+    return np.sqrt(d2), cx, cy
 
 
 @nb.njit(cache=True)
@@ -115,8 +122,27 @@ def point_polygon_closest(px, py, vertices, lo, hi):
 
 @nb.njit(cache=True)
 def point_polygon_distance(px, py, vertices, lo, hi):
-    """Signed distance of ``p`` to polygon ``lo:hi`` (negative inside, 0 on the boundary)."""
-    return point_polygon_closest(px, py, vertices, lo, hi)[0]
+    """Signed distance of ``p`` to polygon ``lo:hi`` (negative inside, 0 on the boundary).
+
+    The value of :func:`point_polygon_closest`, bit for bit, with one square root instead of
+    one per edge: the least squared edge distance is taken first, and as the square root is
+    correctly rounded and monotone, the root of the least is the least of the roots. (The
+    clearance's hot path: the RRT calls it for every polygon near every propagated state.)
+    """
+    best = np.inf
+    inside = False
+    j = hi - 1
+    for i in range(lo, hi):
+        ax, ay = vertices[j, 0], vertices[j, 1]
+        bx, by = vertices[i, 0], vertices[i, 1]
+        if (ay > py) != (by > py) and px < ax + (py - ay) * (bx - ax) / (by - ay):
+            inside = not inside
+        d2 = _edge_closest_squared(px, py, ax, ay, bx, by)[0]
+        if d2 < best:
+            best = d2
+        j = i
+    best = np.sqrt(best)
+    return -best if inside and best > 0.0 else best
 
 
 @nb.njit(cache=True)
@@ -242,7 +268,11 @@ def point_polygons_clearance(px, py, c, cap, vertices, starts, bounds):
     else a value ``>= cap``.
 
     A polygon whose bounding disc lies farther than ``min(c, cap)`` and the polygons seen so
-    far is skipped: its distance is at least that. With ``cap = inf`` the value is exact; a
+    far is skipped: its distance is at least that. The test compares squares, ``||p - c||² >
+    (R + max(bound, 0))²`` (no square root: on 20 polygons the point clearance took 91 ns
+    with one root per polygon, 63 ns without, as the circle world's 20 circles), which
+    implies ``||p - c|| - R > max(bound, 0)`` up to rounding of the order of 1e-16 relative,
+    as the root's own rounding was. With ``cap = inf`` the value is exact; a
     caller that only asks whether the clearance reaches ``r`` passes ``cap = r`` and gets the
     same answer while skipping nearly every polygon.
     """
@@ -250,8 +280,8 @@ def point_polygons_clearance(px, py, c, cap, vertices, starts, bounds):
     for i in range(starts.shape[0] - 1):
         dx = px - bounds[i, 0]
         dy = py - bounds[i, 1]
-        far = np.sqrt(dx * dx + dy * dy) - bounds[i, 2]
-        if far > 0.0 and far >= bound:
+        reach = bounds[i, 2] + max(bound, 0.0)
+        if dx * dx + dy * dy > reach * reach:
             continue
         d = point_polygon_distance(px, py, vertices, starts[i], starts[i + 1])
         if d < c:
@@ -273,8 +303,8 @@ def segment_polygons_clearance(ax, ay, bx, by, c, cap, vertices, starts, bounds)
             s = min(max(((bounds[i, 0] - ax) * ex + (bounds[i, 1] - ay) * ey) / ee, 0.0), 1.0)
         dx = ax + s * ex - bounds[i, 0]
         dy = ay + s * ey - bounds[i, 1]
-        far = np.sqrt(dx * dx + dy * dy) - bounds[i, 2]
-        if far > 0.0 and far >= bound:
+        reach = bounds[i, 2] + max(bound, 0.0)
+        if dx * dx + dy * dy > reach * reach:
             continue
         d = segment_polygon_term(ax, ay, bx, by, vertices, starts[i], starts[i + 1], 1.0)[0]
         if d < c:

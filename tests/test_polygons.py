@@ -5,7 +5,12 @@ import pytest
 import shapely
 
 from cct_drake import geometry
-from cct_drake.polygon_distance import PolygonSet, polygon_terms
+from cct_drake.polygon_distance import (
+    PolygonSet,
+    point_polygon_closest,
+    point_polygon_distance,
+    polygon_terms,
+)
 from cct_drake.problems import Circle, PlanningProblem, Polygon, Workspace, random_polygon
 from cct_drake.tube import Tube
 
@@ -49,6 +54,15 @@ def test_point_signed_distance_matches_shapely():
         theirs = np.array([_signed(poly, p) for p in points])
         np.testing.assert_allclose(ours, theirs, atol=TOL, rtol=0)
         assert np.all(np.abs(ours[-2 * len(ring):]) < TOL)  # vertices and edge points: 0
+
+
+def test_point_distance_is_the_closest_features_bit_for_bit():
+    """The one-root distance (the clearance's) equals the closest-feature form's value."""
+    rng = np.random.default_rng(7)
+    for ring in _random_rings(rng, 9):
+        for p in _probe_points(rng, ring):
+            assert (point_polygon_distance(p[0], p[1], ring, 0, len(ring))
+                    == point_polygon_closest(p[0], p[1], ring, 0, len(ring))[0])
 
 
 def _segments(rng, ring):
@@ -118,6 +132,27 @@ def test_far_polygons_skipped_exactly():
     alone = np.min([geometry.free_clearance(points, box, np.zeros((0, 3)), PolygonSet.of([r]))
                     for r in rings], axis=0)
     np.testing.assert_array_equal(together, alone)
+
+
+@pytest.mark.parametrize("front", [0.0, 0.4])
+def test_capped_clearance_decides_as_the_exact_one(front):
+    """The planners' clearance (``cap = 0``: far polygons skipped by the squared bounding-disc
+    test) says ``>= 0`` exactly where the exact value does, and equals it below 0; points
+    and capsules (``front > 0``) near, on and inside random polygons."""
+    rng = np.random.default_rng(9)
+    rings = [r + rng.uniform(-15, 15, 2) for r in _random_rings(rng, 15)]
+    world = (np.array([-20.0, -20.0, 20.0, 20.0]), np.zeros((0, 3)), *PolygonSet.of(rings),
+             np.zeros((0, 2)))
+    points = np.concatenate([rng.uniform(-19, 19, size=(3000, 2))]
+                            + [_probe_points(rng, r) for r in rings])
+    for p in points:
+        radius = rng.uniform(0.0, 1.5)
+        args = (p[0], p[1], 0.0, 0.0, radius, 0.0, 0.0, front, *world)
+        capped = geometry.point_tube_free_clearance(*args, 0.0)
+        exact = geometry.point_tube_free_clearance(*args, np.inf)
+        assert (capped >= 0.0) == (exact >= 0.0)
+        if exact < 0.0:
+            assert capped == exact
 
 
 def test_capsule_tube_uses_exact_segment_clearance():
