@@ -30,6 +30,7 @@ import typer
 import cct_drake
 from cct_drake import cli_recorded
 from cct_drake.cli_checks import (
+    PLANNER_NAMES,
     check_certifiable,
     check_planners_installed,
     check_run_dir,
@@ -59,9 +60,6 @@ app = typer.Typer(cls=OneLineErrors, add_completion=False, no_args_is_help=True,
                   pretty_exceptions_enable=False, rich_markup_mode="markdown",
                   context_settings=HELP_OPTIONS)
 
-PLANNER_NAMES = ("rrt, trajopt, rrt+trajopt, ompl-rrt, ompl-kpiece or ompl-est (the ompl-* "
-                 "need the ompl extra)")
-"""The registered planners, as --planner's help names them (a test compares the registry)."""
 BETA_DEFAULT = "the config's first true system; with --calibration, the file's only one"
 """--beta's default, said the same way in --help and in the README."""
 

@@ -22,6 +22,9 @@ from pathlib import Path
 from cct_drake.cli_errors import UsageError
 from cct_drake.outputs import check_output_dir
 
+PLANNER_NAMES = ("rrt, trajopt, rrt+trajopt, ompl-rrt, ompl-kpiece or ompl-est (the ompl-* "
+                 "need the ompl extra)")
+"""The registered planners, as --planner's help names them (a test compares the registry)."""
 OMPL_INSTALL = 'pip install "cct_drake[ompl]" (from a checkout: pip install -e ".[ompl]")'
 """How to install the OMPL planners' optional dependency."""
 TORCH_INSTALL = ('pip install "cct_drake[train]" --extra-index-url '

@@ -15,7 +15,7 @@ from typing import Annotated
 
 import typer
 
-from cct_drake.cli_checks import config_inputs
+from cct_drake.cli_checks import PLANNER_NAMES, config_inputs
 from cct_drake.cli_errors import PlainUsage, UsageError, reports_bad_input
 from cct_drake.outputs import check_output_file
 
@@ -65,8 +65,9 @@ def export_plans(
     config_path: ConfigArg,
     out: Annotated[Path, typer.Option("--out", help="Directory for plans.jsonl and "
                                       "manifest.json (new, empty, or an earlier export).")],
-    planner: Annotated[str | None, typer.Option("--planner", help="rrt, trajopt or "
-                                                "rrt+trajopt (default: the config's).")] = None,
+    planner: Annotated[str | None, typer.Option("--planner", help=f"The planner: "
+                                                f"{PLANNER_NAMES}; whose plans the calibration "
+                                                "is made of (default: the config's).")] = None,
     workers: Annotated[int | None, typer.Option("--workers", min=1, help="Processes to use "
                                                 "(default: all cores).")] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bars.")] = False,

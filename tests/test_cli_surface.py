@@ -138,7 +138,7 @@ def test_the_top_level_help_takes_h_and_shows_no_bool():
     assert "Usage: cct-drake" in text and "<bool>" not in text and "--version" in text
 
 
-@pytest.mark.parametrize("command", ["calibrate", "solve"])
+@pytest.mark.parametrize("command", ["calibrate", "solve", "export-plans"])
 def test_planner_help_names_every_registered_planner_with_the_ompl_ones(command):
     from cct_drake.registry import PLANNERS
 
