@@ -8,7 +8,8 @@ of definition is its own commit with its before/after tables. Run this before an
     python experiments/check_tables.py compare /tmp/tables_before /tmp/tables_after
 
 ``run`` executes :data:`SUITE` (every shipped score, the three planners, both case studies,
-shrunk to about three minutes on 2 cores) and writes each table as CSV under ``OUT/<case>/``
+a polygon map, closed-loop execution and the deployment-matched method, shrunk to a few
+minutes on 2 cores) and writes each table as CSV under ``OUT/<case>/``
 with the timing columns dropped, plus the calibration scores. ``compare`` prints, per table,
 ``identical`` or the first differing cells, and exits 1 when any table differs (columns that
 exist on one side only are listed, not counted as a difference, so that a step that *adds* a
@@ -36,6 +37,14 @@ SUITE = {
     "quadrotor": ("experiment", "quadrotor_quick.yaml",
                   {"calibration": {"n_problems": 10},
                    "evaluation": {"n_problems": 6, "alphas": [0.5, 0.1]}}),
+    "map": ("experiment", "map_corridor.yaml",
+            {"calibration": {"n_problems": 20}, "evaluation": {"n_problems": 10}}),
+    "closed_loop": ("experiment", "dubins_mismatches_closed_loop.yaml",
+                    {"calibration": {"n_problems": 20},
+                     "evaluation": {"n_problems": 10, "alphas": [0.5, 0.1]}}),
+    "matched": ("experiment", "dubins_deployment_matched.yaml",
+                {"system": {"betas": [0.05, 0.2]}, "calibration": {"n_problems": 20},
+                 "evaluation": {"n_problems": 10, "alphas": [0.5, 0.1]}}),
 }
 """case -> (command, config file, overrides merged into the config)."""
 
