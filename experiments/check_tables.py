@@ -23,6 +23,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parent
@@ -57,11 +58,23 @@ def _write(frame: pd.DataFrame, path: Path) -> None:
     frame.drop(columns=[c for c in frame.columns if _timing(c)]).to_csv(path, index=False)
 
 
-def run(out: Path, workers: int | None) -> None:
+def calibration_scores(calibration):
+    """A calibration's scores as JSON values: a list, or per level (``auto``, the matched
+    method: each level's own scores, with the pilot radius it was tightened by)."""
+    if hasattr(calibration, "levels"):
+        return {f"{alpha:g}": calibration_scores(part)
+                for alpha, part in calibration.levels.items()}
+    scores = np.asarray(calibration.scores).tolist()
+    return {"pilot": calibration.pilot, "scores": scores} if hasattr(calibration, "pilot") \
+        else scores
+
+
+def run(out: Path, workers: int | None, cases: list[str]) -> None:
     from cct_drake.config import load_config
 
     out.mkdir(parents=True, exist_ok=True)
-    for case, (command, filename, overrides) in SUITE.items():
+    for case in cases:
+        command, filename, overrides = SUITE[case]
         config = load_config(CONFIGS / filename).updated(overrides)
         folder = out / case
         folder.mkdir(exist_ok=True)
@@ -77,7 +90,7 @@ def run(out: Path, workers: int | None) -> None:
             tables = {"results": result.results, "compare": result.summary}
         for name, frame in tables.items():
             _write(frame, folder / f"{name}.csv")
-        scores = {label: cal.scores.tolist() for label, cal in result.calibrations.items()}
+        scores = {label: calibration_scores(cal) for label, cal in result.calibrations.items()}
         (folder / "calibrations.json").write_text(json.dumps(scores, indent=1, sort_keys=True))
         print(f"{case}: {', '.join(tables)} -> {folder}", flush=True)
 
@@ -126,12 +139,14 @@ def main() -> int:
     r = sub.add_parser("run", help="run the suite and write its tables")
     r.add_argument("--out", type=Path, required=True)
     r.add_argument("--workers", type=int, default=None)
+    r.add_argument("--cases", nargs="+", choices=list(SUITE), default=list(SUITE),
+                   help="run only these cases (default: all)")
     c = sub.add_parser("compare", help="compare the tables of two runs")
     c.add_argument("before", type=Path)
     c.add_argument("after", type=Path)
     args = parser.parse_args()
     if args.command == "run":
-        run(args.out, args.workers)
+        run(args.out, args.workers, args.cases)
         return 0
     return compare(args.before, args.after)
 
