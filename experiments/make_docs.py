@@ -12,6 +12,10 @@ Inputs:
   ``cct-drake experiment`` or the ``compare.csv`` of ``cct-drake compare``, with the
   ``run.json`` and ``config.yaml`` the command wrote beside it. Its page,
   ``docs/results/<run>.md``, has one table per true system (and score) with the key columns;
+  where the directory also holds a ``draws.csv`` (``experiments/calibration_draws.py --csv``:
+  more calibration draws of the same config, new seeds), the page adds, per cell, the mean and
+  the minimum over the run and those draws, and in how many draws the guarantee held
+  (coverage and task completion >= 1 - α - 3·SE, ``experiments/guarantee_table.py``'s rule);
 - every benchmark report under ``--benchmarks`` (default ``docs/benchmarks``), the ``--out``
   JSON of ``experiments/bench.py``; ``docs/speed.md`` shows each with bench.py's own table.
 
@@ -104,14 +108,68 @@ def results_page(run_dir: Path) -> str:
         counts = sorted({round(n) for n in rows["n_problems"]})
         lines += ["", f"## {title}", "", f"{', '.join(map(str, counts))} test problems.", ""]
         lines += markdown_table(rows, COMPARE_COLUMNS if compare else EXPERIMENT_COLUMNS)
+    if not compare and (run_dir / "draws.csv").is_file():
+        lines += draws_section(run_dir, frame)
     return "\n".join(lines) + "\n"
+
+
+DRAW_FIGURES = {"q": "q", "coverage": "coverage", "planner_success_rate": "planner success",
+                "task_completion_rate": "task completion"}
+"""summary.csv column -> its heading in the over-the-draws table (mean, then minimum)."""
+
+
+def _experiments_module(name: str):
+    if str(ROOT / "experiments") not in sys.path:
+        sys.path.insert(0, str(ROOT / "experiments"))
+    return __import__(name)
+
+
+def draws_section(run_dir: Path, frame: pd.DataFrame) -> list[str]:
+    """The run's ``summary.csv`` and its ``draws.csv`` over the draws: per cell the mean and
+    minimum of :data:`DRAW_FIGURES`, and the draws in which the guarantee held."""
+    import yaml
+
+    judge = _experiments_module("guarantee_table").table
+    draws = pd.read_csv(run_dir / "draws.csv")
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    n_calibration = int(config["calibration"]["n_problems"])
+    seed = json.loads((run_dir / "run.json").read_text())["seed"]
+    shared = [*frame.columns.intersection(draws.columns), "seed"]
+    every = pd.concat([frame.assign(seed=seed), draws[shared]], ignore_index=True)
+    seeds = sorted(every["seed"].unique())
+    cells = ["true_system", "score", "level"]
+    holds = []
+    for _, rows in every.groupby("seed", sort=False):
+        verdict = judge(rows.reset_index(drop=True), n_calibration)
+        judged = verdict["coverage_ok"].notna()  # a cell without plans is not judged
+        ok = judged & verdict["coverage_ok"].fillna(False) & verdict["completion_ok"].fillna(False)
+        holds.append(rows[cells].reset_index(drop=True).assign(held=ok.astype(int),
+                                                               judged=judged.astype(int)))
+    counts = pd.concat(holds).groupby(cells, sort=False)[["held", "judged"]].sum()
+    held = (counts["held"].astype(str) + " of " + counts["judged"].astype(str)).rename("holds")
+    grouped = every.groupby(cells, sort=False)[list(DRAW_FIGURES)]
+    table = pd.concat([grouped.mean().add_suffix("_mean"), grouped.min().add_suffix("_min"),
+                       held], axis=1).reset_index()
+    columns = {"true_system": "true system", "score": "score", "level": "1 − α",
+               **{f"{c}_mean": f"{h}, mean" for c, h in DRAW_FIGURES.items()},
+               **{f"{c}_min": f"{h}, min" for c, h in DRAW_FIGURES.items()},
+               "holds": "draws holding (of those with plans)"}
+    source = run_dir.relative_to(ROOT) if run_dir.is_relative_to(ROOT) else run_dir
+    return ["", "## Over calibration draws", "",
+            f"The run above (seed {seed}) and the draws of `{source}/draws.csv` (seeds "
+            f"{', '.join(str(s) for s in seeds if s != seed)}: new calibration and test "
+            f"problems each, the baseline off; `python experiments/calibration_draws.py "
+            f"{source}/config.yaml --draws {len(seeds) - 1} --first-seed "
+            f"{min(s for s in seeds if s != seed)} --csv {source}/draws.csv`). A draw holds a "
+            f"cell when its coverage and task completion are at least 1 − α − 3·SE (SE "
+            f"combining the calibration set's spread, n = {n_calibration}, with the cell's "
+            "binomial one; `experiments/guarantee_table.py --calibration-size`).", "",
+            *markdown_table(table, columns)]
 
 
 def speed_page(reports: list[Path]) -> str:
     """``docs/speed.md``: each benchmark report with the table ``bench.py`` prints."""
-    if str(ROOT / "experiments") not in sys.path:
-        sys.path.insert(0, str(ROOT / "experiments"))
-    from bench import _table
+    _table = _experiments_module("bench")._table
 
     lines = [MARK, "# Speed", "",
              "Benchmark reports (`python experiments/bench.py ... --out FILE`); timings on a "

@@ -140,3 +140,29 @@ def test_the_script_leaves_a_hand_written_page_alone(tmp_path, capsys):
     assert page.read_text().startswith(make_docs.MARK)
     assert make_docs.main(["--runs", str(runs), "--benchmarks", str(tmp_path / "none"),
                            "--out", str(tmp_path), "--check"]) == 0
+
+
+def test_a_run_with_more_calibration_draws_gets_their_mean_minimum_and_verdicts(tmp_path):
+    """``draws.csv`` beside a run's summary: its cells are summarised over the run and the
+    draws, and a draw whose coverage falls far below 1 - α is counted as not holding."""
+    import shutil
+
+    import pandas as pd
+
+    run = tmp_path / "runs" / "dubins"
+    shutil.copytree(ROOT / "docs" / "run-dirs" / "dubins", run)
+    summary = pd.read_csv(run / "summary.csv")
+    failing = summary.assign(seed=2)
+    first = failing.index[failing["n_found"] > 0][0]
+    failing.loc[first, "coverage"] = 0.0
+    pd.concat([summary.assign(seed=1), failing]).to_csv(run / "draws.csv", index=False)
+    page = make_docs.results_page(run)
+    section = page[page.index("## Over calibration draws"):]
+    assert "seeds 1, 2" in section and "--draws 2 --first-seed 1" in section
+    rows = [line for line in section.splitlines() if line.startswith("| beta=")]
+    assert len(rows) == len(summary)
+    cell = summary.loc[first]
+    broken = next(r for r in rows if f"| {cell.score} | {cell.level:.3f} |" in r
+                  and r.startswith(f"| {cell.true_system} |"))
+    assert broken.endswith("| 2 of 3 |")
+    assert sum(r.endswith("| 3 of 3 |") for r in rows) >= len(rows) // 2
