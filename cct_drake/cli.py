@@ -206,8 +206,9 @@ def _check_calibrated_level(config: ExperimentConfig, alpha: float) -> None:
     a deployment-matched or ``auto`` calibration exists at the config's levels only."""
     from cct_drake.config import AutoScoreConfig
     from cct_drake.conformal.levels import level_key
+    from cct_drake.workflows.calibration import METHODS
 
-    by_level = (config.calibration.method == "deployment-matched"
+    by_level = (METHODS[config.calibration.method].per_level
                 or config.calibration.score[0].name == AutoScoreConfig.name)
     levels = {level_key(a) for a in config.evaluation.alphas}
     if by_level and level_key(alpha) not in levels:
@@ -226,7 +227,7 @@ def _solve_calibration(path: Path | None, config: ExperimentConfig, planner_conf
     plans.
     """
     from cct_drake.conformal import unplanned_warning
-    from cct_drake.workflows.calibrate import calibrate
+    from cct_drake.workflows.calibration import calibrate
     from cct_drake.workflows.solve import calibration_for_solve, select_system
 
     if path is None:
@@ -285,7 +286,7 @@ def calibrate(
     """
     from cct_drake.config import load_config
     from cct_drake.conformal import save_calibrations, unplanned_warning
-    from cct_drake.workflows.calibrate import calibrate_scores
+    from cct_drake.workflows.calibration import calibrate_scores
     from cct_drake.workflows.run_directory import interrupted, is_interrupt, provenance
 
     config = load_config(config_path)

@@ -13,7 +13,7 @@ calibration and test problems), in ``OUT/draw_d/``:
    motion-capture system would record (``executions.jsonl``: 25 Hz, heading wrapped);
 3. ``cct-drake calibrate --plans export --executions executions.jsonl`` calibrates on it;
 4. each fresh test problem is tightened at each level, planned, certified by the shared
-   certificate (:meth:`~cct_drake.conformal.calibration.BoundCalibration.certify`, as
+   certificate (:meth:`~cct_drake.conformal.base.BoundCalibration.certify`, as
    ``cct-drake certify`` does), and a certified plan is executed on the stand-in with a fresh
    disturbance: is it covered (inside the tube at every step) and does it complete the task?
 

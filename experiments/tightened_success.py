@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from cct_drake.config import load_config
-from cct_drake.conformal.calibration import load_calibrations
+from cct_drake.conformal import load_calibrations
 from cct_drake.workflows import build
 
 

@@ -14,6 +14,7 @@ from cct_drake.conformal import (
     CalibrationMismatch,
     LevelwiseCalibration,
     PositionScore,
+    calibrations_to_json,
     load_calibrations,
     max_certified_level,
     save_calibrations,
@@ -21,7 +22,7 @@ from cct_drake.conformal import (
 from cct_drake.dynamics import Dubins
 from cct_drake.problems import Circle, PlanningProblem, Workspace
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibrate_scores
+from cct_drake.workflows.calibration import calibrate_scores
 
 ALONE = [{"name": "full-state"}, {"name": "position"},
          {"name": "time-normalized", "norm": "position", "fit_fraction": 0.5},
@@ -183,7 +184,7 @@ def test_auto_with_the_deployment_matched_method_is_each_chosen_candidates_own()
         assert inner.level(alpha).pilot == own.pilot
         np.testing.assert_array_equal(inner.level(alpha).scores, own.scores)
         assert inner.level(alpha).problem_indices.min() >= 8
-    path_text = auto.to_json()
+    path_text = calibrations_to_json([auto])
     (back,) = load_calibrations_text(path_text)
     assert back.method == "deployment-matched" and back.alphas == auto.alphas
     assert back.level(0.5).metadata["pilot_split"] == [0, 8]
@@ -216,7 +217,7 @@ def test_a_chosen_candidate_that_is_a_listed_score_is_that_scores_matched_level(
 
 
 def load_calibrations_text(text):
-    from cct_drake.conformal.calibration import calibrations_from_json
+    from cct_drake.conformal import calibrations_from_json
 
     return calibrations_from_json(text)
 

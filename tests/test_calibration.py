@@ -7,10 +7,11 @@ from cct_drake.conformal import (
     Calibration,
     CalibrationMismatch,
     FullStateScore,
+    load_calibration,
     load_calibrations,
     save_calibrations,
 )
-from cct_drake.conformal.calibration import identity_mismatch
+from cct_drake.conformal.identity import identity_mismatch
 from cct_drake.dynamics import Dubins, DubinsParams
 
 
@@ -37,8 +38,8 @@ def test_json_round_trip(tmp_path):
     cal = Calibration(np.array([0.3, 0.1, 0.2]), system="dubins",
                       metadata={"seed": 4, "true_system": {"beta": 0.1}})
     path = tmp_path / "cal.json"
-    cal.save(path)
-    back = Calibration.load(path)
+    save_calibrations(path, [cal])
+    back = load_calibration(path)
     np.testing.assert_array_equal(back.scores, cal.scores)
     assert back.system == "dubins" and back.metadata == cal.metadata
     assert isinstance(back.score, FullStateScore)
@@ -58,7 +59,7 @@ def test_bad_files_are_refused(tmp_path):
     ]:
         bad.write_text(text)
         with pytest.raises(ValueError, match=message):
-            Calibration.load(bad)
+            load_calibration(bad)
 
 
 def test_one_file_holds_several_calibrations(tmp_path):
@@ -70,7 +71,7 @@ def test_one_file_holds_several_calibrations(tmp_path):
     assert [c.label for c in back] == ["beta=0.05", "beta=0.1"]
     assert back[1].scores[1] == math.inf  # an unplanned problem's score survives JSON
     with pytest.raises(ValueError, match="holds 2 calibrations"):
-        Calibration.load(path)
+        load_calibration(path)
 
 
 def test_infinite_scores_give_an_infinite_radius_where_the_quantile_reaches_them():

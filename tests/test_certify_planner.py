@@ -9,11 +9,18 @@ import pytest
 
 from cct_drake.config import RRTTrajoptConfig, TrajoptConfig, parse_config
 from cct_drake.config.base import dump_registered
-from cct_drake.conformal import Calibration, CalibrationMismatch, MatchedCalibration, MatchedLevel
-from cct_drake.conformal.calibration import planner_identity
+from cct_drake.conformal import (
+    Calibration,
+    CalibrationMismatch,
+    MatchedCalibration,
+    MatchedLevel,
+    save_calibrations,
+)
 from cct_drake.planners import RRTOptions, RRTPlanner
 from cct_drake.problems import Circle, PlanningProblem, Workspace
 from cct_drake.workflows import build
+from cct_drake.workflows.calibration import METHODS, calibration_identity, planner_form
+from cct_drake.workflows.calibration.identity import planner_identity
 from cct_drake.workflows.evaluate import evaluate_plan, plan_at_level
 from cct_drake.workflows.solve import calibration_for_solve
 
@@ -40,8 +47,8 @@ def _identity(config, planners=None) -> dict:
     """The identity the calibration workflow records for ``config`` (no planning needed)."""
     nominal = build.nominal_model(config.system)
     system = build.true_systems(config.system)[0]
-    return build.calibration_identity(config, system, config.calibration.score[0],
-                                      planners or [config.planner], nominal)
+    return calibration_identity(config, METHODS[config.calibration.method], system,
+                                config.calibration.score[0], planners or [config.planner], nominal)
 
 
 @pytest.fixture(scope="module")
@@ -84,8 +91,8 @@ def test_a_built_planner_compares_equal_to_the_section_it_was_built_from(section
     assert planner_identity(built.describe()) == planner_identity(recorded)
     cal = MatchedCalibration({ALPHA: MatchedLevel(ALPHA, 0.3, [0.1], [9])}, "dubins",
                              identity=_identity(config))
-    cal.check_planner(built)
-    cal.check_planner(config.planner)
+    cal.check_planner(planner_form(built))
+    cal.check_planner(planner_form(config.planner))
 
 
 def test_trajopt_seeded_by_the_default_rrt_is_rrt_plus_trajopt():
@@ -116,7 +123,7 @@ def test_deployment_matched_certify_needs_the_planner(matched, nominal):
 ])
 def test_deployment_matched_certify_refuses_another_planner(matched, nominal, other, field):
     with pytest.raises(CalibrationMismatch, match=field) as err:
-        matched.certify(STRAIGHT, OPEN, nominal, ALPHA, planner=other)
+        matched.certify(STRAIGHT, OPEN, nominal, ALPHA, planner=planner_form(other))
     message = str(err.value)
     assert "\n" not in message and message.startswith("calibration mismatch: ")
     assert message.endswith("calibrate with the planner you deploy (cct-drake calibrate "
@@ -126,10 +133,11 @@ def test_deployment_matched_certify_refuses_another_planner(matched, nominal, ot
 def test_deployment_matched_certify_accepts_its_own_planner(matched, config, nominal):
     built = RRTPlanner(nominal, config.planner)
     for planner in (built, config.planner, built.describe(), dump_registered(config.planner)):
-        certificate = matched.certify(STRAIGHT, OPEN, nominal, ALPHA, planner=planner)
+        certificate = matched.certify(STRAIGHT, OPEN, nominal, ALPHA, planner=planner_form(planner))
         assert certificate.certified, certificate.reason
         np.testing.assert_allclose(certificate.radii, matched.q(ALPHA))  # q, not the pilot
-    assert not matched.certify(STRAIGHT[:50], OPEN, nominal, ALPHA, planner=built).certified
+    assert not matched.certify(STRAIGHT[:50], OPEN, nominal, ALPHA,
+                               planner=planner_form(built)).certified
 
 
 def test_sup_over_plans_certifies_any_planner_and_check_planner_stays_strict(
@@ -137,19 +145,20 @@ def test_sup_over_plans_certifies_any_planner_and_check_planner_stays_strict(
     alone = sup_over_plans.certify(STRAIGHT, OPEN, nominal, ALPHA)
     assert alone.certified
     for planner in (TrajoptConfig(), RRTOptions(max_iterations=5)):
-        given = sup_over_plans.certify(STRAIGHT, OPEN, nominal, ALPHA, planner=planner)
+        given = sup_over_plans.certify(STRAIGHT, OPEN, nominal, ALPHA,
+                                       planner=planner_form(planner))
         assert given.certified and given.free_margin == alone.free_margin
     with pytest.raises(CalibrationMismatch, match=r"made by 'trajopt'"):
-        sup_over_plans.check_planner(TrajoptConfig())
+        sup_over_plans.check_planner(planner_form(TrajoptConfig()))
 
 
 def test_a_mixed_calibration_accepts_each_of_its_planners(config):
     planners = [config.planner, TrajoptConfig()]
     cal = Calibration([0.1, 0.2], "dubins", identity=_identity(config, planners))
     for planner in planners:
-        cal.check_planner(planner)
+        cal.check_planner(planner_form(planner))
     with pytest.raises(CalibrationMismatch, match=r"came from \['rrt', 'trajopt'\]"):
-        cal.check_planner(RRTTrajoptConfig())
+        cal.check_planner(planner_form(RRTTrajoptConfig()))
 
 
 def test_a_recorded_option_the_planner_lacks_is_named(config):
@@ -157,10 +166,11 @@ def test_a_recorded_option_the_planner_lacks_is_named(config):
     cal = Calibration([0.1], "dubins", identity={**_identity(config), "planner": [legacy]})
     with pytest.raises(CalibrationMismatch,
                        match=r"planner\.legacy_option: 3 in the calibration, not expected"):
-        cal.check_planner(config.planner)
+        cal.check_planner(planner_form(config.planner))
     no_planner = {k: v for k, v in _identity(config).items() if k != "planner"}
     with pytest.raises(CalibrationMismatch, match=r"planner: not recorded in the calibration"):
-        Calibration([0.1], "dubins", identity=no_planner).check_planner(config.planner)
+        Calibration([0.1], "dubins", identity=no_planner).check_planner(
+            planner_form(config.planner))
 
 
 LEGACY_RRT = {"name": "rrt", "max_iterations": 2000, "goal_bias": 0.05, "hold_steps": [1, 20],
@@ -181,7 +191,7 @@ def _recorded(*planners) -> Calibration:
      TrajoptConfig(initial_guess="rrt")),
 ])
 def test_an_option_left_out_at_its_default_compares_as_its_default(recorded, deployed):
-    _recorded(recorded).check_planner(deployed)
+    _recorded(recorded).check_planner(planner_form(deployed))
 
 
 @pytest.mark.parametrize("recorded, deployed, field", [
@@ -195,15 +205,15 @@ def test_an_option_left_out_at_its_default_compares_as_its_default(recorded, dep
 ])
 def test_a_mismatch_of_an_omitted_option_names_its_default(recorded, deployed, field):
     with pytest.raises(CalibrationMismatch, match=rf"^calibration mismatch: {field}; "):
-        _recorded(recorded).check_planner(deployed)
+        _recorded(recorded).check_planner(planner_form(deployed))
 
 
 def test_bad_planner_arguments_are_one_line_errors(matched):
     with pytest.raises(TypeError, match=r"^planner: expected a planner, a planner config "
                                         r"section or its mapping, got int$"):
-        matched.check_planner(42)
+        matched.check_planner(planner_form(42))
     with pytest.raises(ValueError, match=r"^planner: a planner's mapping needs its name"):
-        matched.check_planner({"max_iterations": 5})
+        matched.check_planner(planner_form({"max_iterations": 5}))
 
 
 def test_the_workflow_passes_its_planner_to_the_certificate(matched, config, nominal):
@@ -224,7 +234,8 @@ def test_the_workflow_passes_its_planner_to_the_certificate(matched, config, nom
 def test_solve_checks_the_file_with_the_same_planner_check(config, matched, tmp_path):
     path = tmp_path / "cal.json"
     seeded = _config(planner={"name": "rrt+trajopt"})
-    MatchedCalibration(matched.levels, "dubins", identity=_identity(seeded)).save(path)
+    save_calibrations(path, [MatchedCalibration(matched.levels, "dubins",
+                                                identity=_identity(seeded))])
     as_trajopt = _config(planner={"name": "trajopt", "initial_guess": "rrt"})
     cal, _ = calibration_for_solve(path, as_trajopt, as_trajopt.planner, None)
     assert cal.method == "deployment-matched"

@@ -14,7 +14,7 @@ from cct_drake.cli import app
 from cct_drake.config import parse_config
 from cct_drake.conformal import CalibrationMismatch
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibrate_scores
+from cct_drake.workflows.calibration import METHODS, calibrate_scores, calibration_identity
 from cct_drake.workflows.compare import run_comparison
 from cct_drake.workflows.evaluate import evaluate_plan
 from cct_drake.workflows.experiment import run_experiment
@@ -49,8 +49,8 @@ def test_open_loop_is_the_default_and_dumps_and_hashes_as_before():
 def _identity(config):
     nominal = build.nominal_model(config.system)
     system = build.true_systems(config.system)[0]
-    return build.calibration_identity(config, system, config.calibration.score[0],
-                                      [config.planner], nominal)
+    return calibration_identity(config, METHODS[config.calibration.method], system,
+                                config.calibration.score[0], [config.planner], nominal)
 
 
 def test_the_identity_records_a_closed_loop_law_with_its_weights():

@@ -15,7 +15,7 @@ from cct_drake.config import ConfigError, load_config
 from cct_drake.conformal import conformal_quantile
 from cct_drake.planners import Planner
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibrate
+from cct_drake.workflows.calibration import calibrate, planner_form
 from cct_drake.workflows.experiment import run_experiment
 
 SingleIntegrator = integrator.SingleIntegrator
@@ -100,10 +100,10 @@ def test_a_registered_planner_is_checked_against_a_calibration_of_its_own(tmp_pa
     cal = calibrate(config, workers=1, progress=False)["gain=0.9"]
     planner = build.make_planner(config.planner, build.nominal_model(config.system))
     assert planner.describe() == {"name": "straight-line", "speed_fraction": 0.5}
-    cal.check_planner(planner)
+    cal.check_planner(planner_form(planner))
     slower = StraightLinePlanner(planner.dynamics, StraightLineOptions(speed_fraction=0.25))
     with pytest.raises(ValueError, match=r"planner\.speed_fraction: 0\.5 in the calibration"):
-        cal.check_planner(slower)
+        cal.check_planner(planner_form(slower))
 
 
 def test_a_planner_without_options_must_describe_itself():

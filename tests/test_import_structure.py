@@ -125,18 +125,12 @@ TODAYS_CIRCLES = [
     ["cct_drake.config.base", "cct_drake.config.experiment", "cct_drake.config.planners",
      "cct_drake.config.scores", "cct_drake.config.systems", "cct_drake.config.true_systems",
      "cct_drake.config.execution"],
-    ["cct_drake.conformal.calibration", "cct_drake.conformal.levels",
-     "cct_drake.conformal.matched", "cct_drake.conformal.per_level"],
-    ["cct_drake.workflows.calibrate", "cct_drake.workflows.matched"],
 ]
-"""The circles of today's package, each closed by an import inside a function:
+"""The circle of today's package, closed by an import inside a function:
 ``config.base.load_config`` imports ``config.experiment`` (which imports ``config.base``; every
 section module that takes ``Section`` from ``config.base`` is on this circle, the plug-in true
-systems' ``config.true_systems`` and the execution section's ``config.execution`` too);
-``conformal.calibration``'s file reader imports ``matched`` and ``per_level`` (which import
-``calibration``; ``levels`` imports ``CalibrationMismatch`` from it); ``workflows.calibrate``
-imports ``workflows.matched`` (which imports ``calibrate``'s problem scoring). Issue 23 items
-3 and 4 remove them (calibration.py split, the methods table)."""
+systems' ``config.true_systems`` and the execution section's ``config.execution`` too). Issue 23
+item 2 (one config mechanism) removes it."""
 
 
 def test_no_import_circle_beyond_todays():
@@ -145,10 +139,9 @@ def test_no_import_circle_beyond_todays():
     assert new == [], "new import circles: " + "; ".join(" <-> ".join(c) for c in new)
 
 
-@pytest.mark.xfail(strict=True, reason="today's three circles (TODAYS_CIRCLES) close through "
-                   "config/base.py, conformal/calibration.py and workflows/calibrate.py: the "
-                   "calibration split and the methods table of issue 23 (items 3 and 4) are "
-                   "not done yet")
+@pytest.mark.xfail(strict=True, reason="today's one circle (TODAYS_CIRCLES) closes through "
+                   "config/base.py's load_config: issue 23 item 2 (one config mechanism) is not "
+                   "done yet")
 def test_the_package_has_no_import_circles():
     found = package_circles()
     assert found == [], "import circles: " + "; ".join(" <-> ".join(c) for c in found)

@@ -17,9 +17,9 @@ from cct_drake.conformal import (
 )
 from cct_drake.conformal.quantile import conformal_quantile
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibrate_scores
+from cct_drake.workflows.calibration import calibrate_scores
+from cct_drake.workflows.calibration.matched import _quantiles
 from cct_drake.workflows.experiment import run_experiment
-from cct_drake.workflows.matched import _quantiles
 
 ALPHA = 0.2
 N_A, N_B = 30, 30
@@ -35,7 +35,8 @@ def _plan(rng, difficulty, radius):
 
 
 def _rows(found, score):
-    """Per-problem rows in the format of :func:`cct_drake.workflows.matched.deployed_scores`."""
+    """Per-problem rows in the format of
+    :func:`cct_drake.workflows.calibration.matched.deployed_scores`."""
     return [{"sys|score": [float(s) if f else None]} for f, s in zip(found, score, strict=True)]
 
 

@@ -15,7 +15,7 @@ from cct_drake.conformal import (
 from cct_drake.conformal.quantile import level_of_rank, min_calibration_size
 from cct_drake.stats import beta_cdf
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibrate_scores
+from cct_drake.workflows.calibration import METHODS, calibrate_scores, calibration_identity
 from cct_drake.workflows.systems import true_systems
 
 CASES = [(n, alpha, delta) for n in (5, 19, 40, 99, 300) for alpha in (0.5, 0.3, 0.1)
@@ -82,8 +82,8 @@ def test_the_option_is_dumped_and_bound_only_when_set():
 def _identity(config):
     nominal = build.nominal_model(config.system)
     system = true_systems(config.system)[0]
-    return build.calibration_identity(config, system, config.calibration.score[0],
-                                      [config.planner], nominal)
+    return calibration_identity(config, METHODS[config.calibration.method], system,
+                                config.calibration.score[0], [config.planner], nominal)
 
 
 @pytest.mark.parametrize("method", ["sup-over-plans", "deployment-matched"])

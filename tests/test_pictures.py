@@ -11,7 +11,7 @@ import pytest
 from PIL import Image
 
 from cct_drake.config import load_config
-from cct_drake.conformal import Calibration
+from cct_drake.conformal import load_calibration
 from cct_drake.viz import animate_execution, plot_comparison, plot_solve, plot_summary
 from cct_drake.workflows.captions import calibration_caption, config_caption
 from cct_drake.workflows.reproduce import Claim, quadrotor_claims
@@ -19,7 +19,7 @@ from cct_drake.workflows.solve import select_system, solve_problem
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = load_config(ROOT / "experiments" / "configs" / "dubins_quick.yaml")
-CALIBRATION = Calibration.load(ROOT / "experiments" / "calibrations" / "dubins_beta=0.05.json")
+CALIBRATION = load_calibration(ROOT / "experiments" / "calibrations" / "dubins_beta=0.05.json")
 
 
 def _labels(ax) -> list[str]:

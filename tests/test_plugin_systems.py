@@ -14,7 +14,7 @@ from cct_drake import load_config
 from cct_drake.cli import app
 from cct_drake.config import ConfigError, parse_config
 from cct_drake.dynamics import Dubins, TrueSystem
-from cct_drake.workflows.calibrate import calibrate_scores
+from cct_drake.workflows.calibration import calibrate_scores
 from cct_drake.workflows.systems import true_systems
 
 BASE = {

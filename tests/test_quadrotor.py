@@ -17,7 +17,7 @@ from cct_drake.dynamics import LearnedModel, MLPNetwork, PlanarQuadrotor, Quadro
 from cct_drake.dynamics._mlp_kernel import mlp_step
 from cct_drake.planners import _rrt_kernel
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import collect_plans, score_problem
+from cct_drake.workflows.calibration.problem_scores import collect_plans, score_problem
 from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.train_nominal import train_nominal
 

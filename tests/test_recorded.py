@@ -20,7 +20,7 @@ from typer.testing import CliRunner
 from cct_drake import load_config
 from cct_drake.cli import app
 from cct_drake.conformal import load_calibrations
-from cct_drake.workflows.calibrate import calibrate_scores
+from cct_drake.workflows.calibration import calibrate_scores
 from cct_drake.workflows.plan_export import Plan, PlanSet, export_plans, read_export, write_export
 from cct_drake.workflows.recorded import ExecutionsError, Model, read_executions
 from cct_drake.workflows.recorded_calibration import calibrate_recorded, executions_from_system

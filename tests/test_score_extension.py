@@ -16,6 +16,8 @@ from cct_drake.conformal import (
     Calibration,
     PositionScore,
     Score,
+    calibration_from_json,
+    calibrations_to_json,
     register_score,
     score_class,
     score_from_dict,
@@ -60,7 +62,7 @@ def test_a_registered_score_calibrates_tightens_and_certifies(paper_distribution
     alpha = 0.3
     q = cal.q(alpha)
     assert np.isfinite(q) and q == np.sort(cal_scores)[cal.rank(alpha) - 1]
-    back = Calibration.from_json(cal.to_json())
+    back = calibration_from_json(calibrations_to_json([cal]))
     assert type(back.score) is TaxicabScore and back.q(alpha) == q
     np.testing.assert_array_equal(back.tube(alpha, 5).offsets, np.full(5, q))
 

@@ -15,6 +15,8 @@ from cct_drake.conformal import (
     PositionScore,
     PowerProfile,
     TimeNormalizedScore,
+    calibration_from_json,
+    calibrations_to_json,
     certify,
     fit_capsule,
     fit_profile,
@@ -30,7 +32,7 @@ from cct_drake.planners import (
 )
 from cct_drake.problems import Circle, PlanningProblem, Tube, Workspace
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibrate_scores
+from cct_drake.workflows.calibration import calibrate_scores
 
 DT = 0.1
 
@@ -116,7 +118,8 @@ def test_a_profile_fitted_on_the_quantile_problems_is_refused():
         Calibration(scores[3:], "synthetic", score, problem_indices=range(3, 12))
     cal = Calibration(scores[4:], "synthetic", score, problem_indices=range(4, 12))
     # Reloading re-runs the check, and a file edited to overlap is refused too.
-    assert Calibration.from_json(cal.to_json()).problem_indices.tolist() == list(range(4, 12))
+    back = calibration_from_json(calibrations_to_json([cal]))
+    assert back.problem_indices.tolist() == list(range(4, 12))
     data = cal.to_dict()
     data["problem_indices"] = list(range(8))
     with pytest.raises(ValueError, match="fitted on calibration problems"):
@@ -137,7 +140,7 @@ def test_every_score_round_trips_through_json():
     for score in scores:
         assert score_from_dict(score.to_dict()).to_dict() == score.to_dict()
         cal = Calibration([0.5, 1.5, 1.0], "dubins", score, problem_indices=[0, 1, 2])
-        back = Calibration.from_json(cal.to_json())
+        back = calibration_from_json(calibrations_to_json([cal]))
         assert type(back.score) is type(score)
         assert back.score.to_dict() == score.to_dict()
         for got, want in zip(back.tube(0.5, 7), cal.tube(0.5, 7), strict=True):

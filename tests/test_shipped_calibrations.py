@@ -12,6 +12,7 @@ from cct_drake.config import load_config
 from cct_drake.conformal import load_calibrations
 from cct_drake.planners import RRTOptions
 from cct_drake.workflows import build
+from cct_drake.workflows.calibration import planner_form
 from cct_drake.workflows.solve import calibration_for_solve
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
@@ -36,8 +37,9 @@ def test_a_shipped_calibration_matches_its_configs_planner(path):
     built = build.make_planner(config.planner, build.nominal_model(config.system))
     for cal in load_calibrations(path):
         for planner in (config.planner, built, built.describe()):
-            cal.check_planner(planner)
+            cal.check_planner(planner_form(planner))
         with pytest.raises(ValueError, match=r"planner\.max_iterations"):
-            cal.check_planner(RRTOptions(max_iterations=config.planner.max_iterations + 1))
+            more = RRTOptions(max_iterations=config.planner.max_iterations + 1)
+            cal.check_planner(planner_form(more))
     cal, _ = calibration_for_solve(path, config, config.planner, None)
     assert len(cal.scores) > 0

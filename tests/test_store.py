@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from cct_drake.config import parse_config
-from cct_drake.workflows import calibrate as calibrate_module
-from cct_drake.workflows.calibrate import calibrate
+from cct_drake.workflows.calibration import calibrate
+from cct_drake.workflows.calibration import problem_scores as calibrate_module
 from cct_drake.workflows.experiment import run_experiment
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.progress import Progress

@@ -17,7 +17,7 @@ from cct_drake.config import parse_config
 from cct_drake.conformal import CalibrationMismatch
 from cct_drake.dynamics import MLPNetwork
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibrate
+from cct_drake.workflows.calibration import calibrate
 from cct_drake.workflows.store import ResultStore, StoreMismatch
 
 CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"

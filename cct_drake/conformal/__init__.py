@@ -1,14 +1,13 @@
 """Conformal calibration, one module for every planner: quantile, scores, certificate.
 
-See :mod:`cct_drake.conformal.calibration` for the guarantee.
+See :mod:`cct_drake.conformal.calibration` for the guarantee. The calibration interface is
+:class:`BoundCalibration` (:mod:`~cct_drake.conformal.base`), what a calibration is bound to
+:mod:`~cct_drake.conformal.identity`, and calibration files
+:mod:`~cct_drake.conformal.file_format`.
 """
 
-from cct_drake.conformal.calibration import (
-    Calibration,
-    CalibrationMismatch,
-    load_calibrations,
-    save_calibrations,
-)
+from cct_drake.conformal.base import BoundCalibration
+from cct_drake.conformal.calibration import Calibration
 from cct_drake.conformal.certificate import Certificate, certify
 from cct_drake.conformal.diagnostics import (
     CalibrationDiagnostics,
@@ -16,6 +15,15 @@ from cct_drake.conformal.diagnostics import (
     max_certified_level,
     unplanned_warning,
 )
+from cct_drake.conformal.file_format import (
+    calibration_from_json,
+    calibrations_from_json,
+    calibrations_to_json,
+    load_calibration,
+    load_calibrations,
+    save_calibrations,
+)
+from cct_drake.conformal.identity import CalibrationMismatch, PlannerForm
 from cct_drake.conformal.matched import MatchedCalibration, MatchedLevel
 from cct_drake.conformal.per_level import LevelwiseCalibration
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank, min_calibration_size
@@ -37,6 +45,7 @@ from cct_drake.conformal.scores import (
 )
 
 __all__ = [
+    "BoundCalibration",
     "Calibration",
     "CalibrationDiagnostics",
     "CalibrationMismatch",
@@ -49,16 +58,21 @@ __all__ = [
     "LevelwiseCalibration",
     "MatchedCalibration",
     "MatchedLevel",
+    "PlannerForm",
     "PositionScore",
     "PowerProfile",
     "Score",
     "TimeNormalizedScore",
+    "calibration_from_json",
+    "calibrations_from_json",
+    "calibrations_to_json",
     "certify",
     "conformal_quantile",
     "conformal_rank",
     "diagnose",
     "fit_capsule",
     "fit_profile",
+    "load_calibration",
     "load_calibrations",
     "max_certified_level",
     "min_calibration_size",

@@ -21,9 +21,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from cct_drake.conformal.calibration import Calibration
+from cct_drake.conformal.base import BoundCalibration
 from cct_drake.conformal.certificate import certify
-from cct_drake.conformal.per_level import LevelwiseCalibration
 from cct_drake.conformal.quantile import level_of_rank, min_calibration_size
 from cct_drake.dynamics import Dynamics
 from cct_drake.problems import PlanningProblem
@@ -78,7 +77,7 @@ class CalibrationDiagnostics:
 
 
 def diagnose(
-    calibration: Calibration, alpha: float, epsilon: float = 0.05
+    calibration: BoundCalibration, alpha: float, epsilon: float = 0.05
 ) -> CalibrationDiagnostics:
     """Diagnostics of ``calibration`` at level ``alpha`` (see the module docstring)."""
     if not 0 <= epsilon < 1:
@@ -121,7 +120,7 @@ def unplanned_warning(calibration) -> str | None:
 
 
 def max_certified_level(
-    calibration: Calibration, controls, problem: PlanningProblem, nominal: Dynamics
+    calibration: BoundCalibration, controls, problem: PlanningProblem, nominal: Dynamics
 ) -> float | None:
     """The highest level ``1 - α`` at which ``controls`` are certified, or None if at none.
 
@@ -138,7 +137,9 @@ def max_certified_level(
     deployment-matched calibration certifies at its calibrated levels only, each for plans
     made on that level's pilot-tightened problem, so there is no level to search: None.
     """
-    if isinstance(calibration, LevelwiseCalibration) and not calibration.plans_of_its_planner:
+    if calibration.plans_of_its_planner:
+        return None
+    if calibration.alphas is not None:
         calibration.check_nominal(nominal)
         highest = None  # levels' tubes have different shapes: not nested, so climb from the
         for alpha in sorted(calibration.alphas, reverse=True):  # lowest and stop at a failure
@@ -147,8 +148,6 @@ def max_certified_level(
                 break
             highest = round(1 - alpha, 10)
         return highest
-    if not isinstance(calibration, Calibration):
-        return None
     calibration.check_nominal(nominal)
     ordered = np.sort(calibration.scores[np.isfinite(calibration.scores)])
     n_states = problem.horizon + 1

@@ -8,7 +8,7 @@ naming the calibrated levels for any other.
 
 from __future__ import annotations
 
-from cct_drake.conformal.calibration import CalibrationMismatch
+from cct_drake.conformal.identity import CalibrationMismatch
 
 
 def level_key(alpha: float) -> float:

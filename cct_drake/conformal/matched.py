@@ -11,8 +11,9 @@ The method, per true system, score and level ``α``
 -------------------------------------------------
 Split the i.i.d. calibration problems into ``A`` (the pilot split) and ``B``.
 
-1. On ``A`` alone choose a *pilot* radius ``r_α`` (:mod:`cct_drake.workflows.matched`: the
-   paper's quantile on ``A``, refined by fixed-point rounds, widened by a margin).
+1. On ``A`` alone choose a *pilot* radius ``r_α``
+   (:mod:`cct_drake.workflows.calibration.matched`: the paper's quantile on ``A``, refined
+   by fixed-point rounds, widened by a margin).
 2. On every problem ``M_i`` of ``B``, run the deployed planner on ``M_i`` tightened by the
    pilot tube; if it returns a plan, execute it on the true system and record its score
    ``S_i`` (one plan's deviation; the max over noise draws for a stochastic system).
@@ -53,16 +54,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cct_drake.conformal.calibration import (
-    BoundCalibration,
-    decode_scores,
-    encode_scores,
-    pac_entry,
-)
+from cct_drake.conformal.base import BoundCalibration, decode_scores, encode_scores, pac_entry
 from cct_drake.conformal.levels import ByLevel, level_key
-from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
 from cct_drake.conformal.scores import FullStateScore, Score, score_from_dict
-from cct_drake.problems import PlanningProblem, Tube
 
 
 @dataclass(eq=False)
@@ -113,10 +107,10 @@ class MatchedLevel:
 class MatchedCalibration(ByLevel, BoundCalibration):
     """A deployment-matched calibration: per level, a pilot radius and the matched scores.
 
-    It offers what :class:`~cct_drake.conformal.calibration.Calibration` offers, level by
-    level: :meth:`tighten` shrinks a problem by the *pilot* tube, :meth:`q` is the quantile
-    ``q_α`` of the matched scores, and :meth:`certify` / :meth:`covered` use ``q_α``. Only the
-    calibrated levels exist; any other ``alpha`` is an error.
+    It answers what every calibration answers (:class:`~cct_drake.conformal.base.BoundCalibration`),
+    level by level: :meth:`tighten` shrinks a problem by the *pilot* tube, :meth:`q` is the
+    quantile ``q_α`` of the matched scores, and :meth:`certify` / :meth:`covered` use ``q_α``.
+    Only the calibrated levels exist; any other ``alpha`` is an error.
     """
 
     levels: dict[float, MatchedLevel]
@@ -140,44 +134,21 @@ class MatchedCalibration(ByLevel, BoundCalibration):
             raise ValueError(f"the {self.score.name} score was fitted on calibration problems "
                              f"{shared[:5].tolist()} whose matched scores give the quantile")
 
+    def scores_at(self, alpha: float) -> np.ndarray:
+        """The matched scores of level ``alpha``."""
+        return self.level(alpha).scores
 
-    def n_scores(self, alpha: float) -> int:
-        return int(self.level(alpha).scores.size)
-
-    def q(self, alpha: float) -> float:
-        """``q_α``: the conformal quantile of the matched scores (``inf`` with too few)."""
-        return conformal_quantile(self.level(alpha).scores, alpha, self.pac_delta)
+    def score_at(self, alpha: float) -> Score:
+        return self.score
 
     def tightening_q(self, alpha: float) -> float:
         """The pilot radius ``r_α`` the problem is tightened by."""
         return self.level(alpha).pilot
 
-    def rank(self, alpha: float) -> int:
-        return conformal_rank(self.n_scores(alpha), alpha, self.pac_delta)
-
-    def tube(self, alpha: float, n_states: int) -> Tube:
-        """The certificate's tube at level ``alpha`` (radius ``q_α``)."""
-        q = self.q(alpha)
-        if math.isinf(q):
-            return Tube(np.full(n_states, math.inf))
-        return self.score.tube(q, n_states)
-
-    def infinite_reason(self, alpha: float) -> str:
+    def infinite_cause(self, alpha: float) -> str:
         lv = self.level(alpha)
-        what = ("the pilot radius is infinite" if math.isinf(lv.pilot) else
+        return ("the pilot radius is infinite" if math.isinf(lv.pilot) else
                 f"{lv.scores.size} matched scores need rank {self.rank(alpha)}")
-        return (f"q is infinite at alpha={alpha:g}: not certifiable at this level ({what}); "
-                "use more calibration problems or a larger alpha")
-
-    def tighten(self, problem: PlanningProblem, alpha: float) -> PlanningProblem:
-        """The problem shrunk by the pilot tube of level ``alpha``."""
-        pilot = self.tightening_q(alpha)
-        if math.isinf(pilot) or math.isinf(self.q(alpha)):
-            raise ValueError(self.infinite_reason(alpha))
-        return problem.original().tightened(self.score.tube(pilot, problem.horizon + 1))
-
-    def covered(self, nominal_states, true_states, alpha: float) -> bool:
-        return self.score.score(nominal_states, true_states) <= self.q(alpha) * (1 + 1e-9)
 
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:

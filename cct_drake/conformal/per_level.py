@@ -1,13 +1,13 @@
 """A calibration whose score is chosen per level: one calibration for each level.
 
-The ``auto`` score (:mod:`cct_drake.workflows.auto_score`) chooses, at each level ``α`` of the
-config, the candidate score under which the planner solves the most tightened problems at that
-level, looking at the fit split of the calibration problems and at fresh selection problems
-only. Which score is best depends on the level (under a turn-rate gain error a displacement
-score solves the most problems at ``1 - α = 0.5`` and swallows the goal at ``0.9``), so one
-choice for all levels gives up planner success at the others. :class:`LevelwiseCalibration`
-holds, for each calibrated level, the calibration of the score chosen there: a
-:class:`~cct_drake.conformal.calibration.Calibration` (the paper's method) or a
+The ``auto`` score (:mod:`cct_drake.workflows.calibration.auto_score`) chooses, at each level
+``α`` of the config, the candidate score under which the planner solves the most tightened
+problems at that level, looking at the fit split of the calibration problems and at fresh
+selection problems only. Which score is best depends on the level (under a turn-rate gain error
+a displacement score solves the most problems at ``1 - α = 0.5`` and swallows the goal at
+``0.9``), so one choice for all levels gives up planner success at the others.
+:class:`LevelwiseCalibration` holds, for each calibrated level, the calibration of the score
+chosen there: a :class:`~cct_drake.conformal.calibration.Calibration` (the paper's method) or a
 :class:`~cct_drake.conformal.matched.MatchedCalibration` (deployment-matched), whose guarantee
 the level then carries.
 
@@ -38,13 +38,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from cct_drake.conformal.calibration import (
-    BoundCalibration,
-    calibration_from_dict,
-    same_identity,
-)
+import numpy as np
+
+from cct_drake.conformal.base import BoundCalibration
+from cct_drake.conformal.identity import same_identity
 from cct_drake.conformal.levels import ByLevel
-from cct_drake.problems import PlanningProblem, Tube
+from cct_drake.conformal.scores import Score
 
 
 @dataclass(eq=False)
@@ -97,29 +96,17 @@ class LevelwiseCalibration(ByLevel, BoundCalibration):
         """The name of the score certifying at level ``alpha``."""
         return self.level(alpha).score.name
 
-    def n_scores(self, alpha: float) -> int:
-        return self.level(alpha).n_scores(alpha)
+    def scores_at(self, alpha: float) -> np.ndarray:
+        return self.level(alpha).scores_at(alpha)
 
-    def q(self, alpha: float) -> float:
-        return self.level(alpha).q(alpha)
+    def score_at(self, alpha: float) -> Score:
+        return self.level(alpha).score_at(alpha)
 
     def tightening_q(self, alpha: float) -> float:
         return self.level(alpha).tightening_q(alpha)
 
-    def rank(self, alpha: float) -> int:
-        return self.level(alpha).rank(alpha)
-
-    def tube(self, alpha: float, n_states: int) -> Tube:
-        return self.level(alpha).tube(alpha, n_states)
-
-    def tighten(self, problem: PlanningProblem, alpha: float) -> PlanningProblem:
-        return self.level(alpha).tighten(problem, alpha)
-
-    def infinite_reason(self, alpha: float) -> str:
-        return self.level(alpha).infinite_reason(alpha)
-
-    def covered(self, nominal_states, true_states, alpha: float) -> bool:
-        return self.level(alpha).covered(nominal_states, true_states, alpha)
+    def infinite_cause(self, alpha: float) -> str:
+        return self.level(alpha).infinite_cause(alpha)
 
     # ------------------------------------------------------------------ persistence
     def to_dict(self) -> dict:
@@ -136,9 +123,11 @@ class LevelwiseCalibration(ByLevel, BoundCalibration):
                 "levels": levels, "identity": self.identity, "metadata": self.metadata}
 
     @classmethod
-    def from_dict(cls, data: dict) -> LevelwiseCalibration:
+    def from_dict(cls, data: dict, level_class: type[BoundCalibration]) -> LevelwiseCalibration:
+        """The inverse of :meth:`to_dict`; each level is read by ``level_class`` (the class
+        of the entry's method, :data:`cct_drake.conformal.file_format.METHODS`)."""
         metadata = data.get("metadata", {})
-        levels = {float(lv["alpha"]): calibration_from_dict(
+        levels = {float(lv["alpha"]): level_class.from_dict(
                       {"metadata": metadata, **lv, "method": data["method"],
                        "system": data["system"], "identity": data.get("identity", {})})
                   for lv in data["levels"]}

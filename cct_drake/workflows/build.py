@@ -32,7 +32,6 @@ from cct_drake.config import (
     TimeNormalizedScoreConfig,
     TrajoptConfig,
 )
-from cct_drake.config.base import dump_registered
 from cct_drake.conformal import Score, score_class
 from cct_drake.conformal.scores import Measure
 from cct_drake.controllers import TrackingLaw
@@ -322,36 +321,6 @@ def make_score(
         raise ValueError(f"calibration.score {spec.name!r}: fit deviations are needed by a "
                          "fitted profile and only by it")
     return score_class(spec.name).from_spec(spec, dynamics, fit_deviations, fit_indices)
-
-
-def calibration_identity(config: ExperimentConfig, system: TrueSystem, spec: ScoreConfig,
-                         planners: list[PlannerConfig], nominal: Dynamics) -> dict:
-    """What a calibration of ``config`` on ``system`` under ``spec`` depends on, made with the
-    plans of ``planners`` (:attr:`cct_drake.conformal.Calibration.identity`), and the tracking
-    law its plans were executed under unless that is open loop."""
-    cal = config.calibration
-    method = {"name": cal.method, "unplanned": cal.unplanned,
-              "noise_draws_per_plan": system.draws}
-    if cal.method == "sup-over-plans":
-        method.update(plans_per_problem=cal.plans_per_problem,
-                      max_attempts_per_problem=cal.attempts)
-    else:
-        method.update(pilot_fraction=cal.pilot_fraction, pilot_iterations=cal.pilot_iterations,
-                      pilot_margin=cal.pilot_margin)
-    if cal.pac_delta is not None:
-        method["pac_delta"] = cal.pac_delta
-    identity = {
-        "true_system": system.dynamics.identity(),
-        "nominal_model": nominal.identity(),
-        "problems": problems_identity(config.problems),
-        "planner": [dump_registered(p) for p in planners],
-        "score": dump_registered(spec),
-        "method": method,
-    }
-    law = tracking_law(config, nominal)
-    if law.closed_loop:  # open loop (the paper's) is recorded by its absence, as before
-        identity["execution"] = law.identity()
-    return identity
 
 
 def problems_identity(problems) -> dict:

@@ -28,7 +28,7 @@ import pandas as pd
 from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibrate_scores
+from cct_drake.workflows.calibration import METHODS, calibrate_scores
 from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.runner import CalibrationKey, Grid, GridPlanner, run_grid, summarise_grid
 from cct_drake.workflows.store import ResultStore, config_hash
@@ -83,7 +83,7 @@ def comparison_calibrations(
     names = config.comparison.calibration_planners
     if names is None:
         return {(p.name, *key): cal for p in compared for key, cal in own(p).items()}
-    if config.calibration.method != "sup-over-plans":
+    if not METHODS[config.calibration.method].pools_planners:
         raise ValueError("comparison.calibration_planners: a shared calibration set needs "
                          "calibration.method: sup-over-plans")
     per_planner = [own(config.planner_named(name)) for name in names]
@@ -99,7 +99,7 @@ def _mixed(calibrations: list[Calibration], config: ExperimentConfig) -> Calibra
     for "no plan"); it is skipped, or scores ``+inf``, only when no planner found a plan.
     """
     first = calibrations[0]
-    if not isinstance(first, Calibration):
+    if first.alphas is not None:  # a score chosen per level
         raise ValueError(f"comparison.calibration_planners: the {first.score_name} score is "
                          "chosen per level on one planner's plans; leave calibration_planners "
                          "unset")

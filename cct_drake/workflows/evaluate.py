@@ -16,6 +16,7 @@ from cct_drake.controllers import OpenLoop, TrackingLaw, execute
 from cct_drake.dynamics import Dynamics
 from cct_drake.planners import Planner, PlanResult, PlanStatus
 from cct_drake.problems import PlanningProblem
+from cct_drake.workflows.calibration.identity import planner_form
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,7 +71,8 @@ def evaluate_plan(
     if not plan.found:
         raise ValueError("only found plans can be evaluated")
     original = problem.original()
-    certificate = calibration.certify(plan.controls, original, nominal, alpha, planner)
+    form = None if planner is None else planner_form(planner)
+    certificate = calibration.certify(plan.controls, original, nominal, alpha, form)
     law = law or OpenLoop(nominal)
     calibration.check_execution(law.identity() if law.closed_loop else None)
     if true_system is None and true_states is None:

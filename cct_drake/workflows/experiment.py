@@ -21,7 +21,7 @@ import pandas as pd
 
 from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration
-from cct_drake.workflows.calibrate import calibrate_scores, named_calibrations
+from cct_drake.workflows.calibration import calibrate_scores, named_calibrations
 from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.runner import (
     BASELINE_PREFIX,

@@ -1,10 +1,10 @@
 """Handing the calibration plans to a robot: ``plans.jsonl``, ``manifest.json``, ``plans.npz``.
 
-The plans are those :mod:`cct_drake.workflows.calibrate` executes on a simulated true system
-(:func:`~cct_drake.workflows.calibrate.calibration_plans`: the same problems, seeds, planner
-and number of plans per problem), so that executing them on a robot and bringing the record
-back (:mod:`cct_drake.workflows.recorded`) is the same calibration with the robot as the true
-system.
+The plans are those :mod:`cct_drake.workflows.calibration` executes on a simulated true system
+(:func:`~cct_drake.workflows.calibration.problem_scores.calibration_plans`: the same problems,
+seeds, planner and number of plans per problem), so that executing them on a robot and bringing
+the record back (:mod:`cct_drake.workflows.recorded`) is the same calibration with the robot as
+the true system.
 
 ``plans.jsonl`` holds one JSON object per plan: ``plan_id`` (``"p{problem}-{plan}"``),
 ``problem_index``, ``plan_index``, ``problem`` (as ``solve --json`` gives it), ``dt``,
@@ -35,9 +35,10 @@ import numpy as np
 import cct_drake
 from cct_drake.config import ExperimentConfig
 from cct_drake.config.base import dump_registered
-from cct_drake.conformal.calibration import identity_mismatch
+from cct_drake.conformal.identity import identity_mismatch
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibration_plans
+from cct_drake.workflows.calibration import METHODS, calibration_identity
+from cct_drake.workflows.calibration.problem_scores import calibration_plans
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.recorded_system import recorded_system
 
@@ -48,10 +49,11 @@ PLANS_NAME, MANIFEST_NAME, ARRAYS_NAME = "plans.jsonl", "manifest.json", "plans.
 def refuse_matched(config: ExperimentConfig) -> None:
     """The deployment-matched method is not offered from recorded executions: one line that
     says why and what to use."""
-    if config.calibration.method == "deployment-matched":
-        raise ValueError("calibration.method deployment-matched is not supported from recorded "
-                         "executions (its plans are planned on a pilot radius measured on the "
-                         "robot first); use sup-over-plans, with pac_delta or the auto score")
+    method = METHODS[config.calibration.method]
+    if method.not_recorded is not None:
+        raise ValueError(f"calibration.method {method.name} is not supported from recorded "
+                         f"executions ({method.not_recorded}); use sup-over-plans, with "
+                         "pac_delta or the auto score")
 
 
 def problem_records(config: ExperimentConfig, index: int) -> list[dict]:
@@ -105,11 +107,11 @@ def export_plans(config: ExperimentConfig, workers=None, progress=True, executor
 
 def export_identity(config: ExperimentConfig, plans_sha256: str) -> dict:
     """The identity a calibration from this export will be bound to, but its score and the
-    executions' hash (:func:`~cct_drake.workflows.build.calibration_identity`)."""
+    executions' hash (:func:`~cct_drake.workflows.calibration.calibration_identity`)."""
     nominal = build.nominal_model(config.system)
-    identity = build.calibration_identity(config, recorded_system(plans_sha256),
-                                          config.calibration.score[0], [config.planner],
-                                          nominal)
+    identity = calibration_identity(config, METHODS[config.calibration.method],
+                                    recorded_system(plans_sha256), config.calibration.score[0],
+                                    [config.planner], nominal)
     del identity["score"]
     return identity
 

@@ -1,14 +1,14 @@
 """Calibrating from recorded executions: the robot as the true system.
 
-The computation is :mod:`cct_drake.workflows.calibrate`'s with the simulated executions
+The computation is :mod:`cct_drake.workflows.calibration`'s with the simulated executions
 replaced by the recorded ones: each calibration problem's envelope is the step-wise maximum of
 every score's deviations over every execution of every one of its plans
-(:func:`~cct_drake.workflows.calibrate.add_execution`), the nominal trajectory the export's
-rollout of the plan's controls (checked against a re-roll when the export is read,
-:func:`~cct_drake.workflows.plan_export.read_export`); the calibrations are then made by
-:func:`~cct_drake.workflows.calibrate.sup_over_plans`, for the paper's quantile, the PAC one
-(``pac_delta``) and ``auto`` alike. A problem with an aborted execution scores ``+inf``.
-When the record is what the package's own true system does, the result is the one of
+(:func:`~cct_drake.workflows.calibration.problem_scores.add_execution`), the nominal trajectory
+the export's rollout of the plan's controls (checked against a re-roll when the export is read,
+:func:`~cct_drake.workflows.plan_export.read_export`); the calibrations are then made
+by :func:`~cct_drake.workflows.calibration.sup_over_plans.sup_over_plans`, for the paper's
+quantile, the PAC one (``pac_delta``) and ``auto`` alike. A problem with an aborted execution scores
+``+inf``. When the record is what the package's own true system does, the result is the one of
 ``calibrate`` with that system, bit for bit (tested).
 
 The guarantee is the paper's, with the robot as the true system: it needs the calibration
@@ -24,12 +24,12 @@ import numpy as np
 
 from cct_drake.config import ExperimentConfig
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import (
+from cct_drake.workflows.calibration.problem_scores import (
     ProblemScores,
     add_execution,
     envelope_measures,
-    sup_over_plans,
 )
+from cct_drake.workflows.calibration.sup_over_plans import sup_over_plans
 from cct_drake.workflows.plan_export import PlanSet, read_export
 from cct_drake.workflows.recorded import START_TOLERANCE, Execution, Model, read_executions
 from cct_drake.workflows.recorded_system import RECORDED, recorded_system

@@ -22,6 +22,7 @@ from pathlib import Path
 import yaml
 
 import cct_drake
+from cct_drake.conformal import save_calibrations
 from cct_drake.workflows.store import (
     NotAStore,
     ResultStore,
@@ -178,5 +179,5 @@ class RunDirectory:
         (self.path / "config.yaml").write_text(
             yaml.safe_dump(self.config.model_dump(mode="json"), sort_keys=False))
         for label, cal in calibrations.items():
-            cal.save(self.path / f"calibration_{label}.json")
+            save_calibrations(self.path / f"calibration_{label}.json", [cal])
         (self.path / "run.json").write_text(json.dumps(run, indent=1))

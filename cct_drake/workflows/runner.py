@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from cct_drake.config import ExperimentConfig, PlannerConfig
-from cct_drake.conformal import Calibration, LevelwiseCalibration
+from cct_drake.conformal import BoundCalibration
 from cct_drake.controllers import execute
 from cct_drake.planners import PlanResult, PlanStatus
 from cct_drake.stats import FEW_PLANS, wilson_interval
@@ -114,12 +114,10 @@ def _plan_metrics(plan: PlanResult, problem, nominal, evaluation: PlanEvaluation
     }
 
 
-def chosen_score(calibration: Calibration | LevelwiseCalibration, alpha: float) -> str:
+def chosen_score(calibration: BoundCalibration, alpha: float) -> str:
     """The name of the score certifying at level ``alpha``: the one ``auto`` chose there, or
     the calibration's own score."""
-    if isinstance(calibration, LevelwiseCalibration):
-        return calibration.chosen(alpha)
-    return calibration.score_name
+    return calibration.score_at(alpha).name
 
 
 def _row(nominal, system: TrueSystem, score: str, alpha: float, index: int, planner: str,
@@ -140,7 +138,7 @@ def _row(nominal, system: TrueSystem, score: str, alpha: float, index: int, plan
 
 
 def run_problem(config: ExperimentConfig, grid: Grid,
-                calibrations: dict[CalibrationKey, Calibration], index: int) -> list[dict]:
+                calibrations: dict[CalibrationKey, BoundCalibration], index: int) -> list[dict]:
     """Every row of test problem ``index``: each planner, true system, score and alpha (and
     each planner's baseline after its method row, when the grid has one)."""
     nominal = build.nominal_model(config.system)
@@ -271,7 +269,7 @@ def summarise_grid(results: pd.DataFrame) -> pd.DataFrame:
 
 
 def run_grid(
-    config: ExperimentConfig, grid: Grid, calibrations: dict[CalibrationKey, Calibration],
+    config: ExperimentConfig, grid: Grid, calibrations: dict[CalibrationKey, BoundCalibration],
     workers: int | None = None, progress: bool = True, executor: Executor | None = None,
     record: TaskRecord | None = None, desc: str = "test problems",
 ) -> pd.DataFrame:

@@ -13,6 +13,7 @@ from cct_drake.planners import PlanResult
 from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
 from cct_drake.workflows import recorded_system as recorded
+from cct_drake.workflows.calibration import METHODS, calibration_identity, planner_form
 from cct_drake.workflows.evaluate import PlanEvaluation, plan_at_level
 from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.systems import (
@@ -155,11 +156,12 @@ def calibration_for_solve(path, config: ExperimentConfig, planner_config, beta: 
         raise CalibrationMismatch(f"calibration mismatch: score: the config has no "
                                   f"{score_name!r} score")
     nominal = build.nominal_model(config.system)
-    expected = build.calibration_identity(config, system, spec, [config.planner], nominal)
+    expected = calibration_identity(config, METHODS[config.calibration.method], system, spec,
+                                    [config.planner], nominal)
     del expected["planner"]  # one of the recorded planners, not the list: check_planner
     cal.check(expected)
     if planner_config is not None:  # strict for every method: the CLI deploys this planner
-        cal.check_planner(planner_config)
+        cal.check_planner(planner_form(planner_config))
     return cal, system
 
 

@@ -295,7 +295,7 @@ class ResultStore:
     def _config_difference(self, config: ExperimentConfig, bound: str, digest: str) -> str:
         """The first key where ``config`` differs from the stored run's, as calibration
         mismatches name a field; for the same config, what else entered the hash."""
-        from cct_drake.conformal.calibration import identity_mismatch
+        from cct_drake.conformal.identity import identity_mismatch
 
         stored = self._meta("run_config")
         now = config.model_dump(mode="json")

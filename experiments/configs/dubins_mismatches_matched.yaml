@@ -6,7 +6,7 @@
 # Gaussian process noise (std 0.02 units/s on x, y and heading, clipped at 3 std; each
 # calibration plan executed 3 times). Five scores on the same calibration plans, and `auto`,
 # which chooses one of them per level on the pilot split and 50 selection problems
-# (cct_drake.workflows.auto_score). (A first
+# (cct_drake.workflows.calibration.auto_score). (A first
 # try with a 10 % gain error, 0.02 rad/s drift and 0.3 noise gave full-state radii of 4-16
 # and a planner success of at most 0.09 for every score on those three systems.)
 #   cct-drake experiment experiments/configs/dubins_mismatches_matched.yaml --out DIR

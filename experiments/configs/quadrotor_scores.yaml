@@ -26,7 +26,7 @@
 # trained by experiments/configs/train_quadrotor_nominal_dt0.01.yaml on these dynamics.
 #
 # Measurements that led here (quick sizes, seed 0, 2 shared cores). First the calibration only
-# (cct_drake.workflows.calibrate.calibrate_scores on quadrotor_quick.yaml with the system,
+# (cct_drake.workflows.calibration.calibrate_scores on quadrotor_quick.yaml with the system,
 # horizon and hold_steps overridden; 10-20 problems x 5-10 plans, analytic nominal model unless
 # stated): q of the constant position score at 1 - alpha = 0.3 / 0.5 / 0.9 (problems with plans)
 #   dt 0.05, |v|<=5,  dT 5,   tau 2, H 10 s   : 131 / 183 / 282     (10/10; quadrotor_dt0.05.yaml)

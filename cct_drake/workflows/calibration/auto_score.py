@@ -6,7 +6,8 @@ problems at ``1 - α = 0.5`` but swallow the goal at ``0.9``; the time-normalize
 steadiest; the paper's full-state score erodes the start (``dubins_mismatches.yaml``). So at
 each level ``α`` of the config, ``auto`` chooses among :func:`~cct_drake.config.auto_candidates`,
 looking only at the fit split ``F`` (the first ``fit_fraction`` of the calibration problems;
-with the deployment-matched method, its pilot split, :mod:`cct_drake.workflows.matched`):
+with the deployment-matched method, its pilot split,
+:mod:`~cct_drake.workflows.calibration.matched`):
 
 1. ``F`` is halved. On the first half each candidate's shape is fitted (a fitted profile or
    capsule; nothing for the others); on the second half its scores give a quantile ``q_c``
@@ -125,15 +126,9 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
     half = max(1, n_fit // 2)
     shape_split = np.arange(half)
     quantile_split = np.arange(half, n_fit) if n_fit > half else shape_split
-    planned = [int(i) for i in quantile_split if results[i].n_plans > 0]
     candidates = auto_candidates(spec)
-    scores = {}
-    for candidate in candidates:
-        envelopes = np.stack([r.envelopes[label][candidate_key(candidate)] for r in results])
-        score = build.make_score(candidate, nominal,
-                                 envelopes[shape_split] if candidate.fitted else None,
-                                 shape_split)
-        scores[candidate.name] = (score, [score.from_deviations(envelopes[i]) for i in planned])
+    scores = _candidate_scores(results, label, candidates, nominal, shape_split,
+                               quantile_split)
     q_fit = []  # per level, per candidate: its quantile on the fit split's second half
     for alpha in config.evaluation.alphas:
         judged_alpha = _judged_alpha(alpha, config.calibration.pac_delta, n_quantile)
@@ -143,18 +138,39 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
              if math.isfinite(q)]
     passes = iter(_selection(config, spec.choose_by, spec.judge_problems, tubes, workers,
                              progress, store, executor).mean(axis=0))
-    choices = []
-    for alpha, level in zip(config.evaluation.alphas, q_fit, strict=True):
-        merit = {name: float(next(passes)) if math.isfinite(q) else 0.0
-                 for name, q in level.items()}
-        best = max(merit.values())
-        chosen = next(c for c in candidates if merit[c.name] == best)  # ties: the first
-        choices.append(LevelChoice(float(alpha), chosen, merit,
-                                   {k: q if math.isfinite(q) else None
-                                    for k, q in level.items()}))
+    choices = [_choose(float(alpha), level, candidates, passes)
+               for alpha, level in zip(config.evaluation.alphas, q_fit, strict=True)]
     return choices, {"choose_by": spec.choose_by, "judge_problems": spec.judge_problems,
                      "shape_split": [0, half],
                      "fit_quantile_split": [int(quantile_split[0]), int(quantile_split[-1]) + 1]}
+
+
+def _candidate_scores(results: list, label: str, candidates: list[ScoreConfig],
+                      nominal: Dynamics, shape_split: np.ndarray,
+                      quantile_split: np.ndarray) -> dict[str, tuple]:
+    """Per candidate, its score (a fitted shape fitted on ``shape_split``) and the scores of
+    the planned problems of ``quantile_split`` under it (the module docstring, step 1)."""
+    planned = [int(i) for i in quantile_split if results[i].n_plans > 0]
+    scores = {}
+    for candidate in candidates:
+        envelopes = np.stack([r.envelopes[label][candidate_key(candidate)] for r in results])
+        score = build.make_score(candidate, nominal,
+                                 envelopes[shape_split] if candidate.fitted else None,
+                                 shape_split)
+        scores[candidate.name] = (score, [score.from_deviations(envelopes[i]) for i in planned])
+    return scores
+
+
+def _choose(alpha: float, q_fit: dict[str, float], candidates: list[ScoreConfig],
+            passes) -> LevelChoice:
+    """The choice at one level from each candidate's quantile ``q_fit`` and, for each finite
+    one in turn, the next of ``passes`` (its pass rate on the selection problems); ties go
+    to the first candidate."""
+    merit = {name: float(next(passes)) if math.isfinite(q) else 0.0 for name, q in q_fit.items()}
+    best = max(merit.values())
+    chosen = next(c for c in candidates if merit[c.name] == best)
+    return LevelChoice(alpha, chosen, merit,
+                       {k: q if math.isfinite(q) else None for k, q in q_fit.items()})
 
 
 def _judged_quantile(judged: list, alpha: float | None) -> float:

@@ -1,4 +1,5 @@
-"""Building a calibration set: plan on calibration problems, execute on the true systems.
+"""The calibration methods' shared step: plan on calibration problems, execute on the true
+systems, and keep each problem's deviations.
 
 For each of ``n_problems`` calibration problems, drawn independently of the test problems, the
 planner is run on the *original* problem until it has returned ``plans_per_problem`` nominally
@@ -13,8 +14,9 @@ problem on which no plan was found is left out of the quantile or scores ``+inf`
 there were is recorded in the metadata. A deterministic planner (trajectory optimization from a
 fixed seed) returns the same plan at every attempt, so it is asked once.
 
-This module is the paper's ``sup-over-plans`` method; ``deployment-matched`` lives in
-:mod:`cct_drake.workflows.matched` and starts from the scores computed here.
+The paper's ``sup-over-plans`` method (:mod:`~cct_drake.workflows.calibration.sup_over_plans`)
+takes its quantile of these scores; ``deployment-matched``
+(:mod:`~cct_drake.workflows.calibration.matched`) starts its pilot from them.
 
 The plans of a problem do not depend on the true system, so they are computed once and
 executed on all of them; likewise every score of the config is computed from the same plans
@@ -33,17 +35,15 @@ from functools import partial
 import numpy as np
 
 import cct_drake
-from cct_drake.config import ExperimentConfig, ScoreConfig, candidate_key, measured_scores
-from cct_drake.conformal import Calibration, LevelwiseCalibration
+from cct_drake.config import ExperimentConfig, measured_scores
 from cct_drake.controllers import execute
 from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
-from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
-from cct_drake.workflows.store import ResultStore, calibration_key
-from cct_drake.workflows.systems import system_by_id, true_systems
+from cct_drake.workflows.store import calibration_key
+from cct_drake.workflows.systems import true_systems
 
 
 def collect_plans(
@@ -144,37 +144,6 @@ def score_problem(config: ExperimentConfig, index: int) -> ProblemScores:
     return ProblemScores(index, len(plans), envelopes)
 
 
-def named_calibrations(config: ExperimentConfig, calibrations: dict) -> dict[str, Calibration]:
-    """``calibrate_scores``' result keyed by file-name labels: the true system's label
-    (``beta=0.05``) with one score, ``f"{label}_{score}"`` with several."""
-    several = len(config.calibration.score) > 1
-    return {f"{label}_{score}" if several else label: cal
-            for (label, score), cal in calibrations.items()}
-
-
-def calibrate_scores(
-    config: ExperimentConfig, workers: int | None = None, progress: bool = True,
-    store: ResultStore | None = None, executor: Executor | None = None,
-) -> dict[tuple[str, str], Calibration]:
-    """One calibration per true system and score, keyed by ``(label, score name)``, made with
-    the plans of ``config.planner`` by ``config.calibration.method``.
-
-    A score with a fitted profile is fitted on the first ``n_fit`` calibration problems and
-    takes its quantile on the others; the other scores use every problem. ``store`` keeps
-    every calibration problem's deviations as it finishes (and supplies those finished
-    earlier); ``executor`` says where problems run (default: a local pool of ``workers``).
-    """
-    if config.calibration.method == "deployment-matched":
-        from cct_drake.workflows.matched import calibrate_matched
-
-        return calibrate_matched(config, workers, progress, store, executor)
-    results = score_problems(config, range(config.calibration.n_problems), workers, progress,
-                             store, executor)
-    return {key: sup_over_plans(config, results, *key, workers=workers, progress=progress,
-                                store=store, executor=executor)
-            for key in calibration_keys(config)}
-
-
 def calibration_keys(config: ExperimentConfig) -> list[tuple[str, str]]:
     """``(true system label, score name)`` of every calibration a config makes."""
     return [(system.label, spec.name) for system in true_systems(config.system)
@@ -194,66 +163,6 @@ def score_problems(config: ExperimentConfig, indices, workers=None, progress=Tru
                      progress=progress, executor=executor, record=record)
 
 
-def sup_over_plans(config: ExperimentConfig, results: list[ProblemScores], label: str,
-                   score_name: str, workers: int | None = None, progress: bool = True,
-                   store: ResultStore | None = None, executor: Executor | None = None,
-                   system=None) -> Calibration | LevelwiseCalibration:
-    """The paper's calibration of one true system and score from every problem's scores.
-
-    The fit split of a fitted score is the first ``n_fit`` problems; the quantile takes the
-    others, less those without a plan under ``unplanned: skip``. ``auto`` gives a
-    :class:`~cct_drake.conformal.LevelwiseCalibration`: at each level, the calibration of the
-    candidate chosen there (:mod:`cct_drake.workflows.auto_score`, whose selection problems
-    are judged on ``executor`` and kept in ``store``). ``system`` is the true system the
-    envelopes were measured on (default: the config's system labelled ``label``; a recorded
-    one for :mod:`cct_drake.workflows.recorded_calibration`).
-    """
-    nominal = build.nominal_model(config.system)
-    system = system or system_by_id(true_systems(config.system), label)
-    spec = next(s for s in config.calibration.score if s.name == score_name)
-    identity = build.calibration_identity(config, system, spec, [config.planner], nominal)
-    n_fit = spec.n_fit(len(results))
-    metadata = calibration_metadata(config, system, nominal, [r.n_plans for r in results],
-                                    len(results) - n_fit)
-    if spec.name != "auto":
-        return _one_score(config, results, label, spec, spec.name, n_fit, nominal, identity,
-                          metadata)
-    from cct_drake.workflows.auto_score import choose_scores
-
-    choices, splits = choose_scores(config, results, label, spec, nominal, n_fit,
-                                    len(results) - n_fit, workers, progress, store, executor)
-    metadata = {**metadata, "auto": {**splits, "levels": [c.to_dict() for c in choices]}}
-    # The quantile split is auto's (not the candidate's own): the choice saw all of F.
-    chosen = {c.chosen.name: c.chosen for c in choices}
-    by_candidate = {name: _one_score(config, results, label, candidate,
-                                     candidate_key(candidate), n_fit, nominal, identity,
-                                     metadata)
-                    for name, candidate in chosen.items()}
-    return LevelwiseCalibration({c.alpha: by_candidate[c.chosen.name] for c in choices},
-                                nominal.name, spec.name, metadata, identity)
-
-
-def _one_score(config: ExperimentConfig, results: list[ProblemScores], label: str,
-               spec: ScoreConfig, key: str, n_fit: int, nominal, identity: dict,
-               metadata: dict) -> Calibration:
-    """The calibration of the score ``spec`` whose deviations are under envelope ``key``: a
-    fitted shape fitted on the first ``n_fit`` problems, the quantile on the others."""
-    n = len(results)
-    planned = np.array([r.n_plans > 0 for r in results])
-    fit = np.arange(n_fit)
-    envelopes = np.stack([r.envelopes[label][key] for r in results])
-    score = build.make_score(spec, nominal, envelopes[fit] if spec.fitted else None, fit)
-    quantile = np.arange(n_fit, n)
-    if config.calibration.unplanned == "skip":
-        quantile = quantile[planned[quantile]]
-    scores = np.array([score.from_deviations(envelopes[i])
-                       if planned[i] and not results[i].aborted else np.inf
-                       for i in quantile])
-    return Calibration(scores, system=nominal.name, score=score, problem_indices=quantile,
-                       identity=identity, metadata=metadata,
-                       pac_delta=config.calibration.pac_delta)
-
-
 def calibration_metadata(config: ExperimentConfig, system, nominal, n_plans: list[int],
                          n_quantile: int) -> dict:
     """Provenance of a calibration, with the count of problems that had no plan."""
@@ -271,13 +180,3 @@ def calibration_metadata(config: ExperimentConfig, system, nominal, n_plans: lis
         "n_quantile_problems": n_quantile,
         "config": config.model_dump(mode="json"),
     }
-
-
-def calibrate(
-    config: ExperimentConfig, workers: int | None = None, progress: bool = True,
-    store: ResultStore | None = None, executor: Executor | None = None,
-) -> dict[str, Calibration]:
-    """The calibrations of the config's first score, keyed by the true system's label."""
-    first = config.calibration.score[0].name
-    calibrations = calibrate_scores(config, workers, progress, store, executor)
-    return {label: cal for (label, score), cal in calibrations.items() if score == first}

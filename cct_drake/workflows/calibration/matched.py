@@ -1,11 +1,11 @@
-"""Building a deployment-matched calibration (:mod:`cct_drake.conformal.matched`).
+"""The ``deployment-matched`` method: building its calibration (:mod:`cct_drake.conformal.matched`).
 
 For each true system, score and level ``α`` of the config (``evaluation.alphas``):
 
 1. *Pilot split* ``A`` (the first ``calibration.pilot_fraction`` of the calibration
    problems): the paper's scores (max over ``plans_per_problem`` plans of the original
-   problem, :mod:`cct_drake.workflows.calibrate`) give a first radius ``r_0`` = their
-   conformal quantile; a fitted score's shape is fitted on ``A``. Then
+   problem, :mod:`~cct_drake.workflows.calibration.problem_scores`) give a first radius
+   ``r_0`` = their conformal quantile; a fitted score's shape is fitted on ``A``. Then
    ``calibration.pilot_iterations`` fixed-point rounds: plan every ``A`` problem on the problem
    tightened by ``r_k`` with the deployed planner, execute each found plan, and take ``r_{k+1}``
    = the conformal quantile of those one-plan scores (half ``r_k`` when too few problems had
@@ -18,8 +18,8 @@ For each true system, score and level ``α`` of the config (``evaluation.alphas`
    pilot, execute a found plan, and keep its score. The quantile of the found scores is the
    certificate's radius ``q_α``.
 
-``auto`` (:mod:`cct_drake.workflows.auto_score`) chooses its candidate per level on ``A``
-(its fit split here) and the selection problems, before step 1; each chosen candidate then
+``auto`` (:mod:`~cct_drake.workflows.calibration.auto_score`) chooses its candidate per level
+on ``A`` (its fit split here) and the selection problems, before step 1; each chosen candidate then
 goes through both steps at the levels it was chosen at.
 
 Everything the pilot depends on comes from ``A``, so ``B`` and the test problems are
@@ -31,17 +31,34 @@ with a result store every problem's scores of every round are stored as they fin
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from functools import partial
 
 import numpy as np
 
-from cct_drake.config import AutoScoreConfig, ExperimentConfig, candidate_key, owner_of
+from cct_drake.config import (
+    PILOT_OPTIONS,
+    AutoScoreConfig,
+    CalibrationConfig,
+    ExperimentConfig,
+    candidate_key,
+    owner_of,
+)
 from cct_drake.conformal import LevelwiseCalibration, MatchedCalibration, MatchedLevel, Score
 from cct_drake.conformal.levels import level_key
 from cct_drake.conformal.quantile import conformal_quantile
 from cct_drake.controllers import execute
+from cct_drake.dynamics import Dynamics
 from cct_drake.workflows import build
-from cct_drake.workflows.calibrate import calibration_keys, calibration_metadata, score_problems
+from cct_drake.workflows.calibration.auto_score import choose_scores
+from cct_drake.workflows.calibration.identity import calibration_identity
+from cct_drake.workflows.calibration.method import Method
+from cct_drake.workflows.calibration.problem_scores import (
+    ProblemScores,
+    calibration_keys,
+    calibration_metadata,
+    score_problems,
+)
 from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.seeds import task_rng
@@ -158,75 +175,136 @@ def calibrate_matched(
     for ``auto``, a :class:`~cct_drake.conformal.LevelwiseCalibration` holding, per level, the
     matched level of the candidate it chose there (that of the listed score when the candidate
     is one: the same plans, not a second set)."""
-    cal = config.calibration
-    alphas = list(config.evaluation.alphas)
-    nominal = build.nominal_model(config.system)
-    n_a = cal.n_pilot()
-    pilot_split, matched_split = range(n_a), range(n_a, cal.n_problems)
-    first = score_problems(config, pilot_split, workers, progress, store, executor)
+    pool = (workers, progress, store, executor)
+    run = _Run.of(config)
+    first = score_problems(config, run.pilot_split, *pool)
+    targets, choices = _targets(config, first, run.nominal, run.n_a, *pool)
+    scores, initial = _first_radii(run, first, targets)
+    pilots, history, tested = _pilot_rounds(run, scores, initial, pool)
+    rows = _round(config, scores, pilots, "matched", 0, run.matched_split, *pool)
+    metadata = {label: calibration_metadata(config, system, run.nominal,
+                                            [r.n_plans for r in first], len(run.matched_split))
+                for label, system in run.systems.items()}
+    calibrations = {}
+    for key, score in scores.items():
+        pilot = dict(zip(PILOT_METADATA, (history[key], tested[key], [0, run.n_a],
+                                          [run.n_a, config.calibration.n_problems]),
+                         strict=True))
+        calibrations[key] = _matched(run, key, score, targets[key][1], pilots[key], rows,
+                                     {**metadata[key[0]], **pilot})
+    for (label, name), choice in choices.items():
+        calibrations[label, name] = _levelwise(run, label, name, *choice, calibrations,
+                                               metadata[label])
+    return {key: calibrations[key] for key in calibration_keys(config)}  # auto/NAME left out
+
+
+@dataclass(frozen=True)
+class _Run:
+    """What every step of :func:`calibrate_matched` reads of the config."""
+
+    config: ExperimentConfig
+    nominal: Dynamics
+    alphas: list[float]
+    n_a: int
+    systems: dict
+    specs: dict
+
+    @classmethod
+    def of(cls, config: ExperimentConfig) -> _Run:
+        return cls(config, build.nominal_model(config.system), list(config.evaluation.alphas),
+                   config.calibration.n_pilot(),
+                   {s.label: s for s in build.true_systems(config.system)},
+                   {s.name: s for s in config.calibration.score})
+
+    @property
+    def pilot_split(self) -> range:
+        return range(self.n_a)
+
+    @property
+    def matched_split(self) -> range:
+        return range(self.n_a, self.config.calibration.n_problems)
+
+    def identity(self, label: str, score_name: str) -> dict:
+        """The identity of the calibration of true system ``label`` and listed score."""
+        return calibration_identity(self.config, DEPLOYMENT_MATCHED, self.systems[label],
+                                    self.specs[score_name], [self.config.planner],
+                                    self.nominal)
+
+
+def _first_radii(run: _Run, first: list[ProblemScores], targets: dict
+                 ) -> tuple[dict[Key, Score], dict[Key, list[float]]]:
+    """Each target's score (a fitted shape fitted on ``A``) and its first radius per level:
+    the paper's quantile of the pilot split's scores (infinite at a level it is not made
+    for)."""
     planned = [r for r in first if r.n_plans > 0]
-    targets, choices = _targets(config, first, nominal, n_a, workers, progress, store, executor)
-    scores, radii, history = {}, {}, {}
+    scores, radii = {}, {}
     for key, (spec, levels) in targets.items():
         envelopes = np.stack([r.envelopes[key[0]][key[1]] for r in first])
-        score = build.make_score(spec, nominal, envelopes if spec.fitted else None,
-                                 np.arange(n_a))
+        score = build.make_score(spec, run.nominal, envelopes if spec.fitted else None,
+                                 np.arange(run.n_a))
         scores[key] = score
         sup = [score.from_deviations(r.envelopes[key[0]][key[1]]) for r in planned]
-        radii[key] = [conformal_quantile(sup, alpha, cal.pac_delta) if a in levels else math.inf
-                      for a, alpha in enumerate(alphas)]
-        history[key] = [radii[key]]
-    initial = {key: list(r) for key, r in radii.items()}
-    tested = {key: [[] for _ in alphas] for key in scores}
+        radii[key] = [conformal_quantile(sup, alpha, run.config.calibration.pac_delta)
+                      if a in levels else math.inf for a, alpha in enumerate(run.alphas)]
+    return scores, radii
+
+
+def _pilot_rounds(run: _Run, scores: dict[Key, Score], initial: dict[Key, list[float]],
+                  pool: tuple) -> tuple[dict, dict, dict]:
+    """The fixed-point rounds on ``A`` and the pilot each level chooses from them.
+
+    Returns the pilots (per target, per level), the radii of every round (``history``, the
+    first radii first) and the ``(radius, quantile)`` pairs tested at each level.
+    """
+    cal = run.config.calibration
+    radii = dict(initial)
+    history = {key: [r] for key, r in initial.items()}
+    tested = {key: [[] for _ in run.alphas] for key in scores}
     for round_ in range(1, cal.pilot_iterations + 1):
-        rows = _round(config, scores, radii, "pilot", round_, pilot_split, workers, progress,
-                      store, executor)
+        rows = _round(run.config, scores, radii, "pilot", round_, run.pilot_split, *pool)
         for key in scores:
-            quantiles = _quantiles(rows, key, alphas, cal.pac_delta)
+            quantiles = _quantiles(rows, key, run.alphas, cal.pac_delta)
             for a, pair in enumerate(zip(radii[key], quantiles, strict=True)):
                 tested[key][a].append(pair)
             radii[key] = _next_radii(radii[key], quantiles)
             history[key].append(quantiles)
     pilots = {key: [choose_pilot(tested[key][a], initial[key][a], cal.pilot_margin)
-                    for a in range(len(alphas))] for key in scores}
-    rows = _round(config, scores, pilots, "matched", 0, matched_split, workers, progress, store,
-                  executor)
-    systems = {s.label: s for s in build.true_systems(config.system)}
-    specs = {s.name: s for s in cal.score}
-    metadata = {label: calibration_metadata(config, system, nominal, [r.n_plans for r in first],
-                                            len(matched_split))
-                for label, system in systems.items()}
-    calibrations = {}
-    for key, score in scores.items():
-        label, name = key
-        spec = specs[owner_of(name)]
-        levels = {}
-        for a in targets[key][1]:
-            found = [(i, r[_code(key)][a]) for i, r in zip(matched_split, rows, strict=True)
-                     if r[_code(key)][a] is not None]
-            levels[level_key(alphas[a])] = MatchedLevel(
-                alphas[a], pilots[key][a], [s for _, s in found], [i for i, _ in found],
-                len(matched_split) - len(found))
-        pilot = dict(zip(PILOT_METADATA, (history[key], tested[key], [0, n_a],
-                                          [n_a, cal.n_problems]), strict=True))
-        calibrations[key] = MatchedCalibration(
-            levels, nominal.name, score, {**metadata[label], **pilot},
-            build.calibration_identity(config, systems[label], spec, [config.planner], nominal),
-            cal.pac_delta)
-    for (label, name), (level_choices, sources, splits) in choices.items():
-        identity = build.calibration_identity(config, systems[label], specs[name],
-                                              [config.planner], nominal)
-        levels = {}
-        for choice, source_key in zip(level_choices, sources, strict=True):
-            source = calibrations[source_key]
-            levels[choice.alpha] = MatchedCalibration(
-                {choice.alpha: source.level(choice.alpha)}, nominal.name, source.score,
-                {k: source.metadata[k] for k in PILOT_METADATA}, identity, cal.pac_delta)
-        calibrations[label, name] = LevelwiseCalibration(
-            levels, nominal.name, name,
-            {**metadata[label], "auto": {**splits, "levels": [c.to_dict() for c in level_choices]}},
-            identity)
-    return {key: calibrations[key] for key in calibration_keys(config)}  # auto/NAME left out
+                    for a in range(len(run.alphas))] for key in scores}
+    return pilots, history, tested
+
+
+def _matched(run: _Run, key: Key, score: Score, levels, pilots: list[float], rows: list[dict],
+             metadata: dict) -> MatchedCalibration:
+    """The matched calibration of one target from the matched split's ``rows``, at the
+    level indices ``levels``."""
+    matched_split = run.matched_split
+    by_level = {}
+    for a in levels:
+        found = [(i, r[_code(key)][a]) for i, r in zip(matched_split, rows, strict=True)
+                 if r[_code(key)][a] is not None]
+        by_level[level_key(run.alphas[a])] = MatchedLevel(
+            run.alphas[a], pilots[a], [s for _, s in found], [i for i, _ in found],
+            len(matched_split) - len(found))
+    return MatchedCalibration(by_level, run.nominal.name, score, metadata,
+                              run.identity(key[0], owner_of(key[1])),
+                              run.config.calibration.pac_delta)
+
+
+def _levelwise(run: _Run, label: str, name: str, level_choices: list, sources: list[Key],
+               splits: dict, calibrations: dict[Key, MatchedCalibration],
+               metadata: dict) -> LevelwiseCalibration:
+    """``auto``'s calibration: at each level, the matched level of the target it chose."""
+    identity = run.identity(label, name)
+    levels = {}
+    for choice, source_key in zip(level_choices, sources, strict=True):
+        source = calibrations[source_key]
+        levels[choice.alpha] = MatchedCalibration(
+            {choice.alpha: source.level(choice.alpha)}, run.nominal.name, source.score,
+            {k: source.metadata[k] for k in PILOT_METADATA}, identity,
+            run.config.calibration.pac_delta)
+    auto = {**splits, "levels": [c.to_dict() for c in level_choices]}
+    return LevelwiseCalibration(levels, run.nominal.name, name, {**metadata, "auto": auto},
+                                identity)
 
 
 PILOT_METADATA = ("pilot_history", "pilot_rounds", "pilot_split", "matched_split")
@@ -249,8 +327,6 @@ def _targets(config: ExperimentConfig, first: list, nominal, n_a: int, workers, 
         selection problems only, so ``B`` stays exchangeable with the test problems whichever
         source a level takes.
     """
-    from cct_drake.workflows.auto_score import choose_scores
-
     every_level = range(len(config.evaluation.alphas))
     listed = [spec for spec in config.calibration.score if spec.name != AutoScoreConfig.name]
     targets, choices = {}, {}
@@ -274,3 +350,12 @@ def _targets(config: ExperimentConfig, first: list, nominal, n_a: int, workers, 
     return targets, choices
 
 
+def _identity_options(calibration: CalibrationConfig) -> dict:
+    return {key: getattr(calibration, key) for key in PILOT_OPTIONS}
+
+
+DEPLOYMENT_MATCHED = Method(
+    MatchedCalibration.method, calibrate_matched, _identity_options, per_level=True,
+    pools_planners=False,
+    not_recorded="its plans are planned on a pilot radius measured on the robot first")
+"""The deployment-matched method (:class:`~cct_drake.workflows.calibration.method.Method`)."""
