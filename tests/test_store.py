@@ -10,8 +10,7 @@ import numpy as np
 import pytest
 
 from cct_drake.config import parse_config
-from cct_drake.workflows.calibration import calibrate
-from cct_drake.workflows.calibration import problem_scores as calibrate_module
+from cct_drake.workflows.calibration import calibrate, problem_scores
 from cct_drake.workflows.experiment import run_experiment
 from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.progress import Progress
@@ -177,7 +176,7 @@ def test_calibration_is_reused_from_the_store_and_recomputed_after_a_change(tmp_
         def must_not_run(config, index):
             raise AssertionError("a stored calibration problem was recomputed")
 
-        monkeypatch.setattr(calibrate_module, "score_problem", must_not_run)
+        monkeypatch.setattr(problem_scores, "score_problem", must_not_run)
         again = calibrate(config, workers=1, progress=False, store=store)
         assert np.array_equal(again["beta=0.1"].scores, first["beta=0.1"].scores)
         assert again["beta=0.1"].metadata == first["beta=0.1"].metadata
@@ -195,7 +194,7 @@ def test_a_shared_calibration_cache_serves_experiments_that_differ_in_evaluation
     def must_not_run(config, index):
         raise AssertionError("a cached calibration problem was recomputed")
 
-    monkeypatch.setattr(calibrate_module, "score_problem", must_not_run)
+    monkeypatch.setattr(problem_scores, "score_problem", must_not_run)
     other = _config(evaluation={"n_problems": 3, "alphas": [0.5, 0.4]})
     run2 = ResultStore(tmp_path / "run2.sqlite")
     second = run_experiment(other, workers=1, progress=False, store=run2,
