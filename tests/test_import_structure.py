@@ -166,3 +166,12 @@ def test_reading_a_config_imports_neither_the_workflows_nor_the_conformal_module
     loaded = set(json.loads(run.stdout.splitlines()[-1]))
     assert "config" in loaded
     assert not loaded & {"workflows", "conformal"}, sorted(loaded)
+
+
+def test_the_conformal_module_reads_no_config():
+    """Identities are made from config sections in the workflows and only compared in
+    ``cct_drake.conformal`` (issue 23 item 3)."""
+    graph = import_graph()
+    reads = {module: sorted(t for t in targets if t.startswith("cct_drake.config"))
+             for module, targets in graph.items() if module.startswith("cct_drake.conformal")}
+    assert {m: t for m, t in reads.items() if t} == {}
