@@ -57,6 +57,14 @@ def _write(frame: pd.DataFrame, path: Path) -> None:
     frame.drop(columns=[c for c in frame.columns if _timing(c)]).to_csv(path, index=False)
 
 
+def _scores(calibration):
+    """A calibration's scores for ``calibrations.json``: its scores, or for one made by level
+    (deployment-matched, ``auto``) each calibrated level's, under that level's ``alpha``."""
+    if hasattr(calibration, "scores"):  # a calibration, or one deployment-matched level
+        return calibration.scores.tolist()
+    return {f"{alpha:g}": _scores(level) for alpha, level in sorted(calibration.levels.items())}
+
+
 def run(out: Path, workers: int | None) -> None:
     from cct_drake.config import load_config
 
@@ -77,7 +85,7 @@ def run(out: Path, workers: int | None) -> None:
             tables = {"results": result.results, "compare": result.summary}
         for name, frame in tables.items():
             _write(frame, folder / f"{name}.csv")
-        scores = {label: cal.scores.tolist() for label, cal in result.calibrations.items()}
+        scores = {label: _scores(cal) for label, cal in result.calibrations.items()}
         (folder / "calibrations.json").write_text(json.dumps(scores, indent=1, sort_keys=True))
         print(f"{case}: {', '.join(tables)} -> {folder}", flush=True)
 
