@@ -55,7 +55,8 @@ A radius is only valid for what it was measured on. A calibration therefore reco
 *identity* (:attr:`Calibration.identity`): the true system (name and every parameter), the
 nominal model (for a learned model, a hash of the checkpoint's bytes), the problem
 distribution, the planner and options that made the calibration plans, the score with its
-fitted shape, the method, and the tracking law the plans were executed under unless open loop.
+fitted shape, the method, and the tracking law the plans were executed under unless open loop
+(made from the config's sections by :func:`cct_drake.workflows.calibration.calibration_identity`).
 :meth:`~cct_drake.conformal.base.BoundCalibration.check` compares it with what a caller is
 about to certify and raises :class:`~cct_drake.conformal.identity.CalibrationMismatch`, naming
 the first differing field; :meth:`~cct_drake.conformal.base.BoundCalibration.check_planner`
