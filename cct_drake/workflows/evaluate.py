@@ -71,7 +71,9 @@ def evaluate_plan(
     if not plan.found:
         raise ValueError("only found plans can be evaluated")
     original = problem.original()
-    form = None if planner is None else planner_form(planner)
+    # only a calibration whose radius holds for its own planner's plans compares the planner
+    needed = planner is not None and calibration.plans_of_its_planner
+    form = planner_form(planner) if needed else None
     certificate = calibration.certify(plan.controls, original, nominal, alpha, form)
     law = law or OpenLoop(nominal)
     calibration.check_execution(law.identity() if law.closed_loop else None)
