@@ -16,6 +16,7 @@ from cct_drake.controllers import OpenLoop, TrackingLaw, execute
 from cct_drake.dynamics import Dynamics
 from cct_drake.planners import Planner, PlanResult, PlanStatus
 from cct_drake.problems import PlanningProblem
+from cct_drake.workflows.calibration.identity import planner_form
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,7 +71,10 @@ def evaluate_plan(
     if not plan.found:
         raise ValueError("only found plans can be evaluated")
     original = problem.original()
-    certificate = calibration.certify(plan.controls, original, nominal, alpha, planner)
+    # only a calibration whose radius holds for its own planner's plans compares the planner
+    needed = planner is not None and calibration.plans_of_its_planner
+    form = planner_form(planner) if needed else None
+    certificate = calibration.certify(plan.controls, original, nominal, alpha, form)
     law = law or OpenLoop(nominal)
     calibration.check_execution(law.identity() if law.closed_loop else None)
     if true_system is None and true_states is None:
