@@ -1,26 +1,29 @@
-"""Registries of the package's swappable kinds: systems, planners, scores, executors.
+"""Registries of the package's swappable kinds: systems, planners, scores, executors, controllers.
 
-A kind is registered once, by name, and everything that chooses among kinds looks it up here:
-the config reads a section (``system``, ``planner``, a ``score``) into the registered config
-class of the section's ``name`` (:mod:`cct_drake.config`), and
-:mod:`cct_drake.workflows.build` builds the object with the registered ``build``. A plug-in
-(:mod:`cct_drake.plugins`) therefore adds a system, planner or score in one module: its object,
-its config class and one registration line, e.g.
-``PLANNERS.register(Kind(MyOptions, build_my_planner))``; ``docs/extending.md`` has the
-how-to, and the files a built-in kind still touches.
+A kind is registered once, by name, in the module that defines it, and everything that
+chooses among kinds looks it up here: the config reads a section (``system``, ``planner``, a
+``score``) into the registered config class of the section's ``name``
+(:mod:`cct_drake.sections`), and :mod:`cct_drake.workflows.build` builds the object with the
+registered ``build``. A kind is therefore one module: its object, its config class and one
+registration line, e.g. ``PLANNERS.register(Kind(RRTOptions, RRTPlanner))``;
+``docs/extending.md`` has the how-to.
 
-The built-in systems, planners and scores are registered by :mod:`cct_drake.workflows.build`
-(where their ``build`` functions live), imported on the first look-up; the executors by
-:mod:`cct_drake.workflows.executors`; the tracking laws (``execution.controller``) by
-:mod:`cct_drake.controllers`. Installed plug-ins (the entry-point group
-``cct_drake.plugins``, :mod:`cct_drake.plugins`) are imported the first time a name the
-built-ins do not have is looked up, or the names are listed: a config of built-in kinds
-imports none.
+Nothing lists the built-ins: the first look-up in a registry imports its package's modules
+that register kinds (:func:`registering_modules`: every module of the package that imports
+this one, found by walking the package), so a module dropped into ``cct_drake/dynamics``,
+``cct_drake/planners`` or ``cct_drake/scores`` is found as it is. A registering module imports
+no heavy dependency at its top (Drake, torch), since reading a config imports it. Installed
+plug-ins (the entry-point group ``cct_drake.plugins``, :mod:`cct_drake.plugins`) are imported
+the first time a name the built-ins do not have is looked up, or the names are listed: a
+config of built-in kinds imports none.
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.util
+import pkgutil
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -38,9 +41,12 @@ class Kind:
         The config section's class (a frozen dataclass or a pydantic model) with a class
         attribute ``name``, the section's ``name`` key and the registry key.
     build : callable or None
-        Builds the object from a config instance (planners: ``build(config, dynamics)``;
-        systems: ``build(config)``, the nominal model); None where the builder is not looked
-        up here (scores).
+        Builds the object, with the arguments in its constructor's order: planners
+        ``build(dynamics, config)`` (the planner class itself, where its constructor takes
+        the model and its options); systems ``build(config)``, the nominal model; scores the
+        :class:`~cct_drake.scores.Score` class (its ``from_spec`` and ``from_dict``);
+        controllers ``build(config, nominal)``. None where nothing is built from the section
+        (``auto``, which chooses among the other scores).
     """
 
     config: type
@@ -59,7 +65,7 @@ class SystemKind(Kind):
     ----------
     true_systems : callable or None
         ``true_systems(config)``: the true systems the plans are executed on (a list of
-        :class:`~cct_drake.workflows.build.TrueSystem`).
+        :class:`~cct_drake.workflows.systems.TrueSystem`).
     from_identity : callable or None
         ``from_identity(params)``: the true system a calibration's identity describes, from
         its parameters (the identity without ``name``), for ``solve --calibration``.
@@ -67,6 +73,25 @@ class SystemKind(Kind):
 
     true_systems: Callable[..., list] | None = None
     from_identity: Callable[[dict], Any] | None = None
+
+
+_IMPORTS_REGISTRY = re.compile(r"^(from|import)\s+cct_drake\.registry\b", re.MULTILINE)
+
+
+def registering_modules(package: str) -> list[str]:
+    """The modules of ``package`` that register kinds: those whose source imports this module
+    at its top level, found by walking the package (:func:`pkgutil.iter_modules`), sorted.
+
+    The source is read, not imported, so that a module of the package that imports a heavy
+    dependency but registers nothing (``planners/trajopt.py``: Drake) stays unimported.
+    """
+    spec = importlib.util.find_spec(package)
+    found = []
+    for info in pkgutil.iter_modules(spec.submodule_search_locations, f"{package}."):
+        source = importlib.util.find_spec(info.name).loader.get_source(info.name) or ""
+        if _IMPORTS_REGISTRY.search(source):
+            found.append(info.name)
+    return sorted(found)
 
 
 class Registry:
@@ -77,8 +102,9 @@ class Registry:
     kind : str
         What the entries are, for messages (``planner``).
     builtins : str, optional
-        A module that registers the built-in entries, imported on the first look-up (so that
-        this module imports nothing of the package).
+        Where the built-in entries are registered, imported on the first look-up (so that
+        this module imports nothing of the package): a module, or a package whose registering
+        modules (:func:`registering_modules`) are imported with it.
     """
 
     def __init__(self, kind: str, builtins: str | None = None):
@@ -102,7 +128,9 @@ class Registry:
         """Import the built-ins, then the installed plug-ins unless ``name`` is a built-in."""
         if self._builtins is not None:
             module, self._builtins = self._builtins, None
-            importlib.import_module(module)
+            if importlib.import_module(module).__spec__.submodule_search_locations:
+                for member in registering_modules(module):
+                    importlib.import_module(member)
         if name is None or name not in self._entries:
             plugins.load_installed()
 
@@ -123,8 +151,8 @@ class Registry:
         return name in self._entries
 
 
-SYSTEMS = Registry("system", builtins="cct_drake.workflows.build")
-PLANNERS = Registry("planner", builtins="cct_drake.workflows.build")
-SCORES = Registry("score", builtins="cct_drake.workflows.build")
+SYSTEMS = Registry("system", builtins="cct_drake.dynamics")
+PLANNERS = Registry("planner", builtins="cct_drake.planners")
+SCORES = Registry("score", builtins="cct_drake.scores")
 EXECUTORS = Registry("executor", builtins="cct_drake.workflows.executors")
 CONTROLLERS = Registry("controller", builtins="cct_drake.controllers")

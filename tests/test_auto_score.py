@@ -155,8 +155,8 @@ def test_auto_with_the_deployment_matched_method_is_each_chosen_candidates_own()
     problems); each level is then exactly the matched calibration of the chosen candidate
     alone at that level (same pilot, same matched plans and scores), so its guarantee is
     that method's. It needs the planner to certify, like any matched calibration."""
-    from cct_drake.config.base import dump_registered
     from cct_drake.conformal import MatchedCalibration
+    from cct_drake.sections import dump_registered
 
     base = {"seed": 2, "system": {"name": "dubins", "betas": [0.1]},
             "planner": {"max_iterations": 500}, "problems": {"horizon": 300},

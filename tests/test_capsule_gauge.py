@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cct_drake.conformal.scores.capsule import capsule_gauge
+from cct_drake.scores.capsule import capsule_gauge
 
 
 def bisected_gauge(reach, perp, w, extent, width, iterations=60):

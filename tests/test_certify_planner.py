@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from cct_drake.config import RRTTrajoptConfig, TrajoptConfig, parse_config
-from cct_drake.config.base import dump_registered
 from cct_drake.conformal import Calibration, CalibrationMismatch, MatchedCalibration, MatchedLevel
 from cct_drake.conformal.calibration import planner_identity
 from cct_drake.planners import RRTOptions, RRTPlanner
 from cct_drake.problems import Circle, PlanningProblem, Workspace
+from cct_drake.sections import dump_registered
 from cct_drake.workflows import build
 from cct_drake.workflows.evaluate import evaluate_plan, plan_at_level
 from cct_drake.workflows.solve import calibration_for_solve

@@ -122,17 +122,14 @@ def test_the_graph_reader_sees_every_kind_of_import(tmp_path):
 
 
 TODAYS_CIRCLES = [
-    ["cct_drake.config.base", "cct_drake.config.experiment", "cct_drake.config.planners",
-     "cct_drake.config.scores", "cct_drake.config.systems", "cct_drake.config.true_systems",
-     "cct_drake.config.execution"],
+    ["cct_drake.config.base", "cct_drake.config.experiment"],
     ["cct_drake.conformal.calibration", "cct_drake.conformal.levels",
      "cct_drake.conformal.matched", "cct_drake.conformal.per_level"],
     ["cct_drake.workflows.calibrate", "cct_drake.workflows.matched"],
 ]
 """The circles of today's package, each closed by an import inside a function:
-``config.base.load_config`` imports ``config.experiment`` (which imports ``config.base``; every
-section module that takes ``Section`` from ``config.base`` is on this circle, the plug-in true
-systems' ``config.true_systems`` and the execution section's ``config.execution`` too);
+``config.base.load_config`` imports ``config.experiment`` (which imports ``config.base``'s
+``parse_config``; the sections take ``Section`` from :mod:`cct_drake.sections`, off the circle);
 ``conformal.calibration``'s file reader imports ``matched`` and ``per_level`` (which import
 ``calibration``; ``levels`` imports ``CalibrationMismatch`` from it); ``workflows.calibrate``
 imports ``workflows.matched`` (which imports ``calibrate``'s problem scoring). Issue 23 items
@@ -163,10 +160,6 @@ print(json.dumps(sorted({{m.split(".")[1] for m in sys.modules
 """
 
 
-@pytest.mark.xfail(strict=True, reason="the registries' built-ins are registered by "
-                   "cct_drake.workflows.build (which imports cct_drake.conformal), imported on "
-                   "the first look-up: the config classes must register apart from their "
-                   "builders, registered where they are defined (issue 23 item 1, not done yet)")
 def test_reading_a_config_imports_neither_the_workflows_nor_the_conformal_module():
     run = subprocess.run([sys.executable, "-c", LOAD_A_CONFIG], capture_output=True, text=True,
                          check=True, cwd=ROOT)

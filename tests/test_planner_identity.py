@@ -9,11 +9,11 @@ import json
 import pytest
 
 from cct_drake.config import RRTTrajoptConfig, TrajoptConfig, parse_config
-from cct_drake.config.base import dump_registered
 from cct_drake.config.planners import mapping_identity, section_identity, with_omitted_defaults
 from cct_drake.conformal.calibration import planner_identity
 from cct_drake.planners import RRTOptions, RRTPlanner, SeededPlanner, TrajoptPlanner
 from cct_drake.planners import ompl as ompl_planners
+from cct_drake.sections import dump_registered
 from cct_drake.workflows import build
 
 SYSTEM = {"name": "dubins", "betas": [0.1]}

@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 from cct_drake import load_config
 from cct_drake.cli import app
 from cct_drake.config import ConfigError, parse_config
-from cct_drake.dynamics import Dubins, TrueSystem
+from cct_drake.dynamics import Dubins, Simulator
 from cct_drake.workflows.calibrate import calibrate_scores
 from cct_drake.workflows.systems import true_systems
 
@@ -34,8 +34,8 @@ def _config(system: dict) -> dict:
     return {**BASE, "system": {**BASE["system"], **system}}
 
 
-def test_a_dynamics_model_is_a_true_system():
-    assert isinstance(Dubins(), TrueSystem)
+def test_a_dynamics_model_is_a_simulator():
+    assert isinstance(Dubins(), Simulator)
 
 
 @pytest.mark.parametrize("own, options", [

@@ -15,6 +15,7 @@ from cct_drake.cli import app
 from cct_drake.config import ConfigError, TrainConfig, parse_config
 from cct_drake.dynamics import LearnedModel, MLPNetwork, PlanarQuadrotor, QuadrotorParams
 from cct_drake.dynamics._mlp_kernel import mlp_step
+from cct_drake.dynamics.quadrotor_system import SHIPPED_QUADROTOR_MODEL, SHIPPED_QUADROTOR_MODELS
 from cct_drake.planners import _rrt_kernel
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import collect_plans, score_problem
@@ -35,10 +36,10 @@ def uniform_inputs(rng, batch, dynamics=NOISELESS):
 
 @pytest.fixture(scope="module")
 def shipped():
-    return LearnedModel(MLPNetwork.load(build.SHIPPED_QUADROTOR_MODEL), NOISELESS)
+    return LearnedModel(MLPNetwork.load(SHIPPED_QUADROTOR_MODEL), NOISELESS)
 
 
-@pytest.fixture(scope="module", params=build.SHIPPED_QUADROTOR_MODELS, ids=lambda p: p.name)
+@pytest.fixture(scope="module", params=SHIPPED_QUADROTOR_MODELS, ids=lambda p: p.name)
 def each_shipped(request):
     """Each shipped learned model with the noiseless dynamics it was trained for."""
     network = MLPNetwork.load(request.param)

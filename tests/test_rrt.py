@@ -217,7 +217,7 @@ def test_time_weight_shortens_plans_and_zero_is_the_classical_rrt(car, paper_dis
 
 def test_time_weight_dumps_only_when_set():
     """At its default the option is left out of dumps, so identities made before it match."""
-    from cct_drake.config.base import dump_registered
+    from cct_drake.sections import dump_registered
 
     assert "time_weight" not in dump_registered(RRTOptions())
     assert "time_weight" not in RRTPlanner(Dubins()).describe()

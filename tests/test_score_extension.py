@@ -1,5 +1,5 @@
 """A score added from outside the package: the example plug-in's taxicab score, one module
-with the measure, the score, its config section and their two registration lines
+with the measure, the score, its config section and their one registration line
 (tests/test_extending.py reads it from a YAML config).
 
 That module is the whole of what a new score needs; the test runs it through the public
@@ -12,19 +12,13 @@ import numpy as np
 import pytest
 from installed_plugin import taxicab
 
-from cct_drake.conformal import (
-    Calibration,
-    PositionScore,
-    Score,
-    register_score,
-    score_class,
-    score_from_dict,
-)
+from cct_drake.conformal import Calibration, PositionScore, score_class, score_from_dict
 from cct_drake.dynamics import Dubins, DubinsParams
 from cct_drake.planners import RRTOptions, RRTPlanner
+from cct_drake.registry import SCORES, Kind
 
 # The score is the example plug-in's (tests/plugin_pkg/cct_drake_example_plugin/taxicab.py:
-# the measure, the score, its config section and their two registration lines).
+# the measure, the score, its config section and their one registration line).
 TaxicabScore = taxicab.TaxicabScore
 
 
@@ -87,8 +81,8 @@ def test_the_registry_finds_refuses_and_names():
         TaxicabScore)
     with pytest.raises(ValueError, match=r"unknown score 'bogus'; known: \[.*'test-taxicab'"):
         score_class("bogus")
-    with pytest.raises(ValueError, match="'test-taxicab' is registered already"):
-        register_score(type("Other", (TaxicabScore,), {}))
-    with pytest.raises(TypeError, match="needs a class attribute `name`"):
-        register_score(type("Nameless", (Score,), {}))
-    assert register_score(TaxicabScore) is TaxicabScore  # registering again is a no-op
+    assert SCORES.get("test-taxicab") == Kind(taxicab.TaxicabScoreConfig, TaxicabScore)
+    with pytest.raises(ValueError, match="score 'test-taxicab' is already registered"):
+        SCORES.register(Kind(taxicab.TaxicabScoreConfig, type("Other", (TaxicabScore,), {})))
+    with pytest.raises(ValueError, match=r"unknown score 'auto'"):  # a choice, no class
+        score_class("auto")

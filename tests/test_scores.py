@@ -19,7 +19,6 @@ from cct_drake.conformal import (
     fit_capsule,
     fit_profile,
 )
-from cct_drake.conformal.scores import score_from_dict
 from cct_drake.dynamics import Dubins
 from cct_drake.planners import (
     PlanStatus,
@@ -29,6 +28,7 @@ from cct_drake.planners import (
     TrajoptPlanner,
 )
 from cct_drake.problems import Circle, PlanningProblem, Tube, Workspace
+from cct_drake.scores import score_from_dict
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate_scores
 

@@ -16,6 +16,7 @@ from cct_drake.cli import app
 from cct_drake.config import parse_config
 from cct_drake.conformal import CalibrationMismatch
 from cct_drake.dynamics import MLPNetwork
+from cct_drake.dynamics.quadrotor_system import SHIPPED_QUADROTOR_MODEL
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibrate
 from cct_drake.workflows.store import ResultStore, StoreMismatch
@@ -128,7 +129,7 @@ def test_certify_refuses_another_nominal_model(calibrated):
 
 def _checkpoint_copy(tmp_path: Path) -> Path:
     path = tmp_path / "model.pt"
-    shutil.copy(build.SHIPPED_QUADROTOR_MODEL, path)
+    shutil.copy(SHIPPED_QUADROTOR_MODEL, path)
     return path
 
 

@@ -20,7 +20,7 @@ def _report(problem, plan, alpha=0.5, score=0.4):
     if plan.found:
         evaluation = evaluate_plan(plan, problem, car, true, cal, alpha,
                                    np.random.default_rng(0))
-    return SolveReport(problem, TrueSystem("beta=0.05", 0.05, true), "dubins", 0.1, alpha,
+    return SolveReport(problem, TrueSystem("beta=0.05", true), "dubins", 0.1, alpha,
                        cal.q(alpha), plan, evaluation)
 
 

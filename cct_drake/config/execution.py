@@ -15,8 +15,8 @@ from typing import Annotated, Any
 
 from pydantic import PlainValidator, WrapSerializer
 
-from cct_drake.config.base import dump_registered, validate_registered
 from cct_drake.registry import CONTROLLERS
+from cct_drake.sections import dump_registered, validate_registered
 
 OPEN_LOOP = "open-loop"
 """The default controller's name: the paper's open-loop execution."""

@@ -1,8 +1,9 @@
 """The experiment config and its plain sections (problems, calibration, evaluation,
 comparison), and the training config of the learned model.
 
-The sections chosen by ``name`` (system, planner, score) are in :mod:`.systems`,
-:mod:`.planners` and :mod:`.scores`.
+The sections chosen by ``name`` (system, planner, score) are defined with their kinds and
+looked up in :mod:`cct_drake.registry` (:data:`SystemConfig`, :data:`ScoreSection`,
+:data:`~cct_drake.config.planners.PlannerConfig`).
 """
 
 from __future__ import annotations
@@ -30,13 +31,20 @@ from cct_drake.bounds import (
     PositiveIntRange,
     Probability,
 )
-from cct_drake.config.base import ConfigError, Section, parse_config
+from cct_drake.config.base import ConfigError, parse_config
 from cct_drake.config.execution import ExecutionSection, default_execution, is_open_loop
 from cct_drake.config.planners import PlannerConfig
-from cct_drake.config.scores import FullStateScoreConfig, ScoreSection
-from cct_drake.config.systems import QuadrotorDynamicsConfig, SystemConfig
+from cct_drake.dynamics.quadrotor_system import QuadrotorDynamicsConfig
 from cct_drake.planners.rrt import RRTOptions
-from cct_drake.registry import PLANNERS
+from cct_drake.registry import PLANNERS, SCORES, SYSTEMS
+from cct_drake.scores.full_state import FullStateScoreConfig
+from cct_drake.sections import Section, registered
+
+SystemConfig = registered(SYSTEMS)
+"""A system section: the class registered under its ``name``."""
+
+ScoreSection = registered(SCORES)
+"""A score section: the class registered under its ``name``."""
 
 
 def _registered_planner(name: str) -> str:

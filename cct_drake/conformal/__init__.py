@@ -1,4 +1,7 @@
-"""Conformal calibration, one module for every planner: quantile, scores, certificate.
+"""Conformal calibration, one module for every planner: quantile, calibration, certificate.
+
+The nonconformity scores are :mod:`cct_drake.scores` (re-exported here), a package below this
+one, so that reading a config (which reads the score sections) loads no calibration code.
 
 See :mod:`cct_drake.conformal.calibration` for the guarantee.
 """
@@ -19,7 +22,7 @@ from cct_drake.conformal.diagnostics import (
 from cct_drake.conformal.matched import MatchedCalibration, MatchedLevel
 from cct_drake.conformal.per_level import LevelwiseCalibration
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank, min_calibration_size
-from cct_drake.conformal.scores import (
+from cct_drake.scores import (
     CapsuleComponents,
     DisplacementCapsuleScore,
     DisplacementNormalizedScore,
@@ -31,7 +34,6 @@ from cct_drake.conformal.scores import (
     TimeNormalizedScore,
     fit_capsule,
     fit_profile,
-    register_score,
     score_class,
     score_from_dict,
 )
@@ -62,7 +64,6 @@ __all__ = [
     "load_calibrations",
     "max_certified_level",
     "min_calibration_size",
-    "register_score",
     "save_calibrations",
     "score_class",
     "score_from_dict",

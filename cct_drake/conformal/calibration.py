@@ -4,7 +4,7 @@ The guarantee
 -------------
 Let ``R_1, ..., R_n`` be the scores of ``n`` calibration problems drawn i.i.d. from the problem
 distribution, and ``R`` the score of a fresh test problem computed the same way (the largest
-deviation, under the chosen :class:`~cct_drake.conformal.scores.Score`, between the nominal and
+deviation, under the chosen :class:`~cct_drake.scores.Score`, between the nominal and
 true trajectories of nominally feasible plans of that problem). Because the scores are
 exchangeable, ``q_α = conformal_quantile(R_1..R_n, α)`` satisfies ``P(R <= q_α) >= 1 - α``, the
 probability taken jointly over the calibration and the test problem (paper eq.
@@ -19,10 +19,10 @@ probability at least ``1 - α`` (Props. ``cp-certification`` and ``planner-certi
 guarantee is marginal over problems, not per problem, and it covers the plans that the
 calibration's sup approximates (Rem. ``practical-score``).
 
-For a score with a per-step profile (:class:`~cct_drake.conformal.scores.TimeNormalizedScore`)
+For a score with a per-step profile (:class:`~cct_drake.scores.TimeNormalizedScore`)
 the tube is ``r_t = q_α·σ_t`` and the same holds with ``q_α`` replaced by ``r_t`` at step
 ``t``, provided ``σ`` was fixed independently of the ``n`` problems above (see
-:mod:`cct_drake.conformal.scores`); a calibration therefore records which calibration problems
+:mod:`cct_drake.scores`); a calibration therefore records which calibration problems
 its scores come from (``problem_indices``) and refuses a score fitted on any of them. A
 displacement-normalized score's tube ``r_t = q_α·(floor + ||p̂_t - p_init||)`` depends on the
 plan's own nominal trajectory, and the certificate checks it there.
@@ -99,9 +99,9 @@ import numpy as np
 
 from cct_drake.conformal.certificate import Certificate, certify
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
-from cct_drake.conformal.scores import FullStateScore, Score, score_from_dict
 from cct_drake.dynamics import Dynamics
 from cct_drake.problems import PlanningProblem, Tube
+from cct_drake.scores import FullStateScore, Score, score_from_dict
 
 FORMAT = "cct_drake.calibrations/2"
 """The file format: ``{"format": FORMAT, "calibrations": [entry, ...]}``."""

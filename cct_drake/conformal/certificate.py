@@ -88,7 +88,7 @@ def certify(
     nominal : Dynamics
         The nominal model through which the controls are re-rolled.
     tube : Tube, float or array_like of shape (H + 1,)
-        The tube (:meth:`~cct_drake.conformal.scores.Score.tube`); a scalar or one
+        The tube (:meth:`~cct_drake.scores.Score.tube`); a scalar or one
         radius per step is a tube of balls (a scalar: the paper's constant radius ``q``).
     """
     original = problem.original()

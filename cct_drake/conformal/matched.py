@@ -61,8 +61,8 @@ from cct_drake.conformal.calibration import (
 )
 from cct_drake.conformal.levels import ByLevel, level_key
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
-from cct_drake.conformal.scores import FullStateScore, Score, score_from_dict
 from cct_drake.problems import PlanningProblem, Tube
+from cct_drake.scores import FullStateScore, Score, score_from_dict
 
 
 @dataclass(eq=False)

@@ -170,7 +170,7 @@ class Dynamics(abc.ABC):
         return False
 
     def execute(self, controls, x_init, rng: np.random.Generator | None = None) -> np.ndarray:
-        """The :class:`~cct_drake.dynamics.true_system.TrueSystem` interface: a model executes
+        """The :class:`~cct_drake.dynamics.true_system.Simulator` interface: a model executes
         a plan by its rollout."""
         return self.rollout(x_init, controls, rng)
 

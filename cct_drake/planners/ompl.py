@@ -79,6 +79,8 @@ from cct_drake.planners.rrt import compiled_step_of
 from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.polygon_distance import PolygonSet
 from cct_drake.problems import PlanningProblem
+from cct_drake.registry import PLANNERS as REGISTERED_PLANNERS
+from cct_drake.registry import Kind
 
 TWO_PI = 2 * math.pi
 
@@ -152,7 +154,7 @@ class OMPLESTOptions(OMPLOptions):
 
 CONFIGS = (OMPLOptions, OMPLKPIECEOptions, OMPLESTOptions)
 """The planner sections, one per :data:`PLANNERS` entry (``OMPLOptions`` is ``ompl-rrt``'s);
-:mod:`cct_drake.workflows.build` registers them."""
+each is registered below, built by :func:`ompl_planner`."""
 
 
 @nb.njit(cache=True)
@@ -404,3 +406,12 @@ def make_ompl_planner(name: str, dynamics: Dynamics,
                       options: OMPLOptions | None = None) -> OMPLPlanner:
     """The OMPL planner ``name`` (a key of :data:`PLANNERS`) on ``dynamics``."""
     return OMPLPlanner(name, dynamics, options)
+
+
+def ompl_planner(dynamics: Dynamics, options: OMPLOptions) -> OMPLPlanner:
+    """The OMPL planner of a planner section (its ``name`` chooses the OMPL planner)."""
+    return OMPLPlanner(options.name, dynamics, options)
+
+
+for _options in CONFIGS:
+    REGISTERED_PLANNERS.register(Kind(_options, ompl_planner))

@@ -34,6 +34,7 @@ from cct_drake.planners._kernel_cache import compile_notice, rrt_kernel_for
 from cct_drake.planners.base import Planner, PlanResult
 from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.problems import PlanningProblem
+from cct_drake.registry import PLANNERS, Kind
 
 __all__ = ["DistanceMetric", "RRTOptions", "RRTPlanner", "StateSampler"]
 
@@ -196,3 +197,6 @@ class RRTPlanner(Planner):
 
     def describe(self) -> dict:
         return {"name": self.name, **omit_defaults(self.options)}
+
+
+PLANNERS.register(Kind(RRTOptions, RRTPlanner))

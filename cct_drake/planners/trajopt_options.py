@@ -1,15 +1,23 @@
-"""The options of the trajectory optimizer: what each means, why its default, and its checks.
+"""The options of the trajectory optimizer: what each means, why its default, and its checks;
+and the planner sections built on them, ``trajopt`` and ``rrt+trajopt``, registered here.
 
 The optimizer itself is :mod:`cct_drake.planners.trajopt`, which re-exports these names.
-Read from a config without loading Drake (the optimizer module loads it at import).
+Read from a config without loading Drake (the optimizer module loads it at import, so the
+planners are registered here and the builders import it when a planner is built).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import ClassVar, Literal
+from dataclasses import dataclass, field, fields
+from typing import Annotated, ClassVar, Literal
+
+from pydantic import AliasChoices, Field
 
 from cct_drake.bounds import STRICT, NonNegativeFloat, PositiveFloat, PositiveInt, check_fields
+from cct_drake.dynamics import Dynamics
+from cct_drake.planners.rrt import RRTOptions, RRTPlanner
+from cct_drake.registry import PLANNERS, Kind
+from cct_drake.sections import registered
 
 
 @dataclass(frozen=True)
@@ -75,3 +83,68 @@ class TrajoptOptions:
 
     def __post_init__(self):
         check_fields(self)
+
+
+@dataclass(frozen=True)
+class TrajoptConfig(TrajoptOptions):
+    """Trajectory optimization from a straight-line initial guess, or from an RRT plan
+    (``initial_guess: rrt``, which is ``rrt+trajopt`` with the default RRT). ``seed`` is the
+    key's former spelling, still read (a config's ``seed`` is its random seed)."""
+
+    __pydantic_config__: ClassVar = STRICT
+    name: ClassVar[str] = "trajopt"
+
+    initial_guess: Annotated[
+        Literal["straight-line", "rrt"],
+        Field(validation_alias=AliasChoices("initial_guess", "seed")),
+    ] = "straight-line"
+
+    def options(self) -> TrajoptOptions:
+        """The optimizer's options (everything but ``initial_guess``)."""
+        return TrajoptOptions(**{f.name: getattr(self, f.name) for f in fields(TrajoptOptions)})
+
+    def seeded(self) -> RRTTrajoptConfig | None:
+        """The ``rrt+trajopt`` section this one is when its guess comes from an RRT (the
+        default RRT, then these options), else None: what is built for it and what it is
+        compared as (:func:`~cct_drake.config.planners.section_identity`)."""
+        if self.initial_guess != "rrt":
+            return None
+        return RRTTrajoptConfig(trajopt=self.options())
+
+
+RRTSection = registered(PLANNERS, default="rrt", only="rrt")
+"""The ``rrt`` of ``rrt+trajopt``: an ``rrt`` planner section (``name`` may be omitted)."""
+
+
+@dataclass(frozen=True)
+class RRTTrajoptConfig:
+    """The RRT's plan on the (tightened) problem, optimised by trajopt; RRT plan on failure."""
+
+    __pydantic_config__: ClassVar = STRICT
+    name: ClassVar[str] = "rrt+trajopt"
+
+    rrt: RRTSection = field(default_factory=RRTOptions)
+    trajopt: TrajoptOptions = field(default_factory=TrajoptOptions)
+
+
+def trajopt_planner(dynamics: Dynamics, config: TrajoptConfig):
+    """The optimizer from the straight line, or the ``rrt+trajopt`` the section is when its
+    guess comes from an RRT (:meth:`TrajoptConfig.seeded`); Drake loads here."""
+    from cct_drake.planners import TrajoptPlanner
+
+    seeded = config.seeded()
+    if seeded is not None:
+        return rrt_trajopt_planner(dynamics, seeded)
+    return TrajoptPlanner(dynamics, config.options())
+
+
+def rrt_trajopt_planner(dynamics: Dynamics, config: RRTTrajoptConfig):
+    """The RRT's plan optimised by trajopt (:class:`~cct_drake.planners.SeededPlanner`)."""
+    from cct_drake.planners import SeededPlanner, TrajoptPlanner
+
+    return SeededPlanner(RRTPlanner(dynamics, config.rrt), TrajoptPlanner(dynamics,
+                                                                          config.trajopt))
+
+
+PLANNERS.register(Kind(TrajoptConfig, trajopt_planner))
+PLANNERS.register(Kind(RRTTrajoptConfig, rrt_trajopt_planner))

@@ -38,7 +38,7 @@ and of the selection problems only, both independent of the quantile split and o
 problems. Given them, the problems of the quantile split and a test problem are still i.i.d., so
 the scores under the chosen (now fixed) score are exchangeable and the split-conformal argument
 gives ``P(R <= q_α | F) >= 1 - α`` for the chosen score's tube; averaging over ``F`` gives the
-marginal guarantee, as for a fitted profile (:mod:`cct_drake.conformal.scores`). Choosing on
+marginal guarantee, as for a fitted profile (:mod:`cct_drake.scores`). Choosing on
 the quantile split itself would break this (the choice would favour the score that happened to
 be small there). Each level's statement is for its own chosen score.
 """

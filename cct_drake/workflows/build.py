@@ -1,229 +1,38 @@
 """From config sections to the package's objects, one function per section.
 
-The built-in systems, planners and scores are registered here (:mod:`cct_drake.registry`),
-each with its config class and the function that builds it; :func:`nominal_model` and
-:func:`make_planner` look the section's kind up instead of testing its class.
+Each kind is registered, with its config class and the function that builds it, in the
+module that defines it (:mod:`cct_drake.registry`); :func:`nominal_model`,
+:func:`make_planner` and :func:`make_score` look the section's kind up instead of testing its
+class.
 """
 
 from __future__ import annotations
 
-import hashlib
-import logging
-from functools import lru_cache
-from importlib import resources
-from pathlib import Path
-
 from cct_drake.config import (
-    AutoScoreConfig,
-    DisplacementCapsuleScoreConfig,
-    DisplacementNormalizedScoreConfig,
-    DubinsSystemConfig,
     ExperimentConfig,
-    FullStateScoreConfig,
     PlannerConfig,
-    PositionScoreConfig,
     ProblemsConfig,
-    PythonTrueSystemConfig,
-    QuadrotorDynamicsConfig,
-    QuadrotorSystemConfig,
-    RRTTrajoptConfig,
     ScoreConfig,
     SystemConfig,
-    TimeNormalizedScoreConfig,
-    TrajoptConfig,
 )
-from cct_drake.config.base import dump_registered
-from cct_drake.conformal import Score, score_class
-from cct_drake.conformal.scores import Measure
 from cct_drake.controllers import TrackingLaw
-from cct_drake.dynamics import (
-    DrakeQuadrotor,
-    DrakeQuadrotorParams,
-    Dubins,
-    DubinsParams,
-    Dynamics,
-    LearnedModel,
-    MLPNetwork,
-    PlanarQuadrotor,
-    QuadrotorParams,
-)
-from cct_drake.planners import Planner, RRTOptions, RRTPlanner
-from cct_drake.planners import ompl as ompl_planners
+from cct_drake.dynamics import Dynamics
+from cct_drake.files import file_sha256
+from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
-from cct_drake.registry import CONTROLLERS, PLANNERS, SCORES, SYSTEMS, Kind, SystemKind
+from cct_drake.registry import CONTROLLERS, PLANNERS, SYSTEMS
+from cct_drake.scores import Measure, Score, score_class
+from cct_drake.sections import dump_registered
 from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.systems import (  # noqa: F401 (TrueSystem, true_systems re-exported)
     TrueSystem,
     true_systems,
 )
 
-logger = logging.getLogger(__name__)
-
 
 def nominal_model(system: SystemConfig) -> Dynamics:
     """The nominal model ``f̂`` the planners use (built by the system's registered kind)."""
     return SYSTEMS.get(system.name).build(system)
-
-
-def _dubins_nominal(system: DubinsSystemConfig) -> Dubins:
-    return Dubins(DubinsParams(system.dt, system.speed, system.max_turn_rate, beta=0.0))
-
-
-def _dubins_true_systems(system: DubinsSystemConfig) -> list[TrueSystem]:
-    """One slowed car per ``betas`` entry, then one per ``true_systems`` entry."""
-    common = (system.dt, system.speed, system.max_turn_rate)
-    slowed = [TrueSystem(f"beta={beta:g}", beta, Dubins(DubinsParams(*common, beta=beta)))
-              for beta in system.betas]
-    others = []
-    for spec in system.true_systems:
-        if isinstance(spec, PythonTrueSystemConfig):
-            continue  # plugged in by workflows.systems.true_systems
-        car = Dubins(DubinsParams(*common, beta=spec.beta, turn_gain=spec.turn_gain,
-                                  heading_drift=spec.heading_drift, noise_std=spec.noise_std,
-                                  noise_clip=spec.noise_clip))
-        others.append(TrueSystem(spec.label or spec.default_label(), spec.beta, car,
-                                 system.noise_draws_per_plan if car.stochastic else 1))
-    return slowed + others
-
-
-def _quadrotor_true_systems(system: QuadrotorSystemConfig) -> list[TrueSystem]:
-    """The noisy quadrotor (paper Sec. V-A (ii)), or the ``true_systems`` listed: the
-    equations or the vehicle simulated by Drake."""
-    params = quadrotor_params(system, stochastic=True)
-    own = [spec for spec in system.true_systems or ()  # python entries: plugged in later
-           if not isinstance(spec, PythonTrueSystemConfig)]
-    if not own:
-        return [TrueSystem("quadrotor", None, PlanarQuadrotor(params),
-                           system.noise_draws_per_plan)]
-    systems = []
-    for spec in own:
-        true = PlanarQuadrotor(params)
-        if spec.simulator == "drake":
-            options = spec.model_dump(include=set(DrakeQuadrotorParams.__dataclass_fields__))
-            true = DrakeQuadrotor(params, DrakeQuadrotorParams(**options))
-        systems.append(TrueSystem(spec.label, None, true, system.noise_draws_per_plan))
-    return systems
-
-
-def _quadrotor_from_identity(params: dict) -> Dynamics:
-    """The true quadrotor of a calibration's identity (the equations, or Drake's vehicle)."""
-    params = dict(params)
-    if params.pop("simulator", None) != "drake":
-        return PlanarQuadrotor(QuadrotorParams(**params))
-    drake = {k: params.pop(k) for k in DrakeQuadrotorParams.__dataclass_fields__ if k in params}
-    return DrakeQuadrotor(QuadrotorParams(**params), DrakeQuadrotorParams(**drake))
-
-
-def _quadrotor_nominal(system: QuadrotorSystemConfig) -> Dynamics:
-    analytic = PlanarQuadrotor(quadrotor_params(system, stochastic=False))
-    if system.nominal_model == "analytic":
-        return analytic
-    path = system.nominal_model or str(shipped_quadrotor_model(system))
-    try:
-        network = load_network(path)
-    except OSError as err:
-        raise ValueError(f"system.nominal_model: cannot read {path} ({err.strerror})") from None
-    _check_trained_for(network, system)
-    return LearnedModel(network, analytic, source=path, checkpoint_sha256=file_sha256(path))
-
-
-SHIPPED_QUADROTOR_MODEL = Path(str(resources.files("cct_drake") / "data" / "quadrotor_mlp.pt"))
-"""The learned quadrotor model for Δt = 0.01 s, trained by
-``experiments/configs/train_quadrotor_nominal_dt0.01.yaml``."""
-
-SHIPPED_QUADROTOR_MODELS = (
-    SHIPPED_QUADROTOR_MODEL,
-    SHIPPED_QUADROTOR_MODEL.with_name("quadrotor_mlp_dt0.001.pt"),
-)
-"""Every shipped learned quadrotor model; a config that names none gets the one trained for
-its dynamics (:func:`shipped_quadrotor_model`). The Δt = 0.001 s model is trained by
-``experiments/configs/train_quadrotor_nominal.yaml`` (the paper-faithful setting)."""
-
-
-def shipped_quadrotor_model(system: QuadrotorDynamicsConfig) -> Path:
-    """The shipped checkpoint trained for the dynamics of ``system``.
-
-    Raises
-    ------
-    ValueError
-        No shipped model was trained for them: one line naming, per checkpoint, the first
-        field that differs (or why it cannot be read).
-    """
-    reasons = []
-    for path in SHIPPED_QUADROTOR_MODELS:
-        try:
-            mismatch = _trained_mismatch(load_network(str(path), announce=False), system)
-        except OSError as err:
-            mismatch = f"cannot read it ({err.strerror})"
-        if mismatch is None:
-            return path
-        reasons.append(f"{path.name}: {mismatch}")
-    raise ValueError(f"no shipped nominal model fits ({'; '.join(reasons)}); set "
-                     "system.nominal_model or train one with cct-drake train-nominal")
-
-
-def quadrotor_params(system: QuadrotorDynamicsConfig, stochastic: bool) -> QuadrotorParams:
-    """The dynamics parameters of a quadrotor config section."""
-    fields = system.model_dump(include=set(QuadrotorDynamicsConfig.model_fields))
-    return QuadrotorParams(**fields, stochastic=stochastic)
-
-
-def _file_key(path: str) -> tuple:
-    """A file's path with its modification time and size: a cache key that a rewritten file
-    (a retrained checkpoint) does not match."""
-    stat = Path(path).stat()
-    return path, stat.st_mtime_ns, stat.st_size
-
-
-def file_sha256(path: str) -> str:
-    """SHA-256 of a file's bytes (a checkpoint's identity), read once per version of the file."""
-    return _sha256(*_file_key(path))
-
-
-@lru_cache(maxsize=8)
-def _sha256(path: str, mtime_ns: int, size: int) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
-def load_network(path: str, announce: bool = True) -> MLPNetwork:
-    """The network of a checkpoint, read once per process and version of the file (every task
-    builds the model); ``announce`` logs its path once (the model a run plans with)."""
-    key = _file_key(path)
-    if announce:
-        _announce(*key)
-    return _load_network(*key)
-
-
-@lru_cache(maxsize=8)
-def _announce(path: str, mtime_ns: int, size: int) -> None:
-    logger.info("loading the learned nominal model %s", path)
-
-
-@lru_cache(maxsize=8)
-def _load_network(path: str, mtime_ns: int, size: int) -> MLPNetwork:
-    return MLPNetwork.load(path)
-
-
-def _trained_mismatch(network: MLPNetwork, system: QuadrotorDynamicsConfig) -> str | None:
-    """The first dynamics field the network was trained with another value of, or None.
-
-    The noise does not enter the noiseless training data; everything else shapes it.
-    """
-    trained = network.metadata.get("system", {})
-    for key in QuadrotorDynamicsConfig.model_fields:
-        if key in ("noise_std", "noise_clip") or key not in trained:
-            continue
-        if abs(trained[key] - getattr(system, key)) > 1e-12:
-            return f"system.{key} trained with {trained[key]:g}, the config has " \
-                   f"{getattr(system, key):g}"
-    return None
-
-
-def _check_trained_for(network: MLPNetwork, system: QuadrotorDynamicsConfig) -> None:
-    mismatch = _trained_mismatch(network, system)
-    if mismatch is not None:
-        raise ValueError(f"{mismatch}: the nominal model does not fit; retrain with "
-                         "cct-drake train-nominal")
 
 
 def dynamics_from_identity(identity: dict) -> Dynamics:
@@ -258,34 +67,9 @@ def make_planner(planner: PlannerConfig, dynamics: Dynamics) -> Planner:
     """A planner on ``dynamics`` from its config section (built by the planner's registered
     kind; Drake loads only for trajopt), warmed up (:meth:`Planner.warm_up`) so that its
     planning times leave out one-off costs."""
-    built = PLANNERS.get(planner.name).build(planner, dynamics)
+    built = PLANNERS.get(planner.name).build(dynamics, planner)
     built.warm_up()
     return built
-
-
-def _rrt(options: RRTOptions, dynamics: Dynamics) -> RRTPlanner:
-    return RRTPlanner(dynamics, options)
-
-
-def _trajopt(config: TrajoptConfig, dynamics: Dynamics) -> Planner:
-    """The optimizer from the straight line, or the ``rrt+trajopt`` the section is when its
-    guess comes from an RRT (:meth:`TrajoptConfig.seeded`)."""
-    from cct_drake.planners import TrajoptPlanner
-
-    seeded = config.seeded()
-    if seeded is not None:
-        return _rrt_trajopt(seeded, dynamics)
-    return TrajoptPlanner(dynamics, config.options())
-
-
-def _ompl_planner(config: ompl_planners.OMPLOptions, dynamics: Dynamics) -> Planner:
-    return ompl_planners.OMPLPlanner(config.name, dynamics, config)
-
-
-def _rrt_trajopt(config: RRTTrajoptConfig, dynamics: Dynamics) -> Planner:
-    from cct_drake.planners import SeededPlanner, TrajoptPlanner
-
-    return SeededPlanner(_rrt(config.rrt, dynamics), TrajoptPlanner(dynamics, config.trajopt))
 
 
 def tracking_law(config: ExperimentConfig, nominal: Dynamics) -> TrackingLaw:
@@ -298,7 +82,7 @@ def deviation_score(spec: ScoreConfig, dynamics: Dynamics
                     ) -> Measure:
     """What a problem's envelope collects for ``spec``, before a fitted time profile or capsule
     shape is applied to the envelopes (:func:`make_score`): the registered score's measure
-    (:meth:`cct_drake.conformal.scores.Score.measure_for`)."""
+    (:meth:`cct_drake.scores.Score.measure_for`)."""
     return score_class(spec.name).measure_for(spec, dynamics)
 
 
@@ -372,17 +156,3 @@ def sample_problem(config: ExperimentConfig, role: str, index: int) -> PlanningP
         rng, nominal.initial_state, nominal.position_indices
     )
 
-
-SYSTEMS.register(SystemKind(DubinsSystemConfig, _dubins_nominal, _dubins_true_systems,
-                            lambda params: Dubins(DubinsParams(**params))))
-SYSTEMS.register(SystemKind(QuadrotorSystemConfig, _quadrotor_nominal, _quadrotor_true_systems,
-                            _quadrotor_from_identity))
-PLANNERS.register(Kind(RRTOptions, _rrt))
-PLANNERS.register(Kind(TrajoptConfig, _trajopt))
-PLANNERS.register(Kind(RRTTrajoptConfig, _rrt_trajopt))
-for _ompl in ompl_planners.CONFIGS:
-    PLANNERS.register(Kind(_ompl, _ompl_planner))
-for _score in (FullStateScoreConfig, PositionScoreConfig, TimeNormalizedScoreConfig,
-               DisplacementNormalizedScoreConfig, DisplacementCapsuleScoreConfig,
-               AutoScoreConfig):
-    SCORES.register(Kind(_score))

@@ -34,8 +34,8 @@ import numpy as np
 
 import cct_drake
 from cct_drake.config import ExperimentConfig
-from cct_drake.config.base import dump_registered
 from cct_drake.conformal.calibration import identity_mismatch
+from cct_drake.sections import dump_registered
 from cct_drake.workflows import build
 from cct_drake.workflows.calibrate import calibration_plans
 from cct_drake.workflows.pool import run_tasks

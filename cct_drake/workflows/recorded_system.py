@@ -53,7 +53,7 @@ class RecordedExecutions:
 def recorded_system(plans_sha256: str, executions_sha256: str | None = None) -> TrueSystem:
     """The labelled true system ``recorded`` of the given files (one execution counted per
     record; repeated runs of a plan are several records)."""
-    return TrueSystem(RECORDED, None, RecordedExecutions(plans_sha256, executions_sha256))
+    return TrueSystem(RECORDED, RecordedExecutions(plans_sha256, executions_sha256))
 
 
 def is_recorded(true_system_identity: dict) -> bool:

@@ -71,7 +71,7 @@ def paper_setting(config):
     problem again per score (``cct-drake experiment`` on the config runs them all). The first
     score's calibration and results do not depend on the others.
     """
-    from cct_drake.config.base import dump_registered
+    from cct_drake.sections import dump_registered
 
     first = dump_registered(config.calibration.score[0])
     return config.updated({"calibration": {"score": [first]}})

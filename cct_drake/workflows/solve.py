@@ -204,9 +204,7 @@ def _true_system_of(cal, config: ExperimentConfig) -> TrueSystem:
     if identity.get("name") == PYTHON:
         return plugin_from_identity(cal.label, identity, build.nominal_model(config.system),
                                     draws)
-    dynamics = build.dynamics_from_identity(identity)
-    true_beta = getattr(getattr(dynamics, "params", None), "beta", None)  # a plug-in: no params
-    return TrueSystem(cal.label, true_beta, dynamics, draws)
+    return TrueSystem(cal.label, build.dynamics_from_identity(identity), draws)
 
 
 def solve_problem(

@@ -1,16 +1,19 @@
 """The true systems of a case study: what the plans are executed on, and how each is named.
 
-A true system is identified by its :class:`SystemId` (its label, ``beta=0.05`` or
-``gain=0.8``), never by its ``beta``: two systems may share a ``beta`` (a slowed car and one
-with a turn gain error), and the quadrotor has none. ``beta`` stays a field of the system and
+A true system (:class:`~cct_drake.dynamics.true_system.TrueSystem`: its label and its
+dynamics with their own options) is identified by its
+:class:`~cct_drake.dynamics.true_system.SystemId` (its label, ``beta=0.05`` or ``gain=0.8``),
+never by its ``beta``: two systems may share a ``beta`` (a slowed car and one with a turn gain
+error), and the quadrotor has none. ``beta`` is the Dubins car's parameter, and
 :func:`select_by_beta` is the command line's convenience (``--beta``) that finds one by it.
 
 A simulator of the user's is plugged in by import path as a true system: a config names one
 as ``true_systems: [{name: python, entry: "my_pkg.sim:make", options: {...}}]``
 (:class:`~cct_drake.config.PythonTrueSystemConfig`); ``make(**options)`` returns a
-:class:`~cct_drake.dynamics.TrueSystem`. :class:`PluginDynamics` stands where the workflows
-expect a true system's dynamics (``rollout``, state bounds, ``identity``), so ``calibrate``,
-``experiment``, ``compare`` and ``solve`` execute plans on it as on the package's own systems,
+:class:`~cct_drake.dynamics.true_system.Simulator`. :class:`PluginDynamics` stands where the
+workflows expect a true system's dynamics (``rollout``, state bounds, ``identity``), so
+``calibrate``, ``experiment``, ``compare`` and ``solve`` execute plans on it as on the
+package's own systems,
 each execution with its own seeded ``rng``. The identity is ``{name: python, entry,
 options}``: a calibration file made on it names the simulator it was measured on, and
 ``solve --calibration`` rebuilds that simulator from it.
@@ -19,46 +22,11 @@ options}``: a calibration file made on it names the simulator it was measured on
 from __future__ import annotations
 
 import importlib
-from dataclasses import dataclass
 
 import numpy as np
 
-from cct_drake.config import PythonTrueSystemConfig, SystemConfig
-from cct_drake.dynamics import Dynamics
-
-
-@dataclass(frozen=True, order=True)
-class SystemId:
-    """The identity of a true system within a config: its label (``beta=0.05``).
-
-    Labels are what result tables (``true_system``), calibration files and file names carry,
-    so the id compares and hashes as its label does.
-    """
-
-    label: str
-
-    def __str__(self) -> str:
-        return self.label
-
-
-@dataclass(frozen=True, eq=False)
-class TrueSystem:
-    """One true system of a case study, with the label its results carry.
-
-    ``beta`` is the Dubins slow-down factor (None for a system without one); it describes the
-    system but does not identify it (see :attr:`id`). ``draws`` is how many times calibration
-    executes each plan on it (more than one only for stochastic systems).
-    """
-
-    label: str
-    beta: float | None
-    dynamics: Dynamics
-    draws: int = 1
-
-    @property
-    def id(self) -> SystemId:
-        """The system's identity (its label)."""
-        return SystemId(self.label)
+from cct_drake.config import SystemConfig
+from cct_drake.dynamics.true_system import PythonTrueSystemConfig, SystemId, TrueSystem
 
 
 def true_systems(system: SystemConfig) -> list[TrueSystem]:
@@ -179,7 +147,7 @@ def plugin_true_systems(system) -> list[TrueSystem]:
 
 
 def _labelled(label: str, dynamics: PluginDynamics, draws: int) -> TrueSystem:
-    return TrueSystem(label, None, dynamics, draws if dynamics.stochastic else 1)
+    return TrueSystem(label, dynamics, draws if dynamics.stochastic else 1)
 
 
 def from_identity(label: str, identity: dict, nominal, draws: int) -> TrueSystem:

@@ -19,7 +19,7 @@ import numpy as np
 from cct_drake.config import TrainConfig
 from cct_drake.dynamics import MLPNetwork, PlanarQuadrotor
 from cct_drake.dynamics.mlp import build_torch_mlp
-from cct_drake.workflows.build import quadrotor_params
+from cct_drake.dynamics.quadrotor_system import quadrotor_params
 
 
 @dataclass(frozen=True, eq=False)

@@ -15,10 +15,10 @@ import numpy as np
 from pydantic import Field
 
 from cct_drake.bounds import PositiveFloat
-from cct_drake.config import Section
 from cct_drake.dynamics import CompiledStep, Dynamics
+from cct_drake.dynamics.true_system import TrueSystem
 from cct_drake.registry import SYSTEMS, SystemKind
-from cct_drake.workflows.systems import TrueSystem
+from cct_drake.sections import Section
 
 
 @nb.njit(cache=True)
@@ -69,7 +69,7 @@ def nominal_integrator(system: IntegratorSystemConfig) -> SingleIntegrator:
 
 def true_integrators(system: IntegratorSystemConfig) -> list[TrueSystem]:
     """One true system per gain, labelled ``gain=0.9``."""
-    return [TrueSystem(f"gain={g:g}", None, SingleIntegrator(system.dt, system.max_speed, g))
+    return [TrueSystem(f"gain={g:g}", SingleIntegrator(system.dt, system.max_speed, g))
             for g in system.gains]
 
 

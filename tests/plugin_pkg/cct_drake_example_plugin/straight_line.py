@@ -48,10 +48,4 @@ class StraightLinePlanner(Planner):
                           iterations=1)
 
 
-def straight_line_planner(options: StraightLineOptions, dynamics: Dynamics
-                          ) -> StraightLinePlanner:
-    """The planner of a ``planner`` section (the registry's ``build(config, dynamics)``)."""
-    return StraightLinePlanner(dynamics, options)
-
-
-PLANNERS.register(Kind(StraightLineOptions, straight_line_planner))
+PLANNERS.register(Kind(StraightLineOptions, StraightLinePlanner))  # build(dynamics, options)

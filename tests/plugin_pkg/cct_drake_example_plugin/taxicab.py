@@ -1,6 +1,6 @@
 """A score from outside the package: ``|Δx| + |Δy|``, the 1-norm of the position deviation,
-registered as the score ``test-taxicab`` (the score class, for calibration files, and its
-config section, for configs).
+registered as the score ``test-taxicab``: the score class (for calibration files) with its
+config section (for configs), in one line.
 
 It is at least the Euclidean norm of the deviation, so the balls of the plain tube (radius
 ``q`` around every nominal position) hold every true position whose score is at most ``q``:
@@ -13,10 +13,8 @@ from typing import ClassVar
 
 import numpy as np
 
-from cct_drake.config.scores import ScoreConfig
-from cct_drake.conformal import Score, register_score
-from cct_drake.conformal.scores import PerStepMeasure, Sup
 from cct_drake.registry import SCORES, Kind
+from cct_drake.scores import PerStepMeasure, Score, ScoreConfig, Sup
 
 
 class Taxicab(PerStepMeasure):
@@ -31,7 +29,6 @@ class Taxicab(PerStepMeasure):
         return np.sum(np.abs(diff), axis=-1)
 
 
-@register_score
 class TaxicabScore(Score):
     """The largest taxicab deviation along the trajectory."""
 
@@ -54,4 +51,4 @@ class TaxicabScoreConfig(ScoreConfig):
     name: ClassVar[str] = "test-taxicab"
 
 
-SCORES.register(Kind(TaxicabScoreConfig))
+SCORES.register(Kind(TaxicabScoreConfig, TaxicabScore))

@@ -10,18 +10,25 @@ argument applies unchanged: ``P(d_t <= q_α·ρ_t for all t) >= 1 - α``.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
-from cct_drake.conformal.scores.base import (
+from cct_drake.bounds import PositiveFloat
+from cct_drake.registry import SCORES, Kind
+from cct_drake.scores.base import (
     Measure,
+    Norm,
     PerStepMeasure,
     Score,
+    ScoreConfig,
     nominal_displacement,
     positive_floor,
+    score_class,
+    score_from_dict,
 )
-from cct_drake.conformal.scores.full_state import FullStateScore
-from cct_drake.conformal.scores.registry import register_score, score_class, score_from_dict
-from cct_drake.conformal.scores.sup import Sup
+from cct_drake.scores.full_state import FullStateScore
+from cct_drake.scores.sup import Sup
 
 
 class DisplacementNormalized(PerStepMeasure):
@@ -51,7 +58,6 @@ class DisplacementNormalized(PerStepMeasure):
         return self.base.normalized_deviations(nominal_states, true_states) / scale
 
 
-@register_score
 class DisplacementNormalizedScore(Score):
     """``R = max_t d_t / (floor + ||p̂_t - p̂_0||)``: deviation per unit of distance travelled.
 
@@ -66,7 +72,7 @@ class DisplacementNormalizedScore(Score):
     Example
     -------
     >>> import numpy as np
-    >>> from cct_drake.conformal.scores import PositionScore
+    >>> from cct_drake.scores import PositionScore
     >>> score = DisplacementNormalizedScore(PositionScore(), floor=1.0)
     >>> nominal = np.array([[0.0, 0.0], [1.0, 0.0], [3.0, 0.0]])
     >>> round(score.score(nominal, 0.9 * nominal), 12)  # max(0.1 / 2, 0.3 / 4)
@@ -104,3 +110,14 @@ class DisplacementNormalizedScore(Score):
     def __repr__(self):
         return (f"DisplacementNormalizedScore(base={self.base.name!r}, "
                 f"floor={self.measure.floor})")
+
+
+class DisplacementNormalizedScoreConfig(ScoreConfig):
+    """The deviation of ``norm`` divided by ``floor`` plus the nominal displacement."""
+
+    name: ClassVar[str] = "displacement-normalized"
+    norm: Norm = "full-state"
+    floor: PositiveFloat = 1e-3
+
+
+SCORES.register(Kind(DisplacementNormalizedScoreConfig, DisplacementNormalizedScore))

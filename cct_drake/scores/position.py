@@ -9,11 +9,13 @@ either.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
-from cct_drake.conformal.scores.base import PerStepMeasure, Score, euclidean_norm
-from cct_drake.conformal.scores.registry import register_score
-from cct_drake.conformal.scores.sup import Sup
+from cct_drake.registry import SCORES, Kind
+from cct_drake.scores.base import PerStepMeasure, Score, ScoreConfig, euclidean_norm
+from cct_drake.scores.sup import Sup
 
 
 class Position(PerStepMeasure):
@@ -41,7 +43,6 @@ class Position(PerStepMeasure):
         return euclidean_norm(diff)
 
 
-@register_score
 class PositionScore(Score):
     """``||p(x_t) - p(x̂_t)||_2`` over the position coordinates only, one radius for every step.
 
@@ -74,3 +75,12 @@ class PositionScore(Score):
 
     def __repr__(self):
         return f"PositionScore({self.measure.position_indices})"
+
+
+class PositionScoreConfig(ScoreConfig):
+    """The largest position deviation over the horizon."""
+
+    name: ClassVar[str] = "position"
+
+
+SCORES.register(Kind(PositionScoreConfig, PositionScore))

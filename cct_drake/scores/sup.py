@@ -12,7 +12,7 @@ class Sup:
 
     ``R <= q`` exactly when ``e_t <= q·s_t`` at every step, that is when every deviation lies
     within the ball of radius ``q·s_t·ρ_t`` (``ρ_t`` the measure's state scale). The time
-    profiles (:mod:`cct_drake.conformal.scores.time_profile`) are this shape with another
+    profiles (:mod:`cct_drake.scores.time_profile`) are this shape with another
     ``s_t``.
 
     Example

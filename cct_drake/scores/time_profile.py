@@ -32,17 +32,27 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
+from typing import ClassVar, Literal
 
 import numpy as np
+from pydantic import model_serializer, model_validator
 
-from cct_drake.conformal.scores.base import Score, positive_floor
-from cct_drake.conformal.scores.full_state import FullStateScore
-from cct_drake.conformal.scores.registry import register_score, score_class, score_from_dict
-from cct_drake.conformal.scores.sup import Sup
+from cct_drake.bounds import PositiveFloat, Probability
+from cct_drake.registry import SCORES, Kind
+from cct_drake.scores.base import (
+    Norm,
+    Score,
+    ScoreConfig,
+    positive_floor,
+    score_class,
+    score_from_dict,
+)
+from cct_drake.scores.full_state import FullStateScore
+from cct_drake.scores.sup import Sup
 
 
 class Profile(Sup, abc.ABC):
-    """A tube profile ``σ_t > 0``: the :class:`~cct_drake.conformal.scores.sup.Sup` shape with
+    """A tube profile ``σ_t > 0``: the :class:`~cct_drake.scores.sup.Sup` shape with
     ``s_t = σ_t``."""
 
     kind: str
@@ -163,7 +173,6 @@ def profile_from_dict(data: dict) -> Profile:
     raise ValueError(f"unknown profile kind {kind!r}; known: {known}")
 
 
-@register_score
 class TimeNormalizedScore(Score):
     """``R = max_t d_t / σ_t`` for a base deviation ``d_t`` and a fixed profile ``σ_t``.
 
@@ -222,3 +231,36 @@ class TimeNormalizedScore(Score):
 
     def __repr__(self):
         return f"TimeNormalizedScore({self.profile.kind}, base={self.base.name!r})"
+
+
+class TimeNormalizedScoreConfig(ScoreConfig):
+    """The deviation of ``norm`` divided by a time profile, ``power`` or ``fitted``."""
+
+    name: ClassVar[str] = "time-normalized"
+    norm: Norm = "full-state"
+    profile: Literal["power", "fitted"] = "fitted"
+    power: PositiveFloat = 1.0
+    fit_fraction: Probability = 0.3
+    floor: PositiveFloat = 1e-3
+
+    @property
+    def fitted(self) -> bool:
+        return self.profile == "fitted"
+
+    @model_validator(mode="after")
+    def _profile_options(self):
+        other = "power" if self.fitted else "fit_fraction"
+        if other in self.model_fields_set:
+            owner = "power" if other == "power" else "fitted"
+            raise ValueError(f"{other}: only the {owner} profile takes this option")
+        return self
+
+    @model_serializer(mode="wrap")
+    def _dump_profile_options(self, handler):
+        # Only the chosen profile's option is dumped, so that a dumped config validates again.
+        data = handler(self)
+        data.pop("power" if self.fitted else "fit_fraction")
+        return data
+
+
+SCORES.register(Kind(TimeNormalizedScoreConfig, TimeNormalizedScore))

@@ -4,7 +4,9 @@ A *measure* turns a plan's nominal states and an execution's true states into a 
 envelope array (the deviation at each step, normalized by a state scale the measure fixes).
 A *shape* turns an envelope into the score ``R`` and a quantile ``q`` into the tube, and may
 have been fitted on a split of calibration envelopes. A :class:`Score` is one of each, under a
-registered name (:mod:`cct_drake.conformal.scores.registry`).
+registered name: each score's module registers its :class:`Score` class with its config section
+(a :class:`ScoreConfig`) in :data:`cct_drake.registry.SCORES`, where :func:`score_class` and
+:func:`score_from_dict` find it by name.
 
 The measure never sees the quantile and the shape never sees a trajectory, which is why a
 problem's envelope (the maximum of its plans' measures) can be gathered before the shape is
@@ -13,11 +15,33 @@ fitted on a split of such envelopes.
 
 from __future__ import annotations
 
-from typing import ClassVar, Protocol
+from typing import ClassVar, Literal, Protocol
 
 import numpy as np
 
 from cct_drake.problems import Tube
+from cct_drake.registry import SCORES
+from cct_drake.sections import Section
+
+Norm = Literal["full-state", "position"]
+"""The plain deviations a normalized score may divide: over the full state or the position."""
+
+
+class ScoreConfig(Section):
+    """Base of the score sections: ``name`` is the class's, the options are its fields.
+
+    Each score's section is defined in its module with the score and registered with it
+    (``SCORES.register(Kind(MyScoreConfig, MyScore))``); a section's ``name`` chooses it,
+    and an option of another score is an error naming that score.
+    """
+
+    name: ClassVar[str]
+    fitted: ClassVar[bool] = False
+    """Whether the score has a profile or shape fitted on calibration problems."""
+
+    def n_fit(self, n_problems: int) -> int:
+        """How many of ``n_problems`` calibration problems fit the profile (0 if none)."""
+        return round(self.fit_fraction * n_problems) if self.fitted else 0
 
 
 class Measure(Protocol):
@@ -66,8 +90,8 @@ class Score:
     """A nonconformity score: a :class:`Measure` composed with a :class:`Shape`.
 
     A new score subclasses this with a class attribute ``name`` and a constructor that builds
-    its measure and shape, and registers itself
-    (:func:`~cct_drake.conformal.scores.registry.register_score`). It overrides
+    its measure and shape, and is registered with its config section in
+    :data:`cct_drake.registry.SCORES`. It overrides
     :meth:`to_dict` / :meth:`from_dict` when it has parameters, and :meth:`from_spec` /
     :meth:`measure_for` when its config section has options.
 
@@ -139,6 +163,35 @@ class Score:
     def measure_for(cls, spec, dynamics) -> Measure:
         """What a problem's envelope collects for ``spec``, before any shape is fitted."""
         return cls.from_spec(spec, dynamics).measure
+
+
+def score_class(name: str) -> type[Score]:
+    """The score class registered under ``name``; a one-line error naming the known ones.
+
+    A name the built-ins do not have is looked for in the installed plug-ins first, so that
+    a calibration file of a plug-in's score reads back.
+
+    Example
+    -------
+    >>> from cct_drake.scores import PositionScore
+    >>> score_class("position") is PositionScore
+    True
+    """
+    if name not in SCORES or SCORES.get(name).build is None:  # auto: a choice, no class
+        known = [n for n in SCORES.names() if SCORES.get(n).build is not None]
+        raise ValueError(f"unknown score {name!r}; known: {known}")
+    return SCORES.get(name).build
+
+
+def score_from_dict(data: dict) -> Score:
+    """Rebuild a score saved with :meth:`Score.to_dict`.
+
+    Example
+    -------
+    >>> score_from_dict({"name": "position", "position_indices": [0, 2]})
+    PositionScore((0, 2))
+    """
+    return score_class(data.get("name")).from_dict(data)
 
 
 class PerStepMeasure:

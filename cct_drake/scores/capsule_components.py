@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cct_drake.conformal.scores.base import (
+from cct_drake.scores.base import (
     euclidean_norm,
     nominal_displacement,
     positive_floor,
@@ -18,7 +18,7 @@ class CapsuleComponents:
     """What a problem's envelope collects for a capsule score (a :class:`Measure`).
 
     The components do not depend on the capsule's shape, so they can be gathered before the
-    shape is fitted on them (:func:`~cct_drake.conformal.scores.capsule.fit_capsule`).
+    shape is fitted on them (:func:`~cct_drake.scores.capsule.fit_capsule`).
 
     Attributes
     ----------

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
-from cct_drake.conformal.scores.base import PerStepMeasure, Score, euclidean_norm
-from cct_drake.conformal.scores.registry import register_score
-from cct_drake.conformal.scores.sup import Sup
+from cct_drake.registry import SCORES, Kind
+from cct_drake.scores.base import PerStepMeasure, Score, ScoreConfig, euclidean_norm
+from cct_drake.scores.sup import Sup
 
 
 class FullState(PerStepMeasure):
@@ -17,7 +19,6 @@ class FullState(PerStepMeasure):
                               - np.asarray(nominal_states, dtype=float))
 
 
-@register_score
 class FullStateScore(Score):
     """The paper's score: ``||x_t - x̂_t||_2`` over the full state, one radius for every step.
 
@@ -35,3 +36,12 @@ class FullStateScore(Score):
 
     def __repr__(self):
         return "FullStateScore()"
+
+
+class FullStateScoreConfig(ScoreConfig):
+    """The paper's score: the largest full-state deviation over the horizon."""
+
+    name: ClassVar[str] = "full-state"
+
+
+SCORES.register(Kind(FullStateScoreConfig, FullStateScore))

@@ -8,17 +8,20 @@ a convex set, so ``R <= q`` exactly when every ``p_t`` lies in its capsule). The
 error that drags the robot back towards its start (the Dubins slowdown: ``p_t - p̂_t =
 -β·δ_t``) gives a thin capsule that reaches back along ``δ_t`` instead of a ball as wide as it
 is long. Guarantee: ``P(p_t ∈ capsule_t(q_α) for all t) >= 1 - α``, by the argument of
-:mod:`cct_drake.conformal.scores.time_profile`.
+:mod:`cct_drake.scores.time_profile`.
 """
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
-from cct_drake.conformal.scores.base import Score
-from cct_drake.conformal.scores.capsule_components import CapsuleComponents
-from cct_drake.conformal.scores.registry import register_score
+from cct_drake.bounds import PositiveFloat, Probability
 from cct_drake.problems import Tube
+from cct_drake.registry import SCORES, Kind
+from cct_drake.scores.base import Score, ScoreConfig
+from cct_drake.scores.capsule_components import CapsuleComponents
 
 
 def capsule_gauge(reach, perp, w, extent, width):
@@ -116,7 +119,6 @@ class Capsule:
         return f"Capsule(back={self.back:.4g}, front={self.front:.4g}, width={self.width:.4g})"
 
 
-@register_score
 class DisplacementCapsuleScore(Score):
     """Deviation measured against a capsule along the displacement from the start.
 
@@ -182,3 +184,15 @@ def fit_capsule(fit_components, fit_indices, position_indices=(0, 1), floor: flo
     shape = Capsule.fit(fit_components, fit_indices, min_width)
     return DisplacementCapsuleScore(shape.back, shape.front, shape.width, shape.fit_indices,
                                     position_indices, floor)
+
+
+class DisplacementCapsuleScoreConfig(ScoreConfig):
+    """The position deviation against a capsule along the displacement, fitted."""
+
+    name: ClassVar[str] = "displacement-capsule"
+    fitted: ClassVar[bool] = True
+    fit_fraction: Probability = 0.3
+    floor: PositiveFloat = 1e-3
+
+
+SCORES.register(Kind(DisplacementCapsuleScoreConfig, DisplacementCapsuleScore))
