@@ -30,8 +30,25 @@ from __future__ import annotations
 import abc
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import ClassVar
 
 import numpy as np
+
+from cct_drake.bounds import STRICT, check_fields
+
+
+class Params:
+    """Base of a model's parameter dataclass (``@dataclass(frozen=True)`` subclasses).
+
+    Its fields, typed with :mod:`cct_drake.bounds`, are checked when it is built
+    (:func:`~cct_drake.bounds.check_fields`), and read strictly where a config section takes
+    them (:data:`~cct_drake.bounds.STRICT`): each bound is written once, on its field.
+    """
+
+    __pydantic_config__: ClassVar = STRICT
+
+    def __post_init__(self):
+        check_fields(self)
 
 
 @lru_cache(maxsize=64)

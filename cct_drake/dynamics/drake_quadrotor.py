@@ -31,17 +31,16 @@ Drake is imported when the model is built.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import ClassVar
 
 import numpy as np
 
-from cct_drake.bounds import STRICT, NonNegativeFloat, PositiveFloat, PositiveInt, check_fields
-from cct_drake.dynamics.base import Dynamics
+from cct_drake.bounds import NonNegativeFloat, PositiveFloat, PositiveInt
+from cct_drake.dynamics.base import Dynamics, Params
 from cct_drake.dynamics.quadrotor import PlanarQuadrotor, QuadrotorParams
 
 
 @dataclass(frozen=True)
-class DrakeQuadrotorParams:
+class DrakeQuadrotorParams(Params):
     """What the simulated vehicle adds to :class:`QuadrotorParams` (its ``base``).
 
     Attributes
@@ -56,16 +55,11 @@ class DrakeQuadrotorParams:
         Integration steps per plan step.
     """
 
-    __pydantic_config__: ClassVar = STRICT
-
     rotor_time_constant: NonNegativeFloat = 0.02
     linear_drag: NonNegativeFloat = 0.1
     angular_drag: NonNegativeFloat = 0.01
     arm_length: PositiveFloat = 0.25
     substeps: PositiveInt = 10
-
-    def __post_init__(self):
-        check_fields(self)
 
 
 class DrakeQuadrotor(Dynamics):

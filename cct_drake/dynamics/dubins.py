@@ -21,17 +21,16 @@ standard deviations (:func:`default_noise_clip`).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import ClassVar
 
 import numba as nb
 import numpy as np
 
-from cct_drake.bounds import STRICT, Fraction, NonNegativeFloat, PositiveFloat, check_fields
-from cct_drake.dynamics.base import CompiledStep, Dynamics, batched_identity
+from cct_drake.bounds import Fraction, NonNegativeFloat, PositiveFloat
+from cct_drake.dynamics.base import CompiledStep, Dynamics, Params, batched_identity
 
 
 @dataclass(frozen=True)
-class DubinsParams:
+class DubinsParams(Params):
     """Parameters of the (nominal or true) Dubins car.
 
     Attributes
@@ -54,8 +53,6 @@ class DubinsParams:
         None (the default) is :func:`default_noise_clip` of ``noise_std``.
     """
 
-    __pydantic_config__: ClassVar = STRICT
-
     dt: PositiveFloat = 0.1
     speed: PositiveFloat = 1.0
     max_turn_rate: PositiveFloat = 1.0
@@ -66,7 +63,7 @@ class DubinsParams:
     noise_clip: NonNegativeFloat | None = None
 
     def __post_init__(self):
-        check_fields(self)
+        super().__post_init__()
         if self.noise_clip is None:
             object.__setattr__(self, "noise_clip", default_noise_clip(self.noise_std))
 

@@ -36,18 +36,18 @@ gave calibrated radii of 200-370, i.e. every tightened problem empty;
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Annotated, ClassVar
+from typing import Annotated
 
 import numba as nb
 import numpy as np
 from pydantic import Field
 
-from cct_drake.bounds import STRICT, NonNegativeFloat, PositiveFloat, check_fields
-from cct_drake.dynamics.base import CompiledStep, Dynamics, batched_identity
+from cct_drake.bounds import NonNegativeFloat, PositiveFloat
+from cct_drake.dynamics.base import CompiledStep, Dynamics, Params, batched_identity
 
 
 @dataclass(frozen=True)
-class QuadrotorParams:
+class QuadrotorParams(Params):
     """Parameters of the planar quadrotor.
 
     Attributes
@@ -68,8 +68,6 @@ class QuadrotorParams:
         (the noiseless dynamics).
     """
 
-    __pydantic_config__: ClassVar = STRICT
-
     dt: PositiveFloat = 0.01
     mass: PositiveFloat = 1.0
     gravity: PositiveFloat = 9.8
@@ -82,9 +80,6 @@ class QuadrotorParams:
     noise_std: NonNegativeFloat = 1.0
     noise_clip: NonNegativeFloat = 3.0
     stochastic: bool = True
-
-    def __post_init__(self):
-        check_fields(self)
 
 
 @nb.njit(cache=True)
