@@ -1,8 +1,8 @@
 """Finding plug-ins: outside modules that register systems, planners, scores or executors.
 
 A plug-in is a module that registers its kinds when it is imported, exactly as a built-in
-does (``SYSTEMS.register(...)``, ``PLANNERS.register(...)``, ``SCORES.register(...)`` with
-``@register_score``; see ``docs/extending.md``). There are two ways to have one imported:
+does (``SYSTEMS.register(...)``, ``PLANNERS.register(...)``, ``SCORES.register(...)``; see
+``docs/extending.md``). There are two ways to have one imported:
 
 - an installed distribution names it in the entry-point group ``cct_drake.plugins``
   (:data:`ENTRY_POINT_GROUP`)::

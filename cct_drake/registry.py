@@ -65,7 +65,7 @@ class SystemKind(Kind):
     ----------
     true_systems : callable or None
         ``true_systems(config)``: the true systems the plans are executed on (a list of
-        :class:`~cct_drake.workflows.systems.TrueSystem`).
+        :class:`~cct_drake.dynamics.true_system.TrueSystem`: a label and the dynamics).
     from_identity : callable or None
         ``from_identity(params)``: the true system a calibration's identity describes, from
         its parameters (the identity without ``name``), for ``solve --calibration``.

@@ -5,10 +5,9 @@ import numpy as np
 import pytest
 
 from cct_drake.conformal import Calibration
-from cct_drake.dynamics import Dubins, DubinsParams
+from cct_drake.dynamics import Dubins, DubinsParams, TrueSystem
 from cct_drake.planners import PlanResult, PlanStatus, RRTPlanner
 from cct_drake.viz import animate_execution, plot_problem, plot_solve, plot_summary
-from cct_drake.workflows.build import TrueSystem
 from cct_drake.workflows.evaluate import evaluate_plan
 from cct_drake.workflows.solve import SolveReport
 

@@ -56,7 +56,7 @@ on Dubins at our RRT's budget (``python experiments/bench.py --systems dubins --
 80.6x faster on the problems both solved), with success 96 / 96 / 92 / 94 % of 50 problems.
 
 Why one module of about 410 lines: it is the proof that a planner is one file plus its
-registration (three lines in :mod:`cct_drake.workflows.build`); its parts (options, compiled
+registration (its last lines); its parts (options, compiled
 checks, OMPL's spaces, propagator and goal, the planner) serve only each other.
 """
 

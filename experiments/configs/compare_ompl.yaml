@@ -3,7 +3,7 @@
 # same calibration settings and alpha grid as compare_planners.yaml:
 #   cct-drake compare experiments/configs/compare_ompl.yaml --out DIR
 # Needs the optional OMPL package (pip install -e ".[ompl]"); the ompl-* planners are
-# cct_drake/planners/ompl.py, registered in cct_drake/workflows/build.py.
+# cct_drake/planners/ompl.py, registered there.
 #
 # Each planner is calibrated with its own plans, so each one's certificate covers the plans it
 # deploys. The OMPL entries take the rrt section's keys: the same budget, control durations
