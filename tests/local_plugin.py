@@ -25,8 +25,4 @@ class SlowLinePlanner(StraightLinePlanner):
     name = "slow-line"
 
 
-def slow_line_planner(options: SlowLineOptions, dynamics) -> SlowLinePlanner:
-    return SlowLinePlanner(dynamics, options)
-
-
-PLANNERS.register(Kind(SlowLineOptions, slow_line_planner))
+PLANNERS.register(Kind(SlowLineOptions, SlowLinePlanner))  # build(dynamics, options)
