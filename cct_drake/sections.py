@@ -21,6 +21,7 @@ from typing import Annotated, Any
 
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     PlainValidator,
     TypeAdapter,
@@ -158,6 +159,21 @@ def registered(registry: Registry, default: str | None = None, only: str | None 
         PlainValidator(lambda v: validate_registered(v, registry, default, only)),
         WrapSerializer(lambda v, handler, info: dump_registered(v, info.mode)),
     ]
+
+
+def booleans_refused(cls: type):
+    """``cls``, an option dataclass, as the type of a nested section that refuses a boolean in
+    a key that does not take one, as a :class:`Section` does (pydantic alone would read
+    ``turn_gain: true`` as 1)."""
+
+    def refuse(data):
+        if isinstance(data, dict):
+            key = boolean_key({k: v for k, v in data.items() if k in _fields(cls)}, _flags(cls))
+            if key is not None:
+                raise ValueError(f"{key}: {BOOLEAN}")
+        return data
+
+    return Annotated[cls, BeforeValidator(refuse)]
 
 
 def params_fields(params: type, names) -> dict:

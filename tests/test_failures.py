@@ -150,6 +150,8 @@ def test_a_damaged_store_is_one_line_that_says_how_to_start_over(tmp_path, how, 
     ("system: {name: dubins, betas: [0.05]}\nproblems: {n_obstacles: true}",
      "n_obstacles: expected a number or text, got a boolean"),
     ("system: {name: dubins, betas: [true]}", "betas: expected a number or text"),
+    ("system: {name: dubins, betas: [0.05], true_systems: [{turn_gain: true}]}",
+     "system.true_systems.0: turn_gain: expected a number or text"),
     ("system: {name: dubins, betas: [0.05]}\nevaluation: {baseline: false}", None),
 ])
 def test_configs_refuse_infinite_numbers_duplicate_keys_and_booleans_for_numbers(

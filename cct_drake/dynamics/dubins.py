@@ -30,8 +30,10 @@ from cct_drake.dynamics.base import CompiledStep, Dynamics, Params, batched_iden
 
 
 @dataclass(frozen=True)
-class DubinsParams(Params):
-    """Parameters of the (nominal or true) Dubins car.
+class DubinsCar(Params):
+    """The car's own parameters, shared by the nominal model and its true cars: the ``system``
+    section's (:class:`~cct_drake.dynamics.dubins_system.DubinsSystemConfig` is this class
+    with the section's own keys).
 
     Attributes
     ----------
@@ -41,6 +43,21 @@ class DubinsParams(Params):
         Nominal forward speed (workspace units per second).
     max_turn_rate : float
         Bound on ``|u|`` in rad/s.
+    """
+
+    dt: PositiveFloat = 0.1
+    speed: PositiveFloat = 1.0
+    max_turn_rate: PositiveFloat = 1.0
+
+
+@dataclass(frozen=True)
+class DubinsMismatch(Params):
+    """How a true car differs from the nominal one, nominal by default: a ``true_systems``
+    entry's parameters (:class:`~cct_drake.dynamics.dubins_system.DubinsMismatchConfig` is
+    this class with a label).
+
+    Attributes
+    ----------
     beta : float
         Translational slowdown ``β_v`` of the true system; 0 for the nominal model.
     turn_gain : float
@@ -53,9 +70,6 @@ class DubinsParams(Params):
         None (the default) is :func:`default_noise_clip` of ``noise_std``.
     """
 
-    dt: PositiveFloat = 0.1
-    speed: PositiveFloat = 1.0
-    max_turn_rate: PositiveFloat = 1.0
     beta: Fraction = 0.0
     turn_gain: PositiveFloat = 1.0
     heading_drift: float = 0.0
@@ -66,6 +80,12 @@ class DubinsParams(Params):
         super().__post_init__()
         if self.noise_clip is None:
             object.__setattr__(self, "noise_clip", default_noise_clip(self.noise_std))
+
+
+@dataclass(frozen=True)
+class DubinsParams(DubinsMismatch, DubinsCar):
+    """Parameters of the (nominal or true) Dubins car: the car's (:class:`DubinsCar`, first)
+    and its mismatch (:class:`DubinsMismatch`)."""
 
 
 DETERMINISTIC_CLIP = 3.0

@@ -21,7 +21,7 @@ from typing import Annotated, Any, Literal, Protocol, runtime_checkable
 import numpy as np
 from pydantic import Discriminator, Field, Tag
 
-from cct_drake.sections import Section
+from cct_drake.sections import Section, booleans_refused
 
 
 @runtime_checkable
@@ -104,9 +104,8 @@ def or_plugged_in(own: type):
     """The type of a ``true_systems`` entry: ``own`` (a system's own kind of true system), or
     a plugged-in one when the entry says ``name: python`` (so that a bad entry's error is
     about the kind it means)."""
-    return Annotated[Annotated[own, Tag("own")] | Annotated[PythonTrueSystemConfig,
-                                                            Tag("python")],
-                     Discriminator(_kind)]
+    return Annotated[Annotated[booleans_refused(own), Tag("own")]
+                     | Annotated[PythonTrueSystemConfig, Tag("python")], Discriminator(_kind)]
 
 
 def own_true_systems(system) -> list:
