@@ -121,6 +121,8 @@ def test_section_dumps_are_unchanged_and_reload(case):
 
 
 def test_sections_are_the_objects_options():
+    from dataclasses import asdict
+
     from cct_drake.config import QuadrotorDynamicsConfig, TrajoptConfig
     from cct_drake.dynamics import QuadrotorParams
     from cct_drake.planners import RRTOptions, TrajoptOptions
@@ -134,7 +136,7 @@ def test_sections_are_the_objects_options():
     assert isinstance(trajopt, TrajoptConfig) and trajopt.options() == TrajoptOptions(eps=0.01)
     assert seeded.rrt == RRTOptions(goal_bias=0.1) and seeded.trajopt == TrajoptOptions()
     # the quadrotor's section has the parameters' fields and defaults, but ``stochastic``
-    params = QuadrotorDynamicsConfig().model_dump()
+    params = asdict(QuadrotorDynamicsConfig())
     assert QuadrotorParams(**params, stochastic=True) == QuadrotorParams()
 
 

@@ -38,7 +38,7 @@ from cct_drake.dynamics.quadrotor_system import QuadrotorDynamicsConfig
 from cct_drake.planners.rrt import RRTOptions
 from cct_drake.registry import PLANNERS, SCORES, SYSTEMS
 from cct_drake.scores.full_state import FullStateScoreConfig
-from cct_drake.sections import Section, registered
+from cct_drake.sections import Section, booleans_refused, registered
 
 SystemConfig = registered(SYSTEMS)
 """A system section: the class registered under its ``name``."""
@@ -408,7 +408,7 @@ class TrainConfig(Section):
     """``cct-drake train-nominal``: learn the quadrotor's nominal model from data."""
 
     seed: NonNegativeInt = 0
-    system: QuadrotorDynamicsConfig = QuadrotorDynamicsConfig()
+    system: booleans_refused(QuadrotorDynamicsConfig) = QuadrotorDynamicsConfig()
     data: TrainDataConfig = TrainDataConfig()
     network: TrainNetworkConfig = TrainNetworkConfig()
     training: TrainOptimizerConfig = TrainOptimizerConfig()

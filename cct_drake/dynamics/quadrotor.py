@@ -47,8 +47,12 @@ from cct_drake.dynamics.base import CompiledStep, Dynamics, Params, batched_iden
 
 
 @dataclass(frozen=True)
-class QuadrotorParams(Params):
-    """Parameters of the planar quadrotor.
+class QuadrotorDynamics(Params):
+    """The planar quadrotor's dynamics parameters: :class:`QuadrotorParams` but
+    ``stochastic``, which the use decides (the true system is, the nominal model is not).
+    The ``system`` section and the training config's ``system`` are this class
+    (:class:`~cct_drake.dynamics.quadrotor_system.QuadrotorSystemConfig` with the section's own
+    keys).
 
     Attributes
     ----------
@@ -63,9 +67,6 @@ class QuadrotorParams(Params):
         ``|θ| <= max_tilt`` (rad).
     noise_std, noise_clip : float
         Standard deviation of each disturbance component and the bound it is clipped to.
-    stochastic : bool
-        Whether :meth:`PlanarQuadrotor.step` adds the disturbance (the true system) or not
-        (the noiseless dynamics).
     """
 
     dt: PositiveFloat = 0.01
@@ -79,6 +80,20 @@ class QuadrotorParams(Params):
     max_tilt: Annotated[float, Field(gt=0.0, le=np.pi / 2)] = np.pi / 2
     noise_std: NonNegativeFloat = 1.0
     noise_clip: NonNegativeFloat = 3.0
+
+
+@dataclass(frozen=True)
+class QuadrotorParams(QuadrotorDynamics):
+    """Parameters of the planar quadrotor: its dynamics (:class:`QuadrotorDynamics`) and
+    whether the disturbance is drawn.
+
+    Attributes
+    ----------
+    stochastic : bool
+        Whether :meth:`PlanarQuadrotor.step` adds the disturbance (the true system) or not
+        (the noiseless dynamics).
+    """
+
     stochastic: bool = True
 
 

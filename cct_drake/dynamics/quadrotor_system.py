@@ -2,9 +2,11 @@
 model (the learned network, or the equations) and its true systems, registered as the system
 ``quadrotor``.
 
-The section's dynamics parameters are :class:`~cct_drake.dynamics.QuadrotorParams`' fields and
-a Drake-simulated true system's options :class:`~cct_drake.dynamics.DrakeQuadrotorParams`'
-(read from them with their types, bounds and defaults). The learned nominal model is read from
+The section is the dynamics parameters (:class:`~cct_drake.dynamics.quadrotor.QuadrotorDynamics`,
+all of :class:`~cct_drake.dynamics.QuadrotorParams` but ``stochastic``) with its own keys; a
+Drake-simulated true system's options are
+:class:`~cct_drake.dynamics.DrakeQuadrotorParams`' fields (read from it with their types,
+bounds and defaults). The learned nominal model is read from
 a checkpoint (the one shipped in ``cct_drake/data`` trained for the section's dynamics, unless
 the section names one), once per process and version of the file.
 """
@@ -12,20 +14,20 @@ the section names one), once per process and version of the file.
 from __future__ import annotations
 
 import logging
-from dataclasses import fields
+from dataclasses import dataclass, fields
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
-from typing import ClassVar, Literal
+from typing import Annotated, ClassVar, Literal
 
-from pydantic import Field, create_model, model_serializer, model_validator
+from pydantic import Field, create_model, model_validator
 
 from cct_drake.bounds import PositiveInt
 from cct_drake.dynamics.base import Dynamics
 from cct_drake.dynamics.drake_quadrotor import DrakeQuadrotor, DrakeQuadrotorParams
 from cct_drake.dynamics.learned import LearnedModel
 from cct_drake.dynamics.mlp import MLPNetwork
-from cct_drake.dynamics.quadrotor import PlanarQuadrotor, QuadrotorParams
+from cct_drake.dynamics.quadrotor import PlanarQuadrotor, QuadrotorDynamics, QuadrotorParams
 from cct_drake.dynamics.true_system import TrueSystem, or_plugged_in, own_true_systems
 from cct_drake.files import file_key, file_sha256
 from cct_drake.registry import SYSTEMS, SystemKind
@@ -33,15 +35,8 @@ from cct_drake.sections import Section, params_fields
 
 logger = logging.getLogger(__name__)
 
-QuadrotorDynamicsConfig = create_model(
-    "QuadrotorDynamicsConfig",
-    __base__=Section,
-    __doc__="""Parameters of the planar quadrotor: the fields of
-    :class:`cct_drake.dynamics.QuadrotorParams` (their types and defaults, read from it) but
-    ``stochastic``, which the use decides (the true system is, the nominal model is not).""",
-    **params_fields(QuadrotorParams,
-                    [f.name for f in fields(QuadrotorParams) if f.name != "stochastic"]),
-)
+QuadrotorDynamicsConfig = QuadrotorDynamics
+"""The training config's ``system`` section is the quadrotor's dynamics parameters."""
 
 
 _DrakeOptions = create_model("_DrakeOptions", __base__=Section, **params_fields(
@@ -72,9 +67,12 @@ class QuadrotorTrueSystemConfig(_DrakeOptions):
         return DrakeQuadrotorParams(**self.model_dump(include=set(_DrakeOptions.model_fields)))
 
 
-class QuadrotorSystemConfig(QuadrotorDynamicsConfig):
+@dataclass(frozen=True)
+class QuadrotorSystemConfig(QuadrotorDynamics):
     """The planar quadrotor case study (paper Sec. V-A (ii)): one stochastic true system.
 
+    The section is the dynamics parameters
+    (:class:`~cct_drake.dynamics.quadrotor.QuadrotorDynamics`) with its own keys.
     ``nominal_model`` is the planners' model: a checkpoint path written by
     ``cct-drake train-nominal`` (relative paths are taken from the working directory), the
     checkpoint shipped in ``cct_drake/data`` when omitted, or ``analytic`` for the noiseless
@@ -84,35 +82,28 @@ class QuadrotorSystemConfig(QuadrotorDynamicsConfig):
     equations, or the vehicle simulated by Drake); simulators plugged in by import path
     (``name: python``, :class:`~cct_drake.dynamics.true_system.PythonTrueSystemConfig`) stand
     beside them, or beside the paper's noisy quadrotor when the list names no other. Omitted,
-    it dumps as configs did before.
+    it dumps as configs did before (:data:`OMITTED_AT_DEFAULT`).
     """
 
     name: ClassVar[str] = "quadrotor"
     nominal_model: str | None = None
     noise_draws_per_plan: PositiveInt = 1
-    true_systems: list[or_plugged_in(QuadrotorTrueSystemConfig)] | None = Field(
-        default=None, min_length=1)
+    true_systems: Annotated[list[or_plugged_in(QuadrotorTrueSystemConfig)] | None,
+                            Field(min_length=1)] = None
 
-    @model_validator(mode="after")
-    def _unique_labels(self):
+    OMITTED_AT_DEFAULT: ClassVar[tuple[str, ...]] = ("true_systems",)
+
+    def __post_init__(self):
+        super().__post_init__()
         labels = [t.label or t.default_label() for t in self.true_systems or ()]
         if len(set(labels)) != len(labels):
             raise ValueError(f"true_systems: labels must be unique, got {labels}")
-        return self
-
-    @model_serializer(mode="wrap")
-    def _dump_given_systems_only(self, handler):
-        # none given: the section dumps (and its configs hash) as before
-        data = handler(self)
-        if self.true_systems is None:
-            data.pop("true_systems", None)
-        return data
 
 
-def quadrotor_params(system: QuadrotorDynamicsConfig, stochastic: bool) -> QuadrotorParams:
-    """The dynamics parameters of a quadrotor config section."""
-    fields_ = system.model_dump(include=set(QuadrotorDynamicsConfig.model_fields))
-    return QuadrotorParams(**fields_, stochastic=stochastic)
+def quadrotor_params(system: QuadrotorDynamics, stochastic: bool) -> QuadrotorParams:
+    """The dynamics parameters of a quadrotor config section, drawing the disturbance or not."""
+    dynamics = {f.name: getattr(system, f.name) for f in fields(QuadrotorDynamics)}
+    return QuadrotorParams(**dynamics, stochastic=stochastic)
 
 
 def quadrotor_true_systems(system: QuadrotorSystemConfig) -> list[TrueSystem]:
@@ -165,7 +156,7 @@ its dynamics (:func:`shipped_quadrotor_model`). The Δt = 0.001 s model is train
 ``experiments/configs/train_quadrotor_nominal.yaml`` (the paper-faithful setting)."""
 
 
-def shipped_quadrotor_model(system: QuadrotorDynamicsConfig) -> Path:
+def shipped_quadrotor_model(system: QuadrotorDynamics) -> Path:
     """The shipped checkpoint trained for the dynamics of ``system``.
 
     Raises
@@ -206,13 +197,13 @@ def _load_network(path: str, mtime_ns: int, size: int) -> MLPNetwork:
     return MLPNetwork.load(path)
 
 
-def _trained_mismatch(network: MLPNetwork, system: QuadrotorDynamicsConfig) -> str | None:
+def _trained_mismatch(network: MLPNetwork, system: QuadrotorDynamics) -> str | None:
     """The first dynamics field the network was trained with another value of, or None.
 
     The noise does not enter the noiseless training data; everything else shapes it.
     """
     trained = network.metadata.get("system", {})
-    for key in QuadrotorDynamicsConfig.model_fields:
+    for key in (f.name for f in fields(QuadrotorDynamics)):
         if key in ("noise_std", "noise_clip") or key not in trained:
             continue
         if abs(trained[key] - getattr(system, key)) > 1e-12:
@@ -221,7 +212,7 @@ def _trained_mismatch(network: MLPNetwork, system: QuadrotorDynamicsConfig) -> s
     return None
 
 
-def _check_trained_for(network: MLPNetwork, system: QuadrotorDynamicsConfig) -> None:
+def _check_trained_for(network: MLPNetwork, system: QuadrotorDynamics) -> None:
     mismatch = _trained_mismatch(network, system)
     if mismatch is not None:
         raise ValueError(f"{mismatch}: the nominal model does not fit; retrain with "

@@ -12,7 +12,7 @@ the standardised increments with a cosine learning-rate decay, in float32 on one
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -146,7 +146,7 @@ def train_nominal(config: TrainConfig, progress: bool = True) -> MLPNetwork:
 
     network = MLPNetwork.from_torch(module, idx, in_mean, in_std, out_mean, out_std)
     metadata = {
-        "system": config.system.model_dump(mode="json"),
+        "system": asdict(config.system),
         "train_config": config.model_dump(mode="json"),
         "n_train_transitions": len(train),
         "validation": validation_errors(network, val),
