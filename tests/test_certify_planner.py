@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from cct_drake.config import RRTTrajoptConfig, TrajoptConfig, parse_config
-from cct_drake.config.base import dump_registered
 from cct_drake.conformal import (
     Calibration,
     CalibrationMismatch,
@@ -18,6 +17,7 @@ from cct_drake.conformal import (
 )
 from cct_drake.planners import RRTOptions, RRTPlanner
 from cct_drake.problems import Circle, PlanningProblem, Workspace
+from cct_drake.sections import dump_registered
 from cct_drake.workflows import build
 from cct_drake.workflows.calibration import METHODS, calibration_identity, planner_form
 from cct_drake.workflows.calibration.identity import planner_identity

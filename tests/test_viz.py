@@ -5,10 +5,9 @@ import numpy as np
 import pytest
 
 from cct_drake.conformal import Calibration
-from cct_drake.dynamics import Dubins, DubinsParams
+from cct_drake.dynamics import Dubins, DubinsParams, TrueSystem
 from cct_drake.planners import PlanResult, PlanStatus, RRTPlanner
 from cct_drake.viz import animate_execution, plot_problem, plot_solve, plot_summary
-from cct_drake.workflows.build import TrueSystem
 from cct_drake.workflows.evaluate import evaluate_plan
 from cct_drake.workflows.solve import SolveReport
 
@@ -20,7 +19,7 @@ def _report(problem, plan, alpha=0.5, score=0.4):
     if plan.found:
         evaluation = evaluate_plan(plan, problem, car, true, cal, alpha,
                                    np.random.default_rng(0))
-    return SolveReport(problem, TrueSystem("beta=0.05", 0.05, true), "dubins", 0.1, alpha,
+    return SolveReport(problem, TrueSystem("beta=0.05", true), "dubins", 0.1, alpha,
                        cal.q(alpha), plan, evaluation)
 
 

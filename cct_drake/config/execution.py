@@ -6,7 +6,7 @@ plan with time-varying LQR feedback (:mod:`cct_drake.controllers.lqr`). The sect
 into the options class registered under its ``controller`` in
 :data:`cct_drake.registry.CONTROLLERS`, as a planner section is by its ``name``; it dumps as
 ``{controller: <name>, **options}``. Calibration and deployment both use it, and a
-calibration records it (:func:`cct_drake.workflows.build.calibration_identity`).
+calibration records it (:func:`cct_drake.workflows.calibration.identity.calibration_identity`).
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from typing import Annotated, Any
 
 from pydantic import PlainValidator, WrapSerializer
 
-from cct_drake.config.base import dump_registered, validate_registered
 from cct_drake.registry import CONTROLLERS
+from cct_drake.sections import dump_registered, validate_registered
 
 OPEN_LOOP = "open-loop"
 """The default controller's name: the paper's open-loop execution."""

@@ -28,9 +28,9 @@ from cct_drake.conformal.identity import (
     planner_mismatch,
 )
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
-from cct_drake.conformal.scores import Score
 from cct_drake.dynamics import Dynamics
 from cct_drake.problems import PlanningProblem, Tube
+from cct_drake.scores import Score
 
 TIE_RTOL = 1e-9
 """Relative slack of :meth:`BoundCalibration.covered`. Deviations equal in exact arithmetic

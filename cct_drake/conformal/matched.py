@@ -56,7 +56,7 @@ import numpy as np
 
 from cct_drake.conformal.base import BoundCalibration, decode_scores, encode_scores, pac_entry
 from cct_drake.conformal.levels import ByLevel, level_key
-from cct_drake.conformal.scores import FullStateScore, Score, score_from_dict
+from cct_drake.scores import FullStateScore, Score, score_from_dict
 
 
 @dataclass(eq=False)

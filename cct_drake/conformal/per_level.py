@@ -43,7 +43,7 @@ import numpy as np
 from cct_drake.conformal.base import BoundCalibration
 from cct_drake.conformal.identity import same_identity
 from cct_drake.conformal.levels import ByLevel
-from cct_drake.conformal.scores import Score
+from cct_drake.scores import Score
 
 
 @dataclass(eq=False)

@@ -30,8 +30,25 @@ from __future__ import annotations
 import abc
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import ClassVar
 
 import numpy as np
+
+from cct_drake.bounds import STRICT, check_fields
+
+
+class Params:
+    """Base of a model's parameter dataclass (``@dataclass(frozen=True)`` subclasses).
+
+    Its fields, typed with :mod:`cct_drake.bounds`, are checked when it is built
+    (:func:`~cct_drake.bounds.check_fields`), and read strictly where a config section takes
+    them (:data:`~cct_drake.bounds.STRICT`): each bound is written once, on its field.
+    """
+
+    __pydantic_config__: ClassVar = STRICT
+
+    def __post_init__(self):
+        check_fields(self)
 
 
 @lru_cache(maxsize=64)
@@ -170,7 +187,7 @@ class Dynamics(abc.ABC):
         return False
 
     def execute(self, controls, x_init, rng: np.random.Generator | None = None) -> np.ndarray:
-        """The :class:`~cct_drake.dynamics.true_system.TrueSystem` interface: a model executes
+        """The :class:`~cct_drake.dynamics.true_system.Simulator` interface: a model executes
         a plan by its rollout."""
         return self.rollout(x_init, controls, rng)
 

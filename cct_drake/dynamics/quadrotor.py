@@ -36,19 +36,23 @@ gave calibrated radii of 200-370, i.e. every tightened problem empty;
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-from typing import Annotated, ClassVar
+from typing import Annotated
 
 import numba as nb
 import numpy as np
 from pydantic import Field
 
-from cct_drake.bounds import STRICT, NonNegativeFloat, PositiveFloat, check_fields
-from cct_drake.dynamics.base import CompiledStep, Dynamics, batched_identity
+from cct_drake.bounds import NonNegativeFloat, PositiveFloat
+from cct_drake.dynamics.base import CompiledStep, Dynamics, Params, batched_identity
 
 
 @dataclass(frozen=True)
-class QuadrotorParams:
-    """Parameters of the planar quadrotor.
+class QuadrotorDynamics(Params):
+    """The planar quadrotor's dynamics parameters: :class:`QuadrotorParams` but
+    ``stochastic``, which the use decides (the true system is, the nominal model is not).
+    The ``system`` section and the training config's ``system`` are this class
+    (:class:`~cct_drake.dynamics.quadrotor_system.QuadrotorSystemConfig` with the section's own
+    keys).
 
     Attributes
     ----------
@@ -63,12 +67,7 @@ class QuadrotorParams:
         ``|θ| <= max_tilt`` (rad).
     noise_std, noise_clip : float
         Standard deviation of each disturbance component and the bound it is clipped to.
-    stochastic : bool
-        Whether :meth:`PlanarQuadrotor.step` adds the disturbance (the true system) or not
-        (the noiseless dynamics).
     """
-
-    __pydantic_config__: ClassVar = STRICT
 
     dt: PositiveFloat = 0.01
     mass: PositiveFloat = 1.0
@@ -81,10 +80,21 @@ class QuadrotorParams:
     max_tilt: Annotated[float, Field(gt=0.0, le=np.pi / 2)] = np.pi / 2
     noise_std: NonNegativeFloat = 1.0
     noise_clip: NonNegativeFloat = 3.0
-    stochastic: bool = True
 
-    def __post_init__(self):
-        check_fields(self)
+
+@dataclass(frozen=True)
+class QuadrotorParams(QuadrotorDynamics):
+    """Parameters of the planar quadrotor: its dynamics (:class:`QuadrotorDynamics`) and
+    whether the disturbance is drawn.
+
+    Attributes
+    ----------
+    stochastic : bool
+        Whether :meth:`PlanarQuadrotor.step` adds the disturbance (the true system) or not
+        (the noiseless dynamics).
+    """
+
+    stochastic: bool = True
 
 
 @nb.njit(cache=True)

@@ -15,10 +15,10 @@ import dataclasses
 import json
 
 from cct_drake.config import ExperimentConfig, PlannerConfig, ScoreConfig
-from cct_drake.config.base import dump_registered
 from cct_drake.config.planners import mapping_identity, section_identity, with_omitted_defaults
 from cct_drake.conformal import PlannerForm
 from cct_drake.dynamics import Dynamics
+from cct_drake.sections import dump_registered
 from cct_drake.workflows import build
 from cct_drake.workflows.calibration.method import Method
 from cct_drake.workflows.systems import TrueSystem
