@@ -8,8 +8,10 @@ import pytest
 from typer.testing import CliRunner
 
 import cct_drake
-from cct_drake.cli import BETA_DEFAULT, PLANNER_NAMES, app
-from cct_drake.cli_configs import TRACKER_REFERENCE
+from cct_drake.cli import app
+from cct_drake.cli.checks import PLANNER_NAMES
+from cct_drake.cli.configs import TRACKER_REFERENCE
+from cct_drake.cli.solve import BETA_DEFAULT
 
 CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
 COMMANDS = ["calibrate", "solve", "experiment", "compare", "reproduce", "train-nominal",
@@ -55,7 +57,7 @@ def test_configs_prints_paths_a_command_can_use_and_no_tracker_numbers(tmp_path,
 
 def test_without_the_shipped_configs_configs_and_reproduce_say_how_to_get_them(tmp_path,
                                                                                monkeypatch):
-    import cct_drake.cli_configs as checks
+    import cct_drake.cli.configs as checks
 
     monkeypatch.setattr(checks, "CHECKOUT_CONFIGS", tmp_path / "no-checkout")
     monkeypatch.setattr(checks, "installed_configs", lambda: tmp_path / "not-installed")
@@ -71,7 +73,7 @@ def test_without_the_shipped_configs_configs_and_reproduce_say_how_to_get_them(t
 
 def test_an_installed_copy_of_the_configs_is_found_when_there_is_no_checkout(tmp_path,
                                                                              monkeypatch):
-    import cct_drake.cli_configs as checks
+    import cct_drake.cli.configs as checks
 
     installed = tmp_path / "share" / "cct_drake" / "configs"
     installed.mkdir(parents=True)
@@ -87,7 +89,7 @@ def test_the_package_ships_its_configs_as_data_files():
     """pyproject.toml installs experiments/configs/*.yaml where installed_configs looks."""
     import tomllib
 
-    from cct_drake.cli_configs import installed_configs
+    from cct_drake.cli.configs import installed_configs
 
     project = tomllib.loads((CONFIGS.parents[1] / "pyproject.toml").read_text())
     data = project["tool"]["setuptools"]["data-files"]

@@ -129,7 +129,7 @@ def test_a_full_disk_while_writing_a_table_names_the_file(tmp_path, monkeypatch)
 
 
 def test_no_message_of_the_package_says_to_delete_a_store_that_is_not_damaged():
-    from cct_drake.cli_errors import _message
+    from cct_drake.cli.errors import _message
 
     full = sqlite3.OperationalError("database or disk is full")
     full.sqlite_errorcode = sqlite3.SQLITE_FULL
@@ -358,7 +358,7 @@ def test_force_writes_a_run_among_the_users_files(tmp_path):
 
 
 def test_an_empty_directory_and_a_runs_own_are_accepted(tmp_path):
-    from cct_drake.cli_checks import check_run_dir
+    from cct_drake.cli.checks import check_run_dir
 
     empty = tmp_path / "empty"
     empty.mkdir()

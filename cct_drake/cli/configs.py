@@ -1,4 +1,4 @@
-"""Where the shipped configs are and how ``cct-drake configs`` lists them.
+"""``cct-drake configs``: where the shipped configs are, and how the command lists them.
 
 A checkout (and an editable install, which runs from one) has them in
 ``experiments/configs``; a non-editable install (``pip install .``) puts a copy under the
@@ -13,10 +13,13 @@ import os
 import re
 import sys
 from pathlib import Path
+from typing import Annotated
 
-from cct_drake.cli_errors import UsageError
+import typer
 
-CHECKOUT_CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
+from cct_drake.cli.errors import UsageError, reports_bad_input
+
+CHECKOUT_CONFIGS = Path(__file__).resolve().parents[2] / "experiments" / "configs"
 """The configs of a source checkout (an editable install runs from one)."""
 
 
@@ -61,3 +64,22 @@ def describe(path: Path) -> str:
         if line.strip():
             break
     return "(no description)"
+
+
+@reports_bad_input
+def configs(
+    folder: Annotated[
+        Path | None, typer.Argument(help="Folder of YAML configs.",
+                                    show_default="the shipped configs")
+    ] = None,
+):
+    """List the configs in FOLDER, each as a path a command takes (relative to the working
+    directory when below it), with its one-line description (the first comment line)."""
+    folder = folder or shipped_configs()
+    paths = sorted(folder.glob("*.yaml"))
+    if not paths:
+        raise UsageError(f"{folder}: no .yaml configs there")
+    shown = [shown_path(path) for path in paths]
+    width = max(map(len, shown))
+    for text, path in zip(shown, paths, strict=True):
+        typer.echo(f"{text:<{width}}  {describe(path)}")

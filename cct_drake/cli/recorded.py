@@ -1,27 +1,31 @@
 """The command line of the recorded-executions workflow: ``export-plans`` and ``certify``,
 and the options ``calibrate`` takes to calibrate from a record (``--plans``,
 ``--executions``, ``--missing``, ``--start-tolerance``).
-
-The commands are registered on the main ``app`` by :func:`register`
-(:mod:`cct_drake.cli` calls it), so that this module needs nothing from there.
 """
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from cct_drake.cli_checks import PLANNER_NAMES, config_inputs
-from cct_drake.cli_errors import PlainUsage, UsageError, reports_bad_input
+from cct_drake.cli.checks import PLANNER_NAMES, check_alpha, chosen_planner, config_inputs
+from cct_drake.cli.errors import UsageError, reports_bad_input
+from cct_drake.cli.options import (
+    AlphaOpt,
+    ConfigArg,
+    JsonOpt,
+    QuietOpt,
+    WorkersOpt,
+    write_json_report,
+)
 from cct_drake.outputs import check_output_file
 
-ConfigArg = Annotated[
-    Path, typer.Argument(metavar="CONFIG", help="YAML experiment config.", show_default=False)
-]
+if TYPE_CHECKING:
+    from cct_drake.cli.runs import BatchRun
+
 PlansOpt = Annotated[
     Path | None, typer.Option("--plans", help="Plan export of cct-drake export-plans whose "
                               "executions --executions records: calibrate on that robot.")
@@ -51,13 +55,13 @@ def check_record_options(plans: Path | None, executions: Path | None, store) -> 
 
 
 def recorded_calibrations(config, plans: Path, executions: Path, missing: str,
-                          start_tolerance: float, workers, quiet, executor) -> dict:
+                          start_tolerance: float, run: BatchRun, executor) -> dict:
     """``calibrate --plans DIR --executions FILE``: one calibration per score, keyed by
     ``("recorded", score)``."""
     from cct_drake.workflows.recorded_calibration import calibrate_recorded
 
-    return calibrate_recorded(config, plans, executions, missing, start_tolerance, workers,
-                              progress=not quiet, executor=executor)
+    return calibrate_recorded(config, plans, executions, missing, start_tolerance, run.workers,
+                              progress=run.progress, executor=executor)
 
 
 @reports_bad_input
@@ -68,9 +72,8 @@ def export_plans(
     planner: Annotated[str | None, typer.Option("--planner", help=f"The planner: "
                                                 f"{PLANNER_NAMES}; whose plans the calibration "
                                                 "is made of (default: the config's).")] = None,
-    workers: Annotated[int | None, typer.Option("--workers", min=1, help="Processes to use "
-                                                "(default: all cores).")] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", help="No progress bars.")] = False,
+    workers: WorkersOpt = None,
+    quiet: QuietOpt = False,
 ):
     """Plan CONFIG's calibration problems as calibrate does and write them for a robot.
 
@@ -78,15 +81,12 @@ def export_plans(
     execute each on the robot, record the states, and calibrate with cct-drake calibrate
     CONFIG --plans OUT --executions FILE.
     """
-    from cct_drake.config import ConfigError, load_config
+    from cct_drake.config import load_config
     from cct_drake.workflows.plan_export import check_export_dir, export_plans, write_export
 
     config = load_config(config_path)
     if planner is not None:
-        try:
-            config = config.model_copy(update={"planner": config.planner_named(planner)})
-        except ConfigError as err:
-            raise UsageError(f"--planner: {err}") from None
+        config = config.model_copy(update={"planner": chosen_planner(config, planner)})
     check_export_dir(out)
     start = time.perf_counter()
     lines = export_plans(config, workers, progress=not quiet)
@@ -104,12 +104,12 @@ def certify(
                                               "(cct-drake calibrate).")],
     plan: Annotated[Path, typer.Option("--plan", help="A JSON file: one plans.jsonl line, or "
                                        "an object with problem, x_init and controls.")],
-    alpha: Annotated[float, typer.Option("--alpha", help="Failure level in (0, 1).")],
+    alpha: AlphaOpt,
     beta: Annotated[float | None, typer.Option("--beta", help="Which true system of the "
                                                "file (default: its one).")] = None,
     score: Annotated[str | None, typer.Option("--score", help="Which score of the file "
                                               "(default: the config's first).")] = None,
-    json_path: Annotated[Path | None, typer.Option("--json", help="Write the report.")] = None,
+    json_path: JsonOpt = None,
 ):
     """Certify a plan made by any planner: re-roll its controls through CONFIG's nominal
     model and check the tube of the calibration at ALPHA.
@@ -119,8 +119,7 @@ def certify(
     from cct_drake.config import load_config
     from cct_drake.workflows.plan_certificate import certify_plan, read_plan
 
-    if not 0 < alpha < 1:
-        raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
+    check_alpha(alpha)
     config = load_config(config_path)
     check_output_file(json_path, "--json", "certify.json",
                       {**config_inputs(config_path, config), "--calibration": calibration,
@@ -128,9 +127,7 @@ def certify(
     problem, controls = read_plan(plan, config)
     report = certify_plan(config, calibration, problem, controls, alpha, beta, score)
     typer.echo(report.summary())
-    if json_path is not None:
-        json_path.parent.mkdir(parents=True, exist_ok=True)
-        json_path.write_text(json.dumps(report.to_dict(), indent=1))
+    write_json_report(json_path, report)
     raise typer.Exit(0 if report.certificate.certified else 1)
 
 
@@ -149,9 +146,3 @@ def with_tube_radii(report, path: Path | None, calibration, config):
     radii, _ = tube_radii(calibrations, report.plan.controls, report.problem,
                           build.nominal_model(config.system), report.alpha)
     return replace(report, tube_radii=radii)
-
-
-def register(app: typer.Typer) -> None:
-    """Add ``export-plans`` and ``certify`` to the command line."""
-    app.command("export-plans", cls=PlainUsage)(export_plans)
-    app.command("certify", cls=PlainUsage)(certify)

@@ -7,8 +7,11 @@ would overwrite an input) fails in one line at once, not after minutes of comput
   that would overwrite one, or that holds files of the user's but no run (unless ``--force``).
 - :func:`check_planners_installed`, :func:`check_torch_installed`: an optional dependency
   that is missing (OMPL's planners, torch for training), with the install command.
-- :func:`check_certifiable`: a level so strict that no calibration of the config's size can
-  give a finite radius (``--alpha 1e-30``).
+- :func:`check_alpha`, :func:`check_certifiable`, :func:`check_calibrated_level`: a level
+  outside ``(0, 1)``, one so strict that no calibration of the config's size can give a finite
+  radius (``--alpha 1e-30``), one at which a per-level calibration is not made.
+- :func:`check_sampleable`: a problem distribution with no free start or goal;
+  :func:`chosen_planner`: a ``--planner`` the config cannot give options for.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
-from cct_drake.cli_errors import UsageError
+from cct_drake.cli.errors import UsageError
 from cct_drake.outputs import check_output_dir
 
 PLANNER_NAMES = ("rrt, trajopt, rrt+trajopt, ompl-rrt, ompl-kpiece or ompl-est (the ompl-* "
@@ -118,3 +121,43 @@ def check_certifiable(config, alpha: float) -> None:
             f"--alpha {alpha:g}: q would be infinite (nothing certifiable): the level needs at "
             f"least {needed:.3g} calibration scores and the config has {n_max} "
             f"(calibration.n_problems); choose --alpha of at least {smallest:.3g}")
+
+
+def check_alpha(alpha: float) -> None:
+    """Refuse a level ``alpha`` (``--alpha``) outside ``(0, 1)``."""
+    if not 0 < alpha < 1:
+        raise UsageError(f"--alpha must lie in (0, 1), got {alpha}")
+
+
+def check_calibrated_level(config, alpha: float) -> None:
+    """Refuse, before calibrating, an ``--alpha`` that the config's calibration will not hold:
+    a deployment-matched or ``auto`` calibration exists at the config's levels only."""
+    from cct_drake.config import AutoScoreConfig
+    from cct_drake.conformal.levels import level_key
+
+    by_level = (config.calibration.method == "deployment-matched"
+                or config.calibration.score[0].name == AutoScoreConfig.name)
+    levels = {level_key(a) for a in config.evaluation.alphas}
+    if by_level and level_key(alpha) not in levels:
+        known = ", ".join(f"{a:g}" for a in sorted(levels))
+        raise UsageError(f"--alpha {alpha:g}: this config calibrates per level, at alphas "
+                         f"{known} only (evaluation.alphas)")
+
+
+def check_sampleable(config) -> None:
+    """Draw the first calibration and test problems, so that a distribution with no free
+    start or goal is refused before any work (and before a store exists)."""
+    from cct_drake.workflows import build
+
+    for role in ("calibration", "test"):
+        build.sample_problem(config, role, 0)
+
+
+def chosen_planner(config, name: str):
+    """The options of planner ``name`` as the config gives them (``--planner``)."""
+    from cct_drake.config import ConfigError
+
+    try:
+        return config.planner_named(name)
+    except ConfigError as err:
+        raise UsageError(f"--planner: {err}") from None
