@@ -16,26 +16,16 @@ from cct_drake.cli.checks import (
     config_inputs,
 )
 from cct_drake.cli.errors import reports_bad_input
-from cct_drake.cli.options import (
-    AddressOpt,
-    ConfigArg,
-    ExecutorOpt,
-    PlannerOpt,
-    QuietOpt,
-    WorkersOpt,
-)
-from cct_drake.cli.runs import BatchRun, store_at
+from cct_drake.cli.options import ConfigArg, PlannerOpt
+from cct_drake.cli.runs import BatchRun, batch_options, store_at
 from cct_drake.outputs import check_output_file
 
 
 @reports_bad_input
+@batch_options(resume=False)
 def calibrate(
     config_path: ConfigArg,
     out: Annotated[Path, typer.Option("--out", help="Calibration JSON to write.")],
-    workers: WorkersOpt = None,
-    quiet: QuietOpt = False,
-    executor: ExecutorOpt = "local",
-    address: AddressOpt = None,
     store_path: Annotated[
         Path | None,
         typer.Option("--store", help="SQLite result store: resumes and reuses calibrations."),
@@ -45,6 +35,8 @@ def calibrate(
     executions: recorded.ExecutionsOpt = None,
     missing: recorded.MissingOpt = "error",
     start_tolerance: recorded.StartTolOpt = 0.05,
+    *,
+    run: BatchRun,
 ):
     """Build the calibration set of CONFIG and write it to OUT, one JSON file.
 
@@ -70,7 +62,6 @@ def calibrate(
     check_planners_installed([config.planner.name])
     recorded.check_record_options(plans, executions, store_path)
     started, start = time.time(), time.perf_counter()
-    run = BatchRun(workers, quiet, executor, address)
     if plans is not None:
         with run.executor_pool() as ex:
             calibrations = recorded.recorded_calibrations(

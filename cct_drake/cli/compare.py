@@ -15,29 +15,18 @@ from cct_drake.cli.checks import (
     run_inputs,
 )
 from cct_drake.cli.errors import reports_bad_input
-from cct_drake.cli.options import (
-    AddressOpt,
-    ConfigArg,
-    ExecutorOpt,
-    ForceOpt,
-    QuietOpt,
-    ResultDirOpt,
-    ResumeOpt,
-    WorkersOpt,
-)
-from cct_drake.cli.runs import BatchRun, warn_unplanned
+from cct_drake.cli.options import ConfigArg, ForceOpt, ResultDirOpt
+from cct_drake.cli.runs import BatchRun, batch_options, warn_unplanned
 
 
 @reports_bad_input
+@batch_options()
 def compare(
     config_path: ConfigArg,
     out: ResultDirOpt,
-    workers: WorkersOpt = None,
-    quiet: QuietOpt = False,
-    executor: ExecutorOpt = "local",
-    address: AddressOpt = None,
-    resume: ResumeOpt = False,
     force: ForceOpt = False,
+    *,
+    run: BatchRun,
 ):
     """Compare the config's planners on the same problems: compare.csv, compare.png.
 
@@ -52,14 +41,13 @@ def compare(
     from cct_drake.workflows.summary_text import COMPARE_RATES, summary_text
 
     config = load_config(config_path)
-    check_run_dir(out, run_inputs(config_path, config, out, resume), force)
+    check_run_dir(out, run_inputs(config_path, config, out, run.resume), force)
     check_planners_installed(compared_planners(config))
     check_sampleable(config)
     run_dir = RunDirectory(out, config, "compare")
-    run = BatchRun(workers, quiet, executor, address, resume)
     started, start = time.time(), time.perf_counter()
     with run.running_in(run_dir) as (ex, store):
-        result = run_comparison(config, workers, progress=run.progress, store=store,
+        result = run_comparison(config, run.workers, progress=run.progress, store=store,
                                 executor=ex)
     elapsed = time.perf_counter() - start
     run_dir.write_table(result.results, "results.csv")

@@ -15,31 +15,19 @@ from cct_drake.cli.checks import (
     run_inputs,
 )
 from cct_drake.cli.errors import reports_bad_input
-from cct_drake.cli.options import (
-    AddressOpt,
-    CacheOpt,
-    ConfigArg,
-    ExecutorOpt,
-    ForceOpt,
-    QuietOpt,
-    ResultDirOpt,
-    ResumeOpt,
-    WorkersOpt,
-)
-from cct_drake.cli.runs import BatchRun, store_at, warn_unplanned
+from cct_drake.cli.options import CacheOpt, ConfigArg, ForceOpt, ResultDirOpt
+from cct_drake.cli.runs import BatchRun, batch_options, store_at, warn_unplanned
 
 
 @reports_bad_input
+@batch_options()
 def experiment(
     config_path: ConfigArg,
     out: ResultDirOpt,
-    workers: WorkersOpt = None,
-    quiet: QuietOpt = False,
-    executor: ExecutorOpt = "local",
-    address: AddressOpt = None,
-    resume: ResumeOpt = False,
     cache: CacheOpt = None,
     force: ForceOpt = False,
+    *,
+    run: BatchRun,
 ):
     """Run the paper's experiment for CONFIG: results.csv, summary.csv, figure, calibrations.
 
@@ -50,11 +38,10 @@ def experiment(
     from cct_drake.config import load_config
 
     config = load_config(config_path)
-    check_run_dir(out, run_inputs(config_path, config, out, resume, cache=cache), force)
+    check_run_dir(out, run_inputs(config_path, config, out, run.resume, cache=cache), force)
     check_planners_installed([config.planner.name])
     check_sampleable(config)
-    result, elapsed = run_experiment_to(config, out, BatchRun(workers, quiet, executor, address,
-                                                              resume), cache)
+    result, elapsed = run_experiment_to(config, out, run, cache)
     from cct_drake.workflows.summary_text import EXPERIMENT_RATES, summary_text
 
     typer.echo(summary_text(result.summary, ["beta"], EXPERIMENT_RATES))

@@ -13,31 +13,18 @@ from cct_drake.cli.checks import check_planners_installed, check_run_dir, check_
 from cct_drake.cli.configs import shipped_configs
 from cct_drake.cli.errors import UsageError, reports_bad_input
 from cct_drake.cli.experiment import run_experiment_to
-from cct_drake.cli.options import (
-    AddressOpt,
-    CacheOpt,
-    ExecutorOpt,
-    ForceOpt,
-    QuietOpt,
-    ResultDirOpt,
-    ResumeOpt,
-    WorkersOpt,
-)
-from cct_drake.cli.runs import BatchRun
+from cct_drake.cli.options import CacheOpt, ForceOpt, ResultDirOpt
+from cct_drake.cli.runs import BatchRun, batch_options
 
 
 @reports_bad_input
+@batch_options()
 def reproduce(
     out: ResultDirOpt,
     configs: Annotated[
         Path | None, typer.Option("--configs", help="Folder holding dubins.yaml and "
                                   "quadrotor.yaml.", show_default="the shipped configs")
     ] = None,
-    workers: WorkersOpt = None,
-    quiet: QuietOpt = False,
-    executor: ExecutorOpt = "local",
-    address: AddressOpt = None,
-    resume: ResumeOpt = False,
     cache: CacheOpt = None,
     draws: Annotated[
         int, typer.Option("--draws", min=1, help="Independent calibration draws per case study "
@@ -45,6 +32,8 @@ def reproduce(
                           "the mean and spread of every cell over them.")
     ] = 1,
     force: ForceOpt = False,
+    *,
+    run: BatchRun,
 ):
     """Run the paper's case studies and write its Figure, summary.csv and report.md.
 
@@ -61,7 +50,6 @@ def reproduce(
 
     case_studies, missing = _case_studies(configs or shipped_configs(), out, cache, force)
     out.mkdir(parents=True, exist_ok=True)
-    run = BatchRun(workers, quiet, executor, address, resume)
     summaries, runs, spreads = {}, {}, {}
     for name, path, config in case_studies:
         per_draw, elapsed = [], 0.0
@@ -76,7 +64,7 @@ def reproduce(
         summaries[name] = per_draw[0] if draws == 1 else mean_over_draws(per_draw)
         if draws > 1:
             spreads[name] = pd.concat(per_draw, ignore_index=True)
-        runs[name] = {"config": str(path), "elapsed_s": elapsed, "resumed": resume,
+        runs[name] = {"config": str(path), "elapsed_s": elapsed, "resumed": run.resume,
                       "draws": draws}
     _write_reproduction(out, case_studies, summaries, spreads, runs, missing)
 

@@ -8,14 +8,17 @@ to its steps instead of five.
 
 from __future__ import annotations
 
+import inspect
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import wraps
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import typer
 
 from cct_drake.cli.errors import UsageError
+from cct_drake.cli.options import AddressOpt, ExecutorOpt, QuietOpt, ResumeOpt, WorkersOpt
 
 if TYPE_CHECKING:  # the commands import the workflows on use: --help stays fast without them
     from cct_drake.workflows.run_directory import RunDirectory
@@ -85,6 +88,38 @@ class BatchRun:
                          address=self.address, workers=workers, resumed=self.resume,
                          elapsed_s=round(elapsed, 2))
         run_dir.write_record(calibrations, run)
+
+
+BATCH_OPTIONS = {"workers": (WorkersOpt, None), "quiet": (QuietOpt, False),
+                 "executor": (ExecutorOpt, "local"), "address": (AddressOpt, None),
+                 "resume": (ResumeOpt, False)}
+"""The batch options, each parameter's name, its option and its default, in --help's order."""
+
+
+def batch_options(*, resume: bool = True):
+    """Decorate a command that takes ``run: BatchRun``: its ``--help`` and its command line get
+    the batch options (:data:`BATCH_OPTIONS`; ``--resume`` only with ``resume``) after its
+    first two parameters, and it receives their values as ``run``."""
+    names = [name for name in BATCH_OPTIONS if resume or name != "resume"]
+    added = [inspect.Parameter(name, inspect.Parameter.POSITIONAL_OR_KEYWORD,
+                               annotation=BATCH_OPTIONS[name][0], default=BATCH_OPTIONS[name][1])
+             for name in names]
+
+    def decorate(command):
+        own = [param for name, param in inspect.signature(command, eval_str=True)
+               .parameters.items() if name != "run"]
+
+        @wraps(command)
+        def with_run(*args, **kwargs):
+            run = BatchRun(**{name: kwargs.pop(name) for name in names})
+            return command(*args, run=run, **kwargs)
+
+        shown = [*own[:2], *added, *own[2:]]
+        with_run.__signature__ = inspect.Signature(shown)
+        with_run.__annotations__ = {param.name: param.annotation for param in shown}
+        return with_run
+
+    return decorate
 
 
 @contextmanager
