@@ -42,6 +42,33 @@ def _cell(px, py, box):
     return ci * GRID + cj
 
 
+@nb.njit(cache=True, _nrt=False)
+def _node_distance(states, depth, k, sample, weights, wrap, time_weight, bound):
+    """The nearest-node metric from node ``k`` to ``sample``, summed until it exceeds ``bound``.
+
+    The weighted squared distance of the states (angles, where ``wrap``, compared modulo 2π)
+    plus ``time_weight · depth[k]²`` (the node's plan time in steps, squared). Once the sum
+    exceeds ``bound`` (the best distance so far) the node cannot be the nearest and the partial
+    sum is returned: every term is non-negative, so the comparison with ``bound`` comes out as
+    for the whole sum. Compiled without numba's reference counting (``_nrt=False``; it
+    allocates nothing): with it, every call updated the count of each array it takes, which
+    made both scans six times slower (measured; inlining the function keeps those updates).
+    """
+    dist = 0.0
+    if time_weight > 0.0:  # the classical metric skips the term (measured ~10 % faster)
+        dist = time_weight * depth[k] * depth[k]
+    for d in range(sample.shape[0]):
+        diff = abs(states[k, d] - sample[d])
+        if wrap[d]:
+            diff = diff % TWO_PI
+            if diff > np.pi:
+                diff = TWO_PI - diff
+        dist += weights[d] * diff * diff
+        if dist > bound:
+            break
+    return dist
+
+
 @nb.njit(cache=True)
 def _nearest_grid(states, depth, sample, weights, wrap, time_weight, pos_i, pos_j, box, head,
                   next_in_cell):
@@ -53,11 +80,8 @@ def _nearest_grid(states, depth, sample, weights, wrap, time_weight, pos_i, pos_
     search stops at the first ring of cells that lies wholly beyond it (the time term
     ``time_weight · depth²`` only adds to a node's distance, so the bounds hold with it;
     bucketing the nodes by depth as well, or bounding a cell by its shallowest node, measured
-    slower). The distance loop is
-    written out here and in the kernel because a numba helper taking the arrays costs a
-    reference-count update per call, which made the scans several times slower.
+    slower).
     """
-    n = sample.shape[0]
     px, py = sample[pos_i], sample[pos_j]
     ci, cj = _cell_coords(px, py, box)
     cx = (box[2] - box[0]) / GRID
@@ -65,7 +89,6 @@ def _nearest_grid(states, depth, sample, weights, wrap, time_weight, pos_i, pos_
     wx, wy = weights[pos_i], weights[pos_j]
     best = -1
     best_d = np.inf
-    timed = time_weight > 0.0  # the classical metric skips the term (measured ~10 % faster)
     for r in range(GRID):
         # A cell r rings out is at least (r - 1) cell widths away along x or along y.
         gap = r - 1.0 if r > 0 else 0.0
@@ -82,18 +105,8 @@ def _nearest_grid(states, depth, sample, weights, wrap, time_weight, pos_i, pos_
                         dy = max(box[1] + j * cy - py, 0.0, py - (box[1] + (j + 1) * cy))
                         if wx * dx * dx + wy * dy * dy <= best_d:
                             while k >= 0:
-                                dist = 0.0
-                                if timed:
-                                    dist = time_weight * depth[k] * depth[k]
-                                for d in range(n):
-                                    diff = abs(states[k, d] - sample[d])
-                                    if wrap[d]:
-                                        diff = diff % TWO_PI
-                                        if diff > np.pi:
-                                            diff = TWO_PI - diff
-                                    dist += weights[d] * diff * diff
-                                    if dist > best_d:
-                                        break
+                                dist = _node_distance(states, depth, k, sample, weights, wrap,
+                                                      time_weight, best_d)
                                 if dist < best_d or (dist == best_d and k < best):
                                     best_d = dist
                                     best = k
@@ -167,7 +180,6 @@ def rrt_kernel(
     next_in_cell = np.full(cap, -1, np.int64)
     head[_cell(x_init[pos_i], x_init[pos_j], box)] = 0
 
-    timed = time_weight > 0.0  # the classical metric skips the term (measured ~10 % faster)
     sample = np.empty(n)
     u = np.empty(m)
     x = np.empty(n)
@@ -192,18 +204,8 @@ def rrt_kernel(
             best = 0
             best_d = np.inf
             for k in range(n_nodes):
-                dist = 0.0
-                if timed:
-                    dist = time_weight * depth[k] * depth[k]
-                for d in range(n):
-                    diff = abs(states[k, d] - sample[d])
-                    if wrap[d]:
-                        diff = diff % TWO_PI
-                        if diff > np.pi:
-                            diff = TWO_PI - diff
-                    dist += weights[d] * diff * diff
-                    if dist >= best_d:
-                        break
+                dist = _node_distance(states, depth, k, sample, weights, wrap, time_weight,
+                                      best_d)
                 if dist < best_d:
                     best_d = dist
                     best = k
