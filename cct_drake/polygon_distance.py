@@ -101,9 +101,15 @@ def _edge_closest(px, py, ax, ay, bx, by):
     return np.sqrt(d2), cx, cy
 
 
-@nb.njit(cache=True)
-def point_polygon_closest(px, py, vertices, lo, hi):
-    """``(signed distance, closest boundary point x, y)`` of ``p`` to polygon ``lo:hi``."""
+@nb.njit(cache=True, _nrt=False)
+def _polygon_scan(px, py, vertices, lo, hi, rooted):
+    """``(inside, least edge distance, its closest point x, y)`` of ``p`` and polygon ``lo:hi``.
+
+    ``inside`` is the even-odd rule's; the distance is the least squared one, or with
+    ``rooted`` the least of each edge's distance (the first edge attaining it gives the
+    point). Compiled without numba's reference counting (it allocates nothing), so that a call
+    per polygon costs no update of ``vertices``' count.
+    """
     best = np.inf
     cx = cy = 0.0
     inside = False
@@ -113,10 +119,19 @@ def point_polygon_closest(px, py, vertices, lo, hi):
         bx, by = vertices[i, 0], vertices[i, 1]
         if (ay > py) != (by > py) and px < ax + (py - ay) * (bx - ax) / (by - ay):
             inside = not inside
-        d, qx, qy = _edge_closest(px, py, ax, ay, bx, by)
+        d, qx, qy = _edge_closest_squared(px, py, ax, ay, bx, by)
+        if rooted:
+            d = np.sqrt(d)
         if d < best:
             best, cx, cy = d, qx, qy
         j = i
+    return inside, best, cx, cy
+
+
+@nb.njit(cache=True)
+def point_polygon_closest(px, py, vertices, lo, hi):
+    """``(signed distance, closest boundary point x, y)`` of ``p`` to polygon ``lo:hi``."""
+    inside, best, cx, cy = _polygon_scan(px, py, vertices, lo, hi, True)
     return (-best if inside and best > 0.0 else best), cx, cy
 
 
@@ -129,18 +144,7 @@ def point_polygon_distance(px, py, vertices, lo, hi):
     correctly rounded and monotone, the root of the least is the least of the roots. (The
     clearance's hot path: the RRT calls it for every polygon near every propagated state.)
     """
-    best = np.inf
-    inside = False
-    j = hi - 1
-    for i in range(lo, hi):
-        ax, ay = vertices[j, 0], vertices[j, 1]
-        bx, by = vertices[i, 0], vertices[i, 1]
-        if (ay > py) != (by > py) and px < ax + (py - ay) * (bx - ax) / (by - ay):
-            inside = not inside
-        d2 = _edge_closest_squared(px, py, ax, ay, bx, by)[0]
-        if d2 < best:
-            best = d2
-        j = i
+    inside, best, _, _ = _polygon_scan(px, py, vertices, lo, hi, False)
     best = np.sqrt(best)
     return -best if inside and best > 0.0 else best
 
