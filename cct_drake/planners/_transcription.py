@@ -190,6 +190,46 @@ def near_shapes(problem: PlanningProblem, states: np.ndarray, n_knots: int, hold
                      for g in range(n_groups)])
 
 
+def add_segment_groups(prog, dynamics: Dynamics, problem: PlanningProblem, x, u,
+                       hold_steps: int, eps: float, group: int,
+                       active: np.ndarray) -> list[SegmentGroupConstraint]:
+    """Add to ``prog`` one :class:`SegmentGroupConstraint` per ``group`` segments of the knot
+    variables ``x`` ``(K + 1, n)`` and ``u`` ``(K, m)``, each on its ``active`` shapes (one
+    row of ``active`` per group); returns them in order."""
+    n_knots = len(u)
+    constraints = []
+    for k0 in range(0, n_knots, group):
+        k1 = min(k0 + group, n_knots)
+        shapes = np.flatnonzero(active[k0 // group])
+        con = SegmentGroupConstraint(dynamics, problem, k0, k1, hold_steps, eps, shapes)
+        lower, upper = con.bounds()
+        variables = np.concatenate([np.hstack([x[k0:k1], u[k0:k1]]).ravel(), x[k1]])
+        prog.AddConstraint(con, lower, upper, variables, description=f"segments {k0}-{k1 - 1}")
+        constraints.append(con)
+    return constraints
+
+
+def add_goal_constraint(prog, problem: PlanningProblem, n_steps: int, p_end,
+                        eps: float) -> None:
+    """Add to ``prog`` the terminal constraint on the end position variables ``p_end``: the
+    tube at ``T = n_steps`` inside the goal, ``eps`` to spare."""
+    goal_radius = problem.tube.goal_radius(problem.goal.radius, n_steps) - eps
+    ends = problem.tube.segment_ends(n_steps)
+    if problem.goal_region is not None:
+        prog.AddConstraint(GoalRegionConstraint(problem, n_steps),
+                           [problem.tube.offsets[n_steps] + eps], [np.inf], p_end,
+                           description="goal")
+    elif ends:
+        for end in ends:
+            prog.AddConstraint(GoalConstraint(problem, n_steps, end), [-np.inf],
+                               [goal_radius], p_end, description="goal")
+    else:
+        # ||p_T - g||^2 <= r^2, as 0.5 p' (2I) p - 2 g'p <= r^2 - g'g
+        g = np.asarray(problem.goal.center)
+        prog.AddQuadraticConstraint(2 * np.eye(2), -2 * g, -np.inf,
+                                    goal_radius**2 - g @ g, p_end)
+
+
 class GoalRegionConstraint:
     """The terminal tube's least inside distance to a polygon goal
     (:func:`geometry.goal_region_term`), bounded below by the offset ``m_T`` plus ``eps``."""

@@ -34,7 +34,7 @@ iteration count).
 the knot variables, so that costs and constraints can be added) and :meth:`TrajoptPlanner.solve`
 solves it; :meth:`TrajoptPlanner.plan` does both from a straight-line initial guess and
 :meth:`TrajoptPlanner.plan_from` from any guess (see :mod:`cct_drake.planners.seeded`).
-This module (about 420 lines) is the one job of building and solving a program; the
+This module (about 430 lines) is the one job of building and solving a program; the
 constraints it adds live in :mod:`~cct_drake.planners._transcription` and its options in
 :mod:`~cct_drake.planners.trajopt_options`.
 
@@ -62,9 +62,8 @@ from pydrake.solvers import IpoptSolver, MathematicalProgram, SnoptSolver, Solve
 
 from cct_drake.dynamics import Dynamics
 from cct_drake.planners._transcription import (
-    GoalConstraint,
-    GoalRegionConstraint,
-    SegmentGroupConstraint,
+    add_goal_constraint,
+    add_segment_groups,
     near_shapes,
 )
 from cct_drake.planners.base import InitialGuess, Planner, PlanResult, PlanStatus
@@ -186,6 +185,27 @@ class TrajoptPlanner(Planner):
         """
         start = time.perf_counter()
         d, o = self.dynamics, self.options
+        guess_x, guess_u, n_knots = self._checked_guess(problem, initial_guess)
+        prog = MathematicalProgram()
+        x = prog.NewContinuousVariables(n_knots + 1, d.state_dim, "x")
+        u = prog.NewContinuousVariables(n_knots, d.control_dim, "u")
+        self._add_bounds(prog, problem, x, u)
+        if active is None:
+            active = near_shapes(problem, guess_x, n_knots, o.hold_steps,
+                                 o.segments_per_constraint, o.active_distance)
+        constraints = add_segment_groups(prog, d, problem, x, u, o.hold_steps, o.eps,
+                                         o.segments_per_constraint, active)
+        add_goal_constraint(prog, problem, n_knots * o.hold_steps,
+                            x[n_knots, list(problem.position_indices)], o.eps)
+        self._add_cost(prog, problem, x, u)
+        self._set_guess(prog, x, u, guess_x, guess_u)
+        return TrajoptProgram(prog, x, u, o.hold_steps, problem, constraints, active,
+                              time.perf_counter() - start)
+
+    def _checked_guess(self, problem: PlanningProblem, initial_guess: InitialGuess):
+        """The guess's states ``(T+1, n)`` and controls ``(T, m)`` as floats, and the number of
+        knots ``K`` (``T`` rounded up to ``h``, within the horizon); see :meth:`build`."""
+        d, o = self.dynamics, self.options
         n, m, h = d.state_dim, d.control_dim, o.hold_steps
         guess_x = np.asarray(initial_guess.states, dtype=float)
         guess_u = np.asarray(initial_guess.controls, dtype=float)
@@ -194,42 +214,39 @@ class TrajoptPlanner(Planner):
         n_knots = min(max(1, math.ceil(len(guess_u) / h)), problem.horizon // h)
         if n_knots < 1:
             raise ValueError(f"horizon {problem.horizon} is shorter than hold_steps {h}")
-        n_steps = n_knots * h
-        if problem.goal_room()[n_steps] - o.eps <= 0:
-            raise ValueError(f"the tightened goal is empty at T = {n_steps}")
+        if problem.goal_room()[n_knots * h] - o.eps <= 0:
+            raise ValueError(f"the tightened goal is empty at T = {n_knots * h}")
+        return guess_x, guess_u, n_knots
 
-        prog = MathematicalProgram()
-        x = prog.NewContinuousVariables(n_knots + 1, n, "x")
-        u = prog.NewContinuousVariables(n_knots, m, "u")
+    def _add_bounds(self, prog: MathematicalProgram, problem: PlanningProblem, x, u) -> None:
+        """``x_0 = x_init``, the control bounds and the finite state bounds (``eps`` inside)."""
+        d, eps, n_knots = self.dynamics, self.options.eps, len(u)
         prog.AddBoundingBoxConstraint(problem.x_init, problem.x_init, x[0])
         prog.AddBoundingBoxConstraint(np.tile(d.control_lower, n_knots),
                                       np.tile(d.control_upper, n_knots), u.ravel())
-        lo, hi = d.state_lower + o.eps, d.state_upper - o.eps
+        lo, hi = d.state_lower + eps, d.state_upper - eps
         if np.any(np.isfinite(lo) | np.isfinite(hi)):
             prog.AddBoundingBoxConstraint(np.tile(lo, n_knots), np.tile(hi, n_knots),
                                           x[1:].ravel())
-        group = o.segments_per_constraint
-        if active is None:
-            active = near_shapes(problem, guess_x, n_knots, h, group, o.active_distance)
-        constraints = []
-        for k0 in range(0, n_knots, group):
-            k1 = min(k0 + group, n_knots)
-            shapes = np.flatnonzero(active[k0 // group])
-            con = SegmentGroupConstraint(d, problem, k0, k1, h, o.eps, shapes)
-            lower, upper = con.bounds()
-            variables = np.concatenate([np.hstack([x[k0:k1], u[k0:k1]]).ravel(), x[k1]])
-            prog.AddConstraint(con, lower, upper, variables,
-                               description=f"segments {k0}-{k1 - 1}")
-            constraints.append(con)
-        _add_goal(prog, problem, n_steps, x[n_knots, list(problem.position_indices)], o.eps)
-        if o.cost == "control-effort":
-            prog.AddQuadraticCost(2 * h * d.dt * np.eye(n_knots * m), np.zeros(n_knots * m),
-                                  u.ravel(), is_convex=True)
+
+    def _add_cost(self, prog: MathematicalProgram, problem: PlanningProblem, x, u) -> None:
+        """The ``cost`` option's: the control effort ``sum h dt ||u_k||^2`` or the length of
+        the polyline through the knot positions."""
+        d, h, size = self.dynamics, self.options.hold_steps, u.size
+        if self.options.cost == "control-effort":
+            prog.AddQuadraticCost(2 * h * d.dt * np.eye(size), np.zeros(size), u.ravel(),
+                                  is_convex=True)
         else:
             positions = x[:, list(problem.position_indices)]
             prog.AddCost(_polyline_length, positions.ravel())
 
-        # The guess: knot states read off the guess, controls averaged over each segment.
+    def _set_guess(self, prog: MathematicalProgram, x, u, guess_x: np.ndarray,
+                   guess_u: np.ndarray) -> None:
+        """The solver's start: knot states read off the guess, controls averaged over each
+        segment (the guess's last control held to fill a short guess)."""
+        d, h = self.dynamics, self.options.hold_steps
+        n_knots, m = u.shape
+        n_steps = n_knots * h
         idx = np.minimum(np.arange(n_knots + 1) * h, len(guess_u))
         pad = n_steps - len(guess_u)
         filler = guess_u[-1:] if len(guess_u) else d.control_mid[None]
@@ -237,8 +254,6 @@ class TrajoptPlanner(Planner):
         u0 = np.clip(held.reshape(n_knots, h, m).mean(axis=1), d.control_lower, d.control_upper)
         prog.SetInitialGuess(x, guess_x[idx])
         prog.SetInitialGuess(u, u0)
-        return TrajoptProgram(prog, x, u, h, problem, constraints, active,
-                              time.perf_counter() - start)
 
     # ------------------------------------------------------------------ solving
     def _make_solver(self):
@@ -404,26 +419,6 @@ class TrajoptPlanner(Planner):
         guess = InitialGuess(np.repeat(x_init[None], horizon + 1, axis=0),
                              np.repeat(d.control_mid[None], horizon, axis=0))
         self.plan_from(problem, guess)
-
-
-def _add_goal(prog: MathematicalProgram, problem: PlanningProblem, n_steps: int, p_end,
-              eps: float) -> None:
-    """The terminal constraint: the tube at ``T`` inside the goal, ``eps`` to spare."""
-    goal_radius = problem.tube.goal_radius(problem.goal.radius, n_steps) - eps
-    ends = problem.tube.segment_ends(n_steps)
-    if problem.goal_region is not None:
-        prog.AddConstraint(GoalRegionConstraint(problem, n_steps),
-                           [problem.tube.offsets[n_steps] + eps], [np.inf], p_end,
-                           description="goal")
-    elif ends:
-        for end in ends:
-            prog.AddConstraint(GoalConstraint(problem, n_steps, end), [-np.inf],
-                               [goal_radius], p_end, description="goal")
-    else:
-        # ||p_T - g||^2 <= r^2, as 0.5 p' (2I) p - 2 g'p <= r^2 - g'g
-        g = np.asarray(problem.goal.center)
-        prog.AddQuadraticConstraint(2 * np.eye(2), -2 * g, -np.inf,
-                                    goal_radius**2 - g @ g, p_end)
 
 
 def _polyline_length(z):
