@@ -90,12 +90,31 @@ def validation_errors(network: MLPNetwork, data: TransitionData) -> dict:
 
 def train_nominal(config: TrainConfig, progress: bool = True) -> MLPNetwork:
     """Generate data, train ``h_φ`` and return it with its validation errors in the metadata."""
-    import torch
-
     start = time.perf_counter()
     dynamics = PlanarQuadrotor(quadrotor_params(config.system, stochastic=False))
     if any(not 0 <= i < dynamics.state_dim for i in config.network.state_inputs):
         raise ValueError(f"network.state_inputs: indices must lie in [0, {dynamics.state_dim})")
+    train, val = _split_transitions(config, dynamics)
+    idx = list(config.network.state_inputs)
+    inputs = np.concatenate([train.states[:, idx], train.controls], axis=1)
+    targets = train.next_states - train.states
+    in_mean, in_std = inputs.mean(axis=0), inputs.std(axis=0)
+    out_mean, out_std = targets.mean(axis=0), targets.std(axis=0)
+    module = _fit(config, (inputs - in_mean) / in_std, (targets - out_mean) / out_std, progress)
+    network = MLPNetwork.from_torch(module, idx, in_mean, in_std, out_mean, out_std)
+    metadata = {
+        "system": config.system.model_dump(mode="json"),
+        "train_config": config.model_dump(mode="json"),
+        "n_train_transitions": len(train),
+        "validation": validation_errors(network, val),
+        "training_time_s": round(time.perf_counter() - start, 1),
+    }
+    return replace(network, metadata=metadata)
+
+
+def _split_transitions(config: TrainConfig, dynamics: PlanarQuadrotor):
+    """The training and validation transitions of ``config.data``, split by whole trajectory
+    (drawn from ``config.seed``)."""
     rng = np.random.default_rng(config.seed)
     d = config.data
     trajectories = generate_transitions(dynamics, d.n_trajectories, d.steps_per_trajectory,
@@ -106,21 +125,22 @@ def train_nominal(config: TrainConfig, progress: bool = True) -> MLPNetwork:
     train = _stack([trajectories[i] for i in order[n_val:]])
     if len(train) == 0 or len(val) == 0:
         raise ValueError("data: no transitions stay within the state bounds")
+    return train, val
 
-    idx = list(config.network.state_inputs)
-    inputs = np.concatenate([train.states[:, idx], train.controls], axis=1)
-    targets = train.next_states - train.states
-    in_mean, in_std = inputs.mean(axis=0), inputs.std(axis=0)
-    out_mean, out_std = targets.mean(axis=0), targets.std(axis=0)
-    sizes = [inputs.shape[1], *config.network.hidden, dynamics.state_dim]
 
+def _fit(config: TrainConfig, inputs: np.ndarray, targets: np.ndarray, progress: bool):
+    """The torch MLP fitted to the standardised ``inputs`` ``(N, in)`` and increments
+    ``targets`` ``(N, n)`` as ``config.training`` says (see the module docstring)."""
+    import torch
+
+    sizes = [inputs.shape[1], *config.network.hidden, targets.shape[1]]
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # one thread: reproducible sums, and fair to other processes
     try:
         torch.manual_seed(config.seed)
         module = build_torch_mlp(sizes).float()
-        x = torch.from_numpy(((inputs - in_mean) / in_std).astype(np.float32))
-        y = torch.from_numpy(((targets - out_mean) / out_std).astype(np.float32))
+        x = torch.from_numpy(inputs.astype(np.float32))
+        y = torch.from_numpy(targets.astype(np.float32))
         opt = config.training
         optimizer = torch.optim.Adam(module.parameters(), lr=opt.learning_rate)
         batches = -(-len(x) // opt.batch_size)
@@ -143,13 +163,4 @@ def train_nominal(config: TrainConfig, progress: bool = True) -> MLPNetwork:
                 print(f"epoch {epoch + 1}/{opt.epochs}: train mse {total / len(x):.3e}")
     finally:
         torch.set_num_threads(threads)
-
-    network = MLPNetwork.from_torch(module, idx, in_mean, in_std, out_mean, out_std)
-    metadata = {
-        "system": config.system.model_dump(mode="json"),
-        "train_config": config.model_dump(mode="json"),
-        "n_train_transitions": len(train),
-        "validation": validation_errors(network, val),
-        "training_time_s": round(time.perf_counter() - start, 1),
-    }
-    return replace(network, metadata=metadata)
+    return module
