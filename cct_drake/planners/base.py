@@ -179,6 +179,18 @@ class Planner(abc.ABC):
             )
         return PlanResult(PlanStatus.SOLVED, self.name, controls, states, elapsed, iterations)
 
+    def searched_plan(self, problem: PlanningProblem, search) -> PlanResult:
+        """The plan of a planner that searches: warmed up first (if nobody did; free after
+        the first call), the :meth:`infeasible` result if there is one, else
+        :meth:`searched` of ``search() -> (controls or None, iterations)``, timed from the
+        start."""
+        self.warm_up()
+        start = time.perf_counter()
+        infeasible = self.infeasible(problem, start)
+        if infeasible is not None:
+            return infeasible
+        return self.searched(problem, *search(), start)
+
     def infeasible(self, problem: PlanningProblem, started: float) -> PlanResult | None:
         """The INFEASIBLE result when ``problem`` cannot be solved by construction, else None.
 

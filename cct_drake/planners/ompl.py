@@ -63,7 +63,6 @@ checks, OMPL's spaces, propagator and goal, the planner) serve only each other.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 from functools import cache
 from typing import ClassVar
@@ -346,14 +345,19 @@ class OMPLPlanner(Planner):
 
     Example
     -------
+    The same generator state gives the same plan (OMPL is reseeded from it):
+
     >>> import numpy as np
     >>> from cct_drake.dynamics import Dubins
-    >>> from cct_drake.problems import PlanningProblem, Workspace, Circle
-    >>> problem = PlanningProblem(Workspace(0, 0, 25, 25), (), np.array([2.0, 12.5, 0.0]),
-    ...                           Circle((20.0, 12.5), 3.0), horizon=400)
-    >>> result = make_ompl_planner("ompl-rrt", Dubins()).plan(problem, np.random.default_rng(0))
-    >>> result.found, problem.solved_by(result.nominal_states)
+    >>> from cct_drake.problems import Circle, PlanningProblem, Workspace
+    >>> open_field = PlanningProblem(Workspace(0, 0, 25, 25), (), np.array([2.0, 12.5, 0.0]),
+    ...                              Circle((20.0, 12.5), 3.0), horizon=400)
+    >>> kpiece = make_ompl_planner("ompl-kpiece", Dubins())
+    >>> first, again = (kpiece.plan(open_field, np.random.default_rng(7)) for _ in range(2))
+    >>> first.found, open_field.solved_by(first.nominal_states)
     (True, True)
+    >>> np.array_equal(first.controls, again.controls)
+    True
     """
 
     def __init__(self, name: str, dynamics: Dynamics, options: OMPLOptions | None = None):
@@ -381,23 +385,21 @@ class OMPLPlanner(Planner):
         self.step.function(x, np.zeros(self.dynamics.control_dim), self.step.params, x.copy())
 
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
-        self.warm_up()  # if nobody did; free after the first call
-        start = time.perf_counter()
-        infeasible = self.infeasible(problem, start)
-        if infeasible is not None:
-            return infeasible
+        # OMPL's states wrap angles: only the numpy rollout of its controls counts.
+        return self.searched_plan(problem, lambda: self._search(problem, rng))
+
+    def _search(self, problem: PlanningProblem, rng: np.random.Generator):
+        """OMPL's search, seeded from ``rng``: ``(controls or None, iterations)``."""
         # OMPL refuses a seed of 0 and takes 32-bit seeds.
         _seed_ompl(int(rng.integers(1, 2**31 - 1)))
         level = ou.getLogLevel()
         ou.setLogLevel(ou.LogLevel.LOG_WARN)  # not OMPL's per-solve progress lines
         search = _Search(self, problem)
         try:
-            controls, iterations = search.solve(self.options.max_iterations)
+            return search.solve(self.options.max_iterations)
         finally:
             ou.setLogLevel(level)
             search.release()
-        # OMPL's states wrap angles: only the numpy rollout of its controls counts.
-        return self.searched(problem, controls, iterations, start)
 
 
 def make_ompl_planner(name: str, dynamics: Dynamics,

@@ -14,7 +14,6 @@ against the problem, so the states a caller sees are those every other component
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 from typing import Annotated, ClassVar, Literal
 
@@ -164,13 +163,8 @@ class RRTPlanner(Planner):
         _compile_for(self._compiled, self.dynamics)
 
     def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
-        self.warm_up()  # if nobody did; free after the first call
-        start = time.perf_counter()
-        infeasible = self.infeasible(problem, start)
-        if infeasible is not None:
-            return infeasible
-        controls, iterations = self._search(problem, int(rng.integers(2**31 - 1)))
-        return self.searched(problem, controls, iterations, start)
+        return self.searched_plan(problem,
+                                  lambda: self._search(problem, int(rng.integers(2**31 - 1))))
 
     def _search(self, problem: PlanningProblem, seed: int):
         c, d, o = self._compiled, self.dynamics, self.options

@@ -40,12 +40,18 @@ constraints it adds live in :mod:`~cct_drake.planners._transcription` and its op
 
 Example
 -------
+Build the program, look at its knots, solve it (an obstacle lies on the straight line):
+
 >>> import numpy as np
 >>> from cct_drake.dynamics import Dubins
->>> from cct_drake.problems import PlanningProblem, Workspace, Circle
->>> problem = PlanningProblem(Workspace(0, 0, 25, 25), (), np.array([2.0, 12.5, 0.0]),
-...                           Circle((20.0, 12.5), 3.0), horizon=400)
->>> result = TrajoptPlanner(Dubins()).plan(problem, np.random.default_rng(0))
+>>> from cct_drake.problems import Circle, PlanningProblem, Workspace
+>>> problem = PlanningProblem(Workspace(0, 0, 25, 25), (Circle((11.0, 12.0), 2.0),),
+...                           np.array([2.0, 12.5, 0.0]), Circle((20.0, 12.5), 3.0), 400)
+>>> planner = TrajoptPlanner(Dubins())
+>>> program = planner.build(problem, straight_line_guess(problem, planner.dynamics, 1.0))
+>>> program.knot_states.shape, program.knot_controls.shape, program.n_steps
+((19, 3), (18, 1), 180)
+>>> result = planner.solve(program)
 >>> result.found, problem.solved_by(result.nominal_states)
 (True, True)
 """
