@@ -18,7 +18,8 @@ made before any work and the printed output, one module per job:
   :mod:`~cct_drake.cli.train` (``train-nominal``), :mod:`~cct_drake.cli.configs` (with where
   the shipped configs are), :mod:`~cct_drake.cli.recorded` (``export-plans``, ``certify`` and
   ``calibrate``'s record options);
-- :mod:`~cct_drake.cli.runs`: how the batch commands run (executor, stores, run record);
+- :mod:`~cct_drake.cli.runs`: how the batch commands run (their shared options, executor,
+  stores, run record);
   :mod:`~cct_drake.cli.checks`: the checks made before any work;
   :mod:`~cct_drake.cli.errors`: how failures are reported.
 """

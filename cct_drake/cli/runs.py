@@ -1,9 +1,10 @@
 """How the batch commands (``calibrate``, ``experiment``, ``reproduce``, ``compare``) run: the
 executor their options name, the result stores they open, and the record they leave.
 
-:class:`BatchRun` holds the options every batch command takes the same way (``--workers``,
-``--quiet``, ``--executor``, ``--address``, ``--resume``), so that a command passes one value
-to its steps instead of five.
+:func:`batch_options` declares, once, the options every batch command takes the same way and
+at the same place (``--workers``, ``--quiet``, ``--executor``, ``--address`` and, where a run
+resumes, ``--resume``), and hands them to the command as one :class:`BatchRun`, which it passes
+to its steps instead of five values.
 """
 
 from __future__ import annotations
