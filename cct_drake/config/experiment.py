@@ -204,7 +204,7 @@ class CalibrationConfig(Section):
 
     ``method`` is the paper's ``sup-over-plans`` (a problem's score is the largest deviation
     over ``plans_per_problem`` plans of the original problem) or ``deployment-matched``
-    (:mod:`cct_drake.workflows.matched`: a pilot radius per level from the first
+    (:mod:`cct_drake.workflows.calibration.matched`: a pilot radius per level from the first
     ``pilot_fraction`` of the problems, refined by ``pilot_iterations`` fixed-point rounds and
     widened by ``pilot_margin``; the quantile from one deployed plan per remaining problem,
     planned on the problem tightened by the pilot). ``unplanned`` says what a problem without

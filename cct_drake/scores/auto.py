@@ -2,10 +2,10 @@
 
 ``auto`` chooses one of five scores (:func:`auto_candidates`) per level on the first
 ``fit_fraction`` of the calibration problems (the pilot split, with the deployment-matched
-method) and fresh selection problems (:mod:`cct_drake.workflows.auto_score`), and takes the
-chosen one's quantile on the others. It has no score class of its own: a calibration records
-the chosen score. A calibration problem records the envelope of each candidate under
-``auto/NAME`` (:func:`candidate_key`, :func:`measured_scores`).
+method) and fresh selection problems (:mod:`cct_drake.workflows.calibration.auto_score`), and
+takes the chosen one's quantile on the others. It has no score class of its own: a
+calibration records the chosen score. A calibration problem records the envelope of each
+candidate under ``auto/NAME`` (:func:`candidate_key`, :func:`measured_scores`).
 """
 
 from __future__ import annotations
@@ -23,7 +23,8 @@ from cct_drake.scores.time_profile import TimeNormalizedScoreConfig
 
 
 class AutoScoreConfig(ScoreConfig):
-    """The score :mod:`cct_drake.workflows.auto_score` chooses per level on the fit split.
+    """The score :mod:`~cct_drake.workflows.calibration.auto_score` chooses per level on the
+    fit split.
 
     A candidate's tube (its quantile on the fit split) is judged on ``judge_problems`` fresh
     problems of the distribution, drawn for the choice alone. ``choose_by`` is what it is
