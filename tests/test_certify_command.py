@@ -51,7 +51,7 @@ def dubins(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def quadrotor(tmp_path_factory):
-    from cct_drake.config.base import load_config as load
+    from cct_drake.config import load_config as load
 
     quick = load("experiments/configs/quadrotor_quick.yaml").model_dump(mode="json")
     quick["calibration"].update(n_problems=6, plans_per_problem=2)

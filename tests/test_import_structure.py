@@ -121,24 +121,6 @@ def test_the_graph_reader_sees_every_kind_of_import(tmp_path):
     assert circles(graph) == [["cct_drake.a", "cct_drake.c"]]
 
 
-TODAYS_CIRCLES = [
-    ["cct_drake.config.base", "cct_drake.config.experiment"],
-]
-"""The circle of today's package, closed by an import inside a function:
-``config.base.load_config`` imports ``config.experiment`` (which imports ``config.base``'s
-``parse_config``; the sections take ``Section`` from :mod:`cct_drake.sections`, off the
-circle)."""
-
-
-def test_no_import_circle_beyond_todays():
-    found = package_circles()
-    new = [c for c in found if not any(set(c) <= set(old) for old in TODAYS_CIRCLES)]
-    assert new == [], "new import circles: " + "; ".join(" <-> ".join(c) for c in new)
-
-
-@pytest.mark.xfail(strict=True, reason="today's one circle (TODAYS_CIRCLES) closes through "
-                   "config/base.py's load_config: issue 23 item 2 (one config mechanism) is not "
-                   "done yet")
 def test_the_package_has_no_import_circles():
     found = package_circles()
     assert found == [], "import circles: " + "; ".join(" <-> ".join(c) for c in found)

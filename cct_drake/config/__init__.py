@@ -9,13 +9,14 @@ up in :mod:`cct_drake.registry`. Unknown keys, wrong types and out-of-range valu
 that name the offending key; :func:`load_config` turns them into a one-line
 :class:`ConfigError`.
 
-Modules: :mod:`.base` (errors, loading), :mod:`.planners` (the trajopt sections and planner
-identities), :mod:`.execution`, :mod:`.experiment` (the whole config, the training config);
+Modules: :mod:`.base` (errors, validation), :mod:`.loading` (reading a config),
+:mod:`.planners` (the trajopt sections and planner identities), :mod:`.execution`,
+:mod:`.experiment` (the whole config, the training config);
 :mod:`cct_drake.sections` holds what every section shares. The built-in kinds' sections are
 exported here too.
 """
 
-from cct_drake.config.base import ConfigError, load_config, parse_config
+from cct_drake.config.base import ConfigError
 from cct_drake.config.experiment import (
     CALIBRATION_METHODS,
     PILOT_OPTIONS,
@@ -32,6 +33,7 @@ from cct_drake.config.experiment import (
     TrainNetworkConfig,
     TrainOptimizerConfig,
 )
+from cct_drake.config.loading import load_config, parse_config
 from cct_drake.config.planners import PlannerConfig, RRTConfig
 from cct_drake.dynamics.dubins_system import DubinsMismatchConfig, DubinsSystemConfig
 from cct_drake.dynamics.quadrotor_system import QuadrotorDynamicsConfig, QuadrotorSystemConfig

@@ -1,9 +1,10 @@
-"""Config errors and loading: one-line errors naming the key, YAML read strictly.
+"""Config errors and validation: one-line errors naming the key, YAML read strictly.
 
 The sections themselves are defined with the kinds they configure (:mod:`cct_drake.sections`
-holds what they share); :func:`load_config` reads a file into an
-:class:`~cct_drake.config.ExperimentConfig` (or another model) and turns a validation error
-into a one-line :class:`ConfigError`.
+holds what they share); :func:`validate` checks a mapping against a model and turns a
+validation error into a one-line :class:`ConfigError`, :func:`read_yaml` reads a file.
+:mod:`cct_drake.config.loading` puts them together for the experiment config; this module
+knows no model, so every config module can import it.
 """
 
 from __future__ import annotations
@@ -47,12 +48,10 @@ def _first_error(err: ValidationError, data) -> str:
     return f"{loc}: {msg}" if loc else msg
 
 
-def parse_config(data: dict, source: str = "config", model=None, context=None):
-    """Validate a config mapping as ``model`` (default :class:`ExperimentConfig`); raise
-    :class:`ConfigError` in one line. ``context`` reaches the validators (``config_dir``:
-    the folder relative paths in the config are read from)."""
-    if model is None:
-        from cct_drake.config.experiment import ExperimentConfig as model
+def validate(data, model, source: str = "config", context=None):
+    """Validate a config mapping as ``model``; raise :class:`ConfigError` in one line.
+    ``context`` reaches the validators (``config_dir``: the folder relative paths in the
+    config are read from)."""
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: expected a mapping at the top level")
     try:
@@ -81,11 +80,11 @@ _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
                                  _UniqueKeyLoader.construct_mapping)
 
 
-def load_config(path, model=None):
-    """Read and validate a YAML config file (an :class:`ExperimentConfig` by default)."""
-    path = Path(path)
+def read_yaml(path: Path):
+    """The YAML document of a config file; a one-line :class:`ConfigError` if it cannot be
+    read or parsed (a key given twice in a mapping is an error)."""
     try:
-        data = yaml.load(path.read_text(), Loader=_UniqueKeyLoader)
+        return yaml.load(path.read_text(), Loader=_UniqueKeyLoader)
     except IsADirectoryError:
         raise ConfigError(f"{path}: is a directory, not a config file") from None
     except OSError as err:
@@ -94,7 +93,6 @@ def load_config(path, model=None):
         raise ConfigError(f"{path}: not a text file") from None
     except yaml.YAMLError as err:
         raise ConfigError(f"{path}: not valid YAML ({_yaml_problem(err)})") from None
-    return parse_config(data, str(path), model, {"config_dir": path.parent})
 
 
 def _yaml_problem(err: yaml.YAMLError) -> str:

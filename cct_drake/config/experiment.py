@@ -31,7 +31,7 @@ from cct_drake.bounds import (
     PositiveIntRange,
     Probability,
 )
-from cct_drake.config.base import ConfigError, parse_config
+from cct_drake.config.base import ConfigError, validate
 from cct_drake.config.execution import ExecutionSection, default_execution, is_open_loop
 from cct_drake.config.planners import PlannerConfig
 from cct_drake.dynamics.quadrotor_system import QuadrotorDynamicsConfig
@@ -359,12 +359,13 @@ class ExperimentConfig(Section):
 
         Example
         -------
+        >>> from cct_drake.config import parse_config
         >>> cfg = parse_config({"system": {"name": "dubins", "betas": [0.1]}})
         >>> cfg.updated({"calibration": {"n_problems": 20}}).calibration.n_problems
         20
         """
-        return parse_config(_deep_merge(self.model_dump(mode="json"), changes), "updated config",
-                            context=self.problems.context())
+        return validate(_deep_merge(self.model_dump(mode="json"), changes), type(self),
+                        "updated config", self.problems.context())
 
 
 def _deep_merge(base: dict, changes: dict) -> dict:
