@@ -197,20 +197,29 @@ def test_report_verdict_is_na_on_few_plans():
     assert Claim("dubins", "p", "m", None, plans=2).verdict() == "n/a"
 
 
-def test_solve_writes_its_plot_and_animation(tmp_path):
+def test_solve_writes_its_plot_and_animation(tmp_path, monkeypatch):
+    """The GIF keeps one frame per ``ceil(steps / ANIMATION_FRAMES)`` steps, and the last; a
+    cap of 12 frames instead of 60 renders five times fewer frames and checks the same wiring."""
+    import json
+
     from typer.testing import CliRunner
 
-    from cct_drake.cli import app
+    from cct_drake import cli
 
+    monkeypatch.setattr(cli, "ANIMATION_FRAMES", 12)
     plot, gif = tmp_path / "solve.png", tmp_path / "run.gif"  # problem 0 has a plan at 0.5
-    result = CliRunner().invoke(app, [
+    report = tmp_path / "solve.json"
+    result = CliRunner().invoke(cli.app, [
         "solve", str(ROOT / "experiments" / "configs" / "dubins_quick.yaml"), "--seed", "0",
         "--alpha", "0.5", "--beta", "0.05", "--calibration",
         str(ROOT / "experiments" / "calibrations" / "dubins_beta=0.05.json"),
-        "--plot", str(plot), "--animate", str(gif)])
+        "--plot", str(plot), "--animate", str(gif), "--json", str(report)])
     assert result.exit_code == 0, result.output
     assert plot.stat().st_size > 10_000
-    assert Image.open(gif).n_frames > 10
+    n_steps = len(json.loads(report.read_text())["nominal_states"])
+    every = -(-n_steps // 12)
+    assert every > 1  # the cap thins this plan's frames
+    assert Image.open(gif).n_frames == len([*range(0, n_steps, every), n_steps - 1]) > 10
 
 
 def _drawn_inside(fig, artist) -> bool:
