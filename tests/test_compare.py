@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 import time
 
 import numpy as np
@@ -14,6 +15,7 @@ from typer.testing import CliRunner
 from cct_drake.cli import app
 from cct_drake.config import parse_config
 from cct_drake.workflows.compare import COMPARE_COLUMNS, comparison_calibrations
+from cct_drake.workflows.store import ResultStore
 
 TINY = {
     "seed": 3,
@@ -24,21 +26,25 @@ TINY = {
 }
 
 
-def test_mixed_calibration_takes_the_sup_over_both_planners():
-    def scores(names):
+def test_mixed_calibration_takes_the_sup_over_both_planners(tmp_path):
+    def scores(names, store):
         config = parse_config({**TINY, "comparison": {"calibration_planners": names}})
-        calibrations = comparison_calibrations(config, workers=1, progress=False)
+        calibrations = comparison_calibrations(config, workers=1, progress=False, store=store)
         key = ("beta=0.1", "full-state")
         assert calibrations["rrt", *key] is calibrations["trajopt", *key]  # one shared set
         return calibrations["rrt", *key].scores
 
-    rrt, opt, mixed = scores(["rrt"]), scores(["rrt+trajopt"]), scores(["rrt", "rrt+trajopt"])
+    # one store: each planner's calibration problems are planned once, then read back
+    with ResultStore(tmp_path / "store.sqlite") as store:
+        rrt, opt = scores(["rrt"], store), scores(["rrt+trajopt"], store)
+        mixed = scores(["rrt", "rrt+trajopt"], store)
     np.testing.assert_array_equal(mixed, np.maximum(rrt, opt))
 
 
 def test_a_fitted_score_calibrates_on_its_quantile_split_from_one_planner_only():
     fitted = {**TINY["calibration"], "score": {"name": "time-normalized", "fit_fraction": 0.5}}
-    config = parse_config({**TINY, "calibration": fitted})
+    # the rrt alone: the calibrations of the other compared planners are not looked at here
+    config = parse_config({**TINY, "calibration": fitted, "planners": [{"name": "rrt"}]})
     calibrations = comparison_calibrations(config, workers=1, progress=False)
     cal = calibrations["rrt", "beta=0.1", "time-normalized"]
     assert cal.problem_indices.tolist() == [3, 4, 5] and cal.score.fit_indices == (0, 1, 2)
@@ -48,14 +54,22 @@ def test_a_fitted_score_calibrates_on_its_quantile_split_from_one_planner_only()
         comparison_calibrations(both, workers=1, progress=False)
 
 
-def test_compare_command_end_to_end(tmp_path):
-    config = tmp_path / "tiny.yaml"
+@pytest.fixture(scope="module")
+def compared(tmp_path_factory):
+    """One ``cct-drake compare`` of the tiny config, shared by the tests that read its output:
+    the config file, the run directory, the CLI's result and the time just before the call."""
+    config = tmp_path_factory.mktemp("compare") / "tiny.yaml"
     config.write_text(yaml.safe_dump(TINY))
-    out = tmp_path / "out"
+    out = config.parent / "out"
     before = time.time()
     res = CliRunner().invoke(app, ["compare", str(config), "--out", str(out), "--quiet",
                                    "--workers", "1"])
     assert res.exit_code == 0, res.output
+    return config, out, res, before
+
+
+def test_compare_command_end_to_end(compared):
+    _, out, res, before = compared
     # run.json records the same provenance as an experiment's, stamped when the run began.
     run = json.loads((out / "run.json").read_text())
     assert run["command"] == "compare" and run["executor"] == "local"
@@ -92,13 +106,12 @@ def test_compare_without_planners_is_a_usage_error(tmp_path):
     assert "planners" in res.output
 
 
-def test_compare_resumes_from_its_store(tmp_path):
+def test_compare_resumes_from_its_store(compared, tmp_path):
     """A finished comparison resumed runs nothing again and writes the same table."""
-    config = tmp_path / "tiny.yaml"
-    config.write_text(yaml.safe_dump(TINY))
-    out = tmp_path / "out"
+    config, finished, _, _ = compared
+    out = tmp_path / "out"  # a copy of the finished run, so that the shared one stays as it was
+    shutil.copytree(finished, out)
     args = ["compare", str(config), "--out", str(out), "--quiet", "--workers", "1"]
-    assert CliRunner().invoke(app, args).exit_code == 0
     first = pd.read_csv(out / "results.csv")
     again = CliRunner().invoke(app, args)
     assert again.exit_code == 2 and "--resume" in again.output
