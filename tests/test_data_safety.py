@@ -35,7 +35,9 @@ def _by_search(alpha, delta=None):
     return n
 
 
-@pytest.mark.parametrize("delta", [None, 0.5, 0.1, 0.01])
+# delta = 0.01 searches up to n = 4603 (alpha = 0.001), each step a bisection of Beta CDFs:
+# about 7 s of CPU, so CI runs it (slow) and the fast tier checks the PAC branch at 0.5, 0.1.
+@pytest.mark.parametrize("delta", [None, 0.5, 0.1, pytest.param(0.01, marks=pytest.mark.slow)])
 def test_min_calibration_size_in_closed_form_agrees_with_the_rank(delta):
     for alpha in [*(i / 200 for i in range(1, 200)), 1 / 3, 1 / 7, 0.001]:
         assert min_calibration_size(alpha, delta) == _by_search(alpha, delta), alpha

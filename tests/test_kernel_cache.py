@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numba as nb
 import numpy as np
+import pytest
 from toy_models import Point, point_step
 
 from cct_drake.planners import RRTPlanner
@@ -39,6 +40,7 @@ print(json.dumps({{"compiled": sum(stats.cache_misses.values()),
 """
 
 
+@pytest.mark.slow  # compiles the RRT kernel into an empty cache: about 7 s of CPU
 def test_a_model_in_a_test_file_compiles_once_and_later_processes_reuse_it(
         monkeypatch, tmp_path):
     env = {**os.environ, CACHE_ENV: str(tmp_path)}
