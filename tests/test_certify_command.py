@@ -55,6 +55,9 @@ def quadrotor(tmp_path_factory):
 
     quick = load("experiments/configs/quadrotor_quick.yaml").model_dump(mode="json")
     quick["calibration"].update(n_problems=6, plans_per_problem=2)
+    # a fifth of the shipped 75000 RRT iterations: a search that fails (most, on the tightened
+    # problems) gives up sooner; the 100 plans still hold both verdicts (5 certified, 4 at 75000)
+    quick["planner"].update(max_iterations=15000)
     return _recorded(tmp_path_factory.mktemp("quad"), quick, "quadrotor")
 
 
