@@ -25,7 +25,8 @@ What it measures, per system (``SYSTEMS``; a config missing on this checkout is 
   certify, execute, judge; plus the baseline) with 1 and with ``--workers`` processes, and
   the speed-up (target >= 1.8x with 2 workers).
 
-Timings on a machine shared with other jobs are noisy; rerun on a quiet machine for figures
+Planner timings are CPU seconds of the calling thread (:func:`_plan_all`); timings on a
+machine shared with other jobs are still noisy; rerun on a quiet machine for figures
 to publish. ``cpu_share`` (CPU seconds of the tasks over elapsed seconds x workers) tells how
 much of its cores a run actually got: well below 1 means other jobs took them.
 
@@ -88,11 +89,18 @@ def _planner(config):
 
 def _plan_all(planner, config, problems) -> list:
     """``(time_s, iterations, found)`` per problem; problem ``i`` gets the generator of test
-    problem ``i``, whichever planner runs it."""
+    problem ``i``, whichever planner runs it.
+
+    ``time_s`` is the CPU time of the calling thread over the planner call (search and the
+    plan's verification; our RRT, OMPL and SNOPT all run in that thread), not wall time: on a
+    machine shared with other jobs a call's wall time measures the load as much as the
+    planner, and the load changes between the calls being compared; its CPU time changes far
+    less."""
     results = []
     for i, problem in enumerate(problems):
+        start = time.thread_time()
         r = planner.plan(problem, task_rng(config.seed, "test", i, "baseline"))
-        results.append((r.planning_time_s, r.iterations, r.found))
+        results.append((time.thread_time() - start, r.iterations, r.found))
     return results
 
 
@@ -145,12 +153,13 @@ def compare_with_ompl(ours: list, theirs: list) -> dict:
     }
 
 
-def bench_ompl_planners(config, problems: list, ours: list) -> dict:
-    """Every OMPL planner against ours on ``problems`` (our results on them: ``ours``)."""
+def bench_ompl_planners(config, problems: list, ours: list, names=None) -> dict:
+    """The OMPL planners ``names`` (default: every one) against ours on ``problems`` (our
+    results on them: ``ours``)."""
     from cct_drake.planners.ompl import PLANNERS
 
     out = {"ours_on_the_same_problems": _summary(*zip(*ours, strict=True)), "planners": {}}
-    for name in PLANNERS:
+    for name in names or PLANNERS:
         summary, theirs = bench_ompl(config, problems, name)
         out["planners"][name] = {**summary, **compare_with_ompl(ours, theirs)}
     return out
@@ -255,6 +264,9 @@ def main(argv=None) -> int:
     parser.add_argument("--calibration-problems", type=int, default=20)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--no-throughput", action="store_true")
+    parser.add_argument("--ompl-planners", nargs="+", metavar="NAME",
+                        help="only these OMPL planners (default: ompl-rrt, ompl-kpiece, "
+                             "ompl-est)")
     parser.add_argument("--out", type=Path, help="write the report as JSON")
     args = parser.parse_args(argv)
 
@@ -284,7 +296,8 @@ def main(argv=None) -> int:
                 entry["ompl"] = {"skipped": "ompl is not installed (pip install -e \".[ompl]\")"}
             else:
                 k = min(args.ompl_problems, len(problems))
-                entry["ompl"] = bench_ompl_planners(config, problems[:k], results[:k])
+                entry["ompl"] = bench_ompl_planners(config, problems[:k], results[:k],
+                                                     args.ompl_planners)
         if not args.no_throughput:
             entry["throughput"] = bench_throughput(config, args.throughput_problems
                                                    or THROUGHPUT_PROBLEMS[name],
