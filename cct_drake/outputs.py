@@ -8,7 +8,7 @@ calibration, checkpoint, store or cache: ``inputs``), which is refused naming bo
 the path. A result directory must not hold an input under a name the run writes
 (:func:`check_output_dir`'s ``writes``), and must be new, empty or a run's own (its store,
 ``runs``) unless forced: a folder of the user's files is not silently written into. A run's
-own directory is guarded by its store (:mod:`cct_drake.workflows.store`).
+own directory is guarded by its store (:mod:`cct_drake.workflows.batch.store`).
 """
 
 from __future__ import annotations

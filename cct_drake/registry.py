@@ -154,5 +154,5 @@ class Registry:
 SYSTEMS = Registry("system", builtins="cct_drake.dynamics")
 PLANNERS = Registry("planner", builtins="cct_drake.planners")
 SCORES = Registry("score", builtins="cct_drake.scores")
-EXECUTORS = Registry("executor", builtins="cct_drake.workflows.executors")
+EXECUTORS = Registry("executor", builtins="cct_drake.workflows.batch.executors")
 CONTROLLERS = Registry("controller", builtins="cct_drake.controllers")

@@ -50,10 +50,10 @@ import numpy as np
 import cct_drake
 from cct_drake.config import load_config
 from cct_drake.workflows import build
+from cct_drake.workflows.batch.pool import run_tasks
+from cct_drake.workflows.batch.seeds import task_rng
 from cct_drake.workflows.calibration import calibrate_scores
 from cct_drake.workflows.experiment import run_test_problem
-from cct_drake.workflows.pool import run_tasks
-from cct_drake.workflows.seeds import task_rng
 
 ROOT = Path(__file__).resolve().parent
 SYSTEMS = {"dubins": "dubins.yaml", "quadrotor": "quadrotor.yaml",

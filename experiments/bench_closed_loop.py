@@ -30,8 +30,8 @@ import numpy as np
 from cct_drake.config import load_config, parse_config
 from cct_drake.controllers import OpenLoop, execute
 from cct_drake.workflows import build
+from cct_drake.workflows.batch.seeds import task_rng
 from cct_drake.workflows.calibration import calibrate_scores
-from cct_drake.workflows.seeds import task_rng
 
 DEFAULT = Path(__file__).resolve().parent / "configs" / "quadrotor_closed_loop.yaml"
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from cct_drake.config import RRTTrajoptConfig, load_config
 from cct_drake.workflows import build
-from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.batch.seeds import task_rng
 
 
 def bench(config, nominal_model: str | None, n_problems: int, planner_config=None) -> dict:

@@ -30,7 +30,7 @@ from cct_drake.planners import (
     TrajoptPlanner,
 )
 from cct_drake.workflows import build
-from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.batch.seeds import task_rng
 
 DEFAULT_CONFIG = Path(__file__).parent / "configs" / "dubins.yaml"
 

@@ -27,7 +27,7 @@ from pathlib import Path
 import pandas as pd
 
 from cct_drake.conformal import load_calibrations
-from cct_drake.workflows.reproduce import markdown_table
+from cct_drake.workflows.reproduction import markdown_table
 
 
 def calibration_sizes(run: Path) -> dict[tuple[str, str], int]:

@@ -40,8 +40,8 @@ import robot_standin
 
 from cct_drake import load_config
 from cct_drake.workflows import build
-from cct_drake.workflows.pool import run_tasks
-from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.batch.pool import run_tasks
+from cct_drake.workflows.batch.seeds import task_rng
 from cct_drake.workflows.solve import calibration_for_solve
 
 HERE = Path(__file__).resolve().parent

@@ -257,8 +257,8 @@ def test_solve_refuses_a_level_auto_will_not_calibrate_before_calibrating(tmp_pa
 def test_selection_runs_on_the_pool_and_resumes_from_the_store(tmp_path, monkeypatch):
     """Each selection problem is a pool task kept in the result store as it finishes: a second
     calibration with the same store plans none of them again and chooses the same."""
+    from cct_drake.workflows.batch.store import ResultStore
     from cct_drake.workflows.calibration import auto_score
-    from cct_drake.workflows.store import ResultStore
 
     cfg = _config("success")
     with ResultStore(tmp_path / "store.sqlite") as store:

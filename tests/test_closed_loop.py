@@ -14,12 +14,12 @@ from cct_drake.cli import app
 from cct_drake.config import parse_config
 from cct_drake.conformal import CalibrationMismatch
 from cct_drake.workflows import build
+from cct_drake.workflows.batch.store import calibration_key, config_hash
 from cct_drake.workflows.calibration import METHODS, calibrate_scores, calibration_identity
 from cct_drake.workflows.compare import run_comparison
 from cct_drake.workflows.evaluate import evaluate_plan
 from cct_drake.workflows.experiment import run_experiment
 from cct_drake.workflows.solve import solve_problem
-from cct_drake.workflows.store import calibration_key, config_hash
 from cct_drake.workflows.systems import system_by_id
 
 CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"

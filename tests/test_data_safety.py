@@ -20,7 +20,7 @@ from typer.testing import CliRunner
 
 from cct_drake.cli import app
 from cct_drake.conformal.quantile import conformal_rank, min_calibration_size
-from cct_drake.workflows.store import NotAStore, Phase, ResultStore
+from cct_drake.workflows.batch.store import NotAStore, Phase, ResultStore
 
 CALIBRATION = CONFIGS.parent / "calibrations" / "dubins_beta=0.1.json"
 
@@ -115,7 +115,7 @@ def test_a_full_disk_during_a_run_keeps_the_store_and_says_to_resume(tmp_path, m
 
 
 def test_a_full_disk_while_writing_a_table_names_the_file(tmp_path, monkeypatch):
-    from cct_drake.workflows.run_directory import RunDirectory
+    from cct_drake.workflows.batch.run_directory import RunDirectory
 
     def full(self, frame, name):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(self.path / name))

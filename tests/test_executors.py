@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from cct_drake.cli import app
 from cct_drake.config import parse_config
-from cct_drake.workflows.executors import DaskExecutor, LocalExecutor, make_executor
+from cct_drake.workflows.batch.executors import DaskExecutor, LocalExecutor, make_executor
 from cct_drake.workflows.experiment import run_experiment
 
 CONFIG = parse_config({

@@ -14,7 +14,7 @@ import pytest
 from cli_helpers import CONFIGS, QUICK, TINY, config_file, fails
 
 from cct_drake.config import load_config
-from cct_drake.workflows.store import ResultStore
+from cct_drake.workflows.batch.store import ResultStore
 
 TRAIN = CONFIGS / "train_quadrotor_nominal.yaml"
 

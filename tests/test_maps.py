@@ -293,7 +293,7 @@ def test_cli_solve_on_a_map_writes_polygons_and_a_picture(tmp_path):
 
 def test_an_edited_map_at_the_same_path_is_another_identity(tmp_path):
     """A map is named by its path; calibrations and stores are bound to its bytes."""
-    from cct_drake.workflows.store import config_hash
+    from cct_drake.workflows.batch.store import config_hash
 
     path = tmp_path / "world.wkt"
     path.write_text("workspace: POLYGON ((0 0, 10 0, 10 10, 0 10, 0 0))\n"

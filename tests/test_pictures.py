@@ -14,7 +14,7 @@ from cct_drake.config import load_config
 from cct_drake.conformal import load_calibration
 from cct_drake.viz import animate_execution, plot_comparison, plot_solve, plot_summary
 from cct_drake.workflows.captions import calibration_caption, config_caption
-from cct_drake.workflows.reproduce import Claim, quadrotor_claims
+from cct_drake.workflows.reproduction import Claim, quadrotor_claims
 from cct_drake.workflows.solve import select_system, solve_problem
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -18,8 +18,8 @@ from cct_drake.dynamics._mlp_kernel import mlp_step
 from cct_drake.dynamics.quadrotor_system import SHIPPED_QUADROTOR_MODEL, SHIPPED_QUADROTOR_MODELS
 from cct_drake.planners import _rrt_kernel
 from cct_drake.workflows import build
+from cct_drake.workflows.batch.seeds import task_rng
 from cct_drake.workflows.calibration.problem_scores import collect_plans, score_problem
-from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.train_nominal import train_nominal
 
 NOISELESS = PlanarQuadrotor(QuadrotorParams(stochastic=False))

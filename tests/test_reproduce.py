@@ -12,7 +12,7 @@ from typer.testing import CliRunner
 
 from cct_drake.cli import app
 from cct_drake.config import load_config
-from cct_drake.workflows.reproduce import (
+from cct_drake.workflows.reproduction import (
     dubins_claims,
     paper_rows,
     paper_setting,
@@ -147,7 +147,7 @@ def test_the_reproduction_figure_names_the_score_method_and_calibration_size():
 
     matplotlib.use("Agg")
     from cct_drake.workflows.captions import config_caption
-    from cct_drake.workflows.reproduce import CASE_STUDIES, reproduction_figure
+    from cct_drake.workflows.reproduction import CASE_STUDIES, reproduction_figure
 
     name = CASE_STUDIES[0][0]
     summary = _summary([0.05], coverage=[[0.5, 0.7, 0.95]], success=[[0.9, 0.85, 0.8]],

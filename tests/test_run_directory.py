@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from cct_drake.config import parse_config
-from cct_drake.workflows.run_directory import (
+from cct_drake.workflows.batch.run_directory import (
     STORE_NAME,
     RunDirectory,
     RunDirectoryError,

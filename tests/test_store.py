@@ -10,17 +10,17 @@ import numpy as np
 import pytest
 
 from cct_drake.config import parse_config
-from cct_drake.workflows.calibration import calibrate, problem_scores
-from cct_drake.workflows.experiment import run_experiment
-from cct_drake.workflows.pool import run_tasks
-from cct_drake.workflows.progress import Progress
-from cct_drake.workflows.store import (
+from cct_drake.workflows.batch.pool import run_tasks
+from cct_drake.workflows.batch.progress import Progress
+from cct_drake.workflows.batch.store import (
     ResultStore,
     StoreBusy,
     StoreMismatch,
     calibration_key,
     config_hash,
 )
+from cct_drake.workflows.calibration import calibrate, problem_scores
+from cct_drake.workflows.experiment import run_experiment
 
 BASE = {
     "seed": 1,

@@ -18,8 +18,8 @@ from cct_drake.conformal import CalibrationMismatch
 from cct_drake.dynamics import MLPNetwork
 from cct_drake.dynamics.quadrotor_system import SHIPPED_QUADROTOR_MODEL
 from cct_drake.workflows import build
+from cct_drake.workflows.batch.store import ResultStore, StoreMismatch
 from cct_drake.workflows.calibration import calibrate
-from cct_drake.workflows.store import ResultStore, StoreMismatch
 
 CONFIGS = Path(__file__).resolve().parents[1] / "experiments" / "configs"
 SMALL = {

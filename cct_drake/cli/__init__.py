@@ -5,7 +5,7 @@ value, an unreadable calibration, an output path that cannot be written or that 
 command's inputs, a damaged store, a full disk) with exit code 2, an interruption with what
 the run kept and exit code 130 (Ctrl-C) or 143 (SIGTERM). Result directories carry the
 resolved config, the seed and the package version, so every run can be replayed
-(:mod:`cct_drake.workflows.run_directory`).
+(:mod:`cct_drake.workflows.batch.run_directory`).
 
 What the commands do lives in the workflows; what is left here is their options, the checks
 made before any work and the printed output, one module per job:

@@ -75,8 +75,8 @@ def calibrate(
 def _simulated_calibrations(config, store_path: Path | None, run: BatchRun) -> dict:
     """The calibrations of ``config``'s true systems and scores, keyed by ``(label, score)``;
     with ``--store`` every finished problem is kept there, and an interruption says so."""
+    from cct_drake.workflows.batch.run_directory import interrupted, is_interrupt
     from cct_drake.workflows.calibration import calibrate_scores
-    from cct_drake.workflows.run_directory import interrupted, is_interrupt
 
     with store_at(store_path, "--store") as store:
         try:
@@ -93,7 +93,7 @@ def _save(out: Path, config, calibrations: dict, started: float) -> None:
     """Write ``calibrations`` to ``out``, each with its provenance, and say each one's radius
     at the config's strictest level (and, on stderr, any with too many unplanned problems)."""
     from cct_drake.conformal import save_calibrations, unplanned_warning
-    from cct_drake.workflows.run_directory import provenance
+    from cct_drake.workflows.batch.run_directory import provenance
 
     out.parent.mkdir(parents=True, exist_ok=True)
     for (label, score), cal in calibrations.items():

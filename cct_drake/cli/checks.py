@@ -67,7 +67,7 @@ def check_run_dir(out: Path, inputs: dict, force: bool, runs: tuple[str, ...] = 
     """Refuse a result directory ``out`` that would overwrite one of ``inputs`` or that holds
     files of the user's but no run (unless ``force``); ``runs``: where a run's store lies
     inside it (default: ``out/store.sqlite``)."""
-    from cct_drake.workflows.run_directory import RUN_FILES, STORE_NAME
+    from cct_drake.workflows.batch.run_directory import RUN_FILES, STORE_NAME
 
     check_output_dir(out, "--out", inputs, writes=RUN_FILES, runs=runs or (STORE_NAME,),
                      force=force)

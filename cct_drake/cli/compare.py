@@ -35,9 +35,9 @@ def compare(
     """
     from cct_drake.config import load_config
     from cct_drake.viz import plot_comparison
+    from cct_drake.workflows.batch.run_directory import RunDirectory
     from cct_drake.workflows.captions import config_caption
     from cct_drake.workflows.compare import run_comparison
-    from cct_drake.workflows.run_directory import RunDirectory
     from cct_drake.workflows.summary_text import COMPARE_RATES, summary_text
 
     config = load_config(config_path)

@@ -165,7 +165,7 @@ def reports_bad_input(fn):
     @wraps(fn)
     def wrapper(*args, **kwargs):
         from cct_drake.config import ConfigError
-        from cct_drake.workflows.run_directory import RunInterrupted, is_interrupt
+        from cct_drake.workflows.batch.run_directory import RunInterrupted, is_interrupt
 
         try:
             return fn(*args, **kwargs)

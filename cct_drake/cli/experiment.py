@@ -52,9 +52,9 @@ def run_experiment_to(config, out: Path, run: BatchRun, cache: Path | None = Non
     """Run (or resume) the experiment of ``config`` and write its result directory; returns
     the experiment's result and the seconds it took."""
     from cct_drake.viz import plot_summary
+    from cct_drake.workflows.batch.run_directory import RunDirectory
     from cct_drake.workflows.captions import config_caption
     from cct_drake.workflows.experiment import run_experiment
-    from cct_drake.workflows.run_directory import RunDirectory
 
     run_dir = RunDirectory(out, config, "experiment")
     started, start = time.time(), time.perf_counter()

@@ -46,7 +46,7 @@ def reproduce(
     """
     import pandas as pd
 
-    from cct_drake.workflows.reproduce import mean_over_draws
+    from cct_drake.workflows.reproduction import mean_over_draws
 
     case_studies, missing = _case_studies(configs or shipped_configs(), out, cache, force)
     out.mkdir(parents=True, exist_ok=True)
@@ -74,7 +74,7 @@ def _case_studies(configs: Path, out: Path, cache: Path | None, force: bool):
     setting and checked before any work, and the missing ones ``(name, path)`` (each said on
     stderr)."""
     from cct_drake.config import load_config
-    from cct_drake.workflows.reproduce import find_case_studies, paper_setting
+    from cct_drake.workflows.reproduction import find_case_studies, paper_setting
 
     found, missing = find_case_studies(configs)
     if not found:
@@ -98,7 +98,7 @@ def _write_reproduction(out: Path, case_studies: list, summaries: dict, spreads:
     import pandas as pd
 
     from cct_drake.workflows.captions import config_caption
-    from cct_drake.workflows.reproduce import draws_table, report_markdown, reproduction_figure
+    from cct_drake.workflows.reproduction import draws_table, report_markdown, reproduction_figure
 
     pd.concat(summaries.values(), ignore_index=True).to_csv(out / "summary.csv", index=False)
     if spreads:

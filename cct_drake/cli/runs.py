@@ -22,7 +22,7 @@ from cct_drake.cli.errors import UsageError
 from cct_drake.cli.options import AddressOpt, ExecutorOpt, QuietOpt, ResumeOpt, WorkersOpt
 
 if TYPE_CHECKING:  # the commands import the workflows on use: --help stays fast without them
-    from cct_drake.workflows.run_directory import RunDirectory
+    from cct_drake.workflows.batch.run_directory import RunDirectory
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,7 @@ class BatchRun:
     def executor_pool(self):
         """The executor of ``--executor`` (a context manager); a bad name or an unreachable
         ``--address`` is a usage error."""
-        from cct_drake.workflows.executors import make_executor
+        from cct_drake.workflows.batch.executors import make_executor
 
         try:
             return make_executor(self.executor, self.workers, self.address)
@@ -81,8 +81,8 @@ class BatchRun:
                      elapsed: float) -> None:
         """What a batch command leaves in its run directory beside its tables: config.yaml,
         the calibrations and run.json."""
-        from cct_drake.workflows.executors import default_workers
-        from cct_drake.workflows.run_directory import provenance
+        from cct_drake.workflows.batch.executors import default_workers
+        from cct_drake.workflows.batch.run_directory import provenance
 
         workers = (self.workers or default_workers()) if self.executor == "local" else None
         run = provenance(run_dir.config, run_dir.command, started, executor=self.executor,
@@ -127,7 +127,7 @@ def batch_options(*, resume: bool = True):
 def store_at(path: Path | None, option: str):
     """The result store at ``path``, given by ``option`` (``--cache``, ``--store``), closed
     afterwards; None when there is no path."""
-    from cct_drake.workflows.run_directory import open_store
+    from cct_drake.workflows.batch.run_directory import open_store
 
     if path is None:
         yield None

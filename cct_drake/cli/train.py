@@ -31,7 +31,7 @@ def train_nominal(
     check_torch_installed()
     started = time.time()
     network = train(config, progress=not quiet)
-    from cct_drake.workflows.run_directory import provenance
+    from cct_drake.workflows.batch.run_directory import provenance
 
     network.metadata["provenance"] = provenance(config, "train-nominal", started)
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -22,7 +22,7 @@ from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem, ProblemDistribution, Workspace
 from cct_drake.registry import CONTROLLERS, PLANNERS, SYSTEMS
 from cct_drake.scores import Measure, Score, score_class
-from cct_drake.workflows.seeds import task_rng
+from cct_drake.workflows.batch.seeds import task_rng
 from cct_drake.workflows.systems import (  # noqa: F401 (TrueSystem, true_systems re-exported)
     TrueSystem,
     true_systems,

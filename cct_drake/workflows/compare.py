@@ -28,10 +28,10 @@ import pandas as pd
 from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration
 from cct_drake.workflows import build
+from cct_drake.workflows.batch.executors import Executor
+from cct_drake.workflows.batch.store import ResultStore, config_hash
 from cct_drake.workflows.calibration import METHODS, calibrate_scores
-from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.runner import CalibrationKey, Grid, GridPlanner, run_grid, summarise_grid
-from cct_drake.workflows.store import ResultStore, config_hash
 
 COMPARE_COLUMNS = [
     "planner", "system", "beta", "alpha", "n_problems", "planner_success_rate",

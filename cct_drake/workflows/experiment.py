@@ -21,8 +21,9 @@ import pandas as pd
 
 from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import Calibration
+from cct_drake.workflows.batch.executors import Executor
+from cct_drake.workflows.batch.store import ResultStore, config_hash
 from cct_drake.workflows.calibration import calibrate_scores, named_calibrations
-from cct_drake.workflows.executors import Executor
 from cct_drake.workflows.runner import (
     BASELINE_PREFIX,
     CalibrationKey,
@@ -32,7 +33,6 @@ from cct_drake.workflows.runner import (
     run_problem,
     summarise_grid,
 )
-from cct_drake.workflows.store import ResultStore, config_hash
 
 __all__ = ["BASELINE_PREFIX", "RESULT_COLUMNS", "SUMMARY_COLUMNS", "ExperimentResult",
            "experiment_grid", "run_experiment", "run_test_problem"]
@@ -100,7 +100,7 @@ def run_experiment(
     """Calibrate every true system, run every test problem, and summarise.
 
     ``store`` keeps every finished calibration and test problem (and supplies those finished
-    earlier, see :mod:`cct_drake.workflows.store`); ``calibration_store``, if given, keeps
+    earlier, see :mod:`cct_drake.workflows.batch.store`); ``calibration_store``, if given, keeps
     the calibration problems instead (a cache shared between runs); ``executor`` says where
     problems run (default: a local pool of ``workers`` processes).
     """

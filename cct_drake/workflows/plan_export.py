@@ -37,9 +37,9 @@ from cct_drake.config import ExperimentConfig
 from cct_drake.conformal.identity import identity_mismatch
 from cct_drake.sections import dump_registered
 from cct_drake.workflows import build
+from cct_drake.workflows.batch.pool import run_tasks
 from cct_drake.workflows.calibration import METHODS, calibration_identity
 from cct_drake.workflows.calibration.problem_scores import calibration_plans
-from cct_drake.workflows.pool import run_tasks
 from cct_drake.workflows.recorded_system import recorded_system
 
 FORMAT = "cct_drake.plans/1"

@@ -94,7 +94,7 @@ def executions_from_system(config: ExperimentConfig, plans: PlanSet, label: str)
     """JSON Lines records of the plans executed on the config's own true system ``label``,
     with the random streams ``calibrate`` uses: the record that makes the file route
     reproduce ``calibrate`` (a test, and a template for a simulator's script)."""
-    from cct_drake.workflows.seeds import task_rng
+    from cct_drake.workflows.batch.seeds import task_rng
     from cct_drake.workflows.systems import system_by_id, true_systems
 
     systems = true_systems(config.system)

@@ -31,6 +31,9 @@ from cct_drake.controllers import execute
 from cct_drake.planners import PlanResult, PlanStatus
 from cct_drake.stats import FEW_PLANS, wilson_interval
 from cct_drake.workflows import build
+from cct_drake.workflows.batch.executors import Executor
+from cct_drake.workflows.batch.pool import TaskRecord, run_tasks
+from cct_drake.workflows.batch.seeds import task_rng
 from cct_drake.workflows.evaluate import (
     PlanEvaluation,
     certified_failures,
@@ -38,9 +41,6 @@ from cct_drake.workflows.evaluate import (
     outcome_fields,
     plan_at_level,
 )
-from cct_drake.workflows.executors import Executor
-from cct_drake.workflows.pool import TaskRecord, run_tasks
-from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.systems import TrueSystem
 
 BASELINE_PREFIX = "nominal-"

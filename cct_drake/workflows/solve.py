@@ -13,9 +13,9 @@ from cct_drake.planners import PlanResult
 from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
 from cct_drake.workflows import recorded_system as recorded
+from cct_drake.workflows.batch.seeds import task_rng
 from cct_drake.workflows.calibration import METHODS, calibration_identity, planner_form
 from cct_drake.workflows.evaluate import PlanEvaluation, plan_at_level
-from cct_drake.workflows.seeds import task_rng
 from cct_drake.workflows.systems import (
     PYTHON,
     TrueSystem,

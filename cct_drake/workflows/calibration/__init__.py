@@ -19,12 +19,12 @@ from __future__ import annotations
 
 from cct_drake.config import ExperimentConfig
 from cct_drake.conformal import BoundCalibration
+from cct_drake.workflows.batch.executors import Executor
+from cct_drake.workflows.batch.store import ResultStore
 from cct_drake.workflows.calibration.identity import calibration_identity, planner_form
 from cct_drake.workflows.calibration.matched import DEPLOYMENT_MATCHED
 from cct_drake.workflows.calibration.method import Method
 from cct_drake.workflows.calibration.sup_over_plans import SUP_OVER_PLANS
-from cct_drake.workflows.executors import Executor
-from cct_drake.workflows.store import ResultStore
 
 METHODS: dict[str, Method] = {m.name: m for m in (SUP_OVER_PLANS, DEPLOYMENT_MATCHED)}
 """``calibration.method`` -> the method."""

@@ -57,10 +57,10 @@ from cct_drake.conformal import certify
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank, level_of_rank
 from cct_drake.dynamics import Dynamics
 from cct_drake.workflows import build
-from cct_drake.workflows.executors import Executor
-from cct_drake.workflows.pool import run_tasks
-from cct_drake.workflows.seeds import task_rng
-from cct_drake.workflows.store import ResultStore, calibration_task_key
+from cct_drake.workflows.batch.executors import Executor
+from cct_drake.workflows.batch.pool import run_tasks
+from cct_drake.workflows.batch.seeds import task_rng
+from cct_drake.workflows.batch.store import ResultStore, calibration_task_key
 
 
 @dataclass(frozen=True)
@@ -113,7 +113,7 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
         scores of ``F``, which would be far larger, or infinite.
     workers, progress, store, executor
         Where the selection problems are judged, and the result store that keeps them
-        (:func:`~cct_drake.workflows.pool.run_tasks`).
+        (:func:`~cct_drake.workflows.batch.pool.run_tasks`).
 
     Returns
     -------

@@ -24,7 +24,7 @@ goes through both steps at the levels it was chosen at.
 
 Everything the pilot depends on comes from ``A``, so ``B`` and the test problems are
 exchangeable given it (the argument is in :mod:`cct_drake.conformal.matched`). Each planning
-call and execution draws from its own :func:`~cct_drake.workflows.seeds.task_rng` stream, and
+call and execution draws from its own :func:`~cct_drake.workflows.batch.seeds.task_rng` stream, and
 with a result store every problem's scores of every round are stored as they finish.
 """
 
@@ -50,6 +50,10 @@ from cct_drake.conformal.quantile import conformal_quantile
 from cct_drake.controllers import execute
 from cct_drake.dynamics import Dynamics
 from cct_drake.workflows import build
+from cct_drake.workflows.batch.executors import Executor
+from cct_drake.workflows.batch.pool import run_tasks
+from cct_drake.workflows.batch.seeds import task_rng
+from cct_drake.workflows.batch.store import ResultStore, calibration_task_key
 from cct_drake.workflows.calibration.auto_score import choose_scores
 from cct_drake.workflows.calibration.identity import calibration_identity
 from cct_drake.workflows.calibration.method import Method
@@ -59,10 +63,6 @@ from cct_drake.workflows.calibration.problem_scores import (
     calibration_metadata,
     score_problems,
 )
-from cct_drake.workflows.executors import Executor
-from cct_drake.workflows.pool import run_tasks
-from cct_drake.workflows.seeds import task_rng
-from cct_drake.workflows.store import ResultStore, calibration_task_key
 
 Key = tuple[str, str]
 """``(true system label, score name)``."""

@@ -40,9 +40,9 @@ from cct_drake.controllers import execute
 from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem
 from cct_drake.workflows import build
-from cct_drake.workflows.pool import run_tasks
-from cct_drake.workflows.seeds import task_rng
-from cct_drake.workflows.store import calibration_key
+from cct_drake.workflows.batch.pool import run_tasks
+from cct_drake.workflows.batch.seeds import task_rng
+from cct_drake.workflows.batch.store import calibration_key
 from cct_drake.workflows.systems import true_systems
 
 

@@ -16,6 +16,8 @@ import numpy as np
 from cct_drake.config import CalibrationConfig, ExperimentConfig, ScoreConfig, candidate_key
 from cct_drake.conformal import Calibration, LevelwiseCalibration
 from cct_drake.workflows import build
+from cct_drake.workflows.batch.executors import Executor
+from cct_drake.workflows.batch.store import ResultStore
 from cct_drake.workflows.calibration.auto_score import choose_scores
 from cct_drake.workflows.calibration.identity import calibration_identity
 from cct_drake.workflows.calibration.method import Method
@@ -25,8 +27,6 @@ from cct_drake.workflows.calibration.problem_scores import (
     calibration_metadata,
     score_problems,
 )
-from cct_drake.workflows.executors import Executor
-from cct_drake.workflows.store import ResultStore
 from cct_drake.workflows.systems import system_by_id, true_systems
 
 

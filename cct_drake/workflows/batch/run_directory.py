@@ -3,7 +3,7 @@
 One ``--out`` directory of ``experiment``, ``compare`` or a case study of ``reproduce`` holds
 ``config.yaml`` (the resolved config), ``run.json`` (provenance: command, version, seed,
 executor, elapsed time), ``store.sqlite`` (every finished task, so that a killed run resumes,
-see :mod:`cct_drake.workflows.store`), the calibrations, the tables and the figures.
+see :mod:`cct_drake.workflows.batch.store`), the calibrations, the tables and the figures.
 :class:`RunDirectory` is the one place that writes them; the command line decides what goes
 in. A run that fails before its first task was stored leaves nothing behind, so that the next
 try does not find a run to resume; one interrupted later says how many tasks it kept
@@ -23,7 +23,7 @@ import yaml
 
 import cct_drake
 from cct_drake.conformal import save_calibrations
-from cct_drake.workflows.store import (
+from cct_drake.workflows.batch.store import (
     NotAStore,
     ResultStore,
     StoreBusy,

@@ -2,7 +2,7 @@
 
 Results come back in the order of ``items`` whatever the executor, the number of workers or
 the order in which tasks finish, so a batch's output depends only on its inputs (each task
-draws its randomness from :func:`~cct_drake.workflows.seeds.task_rng`).
+draws its randomness from :func:`~cct_drake.workflows.batch.seeds.task_rng`).
 """
 
 from __future__ import annotations
@@ -10,14 +10,15 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable
 from typing import Protocol
 
-from cct_drake.workflows.executors import Executor, LocalExecutor, default_workers
-from cct_drake.workflows.progress import Progress
+from cct_drake.workflows.batch.executors import Executor, LocalExecutor, default_workers
+from cct_drake.workflows.batch.progress import Progress
 
 __all__ = ["TaskRecord", "default_workers", "run_tasks"]
 
 
 class TaskRecord(Protocol):
-    """Where a batch keeps its finished tasks (see :class:`cct_drake.workflows.store.Phase`)."""
+    """Where a batch keeps its finished tasks (see
+    :class:`~cct_drake.workflows.batch.store.Phase`)."""
 
     def done(self) -> dict:
         """``{item: result}`` of the tasks finished earlier."""
