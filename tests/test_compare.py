@@ -14,8 +14,8 @@ from typer.testing import CliRunner
 
 from cct_drake.cli import app
 from cct_drake.config import parse_config
+from cct_drake.workflows.batch.store import ResultStore
 from cct_drake.workflows.compare import COMPARE_COLUMNS, comparison_calibrations
-from cct_drake.workflows.store import ResultStore
 
 TINY = {
     "seed": 3,
