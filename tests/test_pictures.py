@@ -205,8 +205,9 @@ def test_solve_writes_its_plot_and_animation(tmp_path, monkeypatch):
     from typer.testing import CliRunner
 
     from cct_drake import cli
+    from cct_drake.cli import solve
 
-    monkeypatch.setattr(cli, "ANIMATION_FRAMES", 12)
+    monkeypatch.setattr(solve, "ANIMATION_FRAMES", 12)
     plot, gif = tmp_path / "solve.png", tmp_path / "run.gif"  # problem 0 has a plan at 0.5
     report = tmp_path / "solve.json"
     result = CliRunner().invoke(cli.app, [
