@@ -4,7 +4,6 @@ propellers, rotor lag, and the simulator that advances it one plan step at a tim
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import TYPE_CHECKING
 
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
@@ -14,10 +13,8 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LinearSystem
 
+from cct_drake.dynamics.drake_quadrotor_params import DrakeQuadrotorParams
 from cct_drake.dynamics.quadrotor import QuadrotorParams
-
-if TYPE_CHECKING:  # the model imports this module when it first simulates, not the reverse
-    from cct_drake.dynamics.drake_quadrotor import DrakeQuadrotorParams
 
 
 class Simulation:

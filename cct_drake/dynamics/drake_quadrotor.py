@@ -30,36 +30,13 @@ Drake is imported when the model is built.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 
 import numpy as np
 
-from cct_drake.bounds import NonNegativeFloat, PositiveFloat, PositiveInt
-from cct_drake.dynamics.base import Dynamics, Params
+from cct_drake.dynamics.base import Dynamics
+from cct_drake.dynamics.drake_quadrotor_params import DrakeQuadrotorParams
 from cct_drake.dynamics.quadrotor import PlanarQuadrotor, QuadrotorParams
-
-
-@dataclass(frozen=True)
-class DrakeQuadrotorParams(Params):
-    """What the simulated vehicle adds to :class:`QuadrotorParams` (its ``base``).
-
-    Attributes
-    ----------
-    rotor_time_constant : float
-        First-order lag of each rotor's thrust (s); 0 for none.
-    linear_drag, angular_drag : float
-        Viscous damping of the translation (N s/m) and of the rotation (N m s).
-    arm_length : float
-        Distance of each propeller from the centre of mass (m).
-    substeps : int
-        Integration steps per plan step.
-    """
-
-    rotor_time_constant: NonNegativeFloat = 0.02
-    linear_drag: NonNegativeFloat = 0.1
-    angular_drag: NonNegativeFloat = 0.01
-    arm_length: PositiveFloat = 0.25
-    substeps: PositiveInt = 10
 
 
 class DrakeQuadrotor(Dynamics):
