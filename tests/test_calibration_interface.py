@@ -101,3 +101,32 @@ def test_each_method_reads_back_as_its_class(make):
     cal = make()
     back = calibration_from_json(calibrations_to_json([cal]))
     assert type(back) is type(cal) and back.to_dict() == cal.to_dict()
+
+
+def test_identities_are_versioned_and_an_unversioned_one_reads_as_the_first_version():
+    """A calibration made today records the identity version; a file written before versions
+    existed (no ``version`` key) checks as version 1, and another version is refused by name."""
+    from cct_drake.config import parse_config
+    from cct_drake.conformal import CalibrationMismatch
+    from cct_drake.conformal.identity import IDENTITY_VERSION
+    from cct_drake.workflows import build
+    from cct_drake.workflows.calibration import calibration_identity
+    from cct_drake.workflows.systems import true_systems
+
+    config = parse_config({"system": {"name": "dubins", "betas": [0.05]}})
+    nominal = build.nominal_model(config.system)
+    system = true_systems(config.system)[0]
+    expected = calibration_identity(config, METHODS[config.calibration.method], system,
+                                    config.calibration.score[0], [config.planner], nominal)
+    assert expected["version"] == IDENTITY_VERSION == 1
+
+    old = {k: v for k, v in expected.items() if k != "version"}
+    Calibration([0.1], "dubins", identity=old).check(expected)  # an earlier file: accepted
+    Calibration([0.1], "dubins", identity=expected).check(expected)
+    with pytest.raises(CalibrationMismatch, match=r"^calibration mismatch: version: identity "
+                                                  r"version 2 in the calibration, 1 expected"):
+        Calibration([0.1], "dubins", identity={**expected, "version": 2}).check(expected)
+    # a field still differs by name once the versions agree
+    other = {**expected, "score": {**expected["score"], "name": "position"}}
+    with pytest.raises(CalibrationMismatch, match=r"score\.name"):
+        Calibration([0.1], "dubins", identity=other).check(expected)

@@ -24,8 +24,10 @@ from cct_drake.conformal.identity import (
     CalibrationMismatch,
     PlannerForm,
     execution_mismatch,
+    fields,
     identity_mismatch,
     planner_mismatch,
+    version_mismatch,
 )
 from cct_drake.conformal.quantile import conformal_quantile, conformal_rank
 from cct_drake.dynamics import Dynamics
@@ -177,10 +179,10 @@ class BoundCalibration(abc.ABC):
         checked for a calibration without identity)."""
         if not self.identity:
             return
-        found = None
-        if "method" in expected:  # a whole identity: the tracking law is compared both ways
+        found = version_mismatch(self.identity, expected)
+        if not found and "method" in expected:  # a whole identity: the law both ways
             found = execution_mismatch(self.identity.get("execution"), expected.get("execution"))
-        found = found or identity_mismatch(self.identity, expected)
+        found = found or identity_mismatch(fields(self.identity), fields(expected))
         if not found and isinstance(expected.get("method"), dict):
             # an option of the method recorded but not expected (a PAC quantile) differs too
             found = identity_mismatch(self.identity.get("method", {}), expected["method"],

@@ -8,6 +8,12 @@ calibration was built from (:mod:`cct_drake.workflows.calibration.identity`); he
 identities are only compared, as JSON would store them, and the first differing field is
 named in one line (:class:`CalibrationMismatch`).
 
+An identity is versioned (``identity["version"]``, :data:`IDENTITY_VERSION`): a later change
+of what an identity holds or how it is written bumps the version, and a calibration of
+another version is then refused by name (:func:`version_mismatch`) instead of failing on
+whichever field changed first. Identities written before the key existed read as version 1,
+the form they have, so every earlier calibration file still loads and checks as before.
+
 Planners are compared in a canonical form that only the config knows how to make (a section's
 mapping, a seeded ``trajopt`` as its ``rrt+trajopt``, an option added later written out at its
 default). A deployed planner therefore comes here as a :class:`PlannerForm`: its canonical
@@ -28,6 +34,33 @@ class CalibrationMismatch(ValueError):
 def _plain(value):
     """``value`` as JSON would give it back (tuples as lists, numpy scalars as floats)."""
     return json.loads(json.dumps(value))
+
+
+IDENTITY_VERSION = 1
+"""The version of the identities this package writes (``identity["version"]``)."""
+
+
+def version_of(identity: dict) -> int:
+    """An identity's version; one written before versions were recorded is version 1."""
+    return identity.get("version", 1)
+
+
+def version_mismatch(recorded: dict, expected: dict) -> str | None:
+    """Why two identities are of different versions, in one line, or None (also when
+    ``expected`` is a part of an identity that names no version)."""
+    if "version" not in expected:
+        return None
+    have, want = version_of(recorded), expected["version"]
+    if have == want:
+        return None
+    return (f"version: identity version {have!r} in the calibration, {want!r} expected; "
+            "recalibrate with this cct_drake")
+
+
+def fields(identity: dict) -> dict:
+    """An identity's fields without its version (what :func:`identity_mismatch` compares once
+    the versions agree)."""
+    return {key: value for key, value in identity.items() if key != "version"}
 
 
 def same_identity(a, b) -> bool:

@@ -17,6 +17,7 @@ import json
 from cct_drake.config import ExperimentConfig, PlannerConfig, ScoreConfig
 from cct_drake.config.planners import mapping_identity, section_identity, with_omitted_defaults
 from cct_drake.conformal import PlannerForm
+from cct_drake.conformal.identity import IDENTITY_VERSION
 from cct_drake.dynamics import Dynamics
 from cct_drake.sections import dump_registered
 from cct_drake.workflows import build
@@ -29,13 +30,16 @@ def calibration_identity(config: ExperimentConfig, method: Method, system: TrueS
                          nominal: Dynamics) -> dict:
     """What a calibration of ``config`` by ``method`` on ``system`` under ``spec`` depends
     on, made with the plans of ``planners`` (:attr:`cct_drake.conformal.Calibration.identity`),
-    and the tracking law its plans were executed under unless that is open loop."""
+    and the tracking law its plans were executed under unless that is open loop: the
+    canonical dumps of those sections, under the identity version
+    (:data:`~cct_drake.conformal.identity.IDENTITY_VERSION`)."""
     cal = config.calibration
     options = {"name": method.name, "unplanned": cal.unplanned,
                "noise_draws_per_plan": system.draws, **method.identity_options(cal)}
     if cal.pac_delta is not None:
         options["pac_delta"] = cal.pac_delta
     identity = {
+        "version": IDENTITY_VERSION,
         "true_system": system.dynamics.identity(),
         "nominal_model": nominal.identity(),
         "problems": build.problems_identity(config.problems),
