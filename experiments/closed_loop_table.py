@@ -30,25 +30,25 @@ from cct_drake.conformal import load_calibrations
 from cct_drake.workflows.reproduction import markdown_table
 
 
-def calibration_sizes(run: Path) -> dict[tuple[str, str], int]:
-    """Scores in each paper's-method calibration of a run, by ``(true system, score)``."""
-    sizes = {}
+def calibrations(run: Path) -> dict[tuple[str, str], object]:
+    """Each calibration of a run, by ``(true system, score)``; its ``n_scores(alpha)`` is the
+    size of the quantile at a level (per level for ``auto`` and the matched method)."""
+    found = {}
     for path in sorted(run.glob("calibration_*.json")):
         for cal in load_calibrations(path):
-            if hasattr(cal, "scores"):
-                sizes[cal.label, cal.identity.get("score", {}).get("name", cal.score_name)] = \
-                    len(cal.scores)
-    return sizes
+            found[cal.label, cal.identity.get("score", {}).get("name", cal.score_name)] = cal
+    return found
 
 
 def judged(run: Path) -> pd.DataFrame:
     """One row per cell of ``run``'s summary with ``n``, the bound and the verdicts."""
     summary = pd.read_csv(run / "summary.csv")
-    sizes = calibration_sizes(run)
+    made = calibrations(run)
     rows = []
     for _, row in summary.iterrows():
         alpha, k = row.alpha, int(row.n_found)
-        n = sizes.get((row.true_system, row.score))
+        cal = made.get((row.true_system, row.score))
+        n = None if cal is None else cal.n_scores(alpha)
         var = alpha * (1 - alpha)
         se = math.sqrt(var / (n + 2) + var / k) if k and n else math.nan
         bound = 1 - alpha - 3 * se
