@@ -311,3 +311,23 @@ def test_an_edited_map_at_the_same_path_is_another_identity(tmp_path):
     assert config_hash(after) != key
     circles = load_config("experiments/configs/dubins_quick.yaml").problems
     assert build.problems_identity(circles) == circles.model_dump(mode="json")
+
+
+def test_a_map_runs_record_replays_from_its_run_directory(tmp_path):
+    """A run directory's ``config.yaml`` names its map by a path from the run directory, so it
+    loads from there and is the same run (same problems identity and store hash) as the
+    config it was made from, whose map path was relative to another folder."""
+    from cct_drake.workflows.batch.run_directory import RunDirectory
+    from cct_drake.workflows.batch.store import config_hash
+
+    original = load_config("experiments/configs/map_corridor.yaml")
+    run = tmp_path / "deep" / "run"
+    run.mkdir(parents=True)
+    RunDirectory(run, original, "experiment").write_record({}, {"command": "experiment"})
+    replayed = load_config(run / "config.yaml")
+    assert replayed.problems.map != original.problems.map  # another path ...
+    assert Path(replayed.problems.map_file()).resolve() == Path(
+        original.problems.map_file()).resolve()
+    assert build.problems_identity(replayed.problems) == build.problems_identity(
+        original.problems)  # ... to the same map: the same identity and the same stored run
+    assert config_hash(replayed) == config_hash(original)

@@ -8,6 +8,8 @@ class.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from cct_drake.config import (
     ExperimentConfig,
     PlannerConfig,
@@ -108,11 +110,13 @@ def make_score(
 
 
 def problems_identity(problems) -> dict:
-    """The problem distribution's dump, with the SHA-256 of its map file's bytes when it reads
-    one: the config names a map by its path only, and an edited map at the same path must not
-    pass for the one a calibration or a stored run was made on."""
+    """The problem distribution's dump, its map named by the file's name and the SHA-256 of
+    its bytes when it reads one: an edited map at the same path must not pass for the one a
+    calibration or a stored run was made on, and the same map reached by another path (a run
+    directory's ``config.yaml`` names it from there) is the same map."""
     dump = problems.model_dump(mode="json")
     if problems.map is not None:
+        dump["map"] = Path(problems.map).name
         dump["map_sha256"] = file_sha256(problems.map_file())
     return dump
 

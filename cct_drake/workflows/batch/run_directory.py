@@ -13,6 +13,7 @@ try does not find a run to resume; one interrupted later says how many tasks it 
 from __future__ import annotations
 
 import json
+import os
 import platform
 import time
 from collections.abc import Callable, Iterator
@@ -162,6 +163,17 @@ class RunDirectory:
         finally:
             store.close()
 
+    def replayable_config(self) -> dict:
+        """The resolved config as ``config.yaml`` records it: a map file named by a path from
+        the run directory (a relative path in a config is read from the config's folder, so
+        the one the user wrote would not be found from here); the map's identity is its
+        bytes and name, so replaying or resuming from this file is the same run."""
+        dump = self.config.model_dump(mode="json")
+        problems = self.config.problems
+        if problems.map is not None:
+            dump["problems"]["map"] = os.path.relpath(problems.map_file(), self.path.resolve())
+        return dump
+
     def write_table(self, frame, name: str) -> None:
         """Write ``frame`` as ``name`` (a CSV file name) without its index."""
         frame.to_csv(self.path / name, index=False)
@@ -177,7 +189,7 @@ class RunDirectory:
         ``calibration_<label>.json`` per calibration, and ``run.json`` (``run``: its
         provenance, see :func:`provenance`)."""
         (self.path / "config.yaml").write_text(
-            yaml.safe_dump(self.config.model_dump(mode="json"), sort_keys=False))
+            yaml.safe_dump(self.replayable_config(), sort_keys=False))
         for label, cal in calibrations.items():
             save_calibrations(self.path / f"calibration_{label}.json", [cal])
         (self.path / "run.json").write_text(json.dumps(run, indent=1))
