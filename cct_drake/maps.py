@@ -9,6 +9,8 @@ optionally a fixed goal. It comes from
   with a ``radius``); an optional ``name`` property names the feature in errors;
 * a WKT file (any other suffix): one feature per line, ``ROLE: WKT`` (``workspace:
   POLYGON ((...))``), blank lines and lines starting with ``#`` ignored;
+* a ROS ``map_server`` occupancy grid (``.yaml`` / ``.yml``: the map YAML and its PGM image),
+  polygonised by :mod:`cct_drake.occupancy_grid`;
 * a config's inline list ``problems.obstacles: [{polygon: [[x, y], ...]}, {circle: [cx, cy,
   r]}]``.
 
@@ -53,7 +55,7 @@ def _shape(item: Circle | Polygon):
     return shapely.Polygon(item.vertices)
 
 
-def _polygon(coords, name: str) -> Polygon:
+def polygon_of_ring(coords, name: str) -> Polygon:
     """A :class:`Polygon` from a ring of coordinates (closing vertex optional), checked."""
     ring = []
     for c in coords:  # repeated vertices (and the closing one) dropped
@@ -87,7 +89,7 @@ def _from_geometry(geometry, name: str, radius=None) -> list[Circle | Polygon]:
     if len(geometry.interiors):
         raise MapError(f"{name}: polygons with holes are not supported (give the hole's "
                        "content as obstacles)")
-    return [_polygon(geometry.exterior.coords, name)]
+    return [polygon_of_ring(geometry.exterior.coords, name)]
 
 
 def _geojson_features(text: str, source: str):
@@ -124,14 +126,38 @@ def _wkt_features(text: str, source: str):
         yield name, role.strip(), geometry, None
 
 
-def load_map(path) -> World:
-    """Read and check a GeoJSON or WKT map (see the module).
+OCCUPANCY_SUFFIXES = (".yaml", ".yml")
+"""The suffixes of a ROS map_server map (an occupancy grid)."""
+
+
+def is_occupancy_map(path) -> bool:
+    """Whether ``path`` names a map_server occupancy grid rather than a GeoJSON or WKT map."""
+    return Path(path).suffix.lower() in OCCUPANCY_SUFFIXES
+
+
+def load_map(path, simplify_tolerance: float | None = None) -> World:
+    """Read and check a GeoJSON, WKT or map_server occupancy-grid map (see the module).
+
+    Parameters
+    ----------
+    path : str or Path
+        The map file; its suffix chooses the reader.
+    simplify_tolerance : float, optional
+        An occupancy grid's simplification tolerance in world units (default one cell;
+        :mod:`cct_drake.occupancy_grid`); only a grid takes one.
 
     Raises
     ------
     MapError
         Unreadable file, unknown role, a bad feature (named), or a world with no free space.
     """
+    if is_occupancy_map(path):
+        # imported here: the grid reader builds on this module's World and checks
+        from cct_drake.occupancy_grid import load_occupancy_map
+
+        return load_occupancy_map(path, simplify_tolerance)
+    if simplify_tolerance is not None:
+        raise MapError(f"{path}: a simplification tolerance applies to occupancy grids only")
     path = Path(path)
     try:
         text = path.read_text()
@@ -150,11 +176,11 @@ def load_map(path) -> World:
     if len(parts["goal"]) > 1:
         raise MapError(f"{path}: at most one goal, got {len(parts['goal'])}")
     goal = parts["goal"][0] if parts["goal"] else None
-    return check_world(_workspace(parts["workspace"][0][1]), parts["obstacle"], goal,
+    return check_world(workspace_of_outline(parts["workspace"][0][1]), parts["obstacle"], goal,
                        str(path))
 
 
-def _workspace(outline: Polygon) -> Workspace:
+def workspace_of_outline(outline: Polygon) -> Workspace:
     """The box when ``outline`` is an axis-aligned rectangle, else the outline in its box."""
     workspace = Workspace.of_polygon(outline)
     box = shapely.box(workspace.xmin, workspace.ymin, workspace.xmax, workspace.ymax)
@@ -169,7 +195,7 @@ def inline_obstacles(items, source: str = "problems.obstacles") -> list:
     for i, item in enumerate(items):
         name = f"{source}[{i}]"
         if item.get("polygon") is not None:
-            out.append((name, _polygon(item["polygon"], name)))
+            out.append((name, polygon_of_ring(item["polygon"], name)))
         else:
             cx, cy, r = item["circle"]
             if not r > 0:

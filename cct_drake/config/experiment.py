@@ -79,8 +79,8 @@ class InlineObstacle(Section):
         return self
 
 
-PROBLEM_EXTRAS = {"map": None, "obstacles": None, "n_polygons": 0,
-                  "polygon_vertices": (3, 8), "polygon_radius": (1.0, 3.0)}
+PROBLEM_EXTRAS = {"map_simplify_tolerance": None, "map": None, "obstacles": None,
+                  "n_polygons": 0, "polygon_vertices": (3, 8), "polygon_radius": (1.0, 3.0)}
 """Keys beyond the paper's, with their defaults: dumped only when set, so that a circle
 world's config dumps (and its calibrations' identities) as before."""
 
@@ -89,8 +89,10 @@ class ProblemsConfig(Section):
     """The distribution of planning problems (paper Sec. V-A).
 
     Beyond the paper's circle worlds (:mod:`cct_drake.maps`): ``map`` is a GeoJSON or WKT
-    file (a relative path is read from the config file's folder) giving the workspace, fixed
-    obstacles and optionally a fixed goal; ``obstacles`` lists fixed obstacles inline;
+    file or a ROS map_server YAML (a relative path is read from the config file's folder)
+    giving the workspace, fixed obstacles and optionally a fixed goal;
+    ``map_simplify_tolerance`` is an occupancy grid's simplification tolerance in world units
+    (default one cell, :mod:`cct_drake.occupancy_grid`); ``obstacles`` lists fixed obstacles inline;
     ``n_polygons`` random star-shaped polygons of ``polygon_vertices`` vertices and size
     ``polygon_radius`` join the ``n_obstacles`` random circles in every problem.
     """
@@ -101,6 +103,8 @@ class ProblemsConfig(Section):
     goal_radius: PositiveFloat = 5.0
     min_goal_distance: NonNegativeFloat = 15.0
     horizon: PositiveInt = 500
+    # before map: the map's field check reads the grid with it
+    map_simplify_tolerance: NonNegativeFloat | None = None
     map: str | None = None
     obstacles: list[InlineObstacle] | None = None
     n_polygons: NonNegativeInt = 0
@@ -121,15 +125,22 @@ class ProblemsConfig(Section):
     def _readable_map(cls, path, info: ValidationInfo):
         from cct_drake.maps import load_map
 
-        load_map(_resolved(path, info.context))  # a MapError is this key's one-line error
+        # a MapError is this key's one-line error
+        load_map(_resolved(path, info.context), info.data.get("map_simplify_tolerance"))
         return path
 
     @model_validator(mode="after")
     def _goal_fits(self, info: ValidationInfo):
+        from cct_drake.maps import is_occupancy_map
+
         # the dump keeps the path as written; the folder it is read from stays with the config
         folder = (info.context or {}).get("config_dir")
         object.__setattr__(self, "_config_dir",
                            None if folder is None else str(Path(folder).resolve()))
+        if self.map_simplify_tolerance is not None and not (
+                self.map is not None and is_occupancy_map(self.map)):
+            raise ValueError("map_simplify_tolerance: only an occupancy-grid map (a map_server "
+                             ".yaml) is simplified")
         if self.map is not None:
             if "workspace" in self.model_fields_set:
                 raise ValueError("workspace: the map gives the workspace; remove this key")
@@ -157,7 +168,7 @@ class ProblemsConfig(Section):
         from cct_drake.maps import World, check_world, inline_obstacles, load_map
         from cct_drake.shapes import Workspace
 
-        base = (load_map(self.map_file()) if self.map is not None
+        base = (load_map(self.map_file(), self.map_simplify_tolerance) if self.map is not None
                 else World(Workspace(*self.workspace), ()))
         inline = inline_obstacles([o.model_dump() for o in self.obstacles or []])
         if not inline:

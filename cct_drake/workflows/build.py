@@ -109,11 +109,18 @@ def make_score(
 
 def problems_identity(problems) -> dict:
     """The problem distribution's dump, with the SHA-256 of its map file's bytes when it reads
-    one: the config names a map by its path only, and an edited map at the same path must not
-    pass for the one a calibration or a stored run was made on."""
+    one (and of an occupancy grid's image): the config names a map by its path only, and an
+    edited map at the same path must not pass for the one a calibration or a stored run was
+    made on."""
     dump = problems.model_dump(mode="json")
     if problems.map is not None:
+        from cct_drake.maps import is_occupancy_map
+
         dump["map_sha256"] = file_sha256(problems.map_file())
+        if is_occupancy_map(problems.map_file()):
+            from cct_drake.occupancy_grid import image_file
+
+            dump["map_image_sha256"] = file_sha256(image_file(problems.map_file()))
     return dump
 
 
