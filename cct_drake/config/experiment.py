@@ -131,16 +131,14 @@ class ProblemsConfig(Section):
 
     @model_validator(mode="after")
     def _goal_fits(self, info: ValidationInfo):
-        from cct_drake.maps import is_occupancy_map
-
         # the dump keeps the path as written; the folder it is read from stays with the config
         folder = (info.context or {}).get("config_dir")
         object.__setattr__(self, "_config_dir",
                            None if folder is None else str(Path(folder).resolve()))
-        if self.map_simplify_tolerance is not None and not (
-                self.map is not None and is_occupancy_map(self.map)):
-            raise ValueError("map_simplify_tolerance: only an occupancy-grid map (a map_server "
-                             ".yaml) is simplified")
+        if self.map_simplify_tolerance is not None and self.map is None:
+            # (with a map that is not a grid, the map's own check refuses the tolerance)
+            raise ValueError("map_simplify_tolerance: there is no map to simplify (it applies "
+                             "to an occupancy-grid map, a map_server .yaml)")
         if self.map is not None:
             if "workspace" in self.model_fields_set:
                 raise ValueError("workspace: the map gives the workspace; remove this key")
