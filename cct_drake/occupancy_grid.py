@@ -85,8 +85,7 @@ def read_pgm(path) -> np.ndarray:
         raise MapError(f"{path}: bad PGM header ({width} x {height}, maxval {maxval}; only "
                        "8-bit images, maxval 1..255, are read)")
     if magic == b"P5":
-        pixels = np.frombuffer(data, np.uint8, offset=end + 1) if end < len(data) else \
-            np.zeros(0, np.uint8)
+        pixels = np.frombuffer(data[end + 1:], np.uint8)  # after maxval's one whitespace
     else:
         text = b"\n".join(line.split(b"#")[0] for line in data[end:].splitlines())
         tokens = text.split()
@@ -162,12 +161,12 @@ def read_map_yaml(path) -> dict:
             "free_thresh": free, "mode": mode}
 
 
-def free_cells(pixels: np.ndarray, negate: bool, occupied_thresh: float, free_thresh: float,
+def free_cells(pixels: np.ndarray, negate: bool, free_thresh: float,
                mode: str = "trinary") -> np.ndarray:
     """Which cells map_server publishes as free (occupancy 0), ``(rows, cols)`` bool.
 
-    ``occupied_thresh`` only separates occupied from unknown (or, in ``scale`` mode, partly
-    occupied) cells, which are all blocked here, so it does not change the answer.
+    ``occupied_thresh`` is not needed: it only separates occupied from unknown (or, in
+    ``scale`` mode, partly occupied) cells, and all of them are blocked here.
     """
     value = 255 - pixels.astype(float) if negate else pixels.astype(float)
     if mode == "raw":
@@ -267,6 +266,5 @@ def image_file(path) -> str:
 @lru_cache(maxsize=8)
 def _load_cached(yaml_key: tuple, image_key: tuple, tolerance: float | None) -> World:
     spec = read_map_yaml(yaml_key[0])
-    free = free_cells(read_pgm(image_key[0]), spec["negate"], spec["occupied_thresh"],
-                      spec["free_thresh"], spec["mode"])
+    free = free_cells(read_pgm(image_key[0]), spec["negate"], spec["free_thresh"], spec["mode"])
     return grid_world(free, spec["resolution"], spec["origin"], tolerance, yaml_key[0])

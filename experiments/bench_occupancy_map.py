@@ -16,10 +16,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from make_occupancy_map import YAML, office, write_pgm  # noqa: E402
+from make_occupancy_map import YAML, office, write_pgm
 
-from cct_drake.maps import load_map  # noqa: E402
-from cct_drake.occupancy_grid import _load_cached  # noqa: E402
+from cct_drake.maps import load_map
+from cct_drake.occupancy_grid import _load_cached
 
 REPEATS = 5
 

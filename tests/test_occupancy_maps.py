@@ -71,19 +71,19 @@ def test_free_cells_follow_map_server_thresholds_negate_and_modes():
     # unknown, map_saver's grey); 100 -> 0.608 (between: unknown); 0 -> 1.0 occupied
     values = np.array([[254, 205, 100, 0, 255]], np.uint8)
     expected = [[True, False, False, False, True]]
-    np.testing.assert_array_equal(free_cells(values, False, 0.65, 0.196), expected)
-    np.testing.assert_array_equal(free_cells(values, False, 0.65, 0.196, "scale"), expected)
+    np.testing.assert_array_equal(free_cells(values, False, 0.196), expected)
+    np.testing.assert_array_equal(free_cells(values, False, 0.196, "scale"), expected)
     # negate: p = v / 255, so dark cells are free
-    np.testing.assert_array_equal(free_cells(values, True, 0.65, 0.196),
+    np.testing.assert_array_equal(free_cells(values, True, 0.196),
                                   [[False, False, False, True, False]])
     # a cell exactly at free_thresh is not free (map_server's test is p < free_thresh)
     at = np.array([[255 - 51]], np.uint8)  # p = 51/255 = 0.2
-    assert not free_cells(at, False, 0.65, 51 / 255)[0, 0]
-    assert free_cells(at, False, 0.65, 0.2001)[0, 0]
+    assert not free_cells(at, False, 51 / 255)[0, 0]
+    assert free_cells(at, False, 0.2001)[0, 0]
     # raw: the value (after negate) is the occupancy, free only at 0
-    np.testing.assert_array_equal(free_cells(values, False, 0.65, 0.196, "raw"),
+    np.testing.assert_array_equal(free_cells(values, False, 0.196, "raw"),
                                   [[False, False, False, True, False]])
-    np.testing.assert_array_equal(free_cells(values, True, 0.65, 0.196, "raw"),
+    np.testing.assert_array_equal(free_cells(values, True, 0.196, "raw"),
                                   [[False, False, False, False, True]])
 
 
@@ -155,8 +155,8 @@ def test_polygonised_free_space_never_leaves_the_free_cells(cells):
     the workspace, at tolerances 0 to 2 cells (2 cells is where GEOS's simplifier moves a
     ring farther than the tolerance, which the intersection with the free cells absorbs)."""
     spec = read_map_yaml(EXAMPLE)
-    free = free_cells(read_pgm(spec["image"]), spec["negate"], spec["occupied_thresh"],
-                      spec["free_thresh"], spec["mode"])
+    free = free_cells(read_pgm(spec["image"]), spec["negate"], spec["free_thresh"],
+                      spec["mode"])
     world = load_map(EXAMPLE, cells * spec["resolution"])
     space = _free_space(world)
     assert space.intersection(_cells(~free, spec["resolution"], spec["origin"])).area < 1e-9
@@ -204,8 +204,8 @@ def test_certified_plans_on_the_grid_keep_their_balls_in_the_original_free_cells
     grid's own free cells (not the simplified polygons) and the last one in the goal."""
     cfg = load_config("experiments/configs/map_office.yaml")
     spec = read_map_yaml(EXAMPLE)
-    free = free_cells(read_pgm(spec["image"]), spec["negate"], spec["occupied_thresh"],
-                      spec["free_thresh"], spec["mode"])
+    free = free_cells(read_pgm(spec["image"]), spec["negate"], spec["free_thresh"],
+                      spec["mode"])
     free_region = _cells(free, spec["resolution"], spec["origin"])
     distribution = build.problem_distribution(cfg.problems)
     car = Dubins()
