@@ -14,64 +14,39 @@ optionally a fixed goal. It comes from
 * a config's inline list ``problems.obstacles: [{polygon: [[x, y], ...]}, {circle: [cx, cy,
   r]}]``.
 
-Every feature is checked (:func:`check_world`) and a bad one is a one-line
-:class:`MapError` naming it: fewer than 3 vertices, a self-intersecting (invalid) polygon,
-holes, an obstacle not inside the workspace, no free space left, a goal outside the
-workspace or wholly inside obstacles. An axis-aligned rectangular workspace is the plain box
+Every feature is checked (:func:`~cct_drake.world.check_world`, re-exported here with the
+:class:`World` and :class:`MapError`) and a bad one is a one-line :class:`MapError` naming
+it: fewer than 3 vertices, a self-intersecting (invalid) polygon, holes, an obstacle not
+inside the workspace, no free space left, a goal outside the workspace or wholly inside
+obstacles. An axis-aligned rectangular workspace is the plain box
 (the planners' fastest path); any other outline is a workspace polygon.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 from pathlib import Path
 
 import shapely
 from shapely import wkt as shapely_wkt
 
+from cct_drake.occupancy_grid import load_occupancy_map
 from cct_drake.problems import ProblemDistribution
-from cct_drake.shapes import Circle, Polygon, Workspace
+from cct_drake.shapes import Circle, Polygon
+from cct_drake.world import (
+    MapError,
+    World,
+    check_world,
+    free_area,
+    polygon_of_ring,
+    workspace_of_outline,
+)
+
+__all__ = ["MapError", "World", "check_world", "free_area", "inline_obstacles",
+           "is_occupancy_map", "load_map", "map_distribution"]
+"""The readers, and the world they return with its checks (from :mod:`cct_drake.world`)."""
 
 ROLES = ("workspace", "obstacle", "goal")
-
-
-class MapError(ValueError):
-    """A map or inline world that cannot be used; the message is one line naming the feature."""
-
-
-@dataclass(frozen=True)
-class World:
-    """A workspace, its fixed obstacles and optionally a fixed goal."""
-
-    workspace: Workspace
-    obstacles: tuple[Circle | Polygon, ...]
-    goal: Circle | Polygon | None = None
-
-
-def _shape(item: Circle | Polygon):
-    if isinstance(item, Circle):
-        return shapely.Point(item.center).buffer(item.radius, quad_segs=64)
-    return shapely.Polygon(item.vertices)
-
-
-def polygon_of_ring(coords, name: str) -> Polygon:
-    """A :class:`Polygon` from a ring of coordinates (closing vertex optional), checked."""
-    ring = []
-    for c in coords:  # repeated vertices (and the closing one) dropped
-        vertex = tuple(map(float, c[:2]))
-        if not ring or vertex != ring[-1]:
-            ring.append(vertex)
-    while len(ring) > 1 and ring[0] == ring[-1]:
-        ring.pop()
-    if len(ring) < 3:
-        raise MapError(f"{name}: a polygon needs at least 3 vertices, got {len(ring)}")
-    shape = shapely.Polygon(ring)
-    if not shape.is_valid:
-        raise MapError(f"{name}: not a simple polygon ({shapely.is_valid_reason(shape)})")
-    if shape.area <= 0:
-        raise MapError(f"{name}: the polygon has no area")
-    return Polygon(tuple(ring))
 
 
 def _from_geometry(geometry, name: str, radius=None) -> list[Circle | Polygon]:
@@ -152,9 +127,6 @@ def load_map(path, simplify_tolerance: float | None = None) -> World:
         Unreadable file, unknown role, a bad feature (named), or a world with no free space.
     """
     if is_occupancy_map(path):
-        # imported here: the grid reader builds on this module's World and checks
-        from cct_drake.occupancy_grid import load_occupancy_map
-
         return load_occupancy_map(path, simplify_tolerance)
     if simplify_tolerance is not None:
         raise MapError(f"{path}: a simplification tolerance applies to occupancy grids only")
@@ -180,15 +152,6 @@ def load_map(path, simplify_tolerance: float | None = None) -> World:
                        str(path))
 
 
-def workspace_of_outline(outline: Polygon) -> Workspace:
-    """The box when ``outline`` is an axis-aligned rectangle, else the outline in its box."""
-    workspace = Workspace.of_polygon(outline)
-    box = shapely.box(workspace.xmin, workspace.ymin, workspace.xmax, workspace.ymax)
-    if _shape(outline).symmetric_difference(box).area <= 1e-12 * box.area:
-        return Workspace(workspace.xmin, workspace.ymin, workspace.xmax, workspace.ymax)
-    return workspace
-
-
 def inline_obstacles(items, source: str = "problems.obstacles") -> list:
     """``(name, shape)`` of a config's inline list ``[{polygon: [...]}, {circle: [...]}]``."""
     out = []
@@ -202,43 +165,6 @@ def inline_obstacles(items, source: str = "problems.obstacles") -> list:
                 raise MapError(f"{name}: circle radius must be positive, got {r}")
             out.append((name, Circle((cx, cy), r)))
     return out
-
-
-def check_world(workspace: Workspace, obstacles, goal=None, source: str = "map") -> World:
-    """The :class:`World` of named shapes ``[(name, shape), ...]``, checked with shapely.
-
-    Raises
-    ------
-    MapError
-        An obstacle not inside the workspace, no free space, or a goal outside the workspace
-        or wholly inside obstacles (naming the feature).
-    """
-    outline = (_shape(workspace.outline) if workspace.outline is not None
-               else shapely.box(workspace.xmin, workspace.ymin, workspace.xmax, workspace.ymax))
-    for name, shape in obstacles:
-        if not outline.covers(_shape(shape)):
-            raise MapError(f"{name}: the obstacle is not inside the workspace")
-    blocked = shapely.union_all([_shape(s) for _, s in obstacles])
-    free = outline.difference(blocked)
-    if free.area <= 1e-9 * outline.area:
-        raise MapError(f"{source}: the obstacles leave no free space")
-    if goal is not None:
-        name, shape = goal
-        if not outline.covers(_shape(shape)):
-            raise MapError(f"{name}: the goal is not inside the workspace")
-        if _shape(shape).intersection(free).area <= 1e-9 * _shape(shape).area:
-            raise MapError(f"{name}: the goal lies inside obstacles (no free part)")
-        goal = shape
-    return World(workspace, tuple(s for _, s in obstacles), goal)
-
-
-def free_area(world: World) -> float:
-    """The area of the world's free space (for benchmarks comparing worlds)."""
-    ws = world.workspace
-    outline = (_shape(ws.outline) if ws.outline is not None
-               else shapely.box(ws.xmin, ws.ymin, ws.xmax, ws.ymax))
-    return float(outline.difference(shapely.union_all([_shape(s) for s in world.obstacles]))
-                 .area)
 
 
 def map_distribution(problems) -> ProblemDistribution:

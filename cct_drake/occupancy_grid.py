@@ -45,7 +45,7 @@ import yaml
 from shapely import affinity
 
 from cct_drake.files import file_key
-from cct_drake.maps import MapError, World, check_world, polygon_of_ring, workspace_of_outline
+from cct_drake.world import MapError, World, check_world, polygon_of_ring, workspace_of_outline
 
 MODES = ("trinary", "scale", "raw")
 KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
