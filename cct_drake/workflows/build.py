@@ -111,13 +111,20 @@ def make_score(
 
 def problems_identity(problems) -> dict:
     """The problem distribution's dump, its map named by the file's name and the SHA-256 of
-    its bytes when it reads one: an edited map at the same path must not pass for the one a
-    calibration or a stored run was made on, and the same map reached by another path (a run
-    directory's ``config.yaml`` names it from there) is the same map."""
+    its bytes (and of an occupancy grid's image) when it reads one: an edited map at the same
+    path must not pass for the one a calibration or a stored run was made on, and the same
+    map reached by another path (a run directory's ``config.yaml`` names it from there) is the
+    same map."""
     dump = problems.model_dump(mode="json")
     if problems.map is not None:
+        from cct_drake.maps import is_occupancy_map
+
         dump["map"] = Path(problems.map).name
         dump["map_sha256"] = file_sha256(problems.map_file())
+        if is_occupancy_map(problems.map_file()):
+            from cct_drake.occupancy_grid import image_file
+
+            dump["map_image_sha256"] = file_sha256(image_file(problems.map_file()))
     return dump
 
 
