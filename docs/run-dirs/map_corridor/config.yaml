@@ -28,7 +28,7 @@ problems:
   goal_radius: 2.5
   min_goal_distance: 10.0
   horizon: 600
-  map: ../maps/corridor.wkt
+  map: ../../../experiments/maps/corridor.wkt
 planner:
   name: rrt
   max_iterations: 5000

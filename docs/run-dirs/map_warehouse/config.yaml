@@ -28,7 +28,7 @@ problems:
   goal_radius: 3.0
   min_goal_distance: 12.0
   horizon: 600
-  map: ../maps/warehouse.geojson
+  map: ../../../experiments/maps/warehouse.geojson
 planner:
   name: rrt
   max_iterations: 3000
