@@ -37,6 +37,7 @@ joins this one by adding its config to ``SYSTEMS``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import os
@@ -267,6 +268,9 @@ def main(argv=None) -> int:
     parser.add_argument("--ompl-planners", nargs="+", metavar="NAME",
                         help="only these OMPL planners (default: ompl-rrt, ompl-kpiece, "
                              "ompl-est)")
+    parser.add_argument("--rrt-metric", choices=["model", "euclidean"],
+                        help="our RRT's planner.metric (default: the config's); OMPL's is "
+                             "always euclidean")
     parser.add_argument("--out", type=Path, help="write the report as JSON")
     args = parser.parse_args(argv)
 
@@ -287,7 +291,11 @@ def main(argv=None) -> int:
             print(f"{name}: {path} not found, skipped", file=sys.stderr)
             continue
         config = load_config(path)
-        entry = {"config": str(path), "max_iterations": config.planner.max_iterations}
+        if args.rrt_metric is not None:
+            config = config.model_copy(update={"planner": dataclasses.replace(
+                config.planner, metric=args.rrt_metric)})
+        entry = {"config": str(path), "max_iterations": config.planner.max_iterations,
+                 "rrt_metric": config.planner.metric}
         entry["rrt"], problems, results = bench_rrt(config, args.rrt_problems)
         if not args.no_ompl:
             try:

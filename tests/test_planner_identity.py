@@ -94,9 +94,10 @@ def test_trajopt_seeded_by_an_rrt_is_rrt_plus_trajopt_with_the_default_rrt(nomin
 
 def test_omitted_defaults_are_written_out_for_comparison_only():
     legacy = {"name": "rrt", "max_iterations": 2000}
-    assert with_omitted_defaults(legacy) == {**legacy, "time_weight": 0.0}
+    assert with_omitted_defaults(legacy) == {**legacy, "time_weight": 0.0, "metric": "model"}
     assert legacy == {"name": "rrt", "max_iterations": 2000}  # not changed in place
     assert "time_weight" not in planner_identity(RRTOptions())  # identities keep the omission
+    assert "metric" not in planner_identity(RRTOptions())
     seeded = with_omitted_defaults({"name": "rrt+trajopt", "rrt": legacy, "trajopt": {}})
     assert seeded["rrt"]["time_weight"] == 0.0 and seeded["trajopt"] == {}
     unknown = {"name": "not-a-planner", "time_weight": None}

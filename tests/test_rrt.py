@@ -1,4 +1,5 @@
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -228,3 +229,55 @@ def test_time_weight_dumps_only_when_set():
     with pytest.raises(ValueError, match="differs from the given metric"):
         RRTPlanner(Dubins(), RRTOptions(time_weight=2.0),
                    metric=DistanceMetric(np.ones(3), np.zeros(3, dtype=bool), 1.0))
+
+
+def test_euclidean_metric_is_unweighted_and_dumps_only_when_set():
+    """``metric: euclidean`` plans with all-ones weights (OMPL's metric), keeps the wrap and
+    time weight, and is left out of dumps at its default ``model``."""
+    from cct_drake.sections import dump_registered
+
+    quad = PlanarQuadrotor(QuadrotorParams(stochastic=False))
+    planner = RRTPlanner(quad, RRTOptions(metric="euclidean", time_weight=2.0))
+    np.testing.assert_array_equal(planner.metric.weights, np.ones(6))
+    assert planner.metric.time_weight == 2.0
+    np.testing.assert_array_equal(RRTPlanner(quad).metric.weights, quad.distance_weights)
+    np.testing.assert_array_equal(DistanceMetric.default(Dubins(), euclidean=True).wrap,
+                                  [False, False, True])
+    assert "metric" not in dump_registered(RRTOptions())
+    assert "metric" not in RRTPlanner(quad).describe()
+    assert planner.describe()["metric"] == "euclidean"
+    assert dump_registered(RRTOptions(metric="euclidean"))["metric"] == "euclidean"
+    with pytest.raises(ValueError, match="metric"):
+        RRTOptions(metric="weighted")
+
+
+def test_euclidean_metric_solves_at_least_as_many_quadrotor_problems():
+    """On the quadrotor at dt = 0.01 the unweighted metric solves more problems at a small
+    budget: the model's weights (0.01 per squared unit of speed) let the tree ignore the
+    velocities it reaches, OMPL's all-ones weights do not.
+
+    Measured on test problems 0-199 of quadrotor_dt0.01.yaml at 3,000 iterations (analytic
+    model, generator i for problem i): 74 solved with the model's weights, 108 with
+    ``euclidean``; 23 solved by the first only, 57 by the second only. On these 100 problems
+    about 40 are solved by one only; if each is the euclidean one's with probability
+    57 / 80, the chance that it is not the majority (the test failing for a different
+    problem set) is P(Bin(40, 0.71) <= 20) ~ 0.3 %.
+    """
+    from cct_drake.config import load_config
+    from cct_drake.workflows import build
+
+    config = load_config(Path(__file__).resolve().parents[1] / "experiments" / "configs"
+                         / "quadrotor_dt0.01.yaml")
+    problems = [build.sample_problem(config, "test", i) for i in range(100)]
+    quad = PlanarQuadrotor(QuadrotorParams(stochastic=False))
+
+    def solved(metric):
+        planner = RRTPlanner(quad, RRTOptions(max_iterations=3000, hold_steps=(5, 50),
+                                              metric=metric))
+        results = [planner.plan(p, np.random.default_rng(i)) for i, p in enumerate(problems)]
+        assert all(problems[i].solved_by(r.nominal_states)
+                   for i, r in enumerate(results) if r.found)
+        return sum(r.found for r in results)
+
+    weighted, euclidean = solved("model"), solved("euclidean")
+    assert euclidean >= weighted, (euclidean, weighted)

@@ -61,6 +61,15 @@ class RRTOptions:
         classical RRT. A positive weight shortens the plans. A configuration at the default
         dumps without the key (:data:`OMITTED_AT_DEFAULT`), so the identities of calibrations
         made before the option existed still match.
+    metric : {"model", "euclidean"}
+        The nearest-node metric's weights
+        (:meth:`~cct_drake.planners.rrt_space.DistanceMetric.default`). ``model`` (default):
+        the model's ``distance_weights``. ``euclidean``: all 1, the unweighted metric OMPL's
+        ``oc::RRT`` uses; on the quadrotor at dt = 0.01 it halves the median iterations to a
+        solution and solves more problems (the velocities, sampled over their whole range,
+        then steer the tree too; measured in docs/decisions.md), each iteration costing more
+        because the grid's position bound prunes less. Omitted at its default, like
+        ``time_weight``.
     """
 
     __pydantic_config__: ClassVar = STRICT
@@ -71,8 +80,9 @@ class RRTOptions:
     hold_steps: PositiveIntRange = (1, 20)
     goal_check: Literal["motion-end", "every-step"] = "motion-end"
     time_weight: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = 0.0
+    metric: Literal["model", "euclidean"] = "model"
 
-    OMITTED_AT_DEFAULT: ClassVar[tuple[str, ...]] = ("time_weight",)
+    OMITTED_AT_DEFAULT: ClassVar[tuple[str, ...]] = ("time_weight", "metric")
 
     def __post_init__(self):
         check_fields(self)
@@ -142,15 +152,17 @@ class RRTPlanner(Planner):
         """Plan on ``dynamics`` (deterministic, with a compiled step).
 
         ``sampler`` and ``metric`` default to :meth:`StateSampler.default` and
-        :meth:`DistanceMetric.default` of the model (with ``options.time_weight``; a given
-        metric carries its own, which must equal ``options.time_weight``, so that what the
-        planner describes, and calibrations record, is what it plans with).
+        :meth:`DistanceMetric.default` of the model (with ``options.time_weight`` and
+        ``options.metric``; a given metric carries its own time weight, which must equal
+        ``options.time_weight``, so that what the planner describes, and calibrations record,
+        is what it plans with).
         """
         super().__init__(dynamics)
         self.options = options or RRTOptions()
         self._compiled = compiled_step_of(dynamics)
         self.sampler = sampler or StateSampler.default(dynamics)
-        self.metric = metric or DistanceMetric.default(dynamics, self.options.time_weight)
+        self.metric = metric or DistanceMetric.default(
+            dynamics, self.options.time_weight, euclidean=self.options.metric == "euclidean")
         if self.options.time_weight != self.metric.time_weight:
             raise ValueError(f"RRT time_weight {self.options.time_weight} differs from the "
                              f"given metric's {self.metric.time_weight}")

@@ -110,12 +110,15 @@ class DistanceMetric:
         object.__setattr__(self, "time_weight", float(self.time_weight))
 
     @classmethod
-    def default(cls, dynamics: Dynamics, time_weight: float = 0.0) -> DistanceMetric:
-        """The model's distance weights (all 1 if it states none); its angles wrapped where
-        their bounds let two values differ by more than π (elsewhere wrapping changes nothing).
+    def default(cls, dynamics: Dynamics, time_weight: float = 0.0,
+                euclidean: bool = False) -> DistanceMetric:
+        """The model's distance weights (all 1 if it states none, or with ``euclidean``: the
+        unweighted metric of OMPL's real-vector spaces); its angles wrapped where their bounds
+        let two values differ by more than π (elsewhere wrapping changes nothing).
         """
         n = dynamics.state_dim
-        weights = np.ones(n) if dynamics.distance_weights is None else dynamics.distance_weights
+        weights = np.ones(n) if euclidean or dynamics.distance_weights is None \
+            else dynamics.distance_weights
         wrap = np.zeros(n, dtype=bool)
         for d in dynamics.angle_indices:
             wrap[d] = not dynamics.state_upper[d] - dynamics.state_lower[d] <= np.pi
