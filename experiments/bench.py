@@ -5,6 +5,7 @@ Run from the repository root::
     python experiments/bench.py --out bench.json            # DEFAULT_SYSTEMS whose config exists
     python experiments/bench.py --systems dubins --rrt-problems 50 --no-ompl
     python experiments/bench.py --systems dubins quadrotor_dt0.01 --no-throughput   # ours vs OMPL
+    python experiments/bench.py --systems quadrotor_dt0.01 --no-throughput --rrt-metric euclidean
 
 What it measures, per system (``SYSTEMS``; a config missing on this checkout is skipped):
 
