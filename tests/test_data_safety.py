@@ -19,7 +19,9 @@ from cli_helpers import CONFIGS, QUICK, TINY, config_file, fails
 from typer.testing import CliRunner
 
 from cct_drake.cli import app
+from cct_drake.config import load_config
 from cct_drake.conformal.quantile import conformal_rank, min_calibration_size
+from cct_drake.workflows import build
 from cct_drake.workflows.batch.store import NotAStore, Phase, ResultStore
 
 CALIBRATION = CONFIGS.parent / "calibrations" / "dubins_beta=0.1.json"
@@ -203,6 +205,10 @@ def _live_tasks(path: Path) -> int:
 def test_sigterm_is_the_ctrl_c_line_with_exit_143_and_keeps_the_store(tmp_path):
     config = config_file(tmp_path, {"calibration": {"n_problems": 400, "plans_per_problem": 2},
                               "evaluation": {"n_problems": 4, "alphas": [0.5]}})
+    # The RRT compiled into the on-disk cache first: a process that compiles it prints a
+    # "compiling the RRT" notice, which is not the line under test.
+    loaded = load_config(config)
+    build.make_planner(loaded.planner, build.nominal_model(loaded.system)).warm_up()
     out = tmp_path / "run"
     run = subprocess.Popen([sys.executable, "-m", "cct_drake.cli", "experiment", str(config),
                             "--out", str(out), "--quiet", "--workers", "2"],
