@@ -99,3 +99,18 @@ def guarantee_se(alpha: float, n_plans: int, n_calibration: int | None = None) -
     if n_calibration is not None:
         variance += alpha * (1 - alpha) / (n_calibration + 2)
     return math.sqrt(variance)
+
+
+def guarantee_floor(alpha: float, n_plans: int, n_calibration: int | None) -> float:
+    """``1 − α − 3·SE`` (:func:`guarantee_se`): the least coverage or task completion a cell
+    of ``n_plans`` plans, certified by a calibration of ``n_calibration`` scores, is held to
+    (nan without plans or without a calibration size).
+
+    Example
+    -------
+    >>> round(guarantee_floor(0.1, 100, 98), 4)
+    0.7727
+    """
+    if n_calibration is None:
+        return math.nan
+    return 1 - alpha - 3 * guarantee_se(alpha, n_plans, n_calibration)

@@ -21,12 +21,12 @@ line counts the cells that hold.
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 import pandas as pd
 
 from cct_drake.conformal import load_calibrations
+from cct_drake.stats import guarantee_floor
 from cct_drake.workflows.reproduction import markdown_table
 
 
@@ -49,9 +49,7 @@ def judged(run: Path) -> pd.DataFrame:
         alpha, k = row.alpha, int(row.n_found)
         cal = made.get((row.true_system, row.score))
         n = None if cal is None else cal.n_scores(alpha)
-        var = alpha * (1 - alpha)
-        se = math.sqrt(var / (n + 2) + var / k) if k and n else math.nan
-        bound = 1 - alpha - 3 * se
+        bound = guarantee_floor(alpha, k, n)
         rows.append({
             "true system": row.true_system, "score": row.score, "1-α": round(1 - alpha, 3),
             "n": n, "k": k, "q": row.q, "success": row.planner_success_rate,

@@ -19,11 +19,12 @@ fails. Cells without plans are listed and not judged.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
 import pandas as pd
+
+from cct_drake.stats import guarantee_floor
 
 ROOT = Path(__file__).resolve().parent
 
@@ -37,8 +38,7 @@ def judge(summary: pd.DataFrame, calibrations: dict) -> pd.DataFrame:
             calibrations[row.true_system].n_scores(row.alpha)
         m = int(row.n_found)
         a = float(row.alpha)
-        se = math.sqrt(a * (1 - a) / (n + 2) + a * (1 - a) / m) if m else math.nan
-        bound = 1 - a - 3 * se
+        bound = guarantee_floor(a, m, n)
         rows.append({"score": row.score, "system": row.true_system, "1-alpha": round(1 - a, 3),
                      "q": row.q, "n_cal": n, "plans": m, "success": row.planner_success_rate,
                      "coverage": row.coverage, "completion": row.task_completion_rate,

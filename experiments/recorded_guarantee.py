@@ -39,6 +39,7 @@ import pandas as pd
 import robot_standin
 
 from cct_drake import load_config
+from cct_drake.stats import guarantee_floor
 from cct_drake.workflows import build
 from cct_drake.workflows.batch.pool import run_tasks
 from cct_drake.workflows.batch.seeds import task_rng
@@ -104,11 +105,10 @@ def draw_table(rows: pd.DataFrame) -> pd.DataFrame:
     for alpha, cell in rows.groupby("alpha"):
         done = cell[cell.certified]
         m, n = len(done), int(cell.n_scores.iloc[0])
-        se = math.sqrt(alpha * (1 - alpha) / (n + 2) + alpha * (1 - alpha) / max(m, 1))
         out.append({"level": round(1 - alpha, 3), "n": n, "m": m,
                     "coverage": done.covered.mean() if m else math.nan,
                     "task_completion": done.task_completed.mean() if m else math.nan,
-                    "floor": 1 - alpha - 3 * se})
+                    "floor": guarantee_floor(alpha, m, n)})
     return pd.DataFrame(out)
 
 
