@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from map_helpers import certified_plans
 
 from cct_drake.config import ConfigError, load_config, parse_config
 from cct_drake.conformal import certify
@@ -82,19 +83,8 @@ def test_shipped_maps_load_and_sample(name, car):
 @pytest.mark.parametrize("name", sorted(MAPS))
 def test_certified_plans_on_maps_pass_an_independent_shapely_check(name, car):
     """RRT plans on the tightened map, certified by the shared certificate, re-checked."""
-    cfg = _config(name)
-    distribution = build.problem_distribution(cfg.problems)
-    planner = build.make_planner(cfg.planner, car)
-    rng = np.random.default_rng(HIDDEN + 1)
-    q = 0.6
     certified = 0
-    for i in range(25):
-        problem = distribution.sample(rng, car.initial_state)
-        result = planner.plan(problem.tightened(q), np.random.default_rng(HIDDEN + i))
-        if not result.found:
-            continue
-        cert = certify(result.controls, problem, car, q)
-        assert cert.certified, cert.reason
+    for problem, cert in certified_plans(_config(name), car, 25, 0.6, HIDDEN):
         assert _balls_pass_shapely(problem, cert.nominal_states, cert.radii)
         certified += 1
     assert certified >= 10

@@ -9,11 +9,11 @@ import zlib
 import numpy as np
 import pytest
 import shapely
+from map_helpers import certified_plans
 from typer.testing import CliRunner
 
 from cct_drake.cli import app
 from cct_drake.config import ConfigError, load_config
-from cct_drake.conformal import certify
 from cct_drake.dynamics import Dubins
 from cct_drake.maps import MapError, load_map
 from cct_drake.occupancy_grid import free_cells, grid_world, read_map_yaml, read_pgm
@@ -207,18 +207,8 @@ def test_certified_plans_on_the_grid_keep_their_balls_in_the_original_free_cells
     free = free_cells(read_pgm(spec["image"]), spec["negate"], spec["free_thresh"],
                       spec["mode"])
     free_region = _cells(free, spec["resolution"], spec["origin"])
-    distribution = build.problem_distribution(cfg.problems)
-    car = Dubins()
-    planner = build.make_planner(cfg.planner, car)
-    rng = np.random.default_rng(HIDDEN + 1)
-    q, certified = 0.6, 0
-    for i in range(12):
-        problem = distribution.sample(rng, car.initial_state)
-        result = planner.plan(problem.tightened(q), np.random.default_rng(HIDDEN + i))
-        if not result.found:
-            continue
-        cert = certify(result.controls, problem, car, q)
-        assert cert.certified, cert.reason
+    certified = 0
+    for problem, cert in certified_plans(cfg, Dubins(), 12, 0.6, HIDDEN):
         positions = problem.positions(cert.nominal_states)
         assert all(_ball_inside_free_cells(p, r, free_region)
                    for p, r in zip(positions, cert.radii, strict=True))
