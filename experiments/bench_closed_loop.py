@@ -22,6 +22,7 @@ the paper's Δt = 0.001 s quadrotor with LQR tracking)::
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -79,7 +80,7 @@ def bench_tracking(config, n_problems: int) -> list[dict]:
     planner = build.make_planner(config.planner, nominal)
     law, open_loop = build.tracking_law(config, nominal), OpenLoop(nominal)
     true = build.true_systems(config.system)[0].dynamics
-    analytic = build.nominal_model(config.system.model_copy(update={"nominal_model": "analytic"}))
+    analytic = build.nominal_model(dataclasses.replace(config.system, nominal_model="analytic"))
     rows = []
     for i in range(n_problems):
         problem = build.sample_problem(config, "calibration", i)

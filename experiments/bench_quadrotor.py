@@ -15,6 +15,7 @@ process CPU time of the same calls is printed too, being less sensitive to a loa
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 
 import numpy as np
@@ -25,7 +26,7 @@ from cct_drake.workflows.batch.seeds import task_rng
 
 
 def bench(config, nominal_model: str | None, n_problems: int, planner_config=None) -> dict:
-    system = config.system.model_copy(update={"nominal_model": nominal_model})
+    system = dataclasses.replace(config.system, nominal_model=nominal_model)
     dynamics = build.nominal_model(system)
     planner = build.make_planner(planner_config or config.planner, dynamics)
     times, cpu, iterations, found = [], [], [], []
