@@ -166,3 +166,21 @@ def test_a_run_with_more_calibration_draws_gets_their_mean_minimum_and_verdicts(
                   and r.startswith(f"| {cell.true_system} |"))
     assert broken.endswith("| 2 of 3 |")
     assert sum(r.endswith("| 3 of 3 |") for r in rows) >= len(rows) // 2
+
+
+def test_a_recorded_command_output_is_shown_as_printed_and_never_overwrites_a_foreign_file(
+        tmp_path, capsys):
+    """``record_output.py`` keeps a command's printed output with the command; ``make_docs``
+    shows it verbatim in the speed page; a file that is not a record is never replaced."""
+    import record_output as record
+    out = tmp_path / "bench" / "demo.json"
+    assert record.main([str(out), "--", sys.executable, "-c", "print('median 1.25 ms')"]) == 0
+    page = make_docs.speed_page([out])
+    assert "## demo" in page and "median 1.25 ms" in page and "print('median 1.25 ms')" in page
+    foreign = tmp_path / "mine.json"
+    foreign.write_text('{"mine": true}')
+    with pytest.raises(SystemExit) as refused:
+        record.main([str(foreign), "--", sys.executable, "-c", "print(1)"])
+    assert refused.value.code == 2 and foreign.read_text() == '{"mine": true}'
+    assert "is not a record of this script" in capsys.readouterr().err
+    assert record.main([str(out), "--", sys.executable, "-c", "print(2)"]) == 0  # its own
