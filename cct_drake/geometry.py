@@ -271,8 +271,8 @@ def goal_clearance(points, goal, goal_region=None) -> np.ndarray:
 
 def _tube_arrays(points, start, tube):
     pts, shape = _as_points(points)
-    parts = [np.ascontiguousarray(np.broadcast_to(v, shape), dtype=np.float64).ravel()
-             for v in tube]
+    parts = [np.ascontiguousarray(v if np.shape(v) == shape else np.broadcast_to(v, shape),
+                                  dtype=np.float64).ravel() for v in tube]
     return pts, shape, np.ascontiguousarray(start, dtype=np.float64), parts
 
 

@@ -144,6 +144,19 @@ class PlanningProblem:
         return replace(self, tube=None)
 
     def _steps(self, shape: tuple[int, ...], steps) -> np.ndarray:
+        """The time step of each point, ``shape``, checked to lie in ``[0, H]``.
+
+        The two common forms (every plan's verification uses both) skip the general
+        broadcast and range check: ``None`` for one trajectory, and a single step.
+        """
+        if steps is None and len(shape) == 1:
+            if shape[0] > self.horizon + 1:
+                raise ValueError(f"time steps must lie in [0, {self.horizon}]")
+            return np.arange(shape[0])
+        if isinstance(steps, int | np.integer):
+            if not 0 <= steps <= self.horizon:
+                raise ValueError(f"time steps must lie in [0, {self.horizon}]")
+            return np.full(shape, steps)
         if steps is None:
             steps = np.arange(shape[0]).reshape((-1,) + (1,) * (len(shape) - 1))
         steps = np.broadcast_to(np.asarray(steps, dtype=int), shape)

@@ -69,6 +69,50 @@ def _node_distance(states, depth, k, sample, weights, wrap, time_weight, bound):
     return dist
 
 
+@nb.njit(cache=True, _nrt=False)
+def _position_bounds(pos_x, pos_y, n_nodes, sx, sy, wx, wy, out):
+    """``out[k] = wx·(x_k - sx)² + wy·(y_k - sy)²`` for the first ``n_nodes`` nodes.
+
+    The position terms of the nearest-node metric, a lower bound of each node's distance (see
+    :func:`_nearest_linear`), computed from contiguous position arrays in one loop that numba
+    vectorises.
+    """
+    for k in range(n_nodes):
+        dx = pos_x[k] - sx
+        dy = pos_y[k] - sy
+        out[k] = wx * dx * dx + wy * dy * dy
+
+
+@nb.njit(cache=True)
+def _nearest_linear(states, depth, n_nodes, sample, weights, wrap, time_weight, pos_x, pos_y,
+                    pos_i, pos_j, lower):
+    """The nearest node by a scan in index order (the lowest index among the nearest).
+
+    The nodes' position terms are computed first, all at once (:func:`_position_bounds`, into
+    ``lower``); a node whose position terms alone exceed the best distance so far is skipped
+    without computing the rest. The skip is exact, not a tolerance: the position terms are
+    the same floating-point products :func:`_node_distance` adds, and adding non-negative
+    numbers never decreases a rounded sum, so a node's full distance is at least their
+    rounded sum. (Four times faster than computing every node's distance on trees of
+    hundreds of nodes, the Dubins car's, where this scan is most of the search's time.) A
+    wrapped position coordinate would break the bound, so then nothing is skipped.
+    """
+    wx, wy = weights[pos_i], weights[pos_j]
+    if wrap[pos_i] or wrap[pos_j]:
+        wx = wy = 0.0
+    _position_bounds(pos_x, pos_y, n_nodes, sample[pos_i], sample[pos_j], wx, wy, lower)
+    best = 0
+    best_d = np.inf
+    for k in range(n_nodes):
+        if lower[k] > best_d:
+            continue
+        dist = _node_distance(states, depth, k, sample, weights, wrap, time_weight, best_d)
+        if dist < best_d:
+            best_d = dist
+            best = k
+    return best
+
+
 @nb.njit(cache=True)
 def _nearest_grid(states, depth, sample, weights, wrap, time_weight, pos_i, pos_j, box, head,
                   next_in_cell):
@@ -179,6 +223,12 @@ def rrt_kernel(
     head = np.full(GRID * GRID, -1, np.int64)
     next_in_cell = np.full(cap, -1, np.int64)
     head[_cell(x_init[pos_i], x_init[pos_j], box)] = 0
+    # The nodes' positions again, contiguous, for the linear scan's bounds.
+    pos_x = np.empty(cap)
+    pos_y = np.empty(cap)
+    pos_x[0] = x_init[pos_i]
+    pos_y[0] = x_init[pos_j]
+    lower = np.empty(min(cap, LINEAR_SCAN_NODES))
 
     sample = np.empty(n)
     u = np.empty(m)
@@ -201,14 +251,8 @@ def rrt_kernel(
         # return the same node; the grid is faster once the tree is large (a linear scan
         # made the 75,000-iteration quadrotor searches quadratic).
         if n_nodes <= LINEAR_SCAN_NODES:
-            best = 0
-            best_d = np.inf
-            for k in range(n_nodes):
-                dist = _node_distance(states, depth, k, sample, weights, wrap, time_weight,
-                                      best_d)
-                if dist < best_d:
-                    best_d = dist
-                    best = k
+            best = _nearest_linear(states, depth, n_nodes, sample, weights, wrap, time_weight,
+                                   pos_x, pos_y, pos_i, pos_j, lower)
         else:
             best = _nearest_grid(states, depth, sample, weights, wrap, time_weight, pos_i,
                                  pos_j, box, head, next_in_cell)
@@ -259,6 +303,8 @@ def rrt_kernel(
                                                 front[t], goal, goal_region) >= 0.0
         k = n_nodes
         states[k] = x
+        pos_x[k] = x[pos_i]
+        pos_y[k] = x[pos_j]
         cell = _cell(x[pos_i], x[pos_j], box)
         next_in_cell[k] = head[cell]
         head[cell] = k

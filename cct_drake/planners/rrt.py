@@ -198,8 +198,8 @@ class RRTPlanner(Planner):
         while node > 0:
             chain.append(node)
             node = parent[node]
-        controls = [np.repeat(control[k][None], hold[k], axis=0) for k in reversed(chain)]
-        return np.concatenate(controls), int(iterations)
+        chain.reverse()
+        return np.repeat(control[chain], hold[chain], axis=0), int(iterations)
 
     def describe(self) -> dict:
         return {"name": self.name, **omit_defaults(self.options)}
