@@ -308,10 +308,12 @@ def test_train_nominal_cli_writes_a_loadable_checkpoint(tmp_path):
 
 # ------------------------------------------------------------------ RRT nearest neighbour
 @pytest.mark.parametrize("time_weight", [0.0, 0.02])
-def test_grid_nearest_neighbour_equals_the_linear_scan(time_weight):
+def test_nearest_neighbour_searches_equal_the_brute_force_scan(time_weight):
     # Random trees in a workspace with a wrapped angle and duplicated nodes (exact ties), with
     # and without the metric's time term (time_weight per step² of a node's depth): the grid
-    # search must return the brute-force argmin with the lowest index among ties.
+    # search and the bounded linear scan must return the brute-force argmin with the lowest
+    # index among ties; the linear scan also with the positions at other coordinates,
+    # including a wrapped one (where it must not use its position bound).
     rng = np.random.default_rng(12)
     box = np.array([0.0, 0.0, 25.0, 12.0])
     weights = np.array([1.0, 1.0, 0.5, 0.01])
@@ -336,6 +338,11 @@ def test_grid_nearest_neighbour_equals_the_linear_scan(time_weight):
             got = _rrt_kernel._nearest_grid(states, depth, sample, weights, wrap, time_weight,
                                             0, 1, box, head, next_in_cell)
             assert got == expected
+            for i, j in ((0, 1), (3, 1), (2, 0)):
+                got = _rrt_kernel._nearest_linear(
+                    states, depth, n_nodes, sample, weights, wrap, time_weight,
+                    states[:, i].copy(), states[:, j].copy(), i, j, np.empty(n_nodes))
+                assert got == expected
 
 
 def test_rrt_plus_trajopt_plans_with_the_learned_model(shipped):
