@@ -4,7 +4,8 @@ A *world* (:class:`World`) is a workspace, the obstacles every problem on it has
 optionally a fixed goal. It comes from
 
 * a GeoJSON file (``.geojson`` / ``.json``): a ``FeatureCollection`` whose features carry a
-  ``role`` property, ``workspace`` (one Polygon), ``obstacle`` (Polygons, MultiPolygons, or a
+  ``role`` property, ``workspace`` (one Polygon; its holes, if any, are obstacles),
+  ``obstacle`` (Polygons, MultiPolygons, or a
   Point with a ``radius`` property: a circle) or ``goal`` (at most one Polygon, or a Point
   with a ``radius``); an optional ``name`` property names the feature in errors;
 * a WKT file (any other suffix): one feature per line, ``ROLE: WKT`` (``workspace:
@@ -16,7 +17,8 @@ optionally a fixed goal. It comes from
 
 Every feature is checked (:func:`~cct_drake.world.check_world`, re-exported here with the
 :class:`World` and :class:`MapError`) and a bad one is a one-line :class:`MapError` naming
-it: fewer than 3 vertices, a self-intersecting (invalid) polygon, holes, an obstacle not
+it: fewer than 3 vertices, a self-intersecting (invalid) polygon, an obstacle or goal with
+holes, an obstacle not
 inside the workspace, no free space left, a goal outside the workspace or wholly inside
 obstacles. An axis-aligned rectangular workspace is the plain box
 (the planners' fastest path); any other outline is a workspace polygon.
@@ -62,9 +64,27 @@ def _from_geometry(geometry, name: str, radius=None) -> list[Circle | Polygon]:
         raise MapError(f"{name}: expected a Polygon, MultiPolygon or Point, got "
                        f"{geometry.geom_type}")
     if len(geometry.interiors):
-        raise MapError(f"{name}: polygons with holes are not supported (give the hole's "
-                       "content as obstacles)")
+        raise MapError(f"{name}: a polygon with holes is a workspace only (its holes are then "
+                       "obstacles); give an obstacle or goal as its outline, or as simple "
+                       "polygons")
     return [polygon_of_ring(geometry.exterior.coords, name)]
+
+
+def _workspace_parts(geometry, name: str) -> tuple[Polygon, list]:
+    """The outline of a workspace polygon and its holes as named obstacle polygons.
+
+    A hole of the workspace is space the robot cannot enter, exactly as an obstacle is, so
+    the free set is the same; the holes are checked as a whole with the outline (shapely's
+    validity: inside it, not crossing it or each other).
+    """
+    if geometry.geom_type != "Polygon":
+        raise MapError(f"{name}: the workspace must be one Polygon, got {geometry.geom_type}")
+    if not geometry.is_valid:
+        raise MapError(f"{name}: not a valid polygon with holes "
+                       f"({shapely.is_valid_reason(geometry)})")
+    holes = [(f"{name} hole {i}", polygon_of_ring(ring.coords, f"{name} hole {i}"))
+             for i, ring in enumerate(geometry.interiors)]
+    return polygon_of_ring(geometry.exterior.coords, name), holes
 
 
 def _geojson_features(text: str, source: str):
@@ -141,8 +161,13 @@ def load_map(path, simplify_tolerance: float | None = None) -> World:
     for name, role, geometry, radius in reader(text, str(path)):
         if role not in ROLES:
             raise MapError(f"{name}: role must be one of {list(ROLES)}, got {role!r}")
-        parts[role] += [(name, s) for s in _from_geometry(geometry, name, radius)]
-    if len(parts["workspace"]) != 1 or not isinstance(parts["workspace"][0][1], Polygon):
+        if role == "workspace":
+            outline, holes = _workspace_parts(geometry, name)
+            parts["workspace"].append((name, outline))
+            parts["obstacle"] += holes
+        else:
+            parts[role] += [(name, s) for s in _from_geometry(geometry, name, radius)]
+    if len(parts["workspace"]) != 1:
         raise MapError(f"{path}: needs exactly one workspace polygon, got "
                        f"{len(parts['workspace'])}")
     if len(parts["goal"]) > 1:

@@ -4,8 +4,9 @@ The YAML is map_server's: ``image`` (a PGM path, relative to the YAML's folder),
 ``resolution`` (world units per cell), ``origin: [x, y, yaw]`` (the pose of the lower-left
 pixel's outer corner; ``yaw`` counter-clockwise, in radians, rotates the grid about that
 corner), ``negate``, ``occupied_thresh``, ``free_thresh`` and optionally ``mode``
-(``trinary``, the default, ``scale`` or ``raw``). The image is an 8-bit PGM, binary (``P5``)
-or plain (``P2``); a ``maxval`` below 255 is scaled to 0..255 by rounding. Image row 0 is the
+(``trinary``, the default, ``scale`` or ``raw``). The image is a PGM, binary (``P5``)
+or plain (``P2``), of 8 or 16 bits; a ``maxval`` other than 255 is scaled to 0..255 by
+rounding. Image row 0 is the
 top of the map (largest y).
 
 A cell is free exactly when map_server would publish it as free (occupancy 0): in the
@@ -53,13 +54,16 @@ KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thre
 
 
 def read_pgm(path) -> np.ndarray:
-    """The pixels of an 8-bit PGM (``P5`` or ``P2``), ``(rows, cols)`` uint8 in 0..255.
+    """The pixels of a PGM (``P5`` or ``P2``, 8 or 16 bits), ``(rows, cols)`` uint8 in 0..255.
+
+    A ``maxval`` other than 255 is scaled to 0..255 by rounding (a 16-bit image's pixel then
+    decides free or not within half an 8-bit level of ``free_thresh``, 0.2 %).
 
     Raises
     ------
     MapError
-        An unreadable file, a bad header (magic, size, ``maxval`` not in 1..255), a pixel above
-        ``maxval``, or too few or too many pixels.
+        An unreadable file, a bad header (magic, size, ``maxval`` not in 1..65535), a pixel
+        above ``maxval``, or too few or too many pixels.
     """
     try:
         data = Path(path).read_bytes()
@@ -81,11 +85,16 @@ def read_pgm(path) -> np.ndarray:
             raise MapError(f"{path}: bad PGM header (expected width, height and maxval)")
         fields.append(int(data[start:end]))
     width, height, maxval = fields
-    if width < 1 or height < 1 or not 1 <= maxval <= 255:
-        raise MapError(f"{path}: bad PGM header ({width} x {height}, maxval {maxval}; only "
-                       "8-bit images, maxval 1..255, are read)")
-    if magic == b"P5":
-        pixels = np.frombuffer(data[end + 1:], np.uint8)  # after maxval's one whitespace
+    if width < 1 or height < 1 or not 1 <= maxval <= 65535:
+        raise MapError(f"{path}: bad PGM header ({width} x {height}, maxval {maxval}; PGM's "
+                       "maxval is 1..65535)")
+    if magic == b"P5":  # after maxval's one whitespace; two bytes, most significant first
+        raw = data[end + 1:]
+        dtype = np.dtype(">u2" if maxval > 255 else np.uint8)
+        if len(raw) % dtype.itemsize:
+            raise MapError(f"{path}: a 16-bit PGM has two bytes per pixel, got {len(raw)} "
+                           "bytes")
+        pixels = np.frombuffer(raw, dtype)
     else:
         text = b"\n".join(line.split(b"#")[0] for line in data[end:].splitlines())
         tokens = text.split()
@@ -97,7 +106,7 @@ def read_pgm(path) -> np.ndarray:
                        f"{pixels.size}")
     if pixels.max() > maxval:
         raise MapError(f"{path}: a pixel value {pixels.max()} exceeds maxval {maxval}")
-    if maxval < 255:
+    if maxval != 255:
         pixels = (pixels.astype(np.int64) * 255 + maxval // 2) // maxval
     return pixels.astype(np.uint8).reshape(height, width)
 
@@ -154,7 +163,7 @@ def read_map_yaml(path) -> dict:
     if mode not in MODES:
         raise MapError(f"{source}: mode must be one of {list(MODES)}, got {mode!r}")
     if not isinstance(spec["image"], str) or Path(spec["image"]).suffix.lower() != ".pgm":
-        raise MapError(f"{source}: image must name a .pgm file (8-bit, P5 or P2), got "
+        raise MapError(f"{source}: image must name a .pgm file (P5 or P2), got "
                        f"{spec['image']!r}")
     return {"image": str(Path(path).parent / spec["image"]), "resolution": resolution,
             "origin": origin, "negate": bool(spec["negate"]), "occupied_thresh": occupied,

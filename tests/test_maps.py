@@ -167,11 +167,46 @@ HALL = ("workspace", "hall", _poly([[0, 0], [10, 0], [10, 10], [0, 10]]), {})
     (("goal", "buried", {"type": "Point", "coordinates": [5, 5]}, {"radius": 0.5}),
      "buried: the goal lies inside obstacles"),
     (("shelf", "typo", _poly([[1, 1], [2, 1], [2, 2]]), {}), "role must be one of"),
+    (("obstacle", "ring", {"type": "Polygon", "coordinates": [
+        [[1, 1], [3, 1], [3, 3], [1, 3], [1, 1]], [[1.5, 1.5], [2, 1.5], [2, 2], [1.5, 1.5]]]},
+      {}), "ring: a polygon with holes is a workspace only"),
 ])
 def test_bad_maps_are_one_line_errors_naming_the_feature(tmp_path, feature, message):
     block = ("obstacle", "block", _poly([[4, 4], [6, 4], [6, 6], [4, 6]]), {})
     path = _geojson(tmp_path, [HALL, block, feature])
     with pytest.raises(MapError, match=message) as err:
+        load_map(path)
+    assert "\n" not in str(err.value)
+
+
+def test_a_workspace_with_holes_has_them_as_obstacles(tmp_path, car):
+    """GeoJSON and WKT: each hole of the workspace polygon is an obstacle, so the free set is
+    the polygon with holes (shapely's area) and no sampled start or goal lies in a hole; holes
+    that cross the outline or each other are one-line errors."""
+    hall = [[0, 0], [10, 0], [10, 10], [0, 10], [0, 0]]
+    holes = [[[2, 2], [4, 2], [3, 4], [2, 2]], [[6, 6], [8, 6], [8, 8], [6, 8], [6, 6]]]
+    geojson = _geojson(tmp_path, [("workspace", "hall", {"type": "Polygon",
+                                                         "coordinates": [hall, *holes]}, {})])
+    wkt = tmp_path / "world.wkt"
+    wkt.write_text(f"workspace: {shapely.Polygon(hall, holes).wkt}\n")
+    truth = shapely.Polygon(hall, holes)
+    for path in (geojson, wkt):
+        world = load_map(path)
+        assert world.workspace.outline is None  # the rectangle's outline is the plain box
+        assert len(world.obstacles) == 2
+        assert abs(free_area(world) - truth.area) < 1e-9
+    config = parse_config({"system": {"name": "dubins", "betas": [0.05]}, "problems": {
+        "map": str(geojson), "n_obstacles": 0, "goal_radius": 0.5, "min_goal_distance": 3.0}})
+    distribution = build.problem_distribution(config.problems)
+    rng = np.random.default_rng(HIDDEN)
+    for _ in range(50):
+        problem = distribution.sample(rng, car.initial_state)
+        assert truth.contains(shapely.Point(problem.start))
+        assert truth.contains(shapely.Point(problem.goal.center))
+    crossing = [[[8, 8], [12, 8], [12, 9], [8, 8]]]
+    path = _geojson(tmp_path, [("workspace", "hall", {"type": "Polygon",
+                                                      "coordinates": [hall, *crossing]}, {})])
+    with pytest.raises(MapError, match="hall: not a valid polygon with holes") as err:
         load_map(path)
     assert "\n" not in str(err.value)
 

@@ -64,6 +64,12 @@ def test_pgm_binary_and_plain_read_alike_with_comments_and_maxval_scaling(tmp_pa
     np.testing.assert_array_equal(read_pgm(tmp_path / "b.pgm"), pixels)
     (tmp_path / "c.pgm").write_text("P2\n3 1\n15\n0 8 15\n")  # 4-bit: scaled by rounding
     np.testing.assert_array_equal(read_pgm(tmp_path / "c.pgm"), [[0, 136, 255]])
+    # 16-bit, binary (big-endian pairs) and plain: v * 255 / 65535, rounded
+    wide = np.array([[0, 257 * 100, 65535], [128, 129, 257 * 254 + 128]], ">u2")
+    (tmp_path / "d.pgm").write_bytes(b"P5\n3 2\n65535\n" + wide.tobytes())
+    (tmp_path / "e.pgm").write_text("P2\n3 2\n65535\n" + " ".join(map(str, wide.ravel())))
+    for name in ("d.pgm", "e.pgm"):
+        np.testing.assert_array_equal(read_pgm(tmp_path / name), [[0, 100, 255], [0, 1, 254]])
 
 
 def test_free_cells_follow_map_server_thresholds_negate_and_modes():
@@ -235,7 +241,8 @@ def test_certified_plans_on_the_grid_keep_their_balls_in_the_original_free_cells
     (lambda d: d.update(yaml="image: [unclosed\n"), r"not valid YAML"),
     (lambda d: d.update(pgm=b"P6\n2 2\n255\n" + bytes(12)), r"not a PGM image"),
     (lambda d: d.update(pgm=b"P5\n2 two\n255\n" + bytes(4)), r"bad PGM header"),
-    (lambda d: d.update(pgm=b"P5\n2 2\n65535\n" + bytes(8)), r"only 8-bit"),
+    (lambda d: d.update(pgm=b"P5\n2 2\n65536\n" + bytes(8)), r"maxval is 1\.\.65535"),
+    (lambda d: d.update(pgm=b"P5\n2 2\n65535\n" + bytes(7)), r"two bytes per pixel, got 7"),
     (lambda d: d.update(pgm=b"P5\n2 2\n255\n" + bytes(3)), r"expected 4 pixels .* got 3"),
     (lambda d: d.update(pgm=b"P2\n2 2\n15\n1 2 3 16\n"), r"pixel value 16 exceeds maxval 15"),
     (lambda d: d.update(pgm=b"P2\n2 2\n255\n1 2 x 4\n"), r"bad PGM pixel data"),
