@@ -22,8 +22,11 @@ the Dubins car:
 * ``rrt+trajopt``: median planning time on both worlds (target on polygons: <= 0.2 s).
 
 Times are CPU seconds of the planner calls (:func:`times`), so that other jobs on a shared
-machine change them little; planners are warmed up (compiled, solver loaded) before timing.
-The script prints the load average it saw.
+machine change them little, and each is the least of ``--repeat`` calls with the same seed
+(which plan alike): the timeit convention, since interference only ever adds time (on this
+2-core VM one unrepeated run's rrt+trajopt median was 0.221 s, the next run's 0.137 s).
+Planners are warmed up (compiled, solver loaded) before timing. The script prints the load
+average it saw.
 """
 
 from __future__ import annotations
@@ -83,9 +86,9 @@ def problem_pairs(worlds, n: int, car, seed: int = 1):
     return pairs
 
 
-def times(planner, problems, margin: float, seed: int = 0):
-    """CPU seconds of each planner call ``(n,)`` (the calling thread's), NaN where it found
-    nothing.
+def times(planner, problems, margin: float, seed: int = 0, repeat: int = 1):
+    """CPU seconds of each planner call ``(n,)`` (the calling thread's; the least of
+    ``repeat`` calls with the same seed), NaN where it found nothing.
 
     CPU time rather than wall time: on a machine shared with other jobs the wall time of a
     call depends on when it ran, the CPU time much less. Every planner here (our RRT,
@@ -94,19 +97,21 @@ def times(planner, problems, margin: float, seed: int = 0):
     """
     out = []
     for i, problem in enumerate(problems):
-        start = time.thread_time()
-        result = planner.plan(problem.tightened(margin), np.random.default_rng(seed + i))
-        spent = time.thread_time() - start
-        out.append(spent if result.found else np.nan)
+        spent = []
+        for _ in range(repeat):
+            start = time.thread_time()
+            result = planner.plan(problem.tightened(margin), np.random.default_rng(seed + i))
+            spent.append(time.thread_time() - start)
+        out.append(min(spent) if result.found else np.nan)
     return np.array(out)
 
 
-def interleaved(planner, first, second, margin: float):
+def interleaved(planner, first, second, margin: float, repeat: int = 1):
     """:func:`times` of two problem lists, alternating calls so both see the same load."""
     a, b = [], []
     for i, (p, q) in enumerate(zip(first, second, strict=True)):
-        a.append(times(planner, [p], margin, seed=i)[0])
-        b.append(times(planner, [q], margin, seed=i)[0])
+        a.append(times(planner, [p], margin, seed=i, repeat=repeat)[0])
+        b.append(times(planner, [q], margin, seed=i, repeat=repeat)[0])
     return np.array(a), np.array(b)
 
 
@@ -117,13 +122,18 @@ def main() -> None:
     # between 8.9x and 13.5x in two runs a minute apart
     parser.add_argument("--ompl-problems", type=int, default=60)
     parser.add_argument("--margin", type=float, default=0.5)
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="calls per problem and planner, the least time kept")
     args = parser.parse_args()
+    if args.repeat < 1:
+        parser.error("--repeat must be at least 1")
     car = Dubins()
     polygons = polygon_world()
     circles = circle_world_like(polygons)
     print(f"free area: polygons {free_area(polygons):.2f}, circles {free_area(circles):.2f}; "
           f"polygon vertices {sum(len(o.vertices) for o in polygons.obstacles)} "
-          f"(max {max(len(o.vertices) for o in polygons.obstacles)} per polygon)")
+          f"(max {max(len(o.vertices) for o in polygons.obstacles)} per polygon); times: the "
+          f"least of {args.repeat} calls per problem")
     pairs = problem_pairs([polygons, circles], args.problems, car)
     on_polygons, on_circles = [p[0] for p in pairs], [p[1] for p in pairs]
     cfg = parse_config({"system": {"name": "dubins", "betas": [0.05]}})
@@ -132,7 +142,7 @@ def main() -> None:
         return build.make_planner(cfg.planner_named(name), car)
 
     rrt = planner("rrt")
-    t_poly, t_circ = interleaved(rrt, on_polygons, on_circles, args.margin)
+    t_poly, t_circ = interleaved(rrt, on_polygons, on_circles, args.margin, args.repeat)
     med_poly, med_circ = np.nanmedian(t_poly), np.nanmedian(t_circ)
     print(f"rrt: polygons median {1e3 * med_poly:.2f} ms (solved {np.mean(~np.isnan(t_poly)):.2f}),"
           f" circles {1e3 * med_circ:.2f} ms (solved {np.mean(~np.isnan(t_circ)):.2f}); "
@@ -143,14 +153,14 @@ def main() -> None:
         print(f"ompl-rrt: skipped ({err})")
     else:
         k = args.ompl_problems
-        t_ompl = times(ompl, on_polygons[:k], args.margin)
+        t_ompl = times(ompl, on_polygons[:k], args.margin, repeat=args.repeat)
         both = ~np.isnan(t_ompl) & ~np.isnan(t_poly[:k])
         print(f"ompl-rrt on polygons: median {1e3 * np.nanmedian(t_ompl):.1f} ms (solved "
               f"{np.mean(~np.isnan(t_ompl)):.2f} of {k}); over ours on the {int(both.sum())} "
               f"both solved: {np.median(t_ompl[both]) / np.median(t_poly[:k][both]):.1f}x "
               f"(target >= 10)")
     t_seeded, t_seeded_circ = interleaved(planner("rrt+trajopt"), on_polygons, on_circles,
-                                          args.margin)
+                                          args.margin, args.repeat)
     print(f"rrt+trajopt: polygons median {np.nanmedian(t_seeded):.3f} s (solved "
           f"{np.mean(~np.isnan(t_seeded)):.2f}; target <= 0.2 s), circles "
           f"{np.nanmedian(t_seeded_circ):.3f} s (solved {np.mean(~np.isnan(t_seeded_circ)):.2f})")

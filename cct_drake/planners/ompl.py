@@ -51,9 +51,10 @@ the same generator state gives the same plan. The propagator and the validity ch
 the model's compiled step (``dynamics.compiled_step()``) and a compiled check on small
 preallocated arrays; what remains is OMPL's cost of calling Python once per step. Measured
 on Dubins at our RRT's budget (``python experiments/bench.py --systems dubins --no-throughput
---ompl-problems 50``, 2 idle cores): median time to solution 0.38 ms for our RRT, 5.9 ms for
-``ompl-rrt``, 6.8 ms for ``ompl-kpiece``, 30.0 ms for ``ompl-est`` (ours 15.4x, 18.5x and
-80.6x faster on the problems both solved), with success 96 / 96 / 92 / 94 % of 50 problems.
+--ompl-problems 50``, 2 idle cores, recorded in docs/speed.md § dubins_rrt_ompl): median time
+to solution 0.40 ms for our RRT, 5.7 ms for ``ompl-rrt``, 6.2 ms for ``ompl-kpiece``, 27.3 ms
+for ``ompl-est`` (ours 14.3x, 15.8x and 69.0x faster on the problems both solved), with
+success 96 / 96 / 92 / 94 % of 50 problems.
 
 Why one module of about 410 lines: it is the proof that a planner is one file plus its
 registration (its last lines); its parts (options, compiled
