@@ -114,9 +114,13 @@ def test_every_test_the_docs_name_exists():
 
 def test_the_generated_pages_are_what_the_script_writes():
     generated = make_docs.pages(ROOT / "docs" / "run-dirs", ROOT / "docs" / "benchmarks",
-                                ROOT / "docs")
+                                ROOT / "docs", ROOT / "README.md")
     assert any(p.parent.name == "results" for p in generated) and ROOT / "docs" / "speed.md" in (
         generated)
+    # the README's speed targets are the records' lines, the rest of it untouched
+    targets = make_docs.target_lines(sorted((ROOT / "docs" / "benchmarks").glob("*.json")))
+    assert any("ompl-rrt on polygons" in line for line in targets)
+    assert all(line in generated[ROOT / "README.md"] for line in targets)
     for path, text in generated.items():
         assert path.is_file(), f"{path} is missing: run python experiments/make_docs.py"
         assert path.read_text() == text, f"{path} is out of date: run experiments/make_docs.py"
@@ -184,3 +188,13 @@ def test_a_recorded_command_output_is_shown_as_printed_and_never_overwrites_a_fo
     assert refused.value.code == 2 and foreign.read_text() == '{"mine": true}'
     assert "is not a record of this script" in capsys.readouterr().err
     assert record.main([str(out), "--", sys.executable, "-c", "print(2)"]) == 0  # its own
+
+
+def test_the_readme_block_needs_its_markers():
+    reports = sorted((ROOT / "docs" / "benchmarks").glob("*.json"))
+    begin, end = make_docs.README_BLOCK
+    text = make_docs.readme_with_targets(f"# title\n{begin}\nstale\n{end}\nrest\n", reports)
+    assert text.startswith(f"# title\n{begin}\n- [") and text.endswith(f"{end}\nrest\n")
+    assert "stale" not in text
+    with pytest.raises(ValueError, match="needs one"):
+        make_docs.readme_with_targets("# no markers\n", reports)
