@@ -77,9 +77,12 @@ def main() -> None:
                 solved_times.append(result.planning_time_s)
                 efforts.append(nominal.dt * np.sum(result.controls**2))
         t = np.array(times)
+        # over the solved ones: NaN (printed "nan") when none was solved
+        median_solved, effort = ((np.median(solved_times), np.mean(efforts)) if solved_times
+                                 else (np.nan, np.nan))
         print(f"{name:<12} {len(solved_times):>4}/{len(t):<2} {fallback:>8} {rejected:>8} "
               f"{np.median(t):>9.3f} {np.quantile(t, 0.9):>7.3f} "
-              f"{np.median(solved_times):>15.3f} {np.mean(efforts):>7.3f}")
+              f"{median_solved:>15.3f} {effort:>7.3f}")
 
 
 if __name__ == "__main__":
