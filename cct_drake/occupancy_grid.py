@@ -1,19 +1,20 @@
-"""ROS ``map_server`` occupancy grids (a YAML file and its PGM image) as polygon worlds.
+"""ROS ``map_server`` occupancy grids (a YAML file and its PGM or PNG image) as polygon worlds.
 
-The YAML is map_server's: ``image`` (a PGM path, relative to the YAML's folder),
+The YAML is map_server's: ``image`` (a PGM or PNG path, relative to the YAML's folder),
 ``resolution`` (world units per cell), ``origin: [x, y, yaw]`` (the pose of the lower-left
 pixel's outer corner; ``yaw`` counter-clockwise, in radians, rotates the grid about that
 corner), ``negate``, ``occupied_thresh``, ``free_thresh`` and optionally ``mode``
 (``trinary``, the default, ``scale`` or ``raw``). The image is a PGM, binary (``P5``)
-or plain (``P2``), of 8 or 16 bits; a ``maxval`` other than 255 is scaled to 0..255 by
-rounding. Image row 0 is the
-top of the map (largest y).
+or plain (``P2``), of 8 or 16 bits (a ``maxval`` other than 255 is scaled to 0..255 by
+rounding), or a PNG, whose colours and alpha count as map_server counts them
+(:func:`read_png`). Image row 0 is the top of the map (largest y).
 
 A cell is free exactly when map_server would publish it as free (occupancy 0): in the
 ``trinary`` and ``scale`` modes when ``p < free_thresh`` with ``p = (255 - v) / 255`` (``p = v
-/ 255`` with ``negate``), in the ``raw`` mode when its value (``255 - v`` with ``negate``) is
-0. Every other cell, occupied, unknown or (``scale``) partly occupied, is blocked: the
-planners and the certificate treat unknown space as an obstacle.
+/ 255`` with ``negate``) for its grey level ``v``, in the ``raw`` mode when its value
+(``255 - v`` with ``negate``) is 0. Every other cell, occupied, unknown or (``scale``)
+partly occupied, is blocked: the planners and the certificate treat unknown space as an
+obstacle.
 
 Polygonising (:func:`grid_world`): the free cells' union (shapely, cells joined through their
 edges) is split into connected regions and the largest is kept; free cells in other regions
@@ -111,6 +112,53 @@ def read_pgm(path) -> np.ndarray:
     return pixels.astype(np.uint8).reshape(height, width)
 
 
+PNG_MODES = ("1", "L", "LA", "P", "PA", "RGB", "RGBA", "I;16", "I;16B", "I;16L")
+"""The Pillow image modes a PNG map may open as (bilevel, grey, palette, colour, 16-bit grey)."""
+
+
+def read_png(path, mode: str = "trinary") -> np.ndarray:
+    """The grey level map_server thresholds for each pixel of a PNG, ``(rows, cols)`` float in
+    0..255 (read with Pillow).
+
+    As ROS 2's ``nav2_map_server`` computes it: the mean of the red, green and blue channels
+    (a grey image's level; a palette image's colours), and, in the ``trinary`` mode of an
+    image with an alpha channel, of the opacity as a fourth channel (map_server averages alpha
+    in there "to preserve existing behavior"); ROS 1's map_server does the same except that
+    it reads a palette image's indices. A 16-bit grey image is scaled to 0..255 by rounding,
+    as a PGM is.
+
+    Raises
+    ------
+    MapError
+        An unreadable file, not a PNG, or an image mode outside :data:`PNG_MODES`.
+    """
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(path) as image:
+            image.load()
+    except (OSError, UnidentifiedImageError) as err:
+        raise MapError(f"{path}: cannot read the image ({err})") from None
+    if image.format != "PNG" or image.mode not in PNG_MODES:
+        raise MapError(f"{path}: expected a PNG of mode {'/'.join(PNG_MODES)}, got "
+                       f"{image.format} of mode {image.mode}")
+    if image.mode.startswith("I;16"):
+        wide = np.asarray(image, dtype=np.int64)
+        return ((wide * 255 + 32767) // 65535).astype(float)
+    has_alpha = image.mode in ("LA", "PA", "RGBA") or "transparency" in image.info
+    pixels = np.asarray(image.convert("RGBA" if has_alpha else "RGB"), dtype=float)
+    channels = 4 if has_alpha and mode == "trinary" else 3
+    return pixels[..., :channels].mean(axis=-1)
+
+
+def read_image(path, mode: str = "trinary") -> np.ndarray:
+    """The grey levels (0..255) of a map image: a PGM (:func:`read_pgm`) or a PNG
+    (:func:`read_png`, whose alpha channel counts in ``mode`` ``trinary``)."""
+    if Path(path).suffix.lower() == ".png":
+        return read_png(path, mode)
+    return read_pgm(path).astype(float)
+
+
 def _number(spec: dict, key: str, source: str) -> float:
     value = spec[key]
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -127,7 +175,7 @@ def read_map_yaml(path) -> dict:
     MapError
         Unreadable YAML, a missing or unknown key, a value out of range (``resolution`` not
         positive, thresholds not ``0 <= free_thresh < occupied_thresh <= 1``, ``negate`` not 0,
-        1 or a bool, an unknown mode), or an image that is not a ``.pgm`` file.
+        1 or a bool, an unknown mode), or an image that is not a ``.pgm`` or ``.png`` file.
     """
     source = str(path)
     try:
@@ -162,8 +210,9 @@ def read_map_yaml(path) -> dict:
     mode = spec.get("mode", "trinary")
     if mode not in MODES:
         raise MapError(f"{source}: mode must be one of {list(MODES)}, got {mode!r}")
-    if not isinstance(spec["image"], str) or Path(spec["image"]).suffix.lower() != ".pgm":
-        raise MapError(f"{source}: image must name a .pgm file (P5 or P2), got "
+    if not isinstance(spec["image"], str) or Path(spec["image"]).suffix.lower() not in (
+            ".pgm", ".png"):
+        raise MapError(f"{source}: image must name a .pgm or .png file, got "
                        f"{spec['image']!r}")
     return {"image": str(Path(path).parent / spec["image"]), "resolution": resolution,
             "origin": origin, "negate": bool(spec["negate"]), "occupied_thresh": occupied,
@@ -275,5 +324,6 @@ def image_file(path) -> str:
 @lru_cache(maxsize=8)
 def _load_cached(yaml_key: tuple, image_key: tuple, tolerance: float | None) -> World:
     spec = read_map_yaml(yaml_key[0])
-    free = free_cells(read_pgm(image_key[0]), spec["negate"], spec["free_thresh"], spec["mode"])
+    free = free_cells(read_image(image_key[0], spec["mode"]), spec["negate"],
+                      spec["free_thresh"], spec["mode"])
     return grid_world(free, spec["resolution"], spec["origin"], tolerance, yaml_key[0])

@@ -1,10 +1,11 @@
-"""ROS map_server occupancy grids: PGM reading, map_server's semantics, the polygonised world
-(known answers, placement, never larger free space than the free cells), errors, the shipped
-example, and certified plans checked against the grid's original cells."""
+"""ROS map_server occupancy grids: PGM and PNG reading, map_server's semantics, the polygonised
+world (known answers, placement, never larger free space than the free cells), errors, the
+shipped example, and certified plans checked against the grid's original cells."""
 
 import math
 import time
 import zlib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from cct_drake.cli import app
 from cct_drake.config import ConfigError, load_config
 from cct_drake.dynamics import Dubins
 from cct_drake.maps import MapError, load_map
-from cct_drake.occupancy_grid import free_cells, grid_world, read_map_yaml, read_pgm
+from cct_drake.occupancy_grid import free_cells, grid_world, read_map_yaml, read_pgm, read_png
 from cct_drake.problems import Polygon
 from cct_drake.workflows import build
 
@@ -70,6 +71,51 @@ def test_pgm_binary_and_plain_read_alike_with_comments_and_maxval_scaling(tmp_pa
     (tmp_path / "e.pgm").write_text("P2\n3 2\n65535\n" + " ".join(map(str, wide.ravel())))
     for name in ("d.pgm", "e.pgm"):
         np.testing.assert_array_equal(read_pgm(tmp_path / name), [[0, 100, 255], [0, 1, 254]])
+
+
+def test_png_grey_levels_are_map_servers(tmp_path):
+    """A PNG's grey level is the mean of red, green and blue, with the opacity as a fourth
+    channel in the trinary mode only; a palette image's colours count; 16-bit grey is scaled
+    as a PGM's."""
+    from PIL import Image
+
+    grey = np.array([[254, 205, 100], [0, 255, 7]], np.uint8)
+    Image.fromarray(grey, "L").save(tmp_path / "g.png")
+    np.testing.assert_array_equal(read_png(tmp_path / "g.png"), grey)
+    Image.fromarray(np.array([[[255, 255, 252], [10, 20, 30]]], np.uint8), "RGB").save(
+        tmp_path / "c.png")
+    np.testing.assert_allclose(read_png(tmp_path / "c.png"), [[254.0, 20.0]])
+    rgba = np.array([[[255, 255, 255, 0], [255, 255, 255, 255], [0, 0, 0, 255]]], np.uint8)
+    Image.fromarray(rgba, "RGBA").save(tmp_path / "a.png")
+    np.testing.assert_allclose(read_png(tmp_path / "a.png", "trinary"), [[191.25, 255, 63.75]])
+    np.testing.assert_allclose(read_png(tmp_path / "a.png", "scale"), [[255, 255, 0]])
+    palette = Image.fromarray(np.array([[0, 1]], np.uint8), "P")
+    palette.putpalette([255, 255, 255, 0, 0, 0])
+    palette.save(tmp_path / "p.png")
+    np.testing.assert_allclose(read_png(tmp_path / "p.png"), [[255.0, 0.0]])
+    wide = np.array([[0, 257 * 100, 65535, 257 * 254 + 128]], np.uint16)
+    Image.fromarray(wide).save(tmp_path / "w.png")  # mode I;16
+    np.testing.assert_array_equal(read_png(tmp_path / "w.png"), [[0, 100, 255, 254]])
+
+
+def test_a_png_and_the_pgm_of_its_pixels_are_the_same_world(tmp_path):
+    from PIL import Image
+
+    Image.fromarray(read_pgm("experiments/maps/office.pgm"), "L").save(tmp_path / "office.png")
+    text = Path(EXAMPLE).read_text()
+    assert "office.pgm" in text
+    (tmp_path / "office.yaml").write_text(text.replace("office.pgm", "office.png"))
+    png, pgm = load_map(tmp_path / "office.yaml"), load_map(EXAMPLE)
+    assert png.workspace == pgm.workspace and png.obstacles == pgm.obstacles
+    assert len(pgm.obstacles) > 0
+    (tmp_path / "office.png").write_bytes(b"not an image")
+    with pytest.raises(MapError, match=r"office\.png: cannot read the image") as err:
+        load_map(tmp_path / "office.yaml")
+    assert "\n" not in str(err.value)
+    Image.fromarray(np.full((4, 4), 254, np.uint8), "L").save(tmp_path / "office.png",
+                                                              format="JPEG")
+    with pytest.raises(MapError, match=r"expected a PNG .* got JPEG"):
+        load_map(tmp_path / "office.yaml")
 
 
 def test_free_cells_follow_map_server_thresholds_negate_and_modes():
@@ -229,7 +275,8 @@ def test_certified_plans_on_the_grid_keep_their_balls_in_the_original_free_cells
     (lambda d: d.update(yaml=d["yaml"] + "colour: 3\n"), r"unknown key\(s\) \['colour'\]"),
     (lambda d: d.update(yaml=d["yaml"].replace("m.pgm", "none.pgm")),
      r"image .*none.pgm not found"),
-    (lambda d: d.update(yaml=d["yaml"].replace("m.pgm", "m.png")), r"image must name a \.pgm"),
+    (lambda d: d.update(yaml=d["yaml"].replace("m.pgm", "m.bmp")),
+     r"image must name a \.pgm or \.png"),
     (lambda d: d.update(yaml=d["yaml"].replace("0.196", "0.7")),
      r"0 <= free_thresh < occupied_thresh <= 1, got free_thresh 0.7"),
     (lambda d: d.update(yaml=d["yaml"].replace("resolution: 1.0", "resolution: 0")),
