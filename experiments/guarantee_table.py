@@ -25,6 +25,7 @@ from pathlib import Path
 import pandas as pd
 
 from cct_drake.stats import guarantee_se, wilson_interval
+from cct_drake.workflows.reproduction import markdown_table
 
 
 def table(summary: pd.DataFrame, n_calibration: int | None = None) -> pd.DataFrame:
@@ -75,7 +76,7 @@ def main() -> int:
     frame = table(pd.read_csv(path), args.calibration_size)
     width = 2 if args.calibration_size is None else 3
     if args.markdown:
-        print(frame.round(3).to_markdown(index=False))
+        print(markdown_table(frame))
     else:
         print(frame.round(3).to_string(index=False))
     judged = frame[frame.n > 0]
