@@ -49,6 +49,7 @@ from functools import partial
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 import cct_drake
 from cct_drake.config import load_config
@@ -198,9 +199,9 @@ def bench_throughput(config, n_problems: int, n_calibration: int, workers: int) 
             # Below 1 when other jobs take the cores: the speed-up is then not ours to judge.
             "cpu_share": cpu / (elapsed * w),
         }
-    drop = "planning_time_s"
-    same = [[{k: v for k, v in r.items() if k != drop} for r in rs] for rs in rows.values()]
-    out["identical_results"] = all(s == same[0] for s in same)
+    # DataFrame.equals: a NaN (a figure of a problem without a plan) equals a NaN
+    same = [pd.DataFrame(rs).drop(columns="planning_time_s") for rs in rows.values()]
+    out["identical_results"] = all(s.equals(same[0]) for s in same)
     t1, tw = out["workers"]["1"]["elapsed_s"], out["workers"][str(workers)]["elapsed_s"]
     out[f"speedup_{workers}_vs_1"] = t1 / tw
     return out
