@@ -25,7 +25,7 @@ from cct_drake.workflows import build
 def _step_many(step, x, u, params, out, n):
     for _ in range(n):
         step(x, u, params, out)
-        x[3] += 1e-9  # a fresh input each call (kept tiny: the state stays typical)
+        x[-1] += 1e-9  # a fresh input each call (kept tiny: the state stays typical)
 
 
 def step_cost_us(nominal, n: int = 1_000_000) -> float:
