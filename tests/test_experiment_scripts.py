@@ -35,9 +35,10 @@ EXPERIMENTS = ROOT / "experiments"
 TIME_LIMIT_S = 600
 """A hung script fails its test instead of blocking the suite."""
 LEFT_OUT = {
-    "bench_startup.py": "times fresh processes: four calibrations and, even with --repeats 1 "
-                        "--no-cold, sixteen timed commands; about 50 s on 2 cores and no flag "
-                        "shrinks it (each command it times is run by test_cli.py)",
+    "bench_startup.py": "times fresh processes: four calibrations, then six commands run "
+                        "twice each even with --repeats 1 --no-cold; about 50 s on 2 cores and "
+                        "no flag shrinks it (the commands it times, import, --help and solve, "
+                        "are run by test_imports.py, test_cli_surface.py and test_cli.py)",
     "make_docs.py": "run through its main() by test_docs.py, which also checks that the "
                     "generated pages are what it writes",
 }
