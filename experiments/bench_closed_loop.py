@@ -34,7 +34,8 @@ from cct_drake.workflows import build
 from cct_drake.workflows.batch.seeds import task_rng
 from cct_drake.workflows.calibration import calibrate_scores
 
-DEFAULT = Path(__file__).resolve().parent / "configs" / "quadrotor_closed_loop.yaml"
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT = ROOT / "experiments" / "configs" / "quadrotor_closed_loop.yaml"
 
 
 def bench_gains(config, repeats: int) -> tuple[int, float, float]:
@@ -64,9 +65,9 @@ def bench_calibration(config, n_problems: int) -> dict:
     del data["execution"]  # the default: open loop
     out = {}
     # untimed first: loading the compiled kernels and the network once per process would
-    # otherwise be charged to whichever calibration runs first
-    calibrate_scores(config.updated({"calibration": {"n_problems": 1}}), workers=1,
-                     progress=False)
+    # otherwise be charged to whichever calibration runs first (the timed size itself, since
+    # a fitted score refuses a smaller calibration set)
+    calibrate_scores(small, workers=1, progress=False)
     for name, cfg in (("open-loop", parse_config(data)), (config.execution.name, small)):
         wall, cpu = time.perf_counter(), time.process_time()
         calibrate_scores(cfg, workers=1, progress=False)
@@ -105,6 +106,12 @@ def bench_tracking(config, n_problems: int) -> list[dict]:
     return rows
 
 
+def _shown(path: str) -> str:
+    """``path`` relative to the repository when it lies inside it (what the output shows)."""
+    resolved = Path(path).resolve()
+    return str(resolved.relative_to(ROOT)) if resolved.is_relative_to(ROOT) else path
+
+
 def _largest_deviation(states: np.ndarray, nominal_states: np.ndarray) -> float:
     return float(np.linalg.norm(states - nominal_states, axis=1).max())
 
@@ -120,7 +127,7 @@ def main() -> None:
         parser.error(f"{args.config} executes open loop: nothing to compare")
     steps, wall, cpu = bench_gains(config, args.repeats)
     nominal = build.nominal_model(config.system)
-    print(f"{args.config}: {config.execution.name} gains for a {steps}-step plan on "
+    print(f"{_shown(args.config)}: {config.execution.name} gains for a {steps}-step plan on "
           f"{type(nominal).__name__}: {wall * 1e3:.1f} ms wall, {cpu * 1e3:.1f} ms CPU "
           f"(median of {args.repeats}; target <= 20 ms)")
     rows = bench_tracking(config, args.problems)

@@ -117,8 +117,8 @@ def main() -> None:
                                if k not in ("total", "cpu"))
             print(f"{name}: calibrating from {n} recorded executions of {args.steps} steps "
                   f"with {len(SCORES)} scores: {timing['total']:.2f} s elapsed, "
-                  f"{timing['cpu']:.2f} s CPU, one process ({detail}; target <= 5 s at "
-                  "1,000 x 500)")
+                  f"{timing['cpu']:.2f} s CPU, one process (target <= 5 s at 1,000 x 500)")
+            print(f"  of which {detail}")
 
 
 if __name__ == "__main__":

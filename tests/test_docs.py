@@ -198,3 +198,9 @@ def test_the_readme_block_needs_its_markers():
     assert "stale" not in text
     with pytest.raises(ValueError, match="needs one"):
         make_docs.readme_with_targets("# no markers\n", reports)
+
+
+def test_the_readme_stays_within_12_kb():
+    """Issue 23's bound: the README is what it is, the quick start, the pipeline, the minimum
+    of the API and CLI, and links; the rest lives in docs/."""
+    assert (ROOT / "README.md").stat().st_size <= 12_000
