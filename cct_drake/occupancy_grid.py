@@ -107,9 +107,14 @@ def read_pgm(path) -> np.ndarray:
                        f"{pixels.size}")
     if pixels.max() > maxval:
         raise MapError(f"{path}: a pixel value {pixels.max()} exceeds maxval {maxval}")
+    return _as_8_bit(pixels, maxval).reshape(height, width)
+
+
+def _as_8_bit(pixels: np.ndarray, maxval: int) -> np.ndarray:
+    """Pixels of ``0..maxval`` as uint8 ``0..255``, rounded (unchanged when ``maxval`` is 255)."""
     if maxval != 255:
         pixels = (pixels.astype(np.int64) * 255 + maxval // 2) // maxval
-    return pixels.astype(np.uint8).reshape(height, width)
+    return pixels.astype(np.uint8)
 
 
 PNG_MODES = ("1", "L", "LA", "P", "PA", "RGB", "RGBA", "I;16", "I;16B", "I;16L")
@@ -143,8 +148,7 @@ def read_png(path, mode: str = "trinary") -> np.ndarray:
         raise MapError(f"{path}: expected a PNG of mode {'/'.join(PNG_MODES)}, got "
                        f"{image.format} of mode {image.mode}")
     if image.mode.startswith("I;16"):
-        wide = np.asarray(image, dtype=np.int64)
-        return ((wide * 255 + 32767) // 65535).astype(float)
+        return _as_8_bit(np.asarray(image, dtype=np.int64), 65535).astype(float)
     has_alpha = image.mode in ("LA", "PA", "RGBA") or "transparency" in image.info
     pixels = np.asarray(image.convert("RGBA" if has_alpha else "RGB"), dtype=float)
     channels = 4 if has_alpha and mode == "trinary" else 3
