@@ -16,7 +16,9 @@ coordinates angles in [-π, π), wrapped, every weight 1: the Dubins car's metri
   exceed the best distance.
 
 Both must return the same node for every query (checked; the script fails otherwise). Times
-are the median over ``--repeats`` runs, in the calling thread's CPU time.
+are the median over ``--repeats`` runs, in the calling thread's CPU time. Uniform random
+trees are a stand-in: a real tree's nodes cluster, and the scans' share of a real search is
+measured by ``profile_rrt_call.py``.
 """
 
 from __future__ import annotations
@@ -79,8 +81,9 @@ def cpu_seconds(function, *args, repeats: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--nodes", type=int, default=660,
-                        help="tree size N (the median Dubins solution on bench_maps' map)")
+    parser.add_argument("--nodes", type=int, default=500,
+                        help="tree size N (about the median iterations to a Dubins solution on "
+                        "bench_maps' map, profile_rrt_call.py)")
     parser.add_argument("--dims", type=int, default=3, help="state dimension (>= 3)")
     parser.add_argument("--trees", type=int, default=5, help="random trees")
     parser.add_argument("--repeats", type=int, default=20)

@@ -4,7 +4,8 @@
         python experiments/bench_maps.py
 
 writes ``OUT`` (JSON): the command, when it ran, the load average before and after, the
-package version, the exit code and everything it printed on stdout. ``experiments/make_docs.py``
+package version and the git commit of the checkout it imports, the exit code and everything
+it printed on stdout. ``experiments/make_docs.py``
 shows each record in ``docs/speed.md`` as it was printed, so a figure quoted in the docs comes
 from a record anyone can rerun rather than from a hand-typed table. ``OUT`` must be a new file
 or a record this script wrote (never one of the command's own files).
@@ -24,8 +25,25 @@ from pathlib import Path
 import cct_drake
 
 KIND = "cct_drake.output_record/1"
-THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
-"""Environment variables that change what a benchmark measures, written before the command."""
+ENV_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "PYTHONPATH")
+"""Environment variables that change what a benchmark measures (its threads, or which code it
+imports: a ``PYTHONPATH`` to another checkout), written before the command."""
+
+
+def package_commit() -> str | None:
+    """The git commit of the cct_drake checkout this process imports (``+changes`` when its
+    tracked files differ from it), or None outside a git checkout: which code a record
+    measured."""
+    folder = Path(cct_drake.__file__).resolve().parent
+    try:
+        head = subprocess.run(["git", "-C", str(folder), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        changed = subprocess.run(["git", "-C", str(folder), "status", "--porcelain",
+                                  "--untracked-files=no"], capture_output=True, text=True,
+                                 check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return head + ("+changes" if changed else "")
 
 
 def _is_record(path: Path) -> bool:
@@ -53,12 +71,12 @@ def main(argv=None) -> int:
     run = subprocess.run(command, capture_output=True, text=True)
     sys.stderr.write(run.stderr)
     sys.stdout.write(run.stdout)
-    threads = {k: os.environ[k] for k in THREAD_VARIABLES if k in os.environ}
-    shown = " ".join([*(f"{k}={v}" for k, v in threads.items()), *command])
+    variables = {k: os.environ[k] for k in ENV_VARIABLES if k in os.environ}
+    shown = " ".join([*(f"{k}={v}" for k, v in variables.items()), *command])
     record = {"kind": KIND, "command": shown, "started": started,
               "load_average": [load_before, os.getloadavg()[0]], "cpu_count": os.cpu_count(),
               "python": platform.python_version(), "cct_drake_version": cct_drake.__version__,
-              "returncode": run.returncode, "stdout": run.stdout}
+              "commit": package_commit(), "returncode": run.returncode, "stdout": run.stdout}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(record, indent=1) + "\n")
     return run.returncode

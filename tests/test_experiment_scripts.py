@@ -117,6 +117,12 @@ def bench_nearest(tmp_path):
            r"^plain scan .* ms, bounded scan .* ms \(\d+\.\dx\)")
 
 
+def profile_rrt_call(tmp_path):
+    stdout = script(tmp_path, "profile_rrt_call.py", "--problems", "3", "--repeat", "1")
+    expect(stdout, r"^\d of 3 problems solved; median iterations \d+",
+           r"^  search +\d+\.\d{3} ms$", r"^  whole call +\d+\.\d{3} ms$")
+
+
 def bench_occupancy_map(tmp_path):
     stdout = script(tmp_path, "bench_occupancy_map.py")
     expect(stdout, r"^100 x 100 cells, tolerance 0 cell: .* s per load",
@@ -303,6 +309,7 @@ def record_output(tmp_path):
     assert kept["kind"] == "cct_drake.output_record/1" and kept["returncode"] == 0
     assert kept["command"].startswith("OPENBLAS_NUM_THREADS=1 ")
     assert kept["stdout"] == stdout
+    assert kept["commit"]  # which code it measured (this checkout's HEAD)
 
 
 def check_tables(tmp_path):
@@ -322,7 +329,8 @@ def check_tables(tmp_path):
            r"^matched/results\.csv: identical$", r"^1 tables differ$")
 
 
-CASES = [bench, bench_closed_loop, bench_maps, bench_nearest, bench_occupancy_map,
+CASES = [bench, bench_closed_loop, bench_maps, bench_nearest, profile_rrt_call,
+         bench_occupancy_map,
          bench_polygon_routes, bench_quadrotor, bench_recorded, bench_trajopt,
          calibration_draws, guarantee_table, closed_loop_table, map_guarantee, noise_scaling,
          tightened_success, time_weight, make_occupancy_map, robot_standin, recorded_guarantee,
