@@ -156,7 +156,7 @@ class PlanningProblem:
         if isinstance(steps, int | np.integer):
             if not 0 <= steps <= self.horizon:
                 raise ValueError(f"time steps must lie in [0, {self.horizon}]")
-            return np.full(shape, steps)
+            return np.full(shape, steps, dtype=int)
         if steps is None:
             steps = np.arange(shape[0]).reshape((-1,) + (1,) * (len(shape) - 1))
         steps = np.broadcast_to(np.asarray(steps, dtype=int), shape)

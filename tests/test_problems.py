@@ -32,6 +32,21 @@ def test_per_step_margins_apply_by_time_index():
     np.testing.assert_allclose(clearance, 1.5 - margins)
 
 
+def test_a_single_time_step_of_any_integer_type_reads_as_its_index():
+    # a Python bool is an int (True is step 1), never a mask; numpy integers alike; one
+    # trajectory of 3 points and of H + 1 points, and steps outside [0, H] refused
+    p = _problem().tightened(np.linspace(0.0, 2.0, 21))
+    for n in (3, 21):
+        pts = np.tile([[5.0, 7.5]], (n, 1))
+        for step in (True, np.int8(1), np.uint8(1)):
+            np.testing.assert_array_equal(p.margin_at(pts, step), p.margin_at(pts, 1))
+            np.testing.assert_array_equal(p.free_clearance(pts, step), p.free_clearance(pts, 1))
+        np.testing.assert_array_equal(p.margin_at(pts, False), np.zeros(n))
+        for step in (-1, 21, np.int64(-1)):
+            with pytest.raises(ValueError, match=r"time steps must lie in \[0, 20\]"):
+                p.margin_at(pts, step)
+
+
 @pytest.mark.parametrize(
     "q, reason",
     [(1.2, "start is not free"), (1.6, "start is not free"), (0.5, None)],
