@@ -170,3 +170,21 @@ def test_a_kind_is_registered_once():
 
     with pytest.raises(ValueError, match="planner 'rrt' is already registered"):
         PLANNERS.register(Kind(RRTOptions))
+
+
+@pytest.mark.parametrize("config, entries, message", [
+    ("quadrotor_quick", [{"label": ""}], r"true_systems\.0\.label: String should have at least 1"),
+    ("dubins_quick", [{"label": "", "gain": 0.9}], r"true_systems\.0\.label: String should"),
+    ("dubins_quick", [{"name": "python", "entry": "a:b", "label": ""}],
+     r"true_systems\.0\.label: String should"),
+    ("quadrotor_quick", [{"label": "a"}, {"label": "a"}],
+     r"labels must be unique, got \['a', 'a'\]"),
+    ("dubins_quick", [{"gain": 0.9}, {"label": "gain=0.9", "drift": 0.0}],
+     r"labels must be unique, got \[.*'beta=0.2', 'gain=0.9', 'gain=0.9'\]"),
+])
+def test_true_system_labels_are_non_empty_and_unique(config, entries, message):
+    # an empty label was a traceback for the quadrotor and silently the default for Dubins
+    cfg = load_config(f"experiments/configs/{config}.yaml")
+    with pytest.raises(ConfigError, match=message) as err:
+        cfg.updated({"system": {"true_systems": entries}})
+    assert "\n" not in str(err.value)

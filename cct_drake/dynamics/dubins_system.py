@@ -20,7 +20,14 @@ from cct_drake.dynamics.dubins import (
     DubinsParams,
     default_noise_clip,
 )
-from cct_drake.dynamics.true_system import TrueSystem, or_plugged_in, own_true_systems
+from cct_drake.dynamics.true_system import (
+    Label,
+    TrueSystem,
+    check_unique_labels,
+    label_of,
+    or_plugged_in,
+    own_true_systems,
+)
 from cct_drake.registry import SYSTEMS, SystemKind
 
 MISMATCHES = tuple(f.name for f in fields(DubinsMismatch))
@@ -40,7 +47,7 @@ class DubinsMismatchConfig(DubinsMismatch):
     (:func:`~cct_drake.dynamics.dubins.default_noise_clip`).
     """
 
-    label: str | None = None
+    label: Label | None = None
 
     def default_label(self) -> str:
         """``gain=0.8_noise=0.05``: every field off the nominal car's, the clip only where it
@@ -73,10 +80,8 @@ class DubinsSystemConfig(DubinsCar):
         super().__post_init__()
         if not self.betas and not self.true_systems:
             raise ValueError("betas: give at least one true system (betas or true_systems)")
-        labels = [f"beta={b:g}" for b in self.betas] + [
-            t.label or t.default_label() for t in self.true_systems]
-        if len(set(labels)) != len(labels):
-            raise ValueError(f"true_systems: labels must be unique, got {labels}")
+        check_unique_labels([f"beta={b:g}" for b in self.betas]
+                            + [label_of(t) for t in self.true_systems])
 
     def car(self, **mismatch) -> Dubins:
         """The section's car with the given :data:`MISMATCHES` (none: the nominal model)."""
@@ -90,7 +95,7 @@ def dubins_true_systems(system: DubinsSystemConfig) -> list[TrueSystem]:
     others = []
     for spec in own_true_systems(system):
         car = system.car(**{key: getattr(spec, key) for key in MISMATCHES})
-        others.append(TrueSystem(spec.label or spec.default_label(), car,
+        others.append(TrueSystem(label_of(spec), car,
                                  system.noise_draws_per_plan if car.stochastic else 1))
     return slowed + others
 

@@ -28,7 +28,14 @@ from cct_drake.dynamics.drake_quadrotor import DrakeQuadrotor, DrakeQuadrotorPar
 from cct_drake.dynamics.learned import LearnedModel
 from cct_drake.dynamics.mlp import MLPNetwork
 from cct_drake.dynamics.quadrotor import PlanarQuadrotor, QuadrotorDynamics, QuadrotorParams
-from cct_drake.dynamics.true_system import TrueSystem, or_plugged_in, own_true_systems
+from cct_drake.dynamics.true_system import (
+    Label,
+    TrueSystem,
+    check_unique_labels,
+    label_of,
+    or_plugged_in,
+    own_true_systems,
+)
 from cct_drake.files import file_key, file_sha256
 from cct_drake.registry import SYSTEMS, SystemKind
 from cct_drake.sections import Section, params_fields
@@ -50,7 +57,7 @@ class QuadrotorTrueSystemConfig(_DrakeOptions):
     :class:`~cct_drake.dynamics.drake_quadrotor.DrakeQuadrotorParams`' fields, read from it).
     Both take the section's dynamics parameters and disturbance. ``label`` names its rows."""
 
-    label: str
+    label: Label
     simulator: Literal["analytic", "drake"] = "analytic"
 
     @model_validator(mode="after")
@@ -95,9 +102,7 @@ class QuadrotorSystemConfig(QuadrotorDynamics):
 
     def __post_init__(self):
         super().__post_init__()
-        labels = [t.label or t.default_label() for t in self.true_systems or ()]
-        if len(set(labels)) != len(labels):
-            raise ValueError(f"true_systems: labels must be unique, got {labels}")
+        check_unique_labels([label_of(t) for t in self.true_systems or ()])
 
 
 def quadrotor_params(system: QuadrotorDynamics, stochastic: bool) -> QuadrotorParams:

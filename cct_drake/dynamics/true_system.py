@@ -77,6 +77,21 @@ class TrueSystem:
         return getattr(getattr(self.dynamics, "params", None), "beta", None)
 
 
+Label = Annotated[str, Field(min_length=1)]
+"""A true system's label as a config gives it: it names the system's rows, so it is not empty."""
+
+
+def label_of(entry) -> str:
+    """The label of a ``true_systems`` entry: its own, else its ``default_label()``."""
+    return entry.label or entry.default_label()
+
+
+def check_unique_labels(labels: list[str]) -> None:
+    """Raise ``ValueError`` (one line) unless the true systems' ``labels`` are all different."""
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"true_systems: labels must be unique, got {labels}")
+
+
 class PythonTrueSystemConfig(Section):
     """A simulator of the user's own, as a true system of any case study.
 
@@ -89,7 +104,7 @@ class PythonTrueSystemConfig(Section):
     name: Literal["python"]
     entry: str = Field(pattern=r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
     options: dict[str, Any] = Field(default_factory=dict)
-    label: str | None = None
+    label: Label | None = None
 
     def default_label(self) -> str:
         return f"python={self.entry}"

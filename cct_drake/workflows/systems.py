@@ -26,7 +26,12 @@ import importlib
 import numpy as np
 
 from cct_drake.config import SystemConfig
-from cct_drake.dynamics.true_system import PythonTrueSystemConfig, SystemId, TrueSystem
+from cct_drake.dynamics.true_system import (
+    PythonTrueSystemConfig,
+    SystemId,
+    TrueSystem,
+    label_of,
+)
 
 
 def true_systems(system: SystemConfig) -> list[TrueSystem]:
@@ -141,7 +146,7 @@ def plugin_true_systems(system) -> list[TrueSystem]:
     from cct_drake.registry import SYSTEMS
 
     nominal = SYSTEMS.get(system.name).build(system)  # the nominal model
-    return [_labelled(spec.label or spec.default_label(),
+    return [_labelled(label_of(spec),
                       PluginDynamics(spec.entry, spec.options, nominal),
                       system.noise_draws_per_plan) for spec in specs]
 
