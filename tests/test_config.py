@@ -174,12 +174,12 @@ def test_a_kind_is_registered_once():
 
 @pytest.mark.parametrize("config, entries, message", [
     ("quadrotor_quick", [{"label": ""}], r"true_systems\.0\.label: String should have at least 1"),
-    ("dubins_quick", [{"label": "", "gain": 0.9}], r"true_systems\.0\.label: String should"),
+    ("dubins_quick", [{"label": "", "turn_gain": 0.9}], r"true_systems\.0\.label: String should"),
     ("dubins_quick", [{"name": "python", "entry": "a:b", "label": ""}],
      r"true_systems\.0\.label: String should"),
     ("quadrotor_quick", [{"label": "a"}, {"label": "a"}],
      r"labels must be unique, got \['a', 'a'\]"),
-    ("dubins_quick", [{"gain": 0.9}, {"label": "gain=0.9", "drift": 0.0}],
+    ("dubins_quick", [{"turn_gain": 0.9}, {"label": "gain=0.9", "heading_drift": 0.0}],
      r"labels must be unique, got \[.*'beta=0.2', 'gain=0.9', 'gain=0.9'\]"),
 ])
 def test_true_system_labels_are_non_empty_and_unique(config, entries, message):
