@@ -21,10 +21,12 @@ the Dubins car:
   problems both solved (target >= 10x);
 * ``rrt+trajopt``: median planning time on both worlds (target on polygons: <= 0.2 s).
 
-Times are CPU seconds of the planner calls (:func:`times`), so that other jobs on a shared
-machine change them little, and each is the least of ``--repeat`` calls with the same seed
-(which plan alike): the timeit convention, since interference only ever adds time (on this
-2-core VM one unrepeated run's rrt+trajopt median was 0.221 s, the next run's 0.137 s).
+Times are CPU seconds of the planner calls (:func:`one_call`), so that other jobs on a
+shared machine change them little, and each is the least over ``--repeat`` passes over the
+whole problem list with the same seeds (which plan alike): the timeit convention, since
+interference only ever adds time. Whole passes, not a call repeated at once: a call run
+again straight away finds its data in the caches, which favours short calls (ours) over
+long ones (OMPL's).
 Planners are warmed up (compiled, solver loaded) before timing. The script prints the load
 average it saw.
 """
@@ -86,33 +88,36 @@ def problem_pairs(worlds, n: int, car, seed: int = 1):
     return pairs
 
 
-def times(planner, problems, margin: float, seed: int = 0, repeat: int = 1):
-    """CPU seconds of each planner call ``(n,)`` (the calling thread's; the least of
-    ``repeat`` calls with the same seed), NaN where it found nothing.
+def one_call(planner, problem, margin: float, seed: int) -> float:
+    """CPU seconds of one planner call on ``problem`` tightened by ``margin`` (the calling
+    thread's), NaN where it found nothing.
 
     CPU time rather than wall time: on a machine shared with other jobs the wall time of a
     call depends on when it ran, the CPU time much less. Every planner here (our RRT,
     OMPL's, SNOPT) runs in the calling thread; the call covers what ``planning_time_s``
     covers (search and the plan's verification) and the tightening.
     """
-    out = []
-    for i, problem in enumerate(problems):
-        spent = []
-        for _ in range(repeat):
-            start = time.thread_time()
-            result = planner.plan(problem.tightened(margin), np.random.default_rng(seed + i))
-            spent.append(time.thread_time() - start)
-        out.append(min(spent) if result.found else np.nan)
-    return np.array(out)
+    start = time.thread_time()
+    result = planner.plan(problem.tightened(margin), np.random.default_rng(seed))
+    spent = time.thread_time() - start
+    return spent if result.found else np.nan
+
+
+def times(planner, problems, margin: float, seed: int = 0, repeat: int = 1):
+    """:func:`one_call` of each problem ``(n,)``, the least over ``repeat`` passes over the
+    whole list (problem ``i`` planned with seed ``seed + i`` in every pass, so alike)."""
+    passes = [[one_call(planner, p, margin, seed + i) for i, p in enumerate(problems)]
+              for _ in range(repeat)]
+    return np.min(passes, axis=0)
 
 
 def interleaved(planner, first, second, margin: float, repeat: int = 1):
     """:func:`times` of two problem lists, alternating calls so both see the same load."""
-    a, b = [], []
-    for i, (p, q) in enumerate(zip(first, second, strict=True)):
-        a.append(times(planner, [p], margin, seed=i, repeat=repeat)[0])
-        b.append(times(planner, [q], margin, seed=i, repeat=repeat)[0])
-    return np.array(a), np.array(b)
+    passes = [[(one_call(planner, p, margin, i), one_call(planner, q, margin, i))
+               for i, (p, q) in enumerate(zip(first, second, strict=True))]
+              for _ in range(repeat)]
+    least = np.min(passes, axis=0)
+    return least[:, 0], least[:, 1]
 
 
 def main() -> None:

@@ -10,8 +10,8 @@ verification of the plan by the nominal rollout
 (:meth:`~cct_drake.planners.base.Planner.verified`). This times each part alone on the same
 start/goal pairs, tightened by ``--margin``, and prints their medians over the problems the
 RRT solves, with the whole call's and the median iterations to a solution (the tree size that
-``bench_nearest.py`` replays). Times are the calling thread's CPU seconds, each the least of
-``--repeat`` calls.
+``bench_nearest.py`` replays). Times are the calling thread's CPU seconds, each the least over
+``--repeat`` passes over all the problems (as in ``bench_maps.py``).
 """
 
 from __future__ import annotations
@@ -28,14 +28,11 @@ from cct_drake.dynamics import Dubins
 from cct_drake.workflows import build
 
 
-def least_cpu_seconds(call, repeat: int) -> float:
-    """The least CPU seconds of ``repeat`` calls of ``call()``."""
-    spent = []
-    for _ in range(repeat):
-        start = time.thread_time()
-        call()
-        spent.append(time.thread_time() - start)
-    return min(spent)
+def cpu_seconds(call) -> float:
+    """CPU seconds of one ``call()`` in the calling thread."""
+    start = time.thread_time()
+    call()
+    return time.thread_time() - start
 
 
 def main() -> None:
@@ -52,9 +49,7 @@ def main() -> None:
     config = parse_config({"system": {"name": "dubins", "betas": [0.05]}})
     rrt = build.make_planner(config.planner_named("rrt"), car)
     rrt.warm_up()
-    parts = {name: [] for name in ("tightening", "start and goal checks", "search",
-                                   "verification", "whole call")}
-    iterations = []
+    solved, iterations = [], []
     for i, (problem, _) in enumerate(pairs):
         tightened = problem.tightened(args.margin)
         result = rrt.plan(tightened, np.random.default_rng(i))
@@ -69,13 +64,15 @@ def main() -> None:
             "whole call": lambda p=problem, k=i: rrt.plan(p.tightened(args.margin),
                                                             np.random.default_rng(k)),
         }
-        for name, call in calls.items():
-            parts[name].append(least_cpu_seconds(call, args.repeat))
+        solved.append(calls)
         iterations.append(result.iterations)
+    # each part's least over whole passes (a call repeated at once would find warm caches)
+    least = np.min([[[cpu_seconds(call) for call in calls.values()] for calls in solved]
+                    for _ in range(args.repeat)], axis=0)
     print(f"{len(iterations)} of {len(pairs)} problems solved; median iterations "
           f"{np.median(iterations):.0f}; CPU per part, median over the solved (least of "
-          f"{args.repeat} calls):")
-    for name, values in parts.items():
+          f"{args.repeat} passes):")
+    for name, values in zip(solved[0], least.T, strict=True):
         print(f"  {name:<22} {1e3 * np.median(values):.3f} ms")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
