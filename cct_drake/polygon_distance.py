@@ -101,14 +101,14 @@ def _edge_closest(px, py, ax, ay, bx, by):
     return np.sqrt(d2), cx, cy
 
 
-@nb.njit(cache=True, _nrt=False)
+@nb.njit(cache=True, inline="always")
 def _polygon_scan(px, py, vertices, lo, hi, rooted):
     """``(inside, least edge distance, its closest point x, y)`` of ``p`` and polygon ``lo:hi``.
 
     ``inside`` is the even-odd rule's; the distance is the least squared one, or with
     ``rooted`` the least of each edge's distance (the first edge attaining it gives the
-    point). Compiled without numba's reference counting (it allocates nothing), so that a call
-    per polygon costs no update of ``vertices``' count.
+    point). Inlined into its two callers, so that each compiles its own loop with ``rooted``
+    a constant (called per polygon, a shared one branched on it at every edge).
     """
     best = np.inf
     cx = cy = 0.0
