@@ -51,11 +51,11 @@ def _node_distance(states, depth, k, sample, weights, wrap, time_weight, bound):
     exceeds ``bound`` (the best distance so far) the node cannot be the nearest and the partial
     sum is returned: every term is non-negative, so the comparison with ``bound`` comes out as
     for the whole sum. Compiled without numba's reference counting (``_nrt=False``; it
-    allocates nothing): with it, every call updated the count of each array it takes, which
-    made both scans six times slower (measured; inlining the function keeps those updates).
+    allocates nothing): with it, every call would update the count of each array it takes,
+    on the scans' innermost loop (inlining the function keeps those updates).
     """
     dist = 0.0
-    if time_weight > 0.0:  # the classical metric skips the term (measured ~10 % faster)
+    if time_weight > 0.0:  # the classical metric skips the term
         dist = time_weight * depth[k] * depth[k]
     for d in range(sample.shape[0]):
         diff = abs(states[k, d] - sample[d])
@@ -93,9 +93,9 @@ def _nearest_linear(states, depth, n_nodes, sample, weights, wrap, time_weight, 
     without computing the rest. The skip is exact, not a tolerance: the position terms are
     the same floating-point products :func:`_node_distance` adds, and adding non-negative
     numbers never decreases a rounded sum, so a node's full distance is at least their
-    rounded sum. (Four times faster than computing every node's distance on trees of
-    hundreds of nodes, the Dubins car's, where this scan is most of the search's time.) A
-    wrapped position coordinate would break the bound, so then nothing is skipped.
+    rounded sum (its speed against the plain scan: ``experiments/bench_nearest.py``; its
+    share of a search: ``experiments/profile_rrt_call.py``). A wrapped position coordinate
+    would break the bound, so then nothing is skipped.
     """
     wx, wy = weights[pos_i], weights[pos_j]
     if wrap[pos_i] or wrap[pos_j]:

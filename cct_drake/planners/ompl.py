@@ -50,11 +50,10 @@ random generator it creates from one process-wide seed generator, so each call r
 the same generator state gives the same plan. The propagator and the validity checker call
 the model's compiled step (``dynamics.compiled_step()``) and a compiled check on small
 preallocated arrays; what remains is OMPL's cost of calling Python once per step. Measured
-on Dubins at our RRT's budget (``python experiments/bench.py --systems dubins --no-throughput
---ompl-problems 50``, 2 idle cores, recorded in docs/speed.md § dubins_rrt_ompl): median time
-to solution 0.40 ms for our RRT, 5.7 ms for ``ompl-rrt``, 6.2 ms for ``ompl-kpiece``, 27.3 ms
-for ``ompl-est`` (ours 14.3x, 15.8x and 69.0x faster on the problems both solved), with
-success 96 / 96 / 92 / 94 % of 50 problems.
+on Dubins at our RRT's budget by ``python experiments/bench.py --systems dubins
+--no-throughput --ompl-problems 50`` (docs/speed.md § dubins_rrt_ompl holds the latest
+record): our RRT is an order of magnitude faster than ``ompl-rrt`` and ``ompl-kpiece``, and
+more than that against ``ompl-est``, at about the same success.
 
 Why one module of about 410 lines: it is the proof that a planner is one file plus its
 registration (its last lines); its parts (options, compiled
@@ -411,10 +410,7 @@ def make_ompl_planner(name: str, dynamics: Dynamics,
     return OMPLPlanner(name, dynamics, options)
 
 
-def ompl_planner(dynamics: Dynamics, options: OMPLOptions) -> OMPLPlanner:
-    """The OMPL planner of a planner section (its ``name`` chooses the OMPL planner)."""
-    return OMPLPlanner(options.name, dynamics, options)
-
-
-for _options in CONFIGS:
-    REGISTERED_PLANNERS.register(Kind(_options, ompl_planner))
+for _options in CONFIGS:  # a section's name chooses the OMPL planner
+    REGISTERED_PLANNERS.register(
+        Kind(_options, lambda dynamics, options: make_ompl_planner(options.name, dynamics,
+                                                                   options)))
