@@ -179,13 +179,12 @@ OUTPUT_RECORD = "cct_drake.output_record/1"
 def output_record(name: str, source, record: dict) -> list[str]:
     """A command's output as ``experiments/record_output.py`` kept it, under its command."""
     low, high = record["load_average"]
-    failed = f" It exited with {record['returncode']}." if record["returncode"] else ""
     return ["", f"## {name}", "",
             f"`{source}`: `{record['command']}`, cct_drake {record['cct_drake_version']}"
             + (f" at commit {record['commit']}" if record.get("commit") else "") + ", "
             f"Python {record['python']}, {record['cpu_count']} CPUs, started "
-            f"{record['started']}, load average {low:.2f} before and {high:.2f} after."
-            + failed, "", "```text", record["stdout"].rstrip(), "```"]
+            f"{record['started']}, load average {low:.2f} before and {high:.2f} after.", "",
+            "```text", record["stdout"].rstrip(), "```"]
 
 
 def target_lines(reports: list[Path]) -> list[str]:

@@ -8,7 +8,8 @@ package version and the git commit of the checkout it imports, the exit code and
 it printed on stdout. ``experiments/make_docs.py``
 shows each record in ``docs/speed.md`` as it was printed, so a figure quoted in the docs comes
 from a record anyone can rerun rather than from a hand-typed table. ``OUT`` must be a new file
-or a record this script wrote (never one of the command's own files).
+or a record this script wrote (never one of the command's own files). A command that fails
+(a non-zero exit) records nothing, so a broken re-run never replaces a good record.
 """
 
 from __future__ import annotations
@@ -71,6 +72,10 @@ def main(argv=None) -> int:
     run = subprocess.run(command, capture_output=True, text=True)
     sys.stderr.write(run.stderr)
     sys.stdout.write(run.stdout)
+    if run.returncode:  # a failed run records nothing: an earlier good record stays
+        print(f"record_output: the command exited with {run.returncode}; {args.out} was not "
+              "written", file=sys.stderr)
+        return run.returncode
     variables = {k: os.environ[k] for k in ENV_VARIABLES if k in os.environ}
     shown = " ".join([*(f"{k}={v}" for k, v in variables.items()), *command])
     record = {"kind": KIND, "command": shown, "started": started,

@@ -310,6 +310,11 @@ def record_output(tmp_path):
     assert kept["command"].startswith("OPENBLAS_NUM_THREADS=1 ")
     assert kept["stdout"] == stdout
     assert kept["commit"]  # which code it measured (this checkout's HEAD)
+    # a failing command leaves the record as it was
+    before = record.read_text()
+    _run([sys.executable, EXPERIMENTS / "record_output.py", record, "--", sys.executable,
+          EXPERIMENTS / "bench_nearest.py", "--nodes", "0"], tmp_path, returncode=2)
+    assert record.read_text() == before
 
 
 def check_tables(tmp_path):
