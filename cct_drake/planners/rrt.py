@@ -65,10 +65,10 @@ class RRTOptions:
         The nearest-node metric's weights
         (:meth:`~cct_drake.planners.rrt_space.DistanceMetric.default`). ``model`` (default):
         the model's ``distance_weights``. ``euclidean``: all 1, the unweighted metric OMPL's
-        ``oc::RRT`` uses; on the quadrotor at dt = 0.01 it halves the median iterations to a
-        solution and solves more problems (the velocities, sampled over their whole range,
-        then steer the tree too; measured in docs/decisions.md), each iteration costing more
-        because the grid's position bound prunes less. Omitted at its default, like
+        ``oc::RRT`` uses; on the quadrotor at dt = 0.01 it solves at least as many problems
+        (the velocities, sampled over their whole range, then steer the tree too;
+        ``tests/test_rrt.py``, docs/decisions.md), while the grid's position bound prunes less
+        per iteration. Omitted at its default, like
         ``time_weight``.
     """
 
