@@ -5,7 +5,8 @@
 
 A planner call (:meth:`~cct_drake.planners.rrt.RRTPlanner.plan`, as ``bench_maps.py`` times
 it) is the tightening of the problem, the start and goal checks
-(:meth:`~cct_drake.planners.base.Planner.infeasible`), the compiled search and the
+(:meth:`~cct_drake.planners.base.Planner.infeasible`), the compiled search
+(:meth:`~cct_drake.planners.rrt.RRTPlanner.search`, with the generator ``plan`` gets) and the
 verification of the plan by the nominal rollout
 (:meth:`~cct_drake.planners.base.Planner.verified`). This times each part alone on the same
 start/goal pairs, tightened by ``--margin``, and prints their medians over the problems the
@@ -55,11 +56,10 @@ def main() -> None:
         result = rrt.plan(tightened, np.random.default_rng(i))
         if not result.found:
             continue
-        seed = int(np.random.default_rng(i).integers(2**31 - 1))  # as plan() draws it
         calls = {
             "tightening": lambda p=problem: p.tightened(args.margin),
             "start and goal checks": lambda t=tightened: rrt.infeasible(t, 0.0),
-            "search": lambda t=tightened, s=seed: rrt._search(t, s),
+            "search": lambda t=tightened, k=i: rrt.search(t, np.random.default_rng(k)),
             "verification": lambda t=tightened, r=result: rrt.verified(t, r.controls),
             "whole call": lambda p=problem, k=i: rrt.plan(p.tightened(args.margin),
                                                             np.random.default_rng(k)),

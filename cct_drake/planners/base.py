@@ -179,18 +179,6 @@ class Planner(abc.ABC):
             )
         return PlanResult(PlanStatus.SOLVED, self.name, controls, states, elapsed, iterations)
 
-    def searched_plan(self, problem: PlanningProblem, search) -> PlanResult:
-        """The plan of a planner that searches: warmed up first (if nobody did; free after
-        the first call), the :meth:`infeasible` result if there is one, else
-        :meth:`searched` of ``search() -> (controls or None, iterations)``, timed from the
-        start."""
-        self.warm_up()
-        start = time.perf_counter()
-        infeasible = self.infeasible(problem, start)
-        if infeasible is not None:
-            return infeasible
-        return self.searched(problem, *search(), start)
-
     def infeasible(self, problem: PlanningProblem, started: float) -> PlanResult | None:
         """The INFEASIBLE result when ``problem`` cannot be solved by construction, else None.
 
@@ -202,3 +190,22 @@ class Planner(abc.ABC):
         return PlanResult(PlanStatus.INFEASIBLE, self.name,
                           info={"reason": reason or "start violates the state bounds"},
                           planning_time_s=time.perf_counter() - started)
+
+
+class SearchPlanner(Planner):
+    """A planner that searches (the RRT, OMPL's): :meth:`plan` is warm-up, the
+    :meth:`~Planner.infeasible` check, then :meth:`search`, whose controls count only once
+    their rollout passes :meth:`~Planner.verified` (:meth:`~Planner.searched`)."""
+
+    @abc.abstractmethod
+    def search(self, problem: PlanningProblem, rng: np.random.Generator
+               ) -> tuple[np.ndarray | None, int]:
+        """The search alone, seeded from ``rng``: ``(controls or None, iterations)``."""
+
+    def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
+        self.warm_up()  # if nobody did; free after the first call
+        start = time.perf_counter()
+        infeasible = self.infeasible(problem, start)
+        if infeasible is not None:
+            return infeasible
+        return self.searched(problem, *self.search(problem, rng), start)

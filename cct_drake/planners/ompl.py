@@ -73,7 +73,7 @@ import numpy as np
 from cct_drake.bounds import STRICT, PositiveInt, PositiveIntRange, UnitInterval, check_fields
 from cct_drake.dynamics import Dynamics
 from cct_drake.geometry import point_tube_free_clearance, point_tube_goal_clearance
-from cct_drake.planners.base import Planner, PlanResult
+from cct_drake.planners.base import SearchPlanner
 from cct_drake.planners.rrt import compiled_step_of
 from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.polygon_distance import PolygonSet
@@ -342,7 +342,7 @@ def _seed_ompl(seed: int) -> None:
     ou.setLogLevel(level)
 
 
-class OMPLPlanner(Planner):
+class OMPLPlanner(SearchPlanner):
     """An OMPL control planner on the nominal model; build it with :func:`make_ompl_planner`.
 
     Example
@@ -386,12 +386,9 @@ class OMPLPlanner(Planner):
         _goal_gap(0.0, 0.0, 0, tube, np.zeros(2), np.array([0.0, 0.0, 1.0]), np.zeros((0, 2)))
         self.step.function(x, np.zeros(self.dynamics.control_dim), self.step.params, x.copy())
 
-    def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
-        # OMPL's states wrap angles: only the numpy rollout of its controls counts.
-        return self.searched_plan(problem, lambda: self._search(problem, rng))
-
-    def _search(self, problem: PlanningProblem, rng: np.random.Generator):
-        """OMPL's search, seeded from ``rng``: ``(controls or None, iterations)``."""
+    def search(self, problem: PlanningProblem, rng: np.random.Generator):
+        """OMPL's search, seeded from ``rng``: ``(controls or None, iterations)``; OMPL's
+        states wrap angles, so only the numpy rollout of its controls counts (:meth:`plan`)."""
         # OMPL refuses a seed of 0 and takes 32-bit seeds.
         _seed_ompl(int(rng.integers(1, 2**31 - 1)))
         level = ou.getLogLevel()

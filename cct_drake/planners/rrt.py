@@ -30,7 +30,7 @@ from cct_drake.bounds import (
 )
 from cct_drake.dynamics import CompiledStep, Dynamics
 from cct_drake.planners._kernel_cache import compile_notice, rrt_kernel_for
-from cct_drake.planners.base import Planner, PlanResult
+from cct_drake.planners.base import SearchPlanner
 from cct_drake.planners.rrt_space import DistanceMetric, StateSampler
 from cct_drake.problems import PlanningProblem
 from cct_drake.registry import PLANNERS, Kind
@@ -95,7 +95,7 @@ def _compile_for(compiled: CompiledStep, dynamics: Dynamics) -> None:
     Compilation takes seconds (once per machine: the kernel is cached on disk); doing it
     before planning keeps it out of every reported planning time, and a pool forked after a
     planner was warmed up inherits the compiled code. The warm-up call passes arrays of the
-    same types (all writable) as :meth:`RRTPlanner._search`, so no second specialisation is
+    same types (all writable) as :meth:`RRTPlanner.search`, so no second specialisation is
     compiled later.
     """
     n = dynamics.state_dim
@@ -130,7 +130,7 @@ def compiled_step_of(dynamics: Dynamics) -> CompiledStep:
     return compiled
 
 
-class RRTPlanner(Planner):
+class RRTPlanner(SearchPlanner):
     """Kinodynamic RRT: random controls held for random durations, grown toward samples.
 
     Example
@@ -175,11 +175,10 @@ class RRTPlanner(Planner):
         """Load or compile the search kernel for this model (:func:`_compile_for`)."""
         _compile_for(self._compiled, self.dynamics)
 
-    def plan(self, problem: PlanningProblem, rng: np.random.Generator) -> PlanResult:
-        return self.searched_plan(problem,
-                                  lambda: self._search(problem, int(rng.integers(2**31 - 1))))
-
-    def _search(self, problem: PlanningProblem, seed: int):
+    def search(self, problem: PlanningProblem, rng: np.random.Generator):
+        """The compiled search, seeded by one draw of ``rng``: ``(controls or None,
+        iterations)``."""
+        seed = int(rng.integers(2**31 - 1))
         c, d, o = self._compiled, self.dynamics, self.options
         i, j = problem.position_indices
         solved, iterations, goal_node, parent, control, hold = rrt_kernel_for(c.function)(
