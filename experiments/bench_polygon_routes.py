@@ -23,10 +23,13 @@ It prints, on :mod:`bench_maps`' world (20 random star-shaped polygons of 3-8 ve
    ``--points`` random points outside every obstacle (must be ~1e-12: they compute the same
    function);
 2. the CPU time of one evaluation of the terms and gradients of a constraint group's points
-   (``--group-points`` points, every polygon), per route;
+   (``--group-points`` points, every polygon), per route: Drake's exact query (every prism
+   per point) and with a distance threshold, trajopt's ``active_distance`` (Drake then skips
+   the far prisms; :meth:`DrakePolygons.terms`);
 3. ``rrt+trajopt`` on ``--problems`` start/goal pairs (tightened by ``--margin``; the ball
    tube of the paper's full-state score, where both routes apply), once with each route
-   swapped into the optimizer's clearance terms: median CPU seconds per call and problems
+   swapped into the optimizer's clearance terms (Drake's with the threshold, its faster
+   form): median CPU seconds per call and problems
    solved. The certificate is the package's in both runs (the plan is re-rolled and checked
    by the shipped clearance), so a route only changes how the optimizer sees the polygons.
 """
@@ -54,6 +57,7 @@ from pydrake.systems.framework import DiagramBuilder
 from cct_drake import geometry_terms
 from cct_drake.config import parse_config
 from cct_drake.dynamics import Dubins
+from cct_drake.planners.trajopt_options import TrajoptOptions
 from cct_drake.polygon_distance import PolygonSet, polygon_terms
 from cct_drake.workflows import build
 
@@ -103,18 +107,24 @@ class DrakePolygons:
             scene.GetMyContextFromRoot(self._context))
         self.n = len(rings)
 
-    def terms(self, points: np.ndarray, polygons: PolygonSet):
-        """``polygon_terms``' values and start gradients at ``points`` ``(N, 2)``, by Drake."""
+    def terms(self, points: np.ndarray, polygons: PolygonSet, threshold: float = np.inf):
+        """``polygon_terms``' values and start gradients at ``points`` ``(N, 2)``, by Drake.
+
+        With a finite ``threshold`` Drake skips the prisms farther than it, and a polygon with
+        none nearer reads ``threshold`` with a zero gradient: exact below the threshold, a
+        lower bound above it, which decides a clearance constraint alike whenever the tube's
+        radius is below the threshold (trajopt's ``active_distance`` is such a distance).
+        """
         wanted = [self.index[np.ascontiguousarray(
             polygons.vertices[polygons.starts[k]:polygons.starts[k + 1]]).tobytes()]
             for k in range(len(polygons.starts) - 1)]
         column = {p: c for c, p in enumerate(wanted)}
-        values = np.full((len(points), len(wanted)), np.inf)
+        values = np.full((len(points), len(wanted)), threshold)
         grads = np.zeros((len(points), len(wanted), 2))
         p3 = np.zeros(3)
         for r, point in enumerate(points):
             p3[:2] = point
-            for hit in self._query.ComputeSignedDistanceToPoint(p3):
+            for hit in self._query.ComputeSignedDistanceToPoint(p3, threshold):
                 c = column.get(self.owner[hit.id_G])
                 if c is not None and hit.distance < values[r, c]:
                     values[r, c] = hit.distance
@@ -122,13 +132,14 @@ class DrakePolygons:
         return values, grads
 
 
-def drake_polygon_terms(drake: DrakePolygons):
-    """A drop-in for :func:`polygon_terms` on ball tubes (segment ends equal) through Drake."""
+def drake_polygon_terms(drake: DrakePolygons, threshold: float):
+    """A drop-in for :func:`polygon_terms` on ball tubes (segment ends equal) through Drake,
+    with Drake's distance ``threshold`` (:meth:`DrakePolygons.terms`)."""
 
     def terms(starts, ends, polygons, sign=1.0):
         if sign != 1.0 or not np.array_equal(starts, ends):
             return polygon_terms(starts, ends, polygons, sign)
-        values, grads = drake.terms(np.asarray(starts, dtype=float), polygons)
+        values, grads = drake.terms(np.asarray(starts, dtype=float), polygons, threshold)
         return values, grads, np.zeros_like(grads)
 
     return terms
@@ -148,13 +159,16 @@ def agreement(drake: DrakePolygons, rings, n_points: int, rng) -> tuple[float, f
     return float(np.abs(ours_v - theirs_v).max()), float(np.abs(ours_g - theirs_g).max())
 
 
-def evaluation_times(drake: DrakePolygons, rings, n_points: int, rng, repeats: int = 20):
-    """CPU seconds of one evaluation of ``n_points`` points' terms, per route (medians)."""
+def evaluation_times(drake: DrakePolygons, rings, n_points: int, rng, threshold: float,
+                     repeats: int = 20):
+    """CPU seconds of one evaluation of ``n_points`` points' terms, per route (medians): ours,
+    Drake's exact one and Drake's with ``threshold``."""
     points = rng.uniform(0.0, 25.0, size=(n_points, 2))
     polygons = PolygonSet.of(rings)
     out = {}
     for name, fn in (("ours", lambda: polygon_terms(points, points, polygons)),
-                     ("drake", lambda: drake.terms(points, polygons))):
+                     ("drake", lambda: drake.terms(points, polygons)),
+                     ("drake, threshold", lambda: drake.terms(points, polygons, threshold))):
         fn()
         spent = []
         for _ in range(repeats):
@@ -181,10 +195,13 @@ def main() -> None:
           f"({sum(len(convex_pieces(r)) > 1 for r in rings)} polygons non-convex)")
     dv, dg = agreement(drake, rings, args.points, rng)
     print(f"agreement at {args.points} free points: values {dv:.1e}, gradients {dg:.1e}")
-    spent = evaluation_times(drake, rings, args.group_points, rng)
+    threshold = TrajoptOptions.active_distance
+    spent = evaluation_times(drake, rings, args.group_points, rng, threshold)
     print(f"one evaluation of {args.group_points} points x {len(rings)} polygons: ours "
           f"{1e3 * spent['ours']:.3f} ms, drake {1e3 * spent['drake']:.3f} ms "
-          f"({spent['drake'] / spent['ours']:.0f}x)")
+          f"({spent['drake'] / spent['ours']:.0f}x), drake with threshold {threshold:g} "
+          f"{1e3 * spent['drake, threshold']:.3f} ms "
+          f"({spent['drake, threshold'] / spent['ours']:.0f}x)")
 
     car = Dubins()
     problems = [p[0] for p in problem_pairs([world], args.problems, car)]
@@ -193,7 +210,9 @@ def main() -> None:
     times(planner, problems[:2], args.margin)  # warm up: compiled RRT, solver loaded
     results = {}
     shipped = geometry_terms.polygon_terms
-    for name, terms in (("ours", shipped), ("drake", drake_polygon_terms(drake))):
+    routes = (("ours", shipped),
+              (f"drake (threshold {threshold:g})", drake_polygon_terms(drake, threshold)))
+    for name, terms in routes:
         geometry_terms.polygon_terms = terms
         try:
             results[name] = times(planner, problems, args.margin)
@@ -202,8 +221,8 @@ def main() -> None:
     for name, t in results.items():
         print(f"rrt+trajopt, {name} terms: median {np.nanmedian(t):.3f} s CPU per call, "
               f"solved {int(np.sum(~np.isnan(t)))}/{len(t)}")
-    print(f"drake over ours, median: "
-          f"{np.nanmedian(results['drake']) / np.nanmedian(results['ours']):.2f}x")
+    ours, theirs = results.values()
+    print(f"drake over ours, median: {np.nanmedian(theirs) / np.nanmedian(ours):.2f}x")
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
 

@@ -134,8 +134,10 @@ def bench_polygon_routes(tmp_path):
     stdout = script(tmp_path, "bench_polygon_routes.py", "--problems", "2", "--points", "50",
                     "--group-points", "10")
     expect(stdout, r"^world: 20 polygons, \d+ Drake prisms",
-           r"^one evaluation of 10 points x 20 polygons: ours .* ms, drake .* ms",
-           r"^rrt\+trajopt, ours terms: .* solved \d/2", r"^drake over ours, median: .*x")
+           r"^one evaluation of 10 points x 20 polygons: ours .* ms, drake .* ms "
+           r"\(\d+x\), drake with threshold 3 .* ms", r"^rrt\+trajopt, ours terms: .* solved \d/2",
+           r"^rrt\+trajopt, drake \(threshold 3\) terms: .* solved \d/2",
+           r"^drake over ours, median: .*x")
     # both routes compute the same function
     values, gradients = re.search(r"agreement at 50 free points: values (\S+), gradients (\S+)",
                                   stdout).groups()
