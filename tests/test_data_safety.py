@@ -280,6 +280,34 @@ def test_an_output_that_is_an_input_is_refused_naming_both_roles(tmp_path, args,
     assert _fingerprint(paths["mine"]) == before
 
 
+@pytest.mark.parametrize("name", ["plans.jsonl", "manifest.json", "plans.npz"])
+def test_calibrate_out_onto_a_file_of_its_plan_export_is_refused(tmp_path, name):
+    paths = _mine(tmp_path)
+    export = paths["mine"] / "export"
+    export.mkdir()
+    for exported in ("plans.jsonl", "manifest.json", "plans.npz"):
+        (export / exported).write_text(f"the user's {exported}")
+    (paths["mine"] / "r.jsonl").write_text("")
+    before = _fingerprint(export)
+    line = fails(["calibrate", paths["config"], "--plans", export, "--executions",
+                  paths["mine"] / "r.jsonl", "--out", export / name])
+    assert line == (f"error: --out {export / name} is also --plans ({name}): writing it would "
+                    "overwrite that input; name another file")
+    assert _fingerprint(export) == before
+
+
+def test_export_plans_into_the_folder_of_its_config_under_an_export_name_is_refused(
+        tmp_path):
+    out = tmp_path / "export"
+    out.mkdir()
+    config = config_file(out, TINY, "manifest.json")
+    before = _fingerprint(out)
+    line = fails(["export-plans", config, "--out", out, "--quiet"])
+    assert line == (f"error: --out {out} would overwrite the config (CONFIG) {config}: name "
+                    "another result directory")
+    assert _fingerprint(out) == before
+
+
 def test_an_output_that_is_an_input_under_another_spelling_is_refused(tmp_path, monkeypatch):
     paths = _mine(tmp_path)
     (paths["mine"] / "link.yaml").symlink_to(paths["config"])

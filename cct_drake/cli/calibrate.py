@@ -55,7 +55,7 @@ def calibrate(
     config = load_config(config_path)
     check_output_file(out, "--out", "cal.json",
                       {**config_inputs(config_path, config), "--store": store_path,
-                       "--executions": executions})
+                       **recorded.record_inputs(plans, executions)})
     check_sampleable(config)
     if planner is not None:
         config = config.model_copy(update={"planner": chosen_planner(config, planner)})

@@ -21,7 +21,7 @@ from cct_drake.cli.options import (
     WorkersOpt,
     write_json_report,
 )
-from cct_drake.outputs import check_output_file
+from cct_drake.outputs import check_output_dir, check_output_file
 
 if TYPE_CHECKING:
     from cct_drake.cli.runs import BatchRun
@@ -54,6 +54,16 @@ def check_record_options(plans: Path | None, executions: Path | None, store) -> 
         raise UsageError("--store is not used with --executions (nothing is simulated)")
 
 
+def record_inputs(plans: Path | None, executions: Path | None) -> dict[str, Path | None]:
+    """The files ``calibrate --plans DIR --executions FILE`` reads, by role: every file of the
+    export in ``DIR`` and the executions, which its ``--out`` must not overwrite."""
+    from cct_drake.workflows.plan_export import EXPORT_FILES
+
+    exported = {} if plans is None else {f"--plans ({name})": Path(plans) / name
+                                         for name in EXPORT_FILES}
+    return {**exported, "--executions": executions}
+
+
 def recorded_calibrations(config, plans: Path, executions: Path, missing: str,
                           start_tolerance: float, run: BatchRun, executor) -> dict:
     """``calibrate --plans DIR --executions FILE``: one calibration per score, keyed by
@@ -82,9 +92,15 @@ def export_plans(
     CONFIG --plans OUT --executions FILE.
     """
     from cct_drake.config import load_config
-    from cct_drake.workflows.plan_export import check_export_dir, export_plans, write_export
+    from cct_drake.workflows.plan_export import (
+        EXPORT_FILES,
+        check_export_dir,
+        export_plans,
+        write_export,
+    )
 
     config = load_config(config_path)
+    check_output_dir(out, "--out", config_inputs(config_path, config), writes=EXPORT_FILES)
     if planner is not None:
         config = config.model_copy(update={"planner": chosen_planner(config, planner)})
     check_export_dir(out)

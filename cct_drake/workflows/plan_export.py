@@ -44,6 +44,8 @@ from cct_drake.workflows.recorded_system import recorded_system
 
 FORMAT = "cct_drake.plans/1"
 PLANS_NAME, MANIFEST_NAME, ARRAYS_NAME = "plans.jsonl", "manifest.json", "plans.npz"
+EXPORT_FILES = (PLANS_NAME, MANIFEST_NAME, ARRAYS_NAME)
+"""Every file an export writes into its directory (and ``calibrate --plans`` reads)."""
 
 
 def refuse_matched(config: ExperimentConfig) -> None:
@@ -138,7 +140,7 @@ def check_export_dir(out: Path) -> None:
     names = {p.name for p in out.iterdir()}
     if not names:
         return
-    own = names <= {PLANS_NAME, MANIFEST_NAME, ARRAYS_NAME} and MANIFEST_NAME in names
+    own = names <= set(EXPORT_FILES) and MANIFEST_NAME in names
     if own:
         try:
             own = json.loads((out / MANIFEST_NAME).read_text()).get("format") == FORMAT
