@@ -308,6 +308,61 @@ def test_export_plans_into_the_folder_of_its_config_under_an_export_name_is_refu
     assert _fingerprint(out) == before
 
 
+def _map_config(folder: Path, map_name: str) -> Path:
+    """A tiny config on the map ``folder / map_name`` (given relative to the config)."""
+    config = config_file(folder, TINY, "map.yaml")
+    data = yaml.safe_load(config.read_text())
+    data["problems"] = {"map": map_name, "n_obstacles": 0, "goal_radius": 1.0,
+                        "min_goal_distance": 3.0, "horizon": 200}
+    config.write_text(yaml.safe_dump(data))
+    return config
+
+
+def _grid(folder: Path, image: str) -> None:
+    """A map_server grid ``grid.yaml`` in ``folder``: 20 x 20 free cells of 1 in ``image``
+    (a PNG or a binary PGM)."""
+    if image.endswith(".png"):
+        from PIL import Image
+
+        Image.new("L", (20, 20), 254).save(folder / image)
+    else:
+        (folder / image).write_bytes(b"P5 20 20 255\n" + bytes([254]) * 400)
+    (folder / "grid.yaml").write_text(yaml.safe_dump({
+        "image": image, "resolution": 1.0, "origin": [0.0, 0.0, 0.0], "negate": 0,
+        "occupied_thresh": 0.65, "free_thresh": 0.196}))
+
+
+def _solve(config: Path) -> list[str]:
+    return [a.format(config=config) for a in SOLVE]
+
+
+@pytest.mark.parametrize("image", ["grid.png", "grid.pgm"])
+def test_solve_plot_onto_an_occupancy_grids_image_or_yaml_is_refused(tmp_path, image):
+    _grid(tmp_path, image)
+    config = _map_config(tmp_path, "grid.yaml")
+    before = _fingerprint(tmp_path)
+    line = fails([*_solve(config), "--plot", tmp_path / image])
+    assert line == (f"error: --plot {tmp_path / image} is also the map's image (the image of "
+                    "problems.map): writing it would overwrite that input; name another file")
+    line = fails([*_solve(config), "--plot", tmp_path / "grid.yaml"])
+    assert line == (f"error: --plot {tmp_path / 'grid.yaml'} is also the map (problems.map): "
+                    "writing it would overwrite that input; name another file")
+    assert _fingerprint(tmp_path) == before
+
+
+def test_solve_json_onto_a_wkt_map_and_experiment_out_onto_it_are_refused(tmp_path):
+    (tmp_path / "room.wkt").write_text("workspace: POLYGON ((0 0, 20 0, 20 20, 0 20, 0 0))\n")
+    config = _map_config(tmp_path, "room.wkt")
+    before = _fingerprint(tmp_path)
+    line = fails([*_solve(config), "--json", tmp_path / "room.wkt"])
+    assert line == (f"error: --json {tmp_path / 'room.wkt'} is also the map (problems.map): "
+                    "writing it would overwrite that input; name another file")
+    line = fails(["experiment", config, "--out", tmp_path / "room.wkt", "--quiet"])
+    assert line == (f"error: --out {tmp_path / 'room.wkt'} would overwrite the map "
+                    f"(problems.map) {tmp_path / 'room.wkt'}: name another result directory")
+    assert _fingerprint(tmp_path) == before
+
+
 def test_an_output_that_is_an_input_under_another_spelling_is_refused(tmp_path, monkeypatch):
     paths = _mine(tmp_path)
     (paths["mine"] / "link.yaml").symlink_to(paths["config"])

@@ -2,9 +2,10 @@
 would overwrite an input) fails in one line at once, not after minutes of computing.
 
 - :func:`config_inputs`, :func:`run_inputs`: the files a command reads (the config, a learned
-  model's checkpoint, ``--cache``), which no output may overwrite
-  (:func:`cct_drake.outputs.check_output_file`); :func:`check_run_dir`: a result directory
-  that would overwrite one, or that holds files of the user's but no run (unless ``--force``).
+  model's checkpoint, the map and an occupancy grid's image, ``--cache``), which no output
+  may overwrite (:func:`cct_drake.outputs.check_output_file`); :func:`check_run_dir`: a
+  result directory that would overwrite one, or that holds files of the user's but no run
+  (unless ``--force``).
 - :func:`check_planners_installed`, :func:`check_torch_installed`: an optional dependency
   that is missing (OMPL's planners, torch for training), with the install command.
 - :func:`check_alpha`, :func:`check_certifiable`, :func:`check_calibrated_level`: a level
@@ -37,12 +38,21 @@ TORCH_INSTALL = ('pip install "cct_drake[train]" --extra-index-url '
 
 
 def config_inputs(config_path: Path, config) -> dict[str, Path | None]:
-    """The files that ``config`` (read from ``config_path``) makes a command read, by role."""
+    """The files that ``config`` (read from ``config_path``) makes a command read, by role:
+    the config, a learned model's checkpoint, the map (``problems.map``) and an occupancy
+    grid's image."""
+    from cct_drake.maps import is_occupancy_map
+    from cct_drake.occupancy_grid import image_file
+
     checkpoint = getattr(config.system, "nominal_model", None)
+    map_file = config.problems.map_file()
     return {
         "the config (CONFIG)": config_path,
         "the nominal model's checkpoint (system.nominal_model)":
             None if checkpoint in (None, "analytic") else Path(checkpoint),
+        "the map (problems.map)": None if map_file is None else Path(map_file),
+        "the map's image (the image of problems.map)":
+            Path(image_file(map_file)) if map_file and is_occupancy_map(map_file) else None,
     }
 
 
