@@ -146,6 +146,48 @@ def test_no_message_of_the_package_says_to_delete_a_store_that_is_not_damaged():
     assert "damaged" in _message(corrupt, "experiment")
 
 
+@pytest.fixture
+def locked_store(tmp_path, monkeypatch):
+    """A store that another connection holds with ``BEGIN EXCLUSIVE``, opened with a short
+    busy timeout so that the test does not wait the default 30 s."""
+    from cct_drake.workflows.batch import store as store_module
+
+    monkeypatch.setattr(store_module, "BUSY_TIMEOUT", 0.05)
+    path = tmp_path / "store.sqlite"
+    with ResultStore(path) as opened:
+        opened.phase("calibration", "k").put(0, {"scores": [1.0]})
+    holder = sqlite3.connect(path, isolation_level=None)
+    holder.execute("BEGIN EXCLUSIVE")
+    yield path
+    holder.rollback()
+    holder.close()
+
+
+def test_a_locked_store_is_in_use_not_damaged(locked_store):
+    from cct_drake.workflows.batch.store import StoreBusy, is_damage, is_locked
+
+    with pytest.raises(StoreBusy) as err:
+        ResultStore(locked_store)
+    assert str(err.value) == (f"{locked_store} is in use by another run (database is locked): "
+                              "wait for it or give another store")
+    locked = sqlite3.OperationalError("database is locked")
+    locked.sqlite_errorcode = sqlite3.SQLITE_BUSY
+    corrupt = sqlite3.DatabaseError("database disk image is malformed")
+    corrupt.sqlite_errorcode = sqlite3.SQLITE_CORRUPT
+    assert is_locked(locked) and not is_damage(locked)
+    assert is_damage(corrupt) and not is_locked(corrupt)
+
+
+def test_calibrate_with_a_locked_store_says_it_is_in_use(tmp_path, locked_store):
+    before = locked_store.read_bytes()
+    line = fails(["calibrate", config_file(tmp_path, TINY), "--out", tmp_path / "cal.json",
+                  "--store", locked_store, "--quiet"])
+    assert line == (f"error: --store: {locked_store} is in use by another run (database is "
+                    "locked): wait for it or give another store")
+    assert "delete" not in line
+    assert locked_store.read_bytes() == before
+
+
 # ----------------------------------------------------------------- A4: the wrong file
 
 

@@ -139,8 +139,10 @@ def no_space(path, command: str) -> str:
 def _message(err: BaseException, command: str = "") -> str:
     """An error's text for a user: no exception class, no errno.
 
-    Only a store SQLite finds corrupt is called damaged, with the advice to delete it; a full
-    disk says to free space and resume, any other SQLite error is reported as it is.
+    Only a store SQLite finds corrupt is called damaged, with the advice to delete it
+    (:func:`~cct_drake.workflows.batch.store.is_damage`); a locked one is in use by another
+    run, a full disk says to free space and resume, any other SQLite error is reported as it
+    is.
     """
     if isinstance(err, OSError) and err.errno == errno.ENOSPC:
         return no_space(err.filename, command)
@@ -148,12 +150,15 @@ def _message(err: BaseException, command: str = "") -> str:
         where = err.filename if err.filename is not None else ""
         return f"{where}: {err.strerror.lower()}" if where else err.strerror.lower()
     if isinstance(err, sqlite3.DatabaseError):
-        code = getattr(err, "sqlite_errorcode", None)
-        if code == sqlite3.SQLITE_FULL:
+        from cct_drake.workflows.batch.store import IN_USE, is_damage, is_locked
+
+        if getattr(err, "sqlite_errorcode", None) == sqlite3.SQLITE_FULL:
             return no_space(None, command)
-        if code in (sqlite3.SQLITE_CORRUPT, sqlite3.SQLITE_NOTADB):
+        if is_damage(err):
             return (f"a result store is damaged ({err}); delete it (with its -wal and -shm "
                     "files) to start over")
+        if is_locked(err):
+            return f"a result store {IN_USE.format(err)}"
         return f"result store: {err}"
     return str(err)
 

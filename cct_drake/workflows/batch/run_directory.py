@@ -63,7 +63,7 @@ def open_store(path: Path, option: str) -> ResultStore:
     """The store at ``path`` given by ``option`` (``--cache``, ``--store``, ``--out``)."""
     try:
         return ResultStore(path)
-    except (StoreDamaged, NotAStore) as err:
+    except (StoreDamaged, NotAStore, StoreBusy) as err:
         raise RunDirectoryError(f"{option}: {err}") from None
 
 

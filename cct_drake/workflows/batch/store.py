@@ -26,9 +26,11 @@ a process killed between creating the file and writing its header leaves, never 
 raises :class:`StoreDamaged` when opened, with the way to start over. A file that is no
 SQLite database at all (a calibration JSON, a YAML config given as ``--cache`` or
 ``--store`` by mistake) raises :class:`NotAStore`, and is neither changed nor called damaged:
-it may be the user's. A full disk while tasks are stored is an ``OSError`` (``ENOSPC``)
-naming the store: the tasks committed before are kept, and the run resumes once there is
-space.
+it may be the user's. A store that another connection keeps locked for longer than
+:data:`BUSY_TIMEOUT` raises :class:`StoreBusy` (in use: wait), never called damaged; only
+SQLite's corrupt and not-a-database errors are damage (:func:`is_damage`). A full disk
+while tasks are stored is an ``OSError`` (``ENOSPC``) naming the store: the tasks committed
+before are kept, and the run resumes once there is space.
 """
 
 from __future__ import annotations
@@ -67,6 +69,27 @@ class StoreDamaged(ValueError):
 
 class NotAStore(ValueError):
     """The file is not an SQLite database: likely the wrong path, never called damaged."""
+
+
+BUSY_TIMEOUT = 30.0
+"""Seconds a store waits for another connection's write lock before it reports being in use."""
+
+
+def is_damage(err: sqlite3.DatabaseError) -> bool:
+    """Whether SQLite's error means the file is damaged (corrupt, or not a database): only then
+    is deleting the store the advice; a locked store or a full disk is not damaged."""
+    return getattr(err, "sqlite_errorcode", None) in (sqlite3.SQLITE_CORRUPT,
+                                                      sqlite3.SQLITE_NOTADB)
+
+
+def is_locked(err: sqlite3.DatabaseError) -> bool:
+    """Whether SQLite's error means another connection holds the database ("database is
+    locked"): the store is in use, and waiting for it is the advice."""
+    return getattr(err, "sqlite_errorcode", None) in (sqlite3.SQLITE_BUSY, sqlite3.SQLITE_LOCKED)
+
+
+IN_USE = "is in use by another run ({}): wait for it or give another store"
+"""What a locked store says after its path (SQLite's reason in the braces)."""
 
 
 SQLITE_HEADER = b"SQLite format 3\x00"
@@ -197,14 +220,18 @@ class ResultStore:
             raise NotAStore(f"{self.path} is not a result store (it looks like {looks_like}): "
                             "is this the right path?")
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._conn = sqlite3.connect(self.path, timeout=30.0)
+        self._conn = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT)
         try:
             with _space_checked(self.path):
                 self._open(existed)
         except sqlite3.DatabaseError as err:
             self._conn.close()
-            self._damaged(str(err))
-        except (StoreMismatch, NotAStore, OSError):
+            if is_locked(err):
+                raise StoreBusy(f"{self.path} {IN_USE.format(err)}") from None
+            if is_damage(err):
+                self._damaged(str(err))
+            raise
+        except (StoreMismatch, NotAStore, StoreDamaged, OSError):
             self._conn.close()
             raise
 
@@ -219,7 +246,7 @@ class ResultStore:
         if existed:
             (verdict,) = self._conn.execute("PRAGMA quick_check").fetchone()
             if verdict != "ok":
-                raise sqlite3.DatabaseError(verdict)
+                self._damaged(verdict)
             tables = {name for (name,) in self._conn.execute(
                 "SELECT name FROM sqlite_master WHERE type = 'table'")}
             if tables and not {"meta", "tasks"} <= tables:
