@@ -39,6 +39,7 @@ from cct_drake.world import (
     MapError,
     World,
     check_world,
+    finite_number,
     free_area,
     polygon_of_ring,
     workspace_of_outline,
@@ -54,7 +55,7 @@ ROLES = ("workspace", "obstacle", "goal")
 def _from_geometry(geometry, name: str, radius=None) -> list[Circle | Polygon]:
     """The shapes of one shapely geometry (a MultiPolygon gives several)."""
     if geometry.geom_type == "Point":
-        if radius is None or not float(radius) > 0:
+        if radius is None or not finite_number(radius, f"{name}: radius") > 0:
             raise MapError(f"{name}: a point feature needs a positive 'radius' (a circle)")
         return [Circle((geometry.x, geometry.y), float(radius))]
     if geometry.geom_type == "MultiPolygon":
@@ -97,6 +98,9 @@ def _geojson_features(text: str, source: str):
         raise MapError(f"{source}: expected a GeoJSON FeatureCollection with 'features'")
     for i, feature in enumerate(features):
         props = (feature.get("properties") or {}) if isinstance(feature, dict) else {}
+        if not isinstance(props, dict):
+            raise MapError(f"{source}: feature {i}: properties must be a JSON object, got "
+                           f"{props!r}")
         name = f"{source}: feature {props.get('name', i)!s}"
         try:
             geometry = shapely.geometry.shape(feature["geometry"])

@@ -47,7 +47,14 @@ import yaml
 from shapely import affinity
 
 from cct_drake.files import file_key
-from cct_drake.world import MapError, World, check_world, polygon_of_ring, workspace_of_outline
+from cct_drake.world import (
+    MapError,
+    World,
+    check_world,
+    finite_number,
+    polygon_of_ring,
+    workspace_of_outline,
+)
 
 MODES = ("trinary", "scale", "raw")
 KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
@@ -163,13 +170,6 @@ def read_image(path, mode: str = "trinary") -> np.ndarray:
     return read_pgm(path).astype(float)
 
 
-def _number(spec: dict, key: str, source: str) -> float:
-    value = spec[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise MapError(f"{source}: {key} must be a finite number, got {value!r}")
-    return float(value)
-
-
 def read_map_yaml(path) -> dict:
     """The checked map_server settings of ``path``: ``image`` (resolved), ``resolution``,
     ``origin``, ``negate`` (bool), ``occupied_thresh``, ``free_thresh`` and ``mode``.
@@ -198,14 +198,15 @@ def read_map_yaml(path) -> dict:
     if unknown:
         raise MapError(f"{source}: unknown key(s) {unknown}; map_server's are "
                        f"{[*KEYS, 'mode']}")
-    resolution = _number(spec, "resolution", source)
+    resolution = finite_number(spec["resolution"], f"{source}: resolution")
     if not resolution > 0:
         raise MapError(f"{source}: resolution must be positive, got {resolution}")
     origin = spec["origin"]
     if not isinstance(origin, list) or len(origin) != 3:
         raise MapError(f"{source}: origin must be [x, y, yaw], got {origin!r}")
-    origin = tuple(_number({"origin": o}, "origin", source) for o in origin)
-    occupied, free = (_number(spec, k, source) for k in ("occupied_thresh", "free_thresh"))
+    origin = tuple(finite_number(o, f"{source}: origin") for o in origin)
+    occupied, free = (finite_number(spec[k], f"{source}: {k}")
+                      for k in ("occupied_thresh", "free_thresh"))
     if not 0 <= free < occupied <= 1:
         raise MapError(f"{source}: thresholds must satisfy 0 <= free_thresh < occupied_thresh "
                        f"<= 1, got free_thresh {free}, occupied_thresh {occupied}")

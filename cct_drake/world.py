@@ -9,6 +9,7 @@ planners' fastest path (:func:`workspace_of_outline`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import shapely
@@ -27,6 +28,14 @@ class World:
     workspace: Workspace
     obstacles: tuple[Circle | Polygon, ...]
     goal: Circle | Polygon | None = None
+
+
+def finite_number(value, name: str) -> float:
+    """``value`` as a float when it is a finite real number (not a bool: YAML's and JSON's
+    ``true`` is no size), else a :class:`MapError` saying ``name must be a finite number``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise MapError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
 
 
 def _shape(item: Circle | Polygon):

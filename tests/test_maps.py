@@ -179,6 +179,43 @@ def test_bad_maps_are_one_line_errors_naming_the_feature(tmp_path, feature, mess
     assert "\n" not in str(err.value)
 
 
+POST = {"type": "Point", "coordinates": [2, 2]}
+
+
+@pytest.mark.parametrize("radius, message", [
+    ([1], "feature post: radius must be a finite number, got [1]"),
+    ("abc", "feature post: radius must be a finite number, got 'abc'"),
+    (float("inf"), "feature post: radius must be a finite number, got inf"),
+    (True, "feature post: radius must be a finite number, got True"),
+    (-1, "feature post: a point feature needs a positive 'radius' (a circle)"),
+])
+def test_a_bad_point_radius_is_one_line_naming_the_feature(tmp_path, radius, message):
+    path = _geojson(tmp_path, [HALL, ("obstacle", "post", POST, {"radius": radius})])
+    with pytest.raises(MapError) as err:
+        load_map(path)
+    assert str(err.value) == f"{path}: {message}"
+
+
+def test_a_huge_radius_in_the_file_is_not_finite(tmp_path):
+    path = _geojson(tmp_path, [HALL, ("obstacle", "post", POST, {"radius": 1})])
+    path.write_text(path.read_text().replace('"radius": 1', '"radius": 1e400'))
+    with pytest.raises(MapError, match=r"^.*: feature post: radius must be a finite number, "
+                                       r"got inf$"):
+        load_map(path)
+
+
+@pytest.mark.parametrize("properties", ["x", 3, [1]])
+def test_properties_that_are_no_object_are_one_line_naming_the_feature(tmp_path, properties):
+    path = _geojson(tmp_path, [HALL])
+    data = json.loads(path.read_text())
+    data["features"].append({"type": "Feature", "properties": properties, "geometry": POST})
+    path.write_text(json.dumps(data))
+    with pytest.raises(MapError) as err:
+        load_map(path)
+    assert str(err.value) == (f"{path}: feature 1: properties must be a JSON object, got "
+                              f"{properties!r}")
+
+
 def test_a_workspace_with_holes_has_them_as_obstacles(tmp_path, car):
     """GeoJSON and WKT: each hole of the workspace polygon is an obstacle, so the free set is
     the polygon with holes (shapely's area) and no sampled start or goal lies in a hole; holes
