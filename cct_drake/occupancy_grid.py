@@ -46,6 +46,7 @@ import shapely
 import yaml
 from shapely import affinity
 
+from cct_drake.config.base import load_yaml, yaml_problem
 from cct_drake.files import file_key
 from cct_drake.world import (
     MapError,
@@ -177,18 +178,19 @@ def read_map_yaml(path) -> dict:
     Raises
     ------
     MapError
-        Unreadable YAML, a missing or unknown key, a value out of range (``resolution`` not
+        Unreadable YAML (a key given twice, a syntax error: with its line), a missing or
+        unknown key, a value out of range (``resolution`` not
         positive, thresholds not ``0 <= free_thresh < occupied_thresh <= 1``, ``negate`` not 0,
         1 or a bool, an unknown mode), or an image that is not a ``.pgm`` or ``.png`` file.
     """
     source = str(path)
     try:
-        spec = yaml.safe_load(Path(path).read_text())
+        spec = load_yaml(Path(path).read_text())
     except (OSError, UnicodeDecodeError) as err:
         raise MapError(f"{source}: cannot read the map ({getattr(err, 'strerror', None) or err})"
                        ) from None
     except yaml.YAMLError as err:
-        raise MapError(f"{source}: not valid YAML ({str(err).splitlines()[0]})") from None
+        raise MapError(f"{source}: not valid YAML ({yaml_problem(err)})") from None
     if not isinstance(spec, dict):
         raise MapError(f"{source}: expected a map_server mapping with keys {list(KEYS)}")
     missing = [k for k in KEYS if k not in spec]

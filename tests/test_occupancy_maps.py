@@ -307,6 +307,20 @@ def test_bad_grids_are_one_line_errors_naming_the_file(tmp_path, change, message
     assert "\n" not in str(err.value) and str(tmp_path) in str(err.value)
 
 
+@pytest.mark.parametrize("text, message", [
+    (MAP_YAML.format(image="m.pgm", resolution=1.0, origin="[0.0, 0.0, 0.0]")
+     + "resolution: 0.05\n", "not valid YAML (duplicate key 'resolution' (line 7))"),
+    ("image: m.pgm\nresolution: 1.0\norigin: [0.0, 0.0\nnegate: 0\n", ", line 4)"),
+])
+def test_a_duplicate_key_or_a_syntax_error_in_a_map_yaml_names_its_line(tmp_path, text,
+                                                                        message):
+    path = _write_map(tmp_path, np.full((2, 2), 254), yaml_text=text)
+    with pytest.raises(MapError) as err:
+        read_map_yaml(path)
+    assert str(err.value).startswith(f"{path}: not valid YAML (")
+    assert str(err.value).endswith(message) and "\n" not in str(err.value)
+
+
 def test_tolerance_errors_and_the_config_key(tmp_path):
     image = np.full((6, 6), 254, np.uint8)
     image[:, 3] = 0  # a 3-cell-wide half (kept, the larger) and a 2-cell-wide one

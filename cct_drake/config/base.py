@@ -2,7 +2,9 @@
 
 The sections themselves are defined with the kinds they configure (:mod:`cct_drake.sections`
 holds what they share); :func:`validate` checks a mapping against a model and turns a
-validation error into a one-line :class:`ConfigError`, :func:`read_yaml` reads a file.
+validation error into a one-line :class:`ConfigError`, :func:`read_yaml` reads a file
+(:func:`load_yaml` and :func:`yaml_problem`, its strict parsing and its one-line YAML errors,
+serve the other YAML the package reads: map_server maps).
 :mod:`cct_drake.config.loading` puts them together for the experiment config; this module
 knows no model, so every config module can import it.
 """
@@ -80,11 +82,17 @@ _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
                                  _UniqueKeyLoader.construct_mapping)
 
 
+def load_yaml(text: str):
+    """The YAML document ``text``, read safely and strictly: a key given twice in one mapping
+    is a :class:`yaml.YAMLError` naming it and its line."""
+    return yaml.load(text, Loader=_UniqueKeyLoader)
+
+
 def read_yaml(path: Path):
     """The YAML document of a config file; a one-line :class:`ConfigError` if it cannot be
     read or parsed (a key given twice in a mapping is an error)."""
     try:
-        return yaml.load(path.read_text(), Loader=_UniqueKeyLoader)
+        return load_yaml(path.read_text())
     except IsADirectoryError:
         raise ConfigError(f"{path}: is a directory, not a config file") from None
     except OSError as err:
@@ -92,10 +100,10 @@ def read_yaml(path: Path):
     except UnicodeDecodeError:
         raise ConfigError(f"{path}: not a text file") from None
     except yaml.YAMLError as err:
-        raise ConfigError(f"{path}: not valid YAML ({_yaml_problem(err)})") from None
+        raise ConfigError(f"{path}: not valid YAML ({yaml_problem(err)})") from None
 
 
-def _yaml_problem(err: yaml.YAMLError) -> str:
+def yaml_problem(err: yaml.YAMLError) -> str:
     """One line of a YAML error: its problem and where, without the quoted source."""
     problem = getattr(err, "problem", None)
     mark = getattr(err, "problem_mark", None)
