@@ -42,6 +42,7 @@ from cct_drake.world import (
     finite_number,
     free_area,
     polygon_of_ring,
+    read_map_text,
     workspace_of_outline,
 )
 
@@ -155,11 +156,7 @@ def load_map(path, simplify_tolerance: float | None = None) -> World:
     if simplify_tolerance is not None:
         raise MapError(f"{path}: a simplification tolerance applies to occupancy grids only")
     path = Path(path)
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as err:
-        raise MapError(f"{path}: cannot read the map ({getattr(err, 'strerror', None) or err})"
-                       ) from None
+    text = read_map_text(path)
     reader = _geojson_features if path.suffix.lower() in (".geojson", ".json") else _wkt_features
     parts = {role: [] for role in ROLES}
     for name, role, geometry, radius in reader(text, str(path)):

@@ -54,6 +54,7 @@ from cct_drake.world import (
     check_world,
     finite_number,
     polygon_of_ring,
+    read_map_text,
     workspace_of_outline,
 )
 
@@ -184,11 +185,9 @@ def read_map_yaml(path) -> dict:
         1 or a bool, an unknown mode), or an image that is not a ``.pgm`` or ``.png`` file.
     """
     source = str(path)
+    text = read_map_text(path)
     try:
-        spec = load_yaml(Path(path).read_text())
-    except (OSError, UnicodeDecodeError) as err:
-        raise MapError(f"{source}: cannot read the map ({getattr(err, 'strerror', None) or err})"
-                       ) from None
+        spec = load_yaml(text)
     except yaml.YAMLError as err:
         raise MapError(f"{source}: not valid YAML ({yaml_problem(err)})") from None
     if not isinstance(spec, dict):

@@ -4,13 +4,15 @@ WKT and inline obstacles, :mod:`cct_drake.occupancy_grid` occupancy grids).
 
 A bad feature is a one-line :class:`MapError` naming it (:func:`check_world`,
 :func:`polygon_of_ring`); an axis-aligned rectangular workspace is the plain box, the
-planners' fastest path (:func:`workspace_of_outline`).
+planners' fastest path (:func:`workspace_of_outline`); :func:`free_space` is the free set
+the checks and the benchmarks measure, and :func:`read_map_text` reads every text map.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import shapely
 
@@ -42,6 +44,23 @@ def _shape(item: Circle | Polygon):
     if isinstance(item, Circle):
         return shapely.Point(item.center).buffer(item.radius, quad_segs=64)
     return shapely.Polygon(item.vertices)
+
+
+def _outline(workspace: Workspace):
+    """The workspace as a shapely polygon: its outline, or its box when it has none."""
+    if workspace.outline is not None:
+        return _shape(workspace.outline)
+    return shapely.box(workspace.xmin, workspace.ymin, workspace.xmax, workspace.ymax)
+
+
+def read_map_text(path) -> str:
+    """The text of the map file ``path``; a one-line :class:`MapError` when it cannot be read
+    (missing, unreadable, not text)."""
+    try:
+        return Path(path).read_text()
+    except (OSError, UnicodeDecodeError) as err:
+        raise MapError(f"{path}: cannot read the map ({getattr(err, 'strerror', None) or err})"
+                       ) from None
 
 
 def polygon_of_ring(coords, name: str) -> Polygon:
@@ -81,13 +100,11 @@ def check_world(workspace: Workspace, obstacles, goal=None, source: str = "map")
         An obstacle not inside the workspace, no free space, or a goal outside the workspace
         or wholly inside obstacles (naming the feature).
     """
-    outline = (_shape(workspace.outline) if workspace.outline is not None
-               else shapely.box(workspace.xmin, workspace.ymin, workspace.xmax, workspace.ymax))
+    outline = _outline(workspace)
     for name, shape in obstacles:
         if not outline.covers(_shape(shape)):
             raise MapError(f"{name}: the obstacle is not inside the workspace")
-    blocked = shapely.union_all([_shape(s) for _, s in obstacles])
-    free = outline.difference(blocked)
+    free = free_space(World(workspace, tuple(s for _, s in obstacles)))
     if free.area <= 1e-9 * outline.area:
         raise MapError(f"{source}: the obstacles leave no free space")
     if goal is not None:
@@ -100,10 +117,13 @@ def check_world(workspace: Workspace, obstacles, goal=None, source: str = "map")
     return World(workspace, tuple(s for _, s in obstacles), goal)
 
 
+def free_space(world: World):
+    """The world's free space, a shapely geometry: the workspace's outline (its box when it
+    has none) minus the union of the obstacles."""
+    blocked = shapely.union_all([_shape(s) for s in world.obstacles])
+    return _outline(world.workspace).difference(blocked)
+
+
 def free_area(world: World) -> float:
     """The area of the world's free space (for benchmarks comparing worlds)."""
-    ws = world.workspace
-    outline = (_shape(ws.outline) if ws.outline is not None
-               else shapely.box(ws.xmin, ws.ymin, ws.xmax, ws.ymax))
-    return float(outline.difference(shapely.union_all([_shape(s) for s in world.obstacles]))
-                 .area)
+    return float(free_space(world).area)
