@@ -10,7 +10,8 @@ optionally a fixed goal. It comes from
   with a ``radius``); an optional ``name`` property names the feature in errors;
 * a WKT file (any other suffix): one feature per line, ``ROLE: WKT`` (``workspace:
   POLYGON ((...))``), blank lines and lines starting with ``#`` ignored;
-* a ROS ``map_server`` occupancy grid (``.yaml`` / ``.yml``: the map YAML and its PGM image),
+* a ROS ``map_server`` occupancy grid (``.yaml`` / ``.yml``: the map YAML and its PGM or PNG
+  image),
   polygonised by :mod:`cct_drake.occupancy_grid`;
 * a config's inline list ``problems.obstacles: [{polygon: [[x, y], ...]}, {circle: [cx, cy,
   r]}]``.
@@ -186,9 +187,7 @@ def inline_obstacles(items, source: str = "problems.obstacles") -> list:
         if item.get("polygon") is not None:
             out.append((name, polygon_of_ring(item["polygon"], name)))
         else:
-            cx, cy, r = item["circle"]
-            if not r > 0:
-                raise MapError(f"{name}: circle radius must be positive, got {r}")
+            cx, cy, r = item["circle"]  # r > 0: the config's PositiveFloat, checked again by Circle
             out.append((name, Circle((cx, cy), r)))
     return out
 

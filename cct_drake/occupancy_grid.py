@@ -305,14 +305,14 @@ def grid_world(free: np.ndarray, resolution: float, origin, tolerance: float | N
 
 
 def load_occupancy_map(path, tolerance: float | None = None) -> World:
-    """Read a map_server YAML and its PGM and polygonise them (see the module); cached per
-    version of both files and tolerance, since every sampled problem reads its map.
+    """Read a map_server YAML and its PGM or PNG image and polygonise them (see the module);
+    cached per version of both files and tolerance, since every sampled problem reads its map.
 
     Raises
     ------
     MapError
-        A bad YAML or image (see :func:`read_map_yaml`, :func:`read_pgm`) or a grid without
-        free space (:func:`grid_world`).
+        A bad YAML or image (see :func:`read_map_yaml`, :func:`read_image`: :func:`read_pgm`,
+        :func:`read_png`) or a grid without free space (:func:`grid_world`).
     """
     spec = read_map_yaml(path)
     try:

@@ -17,7 +17,8 @@ class Polygon:
     """A closed simple polygon (convex or not): an obstacle, the workspace or the goal.
 
     ``vertices`` are its corners in order (either orientation; the ring closes itself).
-    Simplicity is checked where maps are read (:mod:`cct_drake.maps`), with the feature's name.
+    Simplicity is checked where worlds are built (:func:`cct_drake.world.polygon_of_ring`),
+    with the feature's name.
     """
 
     vertices: tuple[tuple[float, float], ...]
