@@ -10,7 +10,8 @@ optionally a fixed goal. It comes from
   with a ``radius``); an optional ``name`` property names the feature in errors;
 * a WKT file (any other suffix): one feature per line, ``ROLE: WKT`` (``workspace:
   POLYGON ((...))``), blank lines and lines starting with ``#`` ignored;
-* a ROS ``map_server`` occupancy grid (``.yaml`` / ``.yml``: the map YAML and its PGM image),
+* a ROS ``map_server`` occupancy grid (``.yaml`` / ``.yml``: the map YAML and its PGM or PNG
+  image),
   polygonised by :mod:`cct_drake.occupancy_grid`;
 * a config's inline list ``problems.obstacles: [{polygon: [[x, y], ...]}, {circle: [cx, cy,
   r]}]``.
@@ -39,8 +40,10 @@ from cct_drake.world import (
     MapError,
     World,
     check_world,
+    finite_number,
     free_area,
     polygon_of_ring,
+    read_map_text,
     workspace_of_outline,
 )
 
@@ -54,7 +57,7 @@ ROLES = ("workspace", "obstacle", "goal")
 def _from_geometry(geometry, name: str, radius=None) -> list[Circle | Polygon]:
     """The shapes of one shapely geometry (a MultiPolygon gives several)."""
     if geometry.geom_type == "Point":
-        if radius is None or not float(radius) > 0:
+        if radius is None or not finite_number(radius, f"{name}: radius") > 0:
             raise MapError(f"{name}: a point feature needs a positive 'radius' (a circle)")
         return [Circle((geometry.x, geometry.y), float(radius))]
     if geometry.geom_type == "MultiPolygon":
@@ -97,6 +100,9 @@ def _geojson_features(text: str, source: str):
         raise MapError(f"{source}: expected a GeoJSON FeatureCollection with 'features'")
     for i, feature in enumerate(features):
         props = (feature.get("properties") or {}) if isinstance(feature, dict) else {}
+        if not isinstance(props, dict):
+            raise MapError(f"{source}: feature {i}: properties must be a JSON object, got "
+                           f"{props!r}")
         name = f"{source}: feature {props.get('name', i)!s}"
         try:
             geometry = shapely.geometry.shape(feature["geometry"])
@@ -151,11 +157,7 @@ def load_map(path, simplify_tolerance: float | None = None) -> World:
     if simplify_tolerance is not None:
         raise MapError(f"{path}: a simplification tolerance applies to occupancy grids only")
     path = Path(path)
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as err:
-        raise MapError(f"{path}: cannot read the map ({getattr(err, 'strerror', None) or err})"
-                       ) from None
+    text = read_map_text(path)
     reader = _geojson_features if path.suffix.lower() in (".geojson", ".json") else _wkt_features
     parts = {role: [] for role in ROLES}
     for name, role, geometry, radius in reader(text, str(path)):
@@ -185,9 +187,7 @@ def inline_obstacles(items, source: str = "problems.obstacles") -> list:
         if item.get("polygon") is not None:
             out.append((name, polygon_of_ring(item["polygon"], name)))
         else:
-            cx, cy, r = item["circle"]
-            if not r > 0:
-                raise MapError(f"{name}: circle radius must be positive, got {r}")
+            cx, cy, r = item["circle"]  # r > 0: the config's PositiveFloat, checked again by Circle
             out.append((name, Circle((cx, cy), r)))
     return out
 

@@ -46,8 +46,17 @@ import shapely
 import yaml
 from shapely import affinity
 
+from cct_drake.config.base import load_yaml, yaml_problem
 from cct_drake.files import file_key
-from cct_drake.world import MapError, World, check_world, polygon_of_ring, workspace_of_outline
+from cct_drake.world import (
+    MapError,
+    World,
+    check_world,
+    finite_number,
+    polygon_of_ring,
+    read_map_text,
+    workspace_of_outline,
+)
 
 MODES = ("trinary", "scale", "raw")
 KEYS = ("image", "resolution", "origin", "negate", "occupied_thresh", "free_thresh")
@@ -163,13 +172,6 @@ def read_image(path, mode: str = "trinary") -> np.ndarray:
     return read_pgm(path).astype(float)
 
 
-def _number(spec: dict, key: str, source: str) -> float:
-    value = spec[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise MapError(f"{source}: {key} must be a finite number, got {value!r}")
-    return float(value)
-
-
 def read_map_yaml(path) -> dict:
     """The checked map_server settings of ``path``: ``image`` (resolved), ``resolution``,
     ``origin``, ``negate`` (bool), ``occupied_thresh``, ``free_thresh`` and ``mode``.
@@ -177,18 +179,17 @@ def read_map_yaml(path) -> dict:
     Raises
     ------
     MapError
-        Unreadable YAML, a missing or unknown key, a value out of range (``resolution`` not
+        Unreadable YAML (a key given twice, a syntax error: with its line), a missing or
+        unknown key, a value out of range (``resolution`` not
         positive, thresholds not ``0 <= free_thresh < occupied_thresh <= 1``, ``negate`` not 0,
         1 or a bool, an unknown mode), or an image that is not a ``.pgm`` or ``.png`` file.
     """
     source = str(path)
+    text = read_map_text(path)
     try:
-        spec = yaml.safe_load(Path(path).read_text())
-    except (OSError, UnicodeDecodeError) as err:
-        raise MapError(f"{source}: cannot read the map ({getattr(err, 'strerror', None) or err})"
-                       ) from None
+        spec = load_yaml(text)
     except yaml.YAMLError as err:
-        raise MapError(f"{source}: not valid YAML ({str(err).splitlines()[0]})") from None
+        raise MapError(f"{source}: not valid YAML ({yaml_problem(err)})") from None
     if not isinstance(spec, dict):
         raise MapError(f"{source}: expected a map_server mapping with keys {list(KEYS)}")
     missing = [k for k in KEYS if k not in spec]
@@ -198,14 +199,15 @@ def read_map_yaml(path) -> dict:
     if unknown:
         raise MapError(f"{source}: unknown key(s) {unknown}; map_server's are "
                        f"{[*KEYS, 'mode']}")
-    resolution = _number(spec, "resolution", source)
+    resolution = finite_number(spec["resolution"], f"{source}: resolution")
     if not resolution > 0:
         raise MapError(f"{source}: resolution must be positive, got {resolution}")
     origin = spec["origin"]
     if not isinstance(origin, list) or len(origin) != 3:
         raise MapError(f"{source}: origin must be [x, y, yaw], got {origin!r}")
-    origin = tuple(_number({"origin": o}, "origin", source) for o in origin)
-    occupied, free = (_number(spec, k, source) for k in ("occupied_thresh", "free_thresh"))
+    origin = tuple(finite_number(o, f"{source}: origin") for o in origin)
+    occupied, free = (finite_number(spec[k], f"{source}: {k}")
+                      for k in ("occupied_thresh", "free_thresh"))
     if not 0 <= free < occupied <= 1:
         raise MapError(f"{source}: thresholds must satisfy 0 <= free_thresh < occupied_thresh "
                        f"<= 1, got free_thresh {free}, occupied_thresh {occupied}")
@@ -303,14 +305,14 @@ def grid_world(free: np.ndarray, resolution: float, origin, tolerance: float | N
 
 
 def load_occupancy_map(path, tolerance: float | None = None) -> World:
-    """Read a map_server YAML and its PGM and polygonise them (see the module); cached per
-    version of both files and tolerance, since every sampled problem reads its map.
+    """Read a map_server YAML and its PGM or PNG image and polygonise them (see the module);
+    cached per version of both files and tolerance, since every sampled problem reads its map.
 
     Raises
     ------
     MapError
-        A bad YAML or image (see :func:`read_map_yaml`, :func:`read_pgm`) or a grid without
-        free space (:func:`grid_world`).
+        A bad YAML or image (see :func:`read_map_yaml`, :func:`read_image`: :func:`read_pgm`,
+        :func:`read_png`) or a grid without free space (:func:`grid_world`).
     """
     spec = read_map_yaml(path)
     try:

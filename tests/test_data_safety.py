@@ -146,6 +146,48 @@ def test_no_message_of_the_package_says_to_delete_a_store_that_is_not_damaged():
     assert "damaged" in _message(corrupt, "experiment")
 
 
+@pytest.fixture
+def locked_store(tmp_path, monkeypatch):
+    """A store that another connection holds with ``BEGIN EXCLUSIVE``, opened with a short
+    busy timeout so that the test does not wait the default 30 s."""
+    from cct_drake.workflows.batch import store as store_module
+
+    monkeypatch.setattr(store_module, "BUSY_TIMEOUT", 0.05)
+    path = tmp_path / "store.sqlite"
+    with ResultStore(path) as opened:
+        opened.phase("calibration", "k").put(0, {"scores": [1.0]})
+    holder = sqlite3.connect(path, isolation_level=None)
+    holder.execute("BEGIN EXCLUSIVE")
+    yield path
+    holder.rollback()
+    holder.close()
+
+
+def test_a_locked_store_is_in_use_not_damaged(locked_store):
+    from cct_drake.workflows.batch.store import StoreBusy, is_damage, is_locked
+
+    with pytest.raises(StoreBusy) as err:
+        ResultStore(locked_store)
+    assert str(err.value) == (f"{locked_store} is in use by another run (database is locked): "
+                              "wait for it or give another store")
+    locked = sqlite3.OperationalError("database is locked")
+    locked.sqlite_errorcode = sqlite3.SQLITE_BUSY
+    corrupt = sqlite3.DatabaseError("database disk image is malformed")
+    corrupt.sqlite_errorcode = sqlite3.SQLITE_CORRUPT
+    assert is_locked(locked) and not is_damage(locked)
+    assert is_damage(corrupt) and not is_locked(corrupt)
+
+
+def test_calibrate_with_a_locked_store_says_it_is_in_use(tmp_path, locked_store):
+    before = locked_store.read_bytes()
+    line = fails(["calibrate", config_file(tmp_path, TINY), "--out", tmp_path / "cal.json",
+                  "--store", locked_store, "--quiet"])
+    assert line == (f"error: --store: {locked_store} is in use by another run (database is "
+                    "locked): wait for it or give another store")
+    assert "delete" not in line
+    assert locked_store.read_bytes() == before
+
+
 # ----------------------------------------------------------------- A4: the wrong file
 
 
@@ -278,6 +320,89 @@ def test_an_output_that_is_an_input_is_refused_naming_both_roles(tmp_path, args,
     assert line == (f"error: {output.format(**paths)} is also {role}: writing it would "
                     "overwrite that input; name another file")
     assert _fingerprint(paths["mine"]) == before
+
+
+@pytest.mark.parametrize("name", ["plans.jsonl", "manifest.json", "plans.npz"])
+def test_calibrate_out_onto_a_file_of_its_plan_export_is_refused(tmp_path, name):
+    paths = _mine(tmp_path)
+    export = paths["mine"] / "export"
+    export.mkdir()
+    for exported in ("plans.jsonl", "manifest.json", "plans.npz"):
+        (export / exported).write_text(f"the user's {exported}")
+    (paths["mine"] / "r.jsonl").write_text("")
+    before = _fingerprint(export)
+    line = fails(["calibrate", paths["config"], "--plans", export, "--executions",
+                  paths["mine"] / "r.jsonl", "--out", export / name])
+    assert line == (f"error: --out {export / name} is also --plans ({name}): writing it would "
+                    "overwrite that input; name another file")
+    assert _fingerprint(export) == before
+
+
+def test_export_plans_into_the_folder_of_its_config_under_an_export_name_is_refused(
+        tmp_path):
+    out = tmp_path / "export"
+    out.mkdir()
+    config = config_file(out, TINY, "manifest.json")
+    before = _fingerprint(out)
+    line = fails(["export-plans", config, "--out", out, "--quiet"])
+    assert line == (f"error: --out {out} would overwrite the config (CONFIG) {config}: name "
+                    "another result directory")
+    assert _fingerprint(out) == before
+
+
+def _map_config(folder: Path, map_name: str) -> Path:
+    """A tiny config on the map ``folder / map_name`` (given relative to the config)."""
+    config = config_file(folder, TINY, "map.yaml")
+    data = yaml.safe_load(config.read_text())
+    data["problems"] = {"map": map_name, "n_obstacles": 0, "goal_radius": 1.0,
+                        "min_goal_distance": 3.0, "horizon": 200}
+    config.write_text(yaml.safe_dump(data))
+    return config
+
+
+def _grid(folder: Path, image: str) -> None:
+    """A map_server grid ``grid.yaml`` in ``folder``: 20 x 20 free cells of 1 in ``image``
+    (a PNG or a binary PGM)."""
+    if image.endswith(".png"):
+        from PIL import Image
+
+        Image.new("L", (20, 20), 254).save(folder / image)
+    else:
+        (folder / image).write_bytes(b"P5 20 20 255\n" + bytes([254]) * 400)
+    (folder / "grid.yaml").write_text(yaml.safe_dump({
+        "image": image, "resolution": 1.0, "origin": [0.0, 0.0, 0.0], "negate": 0,
+        "occupied_thresh": 0.65, "free_thresh": 0.196}))
+
+
+def _solve(config: Path) -> list[str]:
+    return [a.format(config=config) for a in SOLVE]
+
+
+@pytest.mark.parametrize("image", ["grid.png", "grid.pgm"])
+def test_solve_plot_onto_an_occupancy_grids_image_or_yaml_is_refused(tmp_path, image):
+    _grid(tmp_path, image)
+    config = _map_config(tmp_path, "grid.yaml")
+    before = _fingerprint(tmp_path)
+    line = fails([*_solve(config), "--plot", tmp_path / image])
+    assert line == (f"error: --plot {tmp_path / image} is also the map's image (the image of "
+                    "problems.map): writing it would overwrite that input; name another file")
+    line = fails([*_solve(config), "--plot", tmp_path / "grid.yaml"])
+    assert line == (f"error: --plot {tmp_path / 'grid.yaml'} is also the map (problems.map): "
+                    "writing it would overwrite that input; name another file")
+    assert _fingerprint(tmp_path) == before
+
+
+def test_solve_json_onto_a_wkt_map_and_experiment_out_onto_it_are_refused(tmp_path):
+    (tmp_path / "room.wkt").write_text("workspace: POLYGON ((0 0, 20 0, 20 20, 0 20, 0 0))\n")
+    config = _map_config(tmp_path, "room.wkt")
+    before = _fingerprint(tmp_path)
+    line = fails([*_solve(config), "--json", tmp_path / "room.wkt"])
+    assert line == (f"error: --json {tmp_path / 'room.wkt'} is also the map (problems.map): "
+                    "writing it would overwrite that input; name another file")
+    line = fails(["experiment", config, "--out", tmp_path / "room.wkt", "--quiet"])
+    assert line == (f"error: --out {tmp_path / 'room.wkt'} would overwrite the map "
+                    f"(problems.map) {tmp_path / 'room.wkt'}: name another result directory")
+    assert _fingerprint(tmp_path) == before
 
 
 def test_an_output_that_is_an_input_under_another_spelling_is_refused(tmp_path, monkeypatch):
