@@ -93,3 +93,16 @@ def test_the_registry_finds_refuses_and_names():
         SCORES.register(Kind(taxicab.TaxicabScoreConfig, type("Other", (TaxicabScore,), {})))
     with pytest.raises(ValueError, match=r"unknown score 'auto'"):  # a choice, no class
         score_class("auto")
+
+
+def test_the_config_score_reads_the_models_position_coordinates():
+    """``score: test-taxicab`` measures the nominal model's position coordinates
+    (``dynamics.position_indices``), as the shipped position score does; without its own
+    ``from_spec`` it took the base class's and measured ``(0, 1)`` whatever the model."""
+
+    class Model:
+        position_indices = (2, 4)
+
+    spec = taxicab.TaxicabScoreConfig()
+    assert TaxicabScore.from_spec(spec, Model()).measure.position_indices == (2, 4)
+    assert PositionScore.from_spec(spec, Model()).measure.position_indices == (2, 4)

@@ -44,6 +44,12 @@ class TaxicabScore(Score):
     def from_dict(cls, data):
         return cls(data["position_indices"])
 
+    @classmethod
+    def from_spec(cls, spec, dynamics, fit_envelopes=None, fit_indices=()):
+        """The score of a config's ``score: test-taxicab`` on ``dynamics``: its position
+        coordinates are the model's (``dynamics.position_indices``), not always ``(0, 1)``."""
+        return cls(dynamics.position_indices)
+
 
 class TaxicabScoreConfig(ScoreConfig):
     """The ``score: test-taxicab`` config section (no options)."""
