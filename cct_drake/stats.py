@@ -101,16 +101,23 @@ def guarantee_se(alpha: float, n_plans: int, n_calibration: int | None = None) -
     return math.sqrt(variance)
 
 
-def guarantee_floor(alpha: float, n_plans: int, n_calibration: int | None) -> float:
-    """``1 − α − 3·SE`` (:func:`guarantee_se`): the least coverage or task completion a cell
-    of ``n_plans`` plans, certified by a calibration of ``n_calibration`` scores, is held to
-    (nan without plans or without a calibration size).
+def guarantee_floor(alpha: float, n_plans: int, n_calibration: float | None,
+                    width: float = 3) -> float:
+    """``1 − α − width·SE`` (:func:`guarantee_se`): the least coverage or task completion a
+    cell of ``n_plans`` plans, certified by a calibration of ``n_calibration`` scores, is held
+    to (nan without plans or without a calibration: ``n_calibration`` None or below 1).
+
+    ``width = 3`` is the rule of the guarantee tables; ``n_calibration = math.inf`` leaves
+    the calibration set's spread out (the binomial SE alone, the default rule of
+    ``experiments/guarantee_table.py``, with ``width = 2``).
 
     Example
     -------
     >>> round(guarantee_floor(0.1, 100, 98), 4)
     0.7727
+    >>> round(guarantee_floor(0.1, 100, math.inf, width=2), 4)
+    0.84
     """
-    if n_calibration is None:
+    if n_calibration is None or n_calibration < 1:
         return math.nan
-    return 1 - alpha - 3 * guarantee_se(alpha, n_plans, n_calibration)
+    return 1 - alpha - width * guarantee_se(alpha, n_plans, n_calibration)

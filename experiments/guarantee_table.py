@@ -24,13 +24,15 @@ from pathlib import Path
 
 import pandas as pd
 
-from cct_drake.stats import guarantee_se, wilson_interval
+from cct_drake.stats import guarantee_floor, guarantee_se, wilson_interval
 from cct_drake.workflows.reproduction import markdown_table
 
 
 def table(summary: pd.DataFrame, n_calibration: int | None = None) -> pd.DataFrame:
     """One row per cell; ``n_calibration`` switches to the combined 3·SE rule."""
     width = 2 if n_calibration is None else 3
+    # without a calibration size the binomial SE alone (an infinite set has no spread)
+    n_cal = math.inf if n_calibration is None else n_calibration
     who = "planner" if "planner" in summary else "score"
     system = "true_system" if "true_system" in summary else "beta"
     n_found = summary.n_found if "n_found" in summary else summary.planner_success_rate * \
@@ -38,7 +40,7 @@ def table(summary: pd.DataFrame, n_calibration: int | None = None) -> pd.DataFra
     rows = []
     for (_, row), n in zip(summary.iterrows(), n_found.round().astype(int), strict=True):
         alpha = row.alpha
-        se = guarantee_se(alpha, n, n_calibration)
+        floor = guarantee_floor(alpha, n, n_cal, width)
         out = {who: row[who], "system": row[system], "1-alpha": round(1 - alpha, 3), "n": n,
                "q": row.get("q", math.nan)}
         for col, name in (("coverage", "coverage"), ("task_completion_rate", "completion")):
@@ -46,7 +48,7 @@ def table(summary: pd.DataFrame, n_calibration: int | None = None) -> pd.DataFra
             lo, hi = wilson_interval(round(value * n), n) if n else (math.nan, math.nan)
             out[name] = value
             out[f"{name}_95"] = f"[{lo:.2f}, {hi:.2f}]" if n else "n/a"
-            out[f"{name}_ok"] = bool(value >= 1 - alpha - width * se) if n else None
+            out[f"{name}_ok"] = bool(value >= floor) if n else None
         n_all = int(row.n_problems)
         cfr = row.get("certified_failure_rate", math.nan)
         out["certified_failure_rate"] = cfr

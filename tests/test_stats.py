@@ -1,9 +1,11 @@
 """The Wilson interval against known answers."""
 
+import math
+
 import numpy as np
 import pytest
 
-from cct_drake.stats import wilson_interval
+from cct_drake.stats import guarantee_floor, guarantee_se, wilson_interval
 
 
 @pytest.mark.parametrize("k, n, low, high", [
@@ -32,3 +34,17 @@ def test_vectorised_and_empty_cells():
     assert np.isnan(lo[0]) and np.isnan(hi[0])
     assert 0 < lo[1] < 0.5 < hi[1] < 1
     assert wilson_interval(5, 10, z=2.58)[0] < wilson_interval(5, 10)[0]  # 99 % is wider
+
+
+@pytest.mark.parametrize("n_calibration", [None, 0, -3])
+def test_guarantee_floor_without_a_calibration_is_nan(n_calibration):
+    """No calibration scores, no floor (a size of 0 gave a finite one)."""
+    assert math.isnan(guarantee_floor(0.1, 100, n_calibration))
+
+
+def test_guarantee_floor_width_and_binomial_rule():
+    assert guarantee_floor(0.1, 100, 98) == 1 - 0.1 - 3 * guarantee_se(0.1, 100, 98)
+    assert guarantee_floor(0.1, 100, 98, width=2) == 1 - 0.1 - 2 * guarantee_se(0.1, 100, 98)
+    # an infinite calibration set has no spread: the binomial SE alone
+    assert guarantee_floor(0.1, 100, math.inf, width=2) == 1 - 0.1 - 2 * guarantee_se(0.1, 100)
+    assert math.isnan(guarantee_floor(0.1, 0, 98))
