@@ -188,3 +188,11 @@ def test_true_system_labels_are_non_empty_and_unique(config, entries, message):
     with pytest.raises(ConfigError, match=message) as err:
         cfg.updated({"system": {"true_systems": entries}})
     assert "\n" not in str(err.value)
+
+
+def test_the_method_field_takes_exactly_the_calibration_methods():
+    from typing import get_args
+
+    from cct_drake.config import CALIBRATION_METHODS, CalibrationConfig
+
+    assert get_args(CalibrationConfig.model_fields["method"].annotation) == CALIBRATION_METHODS

@@ -230,7 +230,7 @@ class CalibrationConfig(Section):
     score: list[ScoreSection] = Field(
         default_factory=lambda: [FullStateScoreConfig()], min_length=1
     )
-    method: Literal["sup-over-plans", "deployment-matched"] = "sup-over-plans"
+    method: Literal[CALIBRATION_METHODS] = "sup-over-plans"
     unplanned: Literal["skip", "infinite"] = "skip"
     pilot_fraction: Probability = 0.4
     pilot_iterations: NonNegativeInt = 3
