@@ -190,6 +190,29 @@ def test_true_system_labels_are_non_empty_and_unique(config, entries, message):
     assert "\n" not in str(err.value)
 
 
+@pytest.mark.parametrize("calibration, message", [
+    ({"n_problems": 4, "score": {"name": "auto", "fit_fraction": 0.3}},
+     "score: auto's fit_fraction 0.3 of 4 problems leaves 1 to choose the score on; it needs "
+     "at least 2"),
+    ({"n_problems": 10, "method": "deployment-matched", "pilot_fraction": 0.1,
+      "score": "auto"},
+     "score: auto's pilot_fraction 0.1 of 10 problems leaves 1 to choose the score on; it "
+     "needs at least 2"),
+])
+def test_auto_needs_two_problems_to_halve_its_fit_split(calibration, message):
+    """``auto`` fits the candidates' shapes on one half of its fit split and judges them on
+    the other: with one problem it fitted and judged on the same one."""
+    with pytest.raises(ConfigError) as err:
+        parse_config({"system": {"name": "dubins", "betas": [0.1]}, "calibration": calibration})
+    assert message in str(err.value) and len(str(err.value).splitlines()) == 1
+    # two problems are enough
+    if "pilot_fraction" in calibration:
+        calibration = {**calibration, "pilot_fraction": 0.2}
+    else:
+        calibration = {**calibration, "score": {"name": "auto", "fit_fraction": 0.5}}
+    parse_config({"system": {"name": "dubins", "betas": [0.1]}, "calibration": calibration})
+
+
 def test_the_method_field_takes_exactly_the_calibration_methods():
     from typing import get_args
 

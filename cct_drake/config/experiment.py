@@ -37,6 +37,7 @@ from cct_drake.config.planners import PlannerConfig
 from cct_drake.dynamics.quadrotor_system import QuadrotorDynamicsConfig
 from cct_drake.planners.rrt import RRTOptions
 from cct_drake.registry import PLANNERS, SCORES, SYSTEMS
+from cct_drake.scores.auto import AutoScoreConfig
 from cct_drake.scores.full_state import FullStateScoreConfig
 from cct_drake.sections import Section, booleans_refused, registered
 
@@ -284,7 +285,21 @@ class CalibrationConfig(Section):
                     f"leaves {n_fit} to fit the profile and {self.n_problems - n_fit} for the "
                     "quantile; both need at least one"
                 )
+            if spec.name == AutoScoreConfig.name:
+                self._check_auto_fit_split(spec)
         return self
+
+    def _check_auto_fit_split(self, spec) -> None:
+        """``auto`` halves its fit split (the pilot split with the deployment-matched method)
+        to fit the candidates' shapes on one half and judge them on the other; a split of one
+        problem would fit and judge on the same problem."""
+        matched = self.method == "deployment-matched"
+        n_fit = self.n_pilot() if matched else spec.n_fit(self.n_problems)
+        if n_fit < 2:
+            option, fraction = (("pilot_fraction", self.pilot_fraction) if matched
+                                else ("fit_fraction", spec.fit_fraction))
+            raise ValueError(f"score: auto's {option} {fraction} of {self.n_problems} problems "
+                             f"leaves {n_fit} to choose the score on; it needs at least 2")
 
     @property
     def attempts(self) -> int:

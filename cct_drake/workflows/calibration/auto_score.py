@@ -123,9 +123,9 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
         ``choose_by``, ``judge_problems`` and the two halves of the fit split,
         ``shape_split`` and ``fit_quantile_split`` (``[start, stop)``).
     """
-    half = max(1, n_fit // 2)
+    half = n_fit // 2  # n_fit >= 2 (the config's check): both halves hold a problem
     shape_split = np.arange(half)
-    quantile_split = np.arange(half, n_fit) if n_fit > half else shape_split
+    quantile_split = np.arange(half, n_fit)
     candidates = auto_candidates(spec)
     scores = _candidate_scores(results, label, candidates, nominal, shape_split,
                                quantile_split)
