@@ -7,10 +7,12 @@ from cct_drake.conformal import (
     Calibration,
     CalibrationMismatch,
     FullStateScore,
+    LevelwiseCalibration,
     load_calibration,
     load_calibrations,
     save_calibrations,
 )
+from cct_drake.conformal.file_format import FORMAT
 from cct_drake.conformal.identity import identity_mismatch
 from cct_drake.dynamics import Dubins, DubinsParams
 
@@ -112,3 +114,36 @@ def test_coverage_check_uses_every_step():
     assert cal.covered(nominal, true, 0.5)
     true[3, 0] = 0.61
     assert not cal.covered(nominal, true, 0.5)
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("identity", [1], "identity: expected a JSON object, got a list"),
+    ("identity", "x", "identity: expected a JSON object, got a string"),
+    ("metadata", None, "metadata: expected a JSON object, got null"),
+    ("score", "full-state", "score: expected a JSON object, got a string"),
+    ("pac_delta", "x", "pac_delta: expected a number or null, got a string"),
+    ("pac_delta", True, "pac_delta: expected a number or null, got a boolean"),
+])
+@pytest.mark.parametrize("levelwise", [False, True])
+def test_a_field_of_the_wrong_type_is_one_line_naming_it(tmp_path, field, value, message,
+                                                         levelwise):
+    """A valid file with one field's JSON type changed: a ``ValueError`` naming the field
+    (the CLI's exit 2), not an AttributeError on loading or a TypeError in ``q``."""
+    import json
+
+    cal = Calibration([0.1, 0.2, 0.3], "dubins", identity={"true_system": {"beta": 0.1}},
+                      metadata={"label": "beta=0.1"})
+    entry = cal.to_dict()
+    if levelwise:
+        entry = LevelwiseCalibration({0.5: cal}, "dubins", "auto", cal.metadata,
+                                     cal.identity).to_dict()
+        target = entry if field in ("identity", "metadata") else entry["levels"][0]
+        message = message if target is entry else f"levels: {message}"
+    else:
+        target = entry
+    target[field] = value
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps({"format": FORMAT, "calibrations": [entry]}))
+    with pytest.raises(ValueError) as err:
+        load_calibration(path).q(0.5)
+    assert str(err.value) == message

@@ -38,16 +38,47 @@ METHODS: dict[str, type[BoundCalibration]] = {
 """Calibration method (an entry's ``method``) -> the class that reads its entries."""
 
 
+OBJECT_FIELDS = ("identity", "metadata", "score")
+"""The fields of an entry (or of one of its levels) that hold a JSON object when present."""
+
+
 def calibration_from_dict(data: dict) -> BoundCalibration:
-    """One file entry as the calibration class of its method."""
+    """One file entry as the calibration class of its method (a one-line ``ValueError``
+    naming the field when a field of :data:`OBJECT_FIELDS` or ``pac_delta`` has the wrong
+    JSON type, which the classes would meet later as an AttributeError or in ``q``)."""
     if not isinstance(data, dict):
         raise ValueError("a calibration entry must be a JSON object")
     method = data.get("method", Calibration.method)
     if method not in METHODS:
         raise ValueError(f"unknown calibration method {method!r}")
+    _check_field_types(data)
     if "score_name" in data:  # a score chosen per level, one calibration per level
+        levels = data.get("levels")
+        for level in levels if isinstance(levels, list) else []:
+            if isinstance(level, dict):
+                _check_field_types(level, "levels: ")
         return LevelwiseCalibration.from_dict(data, METHODS[method])
     return METHODS[method].from_dict(data)
+
+
+def _check_field_types(data: dict, where: str = "") -> None:
+    for key in OBJECT_FIELDS:
+        if key in data and not isinstance(data[key], dict):
+            raise ValueError(f"{where}{key}: expected a JSON object, got {_json_kind(data[key])}")
+    delta = data.get("pac_delta")
+    if delta is not None and (isinstance(delta, bool) or not isinstance(delta, int | float)):
+        raise ValueError(f"{where}pac_delta: expected a number or null, got {_json_kind(delta)}")
+
+
+def _json_kind(value) -> str:
+    """What a JSON value is, for an error message (the value itself may be long)."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "a boolean"
+    if isinstance(value, int | float):
+        return "a number"
+    return {str: "a string", list: "a list", dict: "an object"}.get(type(value), repr(value))
 
 
 def calibrations_to_json(calibrations) -> str:
