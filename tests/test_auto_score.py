@@ -272,3 +272,57 @@ def test_selection_runs_on_the_pool_and_resumes_from_the_store(tmp_path, monkeyp
 
 def _never(*args):
     raise AssertionError("a stored selection problem was judged again")
+
+
+def _problem_scores(n_problems, aborted_index, horizon=20):
+    """Hand-made envelopes of every ``auto`` candidate on ``n_problems`` problems, all
+    planned, the problem ``aborted_index`` with an aborted recorded execution (its envelope
+    cut short: small, as a real one is)."""
+    from cct_drake.config import AutoScoreConfig, candidate_key
+    from cct_drake.workflows.calibration.problem_scores import ProblemScores
+
+    nominal = Dubins()
+    candidates = auto_candidates(AutoScoreConfig())
+    results = []
+    for index in range(n_problems):
+        envelopes = {}
+        for candidate in candidates:
+            env = build.deviation_score(candidate, nominal).empty_envelope(horizon + 1)
+            steps = np.arange(horizon + 1) + 1.0
+            env[...] = 0.01 * (index + 1) * steps if index != aborted_index else 1e-6
+            envelopes[candidate_key(candidate)] = env
+        results.append(ProblemScores(index, 2, {"recorded": envelopes},
+                                     aborted=index == aborted_index))
+    return nominal, candidates, results
+
+
+def test_an_aborted_problem_scores_infinity_for_every_candidate():
+    """The recorded route's rule (an aborted execution's problem scores ``+inf``) holds for
+    ``auto``'s candidates as for a listed score: its cut-short envelope scored small and
+    finite there, pulling the candidates' fit quantiles down."""
+    from cct_drake.config import candidate_key
+    from cct_drake.workflows.calibration.auto_score import _candidate_scores
+
+    nominal, candidates, results = _problem_scores(8, aborted_index=5)
+    scores = _candidate_scores(results, "recorded", candidates, nominal, np.arange(4),
+                               np.arange(4, 8))
+    for candidate in candidates:
+        score, judged = scores[candidate.name]
+        assert len(judged) == 4  # the aborted problem is kept, not dropped
+        assert np.isinf(judged[1]), candidate.name
+        envelope = results[4].envelopes["recorded"][candidate_key(candidate)]
+        assert judged[0] == score.from_deviations(envelope) < np.inf, candidate.name
+
+
+def test_problem_scores_keep_aborted_through_the_store():
+    from cct_drake.workflows.calibration.problem_scores import ProblemScores
+
+    _, _, results = _problem_scores(2, aborted_index=1)
+    for result in results:
+        data = json.loads(json.dumps(result.to_json()))
+        back = ProblemScores.from_json(data)
+        assert back.aborted == result.aborted
+        assert back.envelopes.keys() == result.envelopes.keys()
+    old = results[0].to_json()
+    del old["aborted"]  # a record stored before the key was written
+    assert ProblemScores.from_json(old).aborted is False

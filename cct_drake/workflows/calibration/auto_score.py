@@ -149,15 +149,17 @@ def _candidate_scores(results: list, label: str, candidates: list[ScoreConfig],
                       nominal: Dynamics, shape_split: np.ndarray,
                       quantile_split: np.ndarray) -> dict[str, tuple]:
     """Per candidate, its score (a fitted shape fitted on ``shape_split``) and the scores of
-    the planned problems of ``quantile_split`` under it (the module docstring, step 1)."""
+    the planned problems of ``quantile_split`` under it (the module docstring, step 1; a
+    problem with an aborted recorded execution scores ``+inf``)."""
     planned = [int(i) for i in quantile_split if results[i].n_plans > 0]
     scores = {}
     for candidate in candidates:
-        envelopes = np.stack([r.envelopes[label][candidate_key(candidate)] for r in results])
+        key = candidate_key(candidate)
+        envelopes = np.stack([r.envelopes[label][key] for r in results])
         score = build.make_score(candidate, nominal,
                                  envelopes[shape_split] if candidate.fitted else None,
                                  shape_split)
-        scores[candidate.name] = (score, [score.from_deviations(envelopes[i]) for i in planned])
+        scores[candidate.name] = (score, [results[i].score(score, label, key) for i in planned])
     return scores
 
 

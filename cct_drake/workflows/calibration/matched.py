@@ -243,7 +243,7 @@ def _first_radii(run: _Run, first: list[ProblemScores], targets: dict
         score = build.make_score(spec, run.nominal, envelopes if spec.fitted else None,
                                  np.arange(run.n_a))
         scores[key] = score
-        sup = [score.from_deviations(r.envelopes[key[0]][key[1]]) for r in planned]
+        sup = [r.score(score, *key) for r in planned]
         radii[key] = [conformal_quantile(sup, alpha, run.config.calibration.pac_delta)
                       if a in levels else math.inf for a, alpha in enumerate(run.alphas)]
     return scores, radii

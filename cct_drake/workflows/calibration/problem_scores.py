@@ -29,6 +29,7 @@ finished one is reused (not recomputed) by any later run with the same sections.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import partial
 
@@ -39,6 +40,7 @@ from cct_drake.config import ExperimentConfig, measured_scores
 from cct_drake.controllers import execute
 from cct_drake.planners import Planner
 from cct_drake.problems import PlanningProblem
+from cct_drake.scores import Score
 from cct_drake.workflows import build
 from cct_drake.workflows.batch.pool import run_tasks
 from cct_drake.workflows.batch.seeds import task_rng
@@ -82,17 +84,29 @@ class ProblemScores:
     envelopes: dict[str, dict[str, np.ndarray]]
     aborted: bool = False
 
+    def score(self, score: Score, label: str, key: str) -> float:
+        """The problem's score under ``score`` on true system ``label``, from its envelope
+        ``key``: ``+inf`` when it has no plan (counted only where ``calibration.unplanned``
+        is ``infinite``; its callers leave it out otherwise) or when ``aborted`` (an
+        execution cut short says nothing about how far the rest would have gone)."""
+        if self.n_plans == 0 or self.aborted:
+            return math.inf
+        return score.from_deviations(self.envelopes[label][key])
+
     def to_json(self) -> dict:
         """JSON-ready form for the result store (floats round-trip exactly)."""
         envelopes = {label: {name: env.tolist() for name, env in scores.items()}
                      for label, scores in self.envelopes.items()}
-        return {"index": self.index, "n_plans": self.n_plans, "envelopes": envelopes}
+        return {"index": self.index, "n_plans": self.n_plans, "envelopes": envelopes,
+                "aborted": self.aborted}
 
     @classmethod
     def from_json(cls, data: dict) -> ProblemScores:
+        """The inverse of :meth:`to_json` (a record stored before ``aborted`` was written
+        reads as not aborted)."""
         envelopes = {label: {name: np.asarray(env, dtype=float) for name, env in scores.items()}
                      for label, scores in data["envelopes"].items()}
-        return cls(data["index"], data["n_plans"], envelopes)
+        return cls(data["index"], data["n_plans"], envelopes, data.get("aborted", False))
 
 
 def calibration_plans(config: ExperimentConfig, index: int, planner: Planner

@@ -94,9 +94,7 @@ def _one_score(config: ExperimentConfig, results: list[ProblemScores], label: st
     quantile = np.arange(n_fit, n)
     if config.calibration.unplanned == "skip":
         quantile = quantile[planned[quantile]]
-    scores = np.array([score.from_deviations(envelopes[i])
-                       if planned[i] and not results[i].aborted else np.inf
-                       for i in quantile])
+    scores = np.array([results[i].score(score, label, key) for i in quantile])
     return Calibration(scores, system=nominal.name, score=score, problem_indices=quantile,
                        identity=identity, metadata=metadata,
                        pac_delta=config.calibration.pac_delta)
