@@ -376,3 +376,18 @@ def test_calibrate_scores_shares_plans_and_splits_the_fitted_profile():
     # Same plans: the slowdown leaves the heading alone, so position and full state agree.
     np.testing.assert_allclose(pos.scores, full.scores)
     assert tn.score.profile.values(301)[0] == pytest.approx(1e-3)
+
+
+def test_a_score_tightens_the_original_problem_by_its_tube(open_problem):
+    """``Score.tightened``: the problem's own sets shrunk by the tube at ``q`` (an earlier
+    tightening is replaced, not added to), the same problem a calibration's ``tighten`` gives."""
+    score = score_from_dict({"name": "position", "position_indices": [0, 1]})
+    tube = score.tube(0.5, open_problem.horizon + 1)
+    tightened = score.tightened(open_problem.tightened(2.0), 0.5)
+    expected = open_problem.tightened(tube)
+    for part, want in zip(tightened.tube, expected.tube, strict=True):
+        np.testing.assert_array_equal(part, want)
+    cal = Calibration(np.full(20, 0.5), "dubins", score)
+    for part, want in zip(cal.tighten(open_problem.tightened(2.0), 0.1).tube, expected.tube,
+                          strict=True):
+        np.testing.assert_array_equal(part, want)

@@ -140,8 +140,7 @@ class BoundCalibration(abc.ABC):
         radius = self.tightening_q(alpha)
         if math.isinf(radius) or math.isinf(self.q(alpha)):
             raise ValueError(self.infinite_reason(alpha))
-        return problem.original().tightened(self.score_at(alpha).tube(radius,
-                                                                      problem.horizon + 1))
+        return self.score_at(alpha).tightened(problem, radius)
 
     def infinite_reason(self, alpha: float) -> str:
         """Why ``q_α`` is infinite, in one line (for reports and errors)."""

@@ -19,7 +19,7 @@ from typing import ClassVar, Literal, Protocol
 
 import numpy as np
 
-from cct_drake.problems import Tube
+from cct_drake.problems import PlanningProblem, Tube
 from cct_drake.registry import SCORES
 from cct_drake.sections import Section
 
@@ -131,6 +131,11 @@ class Score:
     def tube(self, q: float, n_states: int) -> Tube:
         """The tube at quantile ``q`` over ``n_states`` steps, as planar margins."""
         return self.shape.tube(q, n_states, self.measure.scale_terms)
+
+    def tightened(self, problem: PlanningProblem, q: float) -> PlanningProblem:
+        """``problem`` (its original, untightened sets) shrunk by the tube at quantile ``q``
+        over its horizon: what a planner is given at that radius."""
+        return problem.original().tightened(self.tube(q, problem.horizon + 1))
 
     def to_dict(self) -> dict:
         """The score's parameters, enough to rebuild it (:func:`score_from_dict`)."""

@@ -222,13 +222,13 @@ def _judge_problem(config: ExperimentConfig, choose_by: str, tubes: list, index:
     planner = build.make_planner(config.planner, nominal) if choose_by == "success" else None
     passes = []
     for score, q in tubes:
-        tube = score.tube(q, problem.horizon + 1)
-        tightened = problem.tightened(tube)
+        tightened = score.tightened(problem, q)
         feasible = tightened.infeasibility_reason() is None
         if not feasible or planner is None:
             passes.append(feasible)
             continue
         plan = planner.plan(tightened, task_rng(config.seed, "selection", index, "plan"))
+        tube = score.tube(q, problem.horizon + 1)
         passes.append(bool(plan.found
                            and certify(plan.controls, problem, nominal, tube).certified))
     return passes

@@ -97,7 +97,7 @@ def deployed_scores(config: ExperimentConfig, scores: dict[Key, Score],
             if math.isinf(radius):
                 row.append(None)
                 continue
-            tight = problem.original().tightened(score.tube(radius, problem.horizon + 1))
+            tight = score.tightened(problem, radius)
             plan = planner.plan(tight, task_rng(config.seed, "calibration", index, purpose,
                                                 round_, s, c, a, 0))
             if not plan.found:
