@@ -225,7 +225,7 @@ def map_guarantee(tmp_path):
     # the map's path made absolute: the copy of the config lives elsewhere
     config = config_file(tmp_path, {
         "problems": {"map": str(EXPERIMENTS / "maps" / "corridor.wkt")},
-        "calibration": {"n_problems": 4, "plans_per_problem": 2},
+        "calibration": {"n_problems": 7, "plans_per_problem": 2},  # auto fits on 0.3 x 7 -> 2
         "evaluation": {"n_problems": 3, "alphas": [0.5]}},
         "map_corridor.yaml", CONFIGS / "map_corridor.yaml")
     out = tmp_path / "out"
