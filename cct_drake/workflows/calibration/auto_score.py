@@ -123,9 +123,9 @@ def choose_scores(config: ExperimentConfig, results: list, label: str, spec: Sco
         ``choose_by``, ``judge_problems`` and the two halves of the fit split,
         ``shape_split`` and ``fit_quantile_split`` (``[start, stop)``).
     """
-    half = max(1, n_fit // 2)
+    half = n_fit // 2  # n_fit >= 2 (the config's check): both halves hold a problem
     shape_split = np.arange(half)
-    quantile_split = np.arange(half, n_fit) if n_fit > half else shape_split
+    quantile_split = np.arange(half, n_fit)
     candidates = auto_candidates(spec)
     scores = _candidate_scores(results, label, candidates, nominal, shape_split,
                                quantile_split)
@@ -149,15 +149,17 @@ def _candidate_scores(results: list, label: str, candidates: list[ScoreConfig],
                       nominal: Dynamics, shape_split: np.ndarray,
                       quantile_split: np.ndarray) -> dict[str, tuple]:
     """Per candidate, its score (a fitted shape fitted on ``shape_split``) and the scores of
-    the planned problems of ``quantile_split`` under it (the module docstring, step 1)."""
+    the planned problems of ``quantile_split`` under it (the module docstring, step 1; a
+    problem with an aborted recorded execution scores ``+inf``)."""
     planned = [int(i) for i in quantile_split if results[i].n_plans > 0]
     scores = {}
     for candidate in candidates:
-        envelopes = np.stack([r.envelopes[label][candidate_key(candidate)] for r in results])
+        key = candidate_key(candidate)
+        envelopes = np.stack([r.envelopes[label][key] for r in results])
         score = build.make_score(candidate, nominal,
                                  envelopes[shape_split] if candidate.fitted else None,
                                  shape_split)
-        scores[candidate.name] = (score, [score.from_deviations(envelopes[i]) for i in planned])
+        scores[candidate.name] = (score, [results[i].score(score, label, key) for i in planned])
     return scores
 
 
@@ -220,13 +222,13 @@ def _judge_problem(config: ExperimentConfig, choose_by: str, tubes: list, index:
     planner = build.make_planner(config.planner, nominal) if choose_by == "success" else None
     passes = []
     for score, q in tubes:
-        tube = score.tube(q, problem.horizon + 1)
-        tightened = problem.tightened(tube)
+        tightened = score.tightened(problem, q)
         feasible = tightened.infeasibility_reason() is None
         if not feasible or planner is None:
             passes.append(feasible)
             continue
         plan = planner.plan(tightened, task_rng(config.seed, "selection", index, "plan"))
+        tube = score.tube(q, problem.horizon + 1)
         passes.append(bool(plan.found
                            and certify(plan.controls, problem, nominal, tube).certified))
     return passes
