@@ -30,20 +30,23 @@ from cct_drake.stats import guarantee_floor
 from cct_drake.workflows.reproduction import markdown_table
 
 
+def by_system_and_score(calibrations) -> dict[tuple[str, str], object]:
+    """Calibrations by ``(true system, score)``; one's ``n_scores(alpha)`` is the size of the
+    quantile at a level (per level for ``auto`` and the matched method)."""
+    return {(cal.label, cal.identity.get("score", {}).get("name", cal.score_name)): cal
+            for cal in calibrations}
+
+
 def calibrations(run: Path) -> dict[tuple[str, str], object]:
-    """Each calibration of a run, by ``(true system, score)``; its ``n_scores(alpha)`` is the
-    size of the quantile at a level (per level for ``auto`` and the matched method)."""
-    found = {}
-    for path in sorted(run.glob("calibration_*.json")):
-        for cal in load_calibrations(path):
-            found[cal.label, cal.identity.get("score", {}).get("name", cal.score_name)] = cal
-    return found
+    """Each calibration of a run directory, :func:`by_system_and_score`."""
+    return by_system_and_score(cal for path in sorted(run.glob("calibration_*.json"))
+                               for cal in load_calibrations(path))
 
 
-def judged(run: Path) -> pd.DataFrame:
-    """One row per cell of ``run``'s summary with ``n``, the bound and the verdicts."""
-    summary = pd.read_csv(run / "summary.csv")
-    made = calibrations(run)
+def judge(summary: pd.DataFrame, made: dict) -> pd.DataFrame:
+    """One row per cell of an experiment's ``summary`` with ``n`` (the scores behind its
+    quantile, from its calibration in ``made``, keyed by ``(true system, score)``), the bound
+    and the verdicts; a cell without plans is not judged (``holds`` None)."""
     rows = []
     for _, row in summary.iterrows():
         alpha, k = row.alpha, int(row.n_found)
@@ -59,6 +62,11 @@ def judged(run: Path) -> pd.DataFrame:
             if k else None,
         })
     return pd.DataFrame(rows)
+
+
+def judged(run: Path) -> pd.DataFrame:
+    """:func:`judge` of a run directory's summary and calibrations."""
+    return judge(pd.read_csv(run / "summary.csv"), calibrations(run))
 
 
 def side_by_side(open_cells: pd.DataFrame, closed_cells: pd.DataFrame,

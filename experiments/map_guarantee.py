@@ -12,8 +12,9 @@ completion are at least ``1 - α - 3·SE`` with
 the calibration set's spread (``n`` scores behind the cell's quantile; the coverage given a
 calibration set of ``n`` exchangeable scores has variance about ``α(1 - α)/(n + 2)``) combined
 with the binomial one of the cell's ``m`` test plans. Writes each run's ``summary.csv`` and
-the judged table ``guarantee.csv`` under ``OUT/<config name>/`` and exits 1 when a judged cell
-fails. Cells without plans are listed and not judged.
+the judged table ``guarantee.csv`` (:func:`closed_loop_table.judge`, the rule a kept run
+directory is judged by) under ``OUT/<config name>/`` and exits 1 when a judged cell fails.
+Cells without plans are listed and not judged.
 """
 
 from __future__ import annotations
@@ -22,30 +23,9 @@ import argparse
 import sys
 from pathlib import Path
 
-import pandas as pd
-
-from cct_drake.stats import guarantee_floor
+from closed_loop_table import by_system_and_score, judge
 
 ROOT = Path(__file__).resolve().parent
-
-
-def judge(summary: pd.DataFrame, calibrations: dict) -> pd.DataFrame:
-    """The summary's cells with ``n``, ``m``, ``SE``, the bound and the two verdicts."""
-    rows = []
-    for _, row in summary.iterrows():
-        key = f"{row.true_system}_{row.score}"
-        n = calibrations[key].n_scores(row.alpha) if key in calibrations else \
-            calibrations[row.true_system].n_scores(row.alpha)
-        m = int(row.n_found)
-        a = float(row.alpha)
-        bound = guarantee_floor(a, m, n)
-        rows.append({"score": row.score, "system": row.true_system, "1-alpha": round(1 - a, 3),
-                     "q": row.q, "n_cal": n, "plans": m, "success": row.planner_success_rate,
-                     "coverage": row.coverage, "completion": row.task_completion_rate,
-                     "bound": bound,
-                     "coverage_ok": bool(row.coverage >= bound) if m else None,
-                     "completion_ok": bool(row.task_completion_rate >= bound) if m else None})
-    return pd.DataFrame(rows)
 
 
 def main() -> int:
@@ -66,14 +46,13 @@ def main() -> int:
         folder = args.out / path.stem
         folder.mkdir(parents=True)
         result.summary.to_csv(folder / "summary.csv", index=False)
-        table = judge(result.summary, result.calibrations)
+        table = judge(result.summary, by_system_and_score(result.calibrations.values()))
         table.to_csv(folder / "guarantee.csv", index=False)
         print(f"## {path.stem}\n{table.round(3).to_string(index=False)}\n", flush=True)
-        with_plans = table[table.plans > 0]
-        ok = with_plans.coverage_ok.astype(bool) & with_plans.completion_ok.astype(bool)
-        judged += len(with_plans)
-        failed += int((~ok).sum())
-        empty += int((table.plans == 0).sum())
+        verdicts = table.holds.dropna()
+        judged += len(verdicts)
+        failed += int((~verdicts.astype(bool)).sum())
+        empty += int(table.holds.isna().sum())
     print(f"{judged - failed}/{judged} cells with plans hold coverage and completion >= "
           f"1 - alpha - 3 SE; {empty} cells without plans")
     return 1 if failed else 0

@@ -232,7 +232,7 @@ def map_guarantee(tmp_path):
         "map_corridor.yaml", CONFIGS / "map_corridor.yaml")
     out = tmp_path / "out"
     stdout = script(tmp_path, "map_guarantee.py", config, "--out", out, "--workers", "1")
-    expect(stdout, r"^## map_corridor$", r"^ *auto +drift=0.003 +0.5 ",
+    expect(stdout, r"^## map_corridor$", r"^ *drift=0.003 +auto +0.5 ",
            r"^\d+/\d+ cells with plans hold coverage and completion >= 1 - alpha - 3 SE; "
            r"\d+ cells without plans")
     table = pd.read_csv(out / "map_corridor" / "guarantee.csv")
